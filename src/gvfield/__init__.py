@@ -1,0 +1,33 @@
+"""gvfield — guiding vector fields for following occluded paths.
+
+An implementation, in general form, of Yao, Lin, Anderson and Cao, "Guiding Vector Fields for Following
+Occluded Paths", IEEE Transactions on Automatic Control, 2022.
+"""
+
+from . import primitives as primitives
+from .blending import Blending as Blending
+from .blending import equal_level as equal_level
+from .blending import zero_in as zero_in
+from .blending import zero_in_derivative as zero_in_derivative
+from .blending import zero_out as zero_out
+from .composite import CompositeField as CompositeField
+from .composite import Region as Region
+from .composite import Regions as Regions
+from .errors import EvaluationError as EvaluationError
+from .errors import ExpressionError as ExpressionError
+from .errors import GvfieldError as GvfieldError
+from .errors import ParameterError as ParameterError
+from .errors import SingularPointError as SingularPointError
+from .expr import parse as parse
+from .fields import GuidingField as GuidingField
+from .implicit import Implicit as Implicit
+from .implicit import ImplicitFunction as ImplicitFunction
+from .obstacle import Obstacle as Obstacle
+from .primitives import cassini as cassini
+from .primitives import circle as circle
+from .primitives import ellipse as ellipse
+from .primitives import line as line
+from .primitives import sinusoid as sinusoid
+from .primitives import superellipse as superellipse
+
+__version__ = "0.1.0"

@@ -1,0 +1,79 @@
+"""Scalar numba building blocks of the compiled kernels (internal).
+
+The source below the marker line is copied verbatim into every generated kernel module (so a kernel
+file is self-contained and its hash covers this code); the module itself is importable so that these
+functions can be tested against the NumPy reference directly. Formulas: see :mod:`gvfield.blending`
+and :mod:`gvfield.fields`.
+"""
+
+# --- kernel library ---
+import math
+
+import numba
+
+_jit = numba.njit(cache=True, error_model="numpy", nogil=True)
+
+
+@_jit
+def _sign(x):
+    return 0.0 if x == 0.0 else math.copysign(1.0, x)
+
+
+@_jit
+def bump(f, c, l1, l2):
+    """(S, Z, dS/dφ) of the zero-in/zero-out functions, as logistics of l1/(c-φ) - l2/φ."""
+    if f <= c:
+        return 0.0, 1.0, 0.0
+    if f >= 0.0:
+        return 1.0, 0.0, 0.0
+    u = l1 / (c - f) - l2 / f
+    e = math.exp(-abs(u))
+    if u >= 0.0:
+        s, z = 1.0 / (1.0 + e), e / (1.0 + e)
+    else:
+        s, z = e / (1.0 + e), 1.0 / (1.0 + e)
+    w = s * z
+    if w == 0.0:
+        return s, z, 0.0
+    return s, z, w * (l1 / ((c - f) * (c - f)) + l2 / (f * f))
+
+
+@_jit
+def guiding2(f, g0, g1, k, gam):
+    """χ = γ E∇φ − k φ ∇φ in 2D."""
+    return -gam * g1 - k * f * g0, gam * g0 - k * f * g1
+
+
+@_jit
+def guiding_jac2(f, g0, g1, h00, h01, h11, k, gam):
+    """(χ, ∂χ/∂ξ) with ∂χ/∂ξ = γ E H − k (∇φ∇φᵀ + φ H), row-major."""
+    v0, v1 = -gam * g1 - k * f * g0, gam * g0 - k * f * g1
+    j00 = -gam * h01 - k * (g0 * g0 + f * h00)
+    j01 = -gam * h11 - k * (g0 * g1 + f * h01)
+    j10 = gam * h00 - k * (g1 * g0 + f * h01)
+    j11 = gam * h01 - k * (g1 * g1 + f * h11)
+    return v0, v1, j00, j01, j10, j11
+
+
+@_jit
+def normalize2(v0, v1):
+    """(χ̂, ‖χ‖); χ̂ = 0 where ‖χ‖ = 0."""
+    n = math.sqrt(v0 * v0 + v1 * v1)
+    if n > 0.0:
+        return v0 / n, v1 / n, n
+    return 0.0, 0.0, n
+
+
+@_jit
+def normalize_jac2(v0, v1, j00, j01, j10, j11):
+    """(χ̂, (I − χ̂χ̂ᵀ) J/‖χ‖, ‖χ‖); zeros where ‖χ‖ = 0."""
+    n = math.sqrt(v0 * v0 + v1 * v1)
+    if not n > 0.0:
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, n
+    u0, u1 = v0 / n, v1 / n
+    m00, m01, m11 = (1.0 - u0 * u0) / n, -u0 * u1 / n, (1.0 - u1 * u1) / n
+    a00 = m00 * j00 + m01 * j10
+    a01 = m00 * j01 + m01 * j11
+    a10 = m01 * j00 + m11 * j10
+    a11 = m01 * j01 + m11 * j11
+    return u0, u1, a00, a01, a10, a11, n

@@ -1,0 +1,288 @@
+"""The composite vector field (paper eq. ``eqcompvf`` and the Remark after Theorem 1).
+
+    χ_c(ξ) = (∏ᵢ Sᵢ(ξ)) χ̂_P(ξ) + Σᵢ Zᵢ(ξ) χ̂_Rᵢ(ξ)          (normalized, eq. eqcompvf)
+    χ_c(ξ) = (∏ᵢ Sᵢ(ξ)) χ_P(ξ) + Σᵢ Zᵢ(ξ) χ_Rᵢ(ξ)            (normalized=False)
+
+with Sᵢ, Zᵢ the zero-in/zero-out functions of obstacle i (:mod:`gvfield.blending`). Under Assumption 3
+(disjoint reactive areas) this is χ̂_Rᵢ on the closed repulsive area of i, Sᵢχ̂_P + Zᵢχ̂_Rᵢ on its
+mixed area and χ̂_P outside every reactive area (eq. eqcompvf_detail).
+
+Singular points: a normalized field is undefined where the raw field it normalizes vanishes, i.e. at
+the critical points of φ (needed wherever ∏Sᵢ > 0) and of φᵢ (needed wherever φᵢ < 0). There
+``field(points)`` raises :class:`~gvfield.errors.SingularPointError`; ``on_singular="zero"`` returns 0
+and ``on_singular="nan"`` returns NaN at those points instead, and :meth:`CompositeField.singular`
+gives the mask. A point where the blend itself vanishes (an equilibrium in a mixed area) is not
+singular: the field is 0 there.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import IntEnum
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+
+from . import _validate
+from .blending import equal_level, zero_in, zero_in_derivative, zero_out
+from .compile import FLAG_NONFINITE, FLAG_SINGULAR, CompiledField
+from .errors import EvaluationError, ParameterError, SingularPointError
+from .fields import GuidingField, guiding_jacobian, guiding_vector, normalize
+from .implicit import Implicit, ImplicitFunction
+from .obstacle import Obstacle
+
+__all__ = ["CompositeField", "Region", "Regions"]
+
+_BACKENDS = ("compiled", "numpy")
+_ON_SINGULAR = ("raise", "zero", "nan")
+
+
+class Region(IntEnum):
+    """Where a point lies with respect to the obstacles."""
+
+    OUTSIDE = 0  #: outside every reactive area (φᵢ ≥ 0 for all i): χ_c = χ̂_P
+    MIXED = 1  #: in a mixed area cᵢ < φᵢ < 0: χ_c = Sᵢχ̂_P + Zᵢχ̂_Rᵢ
+    REPULSIVE = 2  #: in a closed repulsive area φᵢ ≤ cᵢ: χ_c = χ̂_Rᵢ
+
+
+@dataclass(frozen=True)
+class Regions:
+    """Per point: the region (a :class:`Region` code) and the obstacle index (−1 when outside).
+
+    If reactive areas overlap (Assumption 3 broken) a point is attributed to the first obstacle in
+    which it is deepest: repulsive before mixed, then the lowest index.
+    """
+
+    kind: np.ndarray
+    obstacle: np.ndarray
+
+    def mask(self, region: Region, obstacle: int | None = None) -> np.ndarray:
+        """Boolean mask of the points in ``region`` (of ``obstacle``, if given)."""
+        selected = self.kind == region
+        return selected if obstacle is None else selected & (self.obstacle == obstacle)
+
+
+@dataclass(frozen=True)
+class CompositeField:
+    """The composite vector field of a path and obstacles (paper eq. eqcompvf).
+
+    Parameters
+    ----------
+    path
+        φ, the desired path φ = 0 (an implicit function or a formula string).
+    obstacles
+        The obstacles (reactive boundary φᵢ = 0, repulsive boundary φᵢ = cᵢ, gain, direction).
+    k
+        The path gain k_p > 0.
+    direction
+        γ₀ = ±1, the direction of travel along the path.
+    l1, l2
+        The rates of the zero-in/zero-out functions (> 0).
+    normalized
+        True: eq. eqcompvf (unit fields blended); False: the unnormalized variant of the Remark after
+        Theorem 1.
+
+    Examples
+    --------
+    >>> from gvfield.primitives import circle, ellipse
+    >>> field = CompositeField(circle((0, 0), 2), [Obstacle(ellipse((0, -2), (1, 0.5)), c=-0.72)])
+    >>> field([[2.0, 0.0]], backend="numpy")
+    array([[0., 1.]])
+    """
+
+    path: ImplicitFunction
+    obstacles: tuple[Obstacle, ...] = ()
+    k: float = 1.0
+    direction: int = 1
+    l1: float = 0.1
+    l2: float = 0.1
+    normalized: bool = True
+
+    def __post_init__(self) -> None:
+        path = Implicit(self.path) if isinstance(self.path, str) else self.path
+        if not isinstance(path, ImplicitFunction):
+            raise ParameterError("path", "an implicit function or a formula", self.path)
+        if path.time_varying:
+            raise ParameterError("path", "a static function (the desired path does not move)", path)
+        object.__setattr__(self, "path", path)
+        obstacles = tuple(self.obstacles)
+        for i, obstacle in enumerate(obstacles):
+            if not isinstance(obstacle, Obstacle):
+                raise ParameterError(f"obstacles[{i}]", "an Obstacle", obstacle)
+            if obstacle.dim != path.dim:
+                raise ParameterError(f"obstacles[{i}]", f"of the path's dimension {path.dim}", obstacle.dim)
+        object.__setattr__(self, "obstacles", obstacles)
+        for name in ("k", "l1", "l2"):
+            object.__setattr__(self, name, _validate.positive_float(name, getattr(self, name)))
+        object.__setattr__(self, "direction", _validate.direction("direction", self.direction))
+        if not isinstance(self.normalized, bool):
+            raise ParameterError("normalized", "True or False", self.normalized)
+
+    # -- structure -------------------------------------------------------------------------
+    @property
+    def dim(self) -> int:
+        """The dimension of the space."""
+        return self.path.dim
+
+    @property
+    def path_field(self) -> GuidingField:
+        """The path-following field χ_P = γ₀ E∇φ − k_p φ ∇φ (eq. eqpvf)."""
+        return GuidingField(self.path, self.k, self.direction)
+
+    @property
+    def equal_levels(self) -> tuple[float, ...]:
+        """Per obstacle, the level l₂cᵢ/(l₁ + l₂) of φᵢ on which Sᵢ = Zᵢ (the set 𝓔ᵢ)."""
+        return tuple(equal_level(o.c, self.l1, self.l2) for o in self.obstacles)
+
+    @cached_property
+    def compiled(self) -> CompiledField:
+        """The compiled kernels (generated, or loaded from the cache, on first use)."""
+        return CompiledField(self)
+
+    # -- evaluation ------------------------------------------------------------------------
+    def __call__(
+        self, points: Any, t: float = 0.0, *, on_singular: str = "raise", backend: str = "compiled"
+    ) -> np.ndarray:
+        """χ_c at points of shape ``(..., n)``; returns ``(..., n)``.
+
+        ``on_singular`` says what to do at singular points (``"raise"``, ``"zero"``, ``"nan"``);
+        ``backend`` is ``"compiled"`` (numba) or ``"numpy"`` (the reference).
+        """
+        values, _, flags = self._evaluate(points, t, backend, jacobian=False)
+        return _finish(values, flags, on_singular, points)
+
+    def jacobian(
+        self, points: Any, t: float = 0.0, *, on_singular: str = "raise", backend: str = "compiled"
+    ) -> np.ndarray:
+        """The exact Jacobian ∂χ_c/∂ξ at points ``(..., n)``; returns ``(..., n, n)``.
+
+        J_c = P Ĵ_P + χ̂_P ∇Pᵀ + Σᵢ (Zᵢ Ĵ_Rᵢ − χ̂_Rᵢ Sᵢ′ ∇φᵢᵀ), with P = ∏Sᵢ, ∇P = Σᵢ (∏_{j≠i} Sⱼ) Sᵢ′ ∇φᵢ
+        and Ĵ = (I − χ̂χ̂ᵀ) J/‖χ‖ for a normalized field.
+        """
+        _, jac, flags = self._evaluate(points, t, backend, jacobian=True)
+        return _finish(jac, flags, on_singular, points)
+
+    def value_and_jacobian(
+        self, points: Any, t: float = 0.0, *, on_singular: str = "raise", backend: str = "compiled"
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """χ_c and ∂χ_c/∂ξ in one pass; shapes ``(..., n)`` and ``(..., n, n)``."""
+        values, jac, flags = self._evaluate(points, t, backend, jacobian=True)
+        return _finish(values, flags, on_singular, points), _finish(jac, flags, on_singular, points)
+
+    def at(self, point: Any, t: float = 0.0) -> np.ndarray:
+        """χ_c at one point (fast path for controllers); returns shape ``(n,)``.
+
+        Raises :class:`SingularPointError` at a singular point.
+        """
+        r0, r1, flag = self.compiled.point_field(float(point[0]), float(point[1]), float(t), self.compiled.params)
+        if flag:
+            _finish(np.array([r0, r1]), np.array(flag), "raise", np.asarray(point, dtype=float))
+        return np.array((r0, r1))
+
+    def singular(self, points: Any, t: float = 0.0) -> np.ndarray:
+        """Mask ``(...)`` of the points where a normalized field that χ_c needs is undefined."""
+        _, _, flags = self._evaluate(points, t, "compiled", jacobian=False)
+        return (flags & FLAG_SINGULAR) != 0
+
+    def regions(self, points: Any, t: float = 0.0) -> Regions:
+        """Which area each point of ``(..., n)`` lies in: repulsive, mixed or outside, and of which obstacle."""
+        p = _validate.points(points, self.dim)
+        kind = np.zeros(p.shape[:-1], dtype=np.int8)
+        which = np.full(p.shape[:-1], -1, dtype=np.int64)
+        for region in (Region.REPULSIVE, Region.MIXED):
+            for i, obstacle in enumerate(self.obstacles):
+                value = obstacle.reactive.value(p, t)
+                inside = value <= obstacle.c if region is Region.REPULSIVE else value < 0.0
+                new = inside & (kind == Region.OUTSIDE)
+                kind[new], which[new] = region, i
+        return Regions(kind, which)
+
+    def _evaluate(self, points: Any, t: float, backend: str, jacobian: bool) -> tuple:
+        _validate.choice("backend", backend, _BACKENDS)
+        p = _validate.points(points, self.dim)
+        time = _validate.finite_float("t", t)
+        if backend == "numpy":
+            return self._reference(p, time, jacobian)
+        flat = np.ascontiguousarray(p.reshape(-1, self.dim))
+        shape = p.shape[:-1]
+        if jacobian:
+            values, jac, flags = self.compiled.jacobian(flat, time)
+            return values.reshape(p.shape), jac.reshape(*shape, self.dim, self.dim), flags.reshape(shape)
+        values, flags = self.compiled.field(flat, time)
+        return values.reshape(p.shape), None, flags.reshape(shape)
+
+    def _reference(self, p: np.ndarray, t: float, jacobian: bool) -> tuple:
+        """The NumPy reference evaluation of χ_c (and ∂χ_c/∂ξ), over all obstacles."""
+        shape, n = p.shape[:-1], self.dim
+        product, grad_product = np.ones(shape), np.zeros((*shape, n))
+        total, total_jac = np.zeros((*shape, n)), np.zeros((*shape, n, n))
+        singular = np.zeros(shape, dtype=bool)
+        for obstacle in self.obstacles:
+            value = obstacle.reactive.value(p, t)
+            active = value < 0.0
+            s, z = zero_in(value, obstacle.c, self.l1, self.l2), zero_out(value, obstacle.c, self.l1, self.l2)
+            ds = zero_in_derivative(value, obstacle.c, self.l1, self.l2)
+            unit, unit_jac, bad = self._guiding(obstacle.reactive, obstacle.k, obstacle.direction, p, t, jacobian)
+            singular |= bad & active
+            unit = np.where(active[..., None], unit, 0.0)
+            grad = obstacle.reactive.gradient(p, t)
+            total += z[..., None] * unit
+            if jacobian:
+                unit_jac = np.where(active[..., None, None], unit_jac, 0.0)
+                total_jac += z[..., None, None] * unit_jac - unit[..., :, None] * (ds[..., None] * grad)[..., None, :]
+                grad_product = grad_product * s[..., None] + (product * ds)[..., None] * grad
+            product = product * s
+        unit, unit_jac, bad = self._guiding(self.path, self.k, self.direction, p, t, jacobian)
+        needed = product > 0.0
+        singular |= bad & needed
+        unit = np.where(needed[..., None], unit, 0.0)
+        values = product[..., None] * unit + total
+        jac = None
+        if jacobian:
+            unit_jac = np.where(needed[..., None, None], unit_jac, 0.0)
+            jac = product[..., None, None] * unit_jac + unit[..., :, None] * grad_product[..., None, :] + total_jac
+        flags = np.where(singular, FLAG_SINGULAR, 0)
+        finite = np.all(np.isfinite(values), axis=-1)
+        if jac is not None:
+            finite &= np.all(np.isfinite(jac), axis=(-2, -1))
+        return values, jac, flags | np.where(finite, 0, FLAG_NONFINITE)
+
+    def _guiding(self, phi: ImplicitFunction, k: float, direction: int, p: np.ndarray, t: float, jacobian: bool) -> tuple:
+        """(χ or χ̂, its Jacobian or None, singular mask) of one guiding field."""
+        value, grad = phi.value(p, t), phi.gradient(p, t)
+        with np.errstate(all="ignore"):
+            vector = guiding_vector(value, grad, k, direction)
+            jac = guiding_jacobian(value, grad, phi.hessian(p, t), k, direction) if jacobian else None
+            if not self.normalized:
+                return vector, jac, np.zeros(value.shape, dtype=bool)
+            return normalize(vector, jac)
+
+
+def _finish(values: np.ndarray, flags: np.ndarray, on_singular: str, points: Any) -> np.ndarray:
+    """Apply the ``on_singular`` policy; raise on non-finite results."""
+    _validate.choice("on_singular", on_singular, _ON_SINGULAR)
+    flags = np.asarray(flags)
+    nonfinite = (flags & FLAG_NONFINITE) != 0
+    singular = (flags & FLAG_SINGULAR) != 0
+    nonfinite &= ~singular
+    p = np.asarray(points, dtype=float)
+    if np.any(nonfinite):
+        first = p.reshape(-1, p.shape[-1])[np.flatnonzero(nonfinite)[0]]
+        raise EvaluationError(
+            f"the field is not finite at {int(nonfinite.sum())} point(s), first at {first.tolist()}: "
+            "a formula is evaluated outside its domain (log or sqrt of a negative number?) or overflows"
+        )
+    if not np.any(singular):
+        return values
+    if on_singular == "raise":
+        first = p.reshape(-1, p.shape[-1])[np.flatnonzero(singular)[0]]
+        raise SingularPointError(
+            f"the normalized field is undefined at {int(singular.sum())} point(s), first at "
+            f"{first.tolist()}, where the gradient of the path's or an obstacle's function vanishes "
+            "(a critical point); pass on_singular='zero' or 'nan' to get 0 or NaN there, or use "
+            "normalized=False"
+        )
+    fill = 0.0 if on_singular == "zero" else np.nan
+    mask = singular.reshape(singular.shape + (1,) * (values.ndim - singular.ndim))
+    return np.where(mask, fill, values)

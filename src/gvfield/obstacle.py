@@ -1,0 +1,151 @@
+"""Obstacles: a reactive boundary φᵢ = 0 and a repulsive boundary φᵢ = cᵢ (paper eq. ``eq_boundaries``).
+
+Sign convention (the paper's): φᵢ < 0 inside the reactive area, and cᵢ < 0, so the repulsive area
+{φᵢ < cᵢ} lies inside the reactive area {φᵢ < 0}. :class:`Obstacle` checks this numerically on
+construction — it looks for a point with φᵢ < cᵢ by minimizing φᵢ from a few seeds, and checks that φᵢ
+is positive far away (a bounded reactive area) — and says how to fix a reversed sign.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import minimize
+
+from . import _validate
+from .errors import ParameterError
+from .fields import GuidingField
+from .implicit import Implicit, ImplicitFunction
+
+__all__ = ["Obstacle"]
+
+_UNBOUNDED = -1e12
+_FAR = 1e4
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """An obstacle enclosed by a reactive boundary φᵢ = 0 and a repulsive boundary φᵢ = cᵢ.
+
+    Parameters
+    ----------
+    reactive
+        φᵢ, an implicit function (or a formula string), negative inside the reactive area.
+    c
+        The level cᵢ < 0 of the repulsive boundary.
+    k
+        The gain k_rᵢ > 0 of the reactive field χ_Rᵢ = γᵢ E∇φᵢ − k_rᵢ φᵢ ∇φᵢ (eq. eqrvf).
+    direction
+        γᵢ = +1 (bypass counter-clockwise) or −1.
+
+    Examples
+    --------
+    >>> from gvfield.primitives import ellipse
+    >>> Obstacle(ellipse((0, -2), (1, 0.5)), c=-0.72).c
+    -0.72
+    """
+
+    reactive: ImplicitFunction
+    c: float
+    k: float = 1.0
+    direction: int = 1
+
+    def __post_init__(self) -> None:
+        reactive = Implicit(self.reactive) if isinstance(self.reactive, str) else self.reactive
+        if not isinstance(reactive, ImplicitFunction):
+            raise ParameterError("reactive", "an implicit function or a formula", self.reactive)
+        object.__setattr__(self, "reactive", reactive)
+        c = _validate.finite_float("c", self.c)
+        if c >= 0.0:
+            raise ParameterError(
+                "c",
+                "negative (the repulsive boundary φ = c lies inside the reactive boundary φ = 0; "
+                "if your φ is positive inside the obstacle, pass -φ and -c)",
+                self.c,
+            )
+        object.__setattr__(self, "c", c)
+        object.__setattr__(self, "k", _validate.positive_float("k", self.k))
+        object.__setattr__(self, "direction", _validate.direction("direction", self.direction))
+        _check_sign_convention(reactive, c)
+
+    @property
+    def dim(self) -> int:
+        """The dimension of the space."""
+        return self.reactive.dim
+
+    @property
+    def field(self) -> GuidingField:
+        """The reactive field χ_Rᵢ = γᵢ E∇φᵢ − k_rᵢ φᵢ ∇φᵢ."""
+        return GuidingField(self.reactive, self.k, self.direction)
+
+
+def _check_sign_convention(phi: ImplicitFunction, c: float) -> None:
+    """Check that {φ < c} is non-empty and {φ < 0} bounded (at t = 0), with messages that say how."""
+    lowest = None
+    for seed in _seeds(phi.dim):
+        point, value = _minimize(phi, seed)
+        if value < _UNBOUNDED or np.linalg.norm(point) > _FAR / 10:
+            raise ParameterError(
+                "reactive",
+                "negative only on a bounded area (φ < 0 inside the reactive boundary, φ > 0 outside); "
+                "φ decreases without bound away from the obstacle — if your φ is positive inside, "
+                "negate it (use -φ)",
+                f"φ = {value:.3g} at {np.round(point, 3).tolist()}",
+            )
+        _check_positive_far(phi, point)
+        if lowest is None or value < lowest[1]:
+            lowest = (point, value)
+        if value < c:
+            return
+    point, value = lowest
+    raise ParameterError(
+        "c",
+        f"above the minimum of φ so that the repulsive area {{φ < c}} is non-empty (the lowest φ "
+        f"found is {value:.4g} at {np.round(point, 4).tolist()}; choose c in ({value:.4g}, 0), "
+        "and check that φ is negative inside the obstacle)",
+        c,
+    )
+
+
+def _seeds(dim: int) -> list[np.ndarray]:
+    """The origin, then a coarse spread of starting points for the minimization."""
+    spread = [np.zeros(dim)]
+    for scale in (1.0, 5.0):
+        for axis in range(dim):
+            for sign in (1.0, -1.0):
+                seed = np.zeros(dim)
+                seed[axis] = sign * scale
+                spread.append(seed)
+    return spread
+
+
+def _minimize(phi: ImplicitFunction, seed: np.ndarray) -> tuple[np.ndarray, float]:
+    result = minimize(
+        lambda x: float(phi.value(x)),
+        seed,
+        jac=lambda x: phi.gradient(x),
+        method="BFGS",
+        options={"gtol": 1e-10, "maxiter": 200},
+    )
+    return np.asarray(result.x, dtype=float), float(result.fun)
+
+
+def _check_positive_far(phi: ImplicitFunction, centre: np.ndarray) -> None:
+    """φ must be positive on a large sphere around a point of the obstacle."""
+    angles = np.linspace(0.0, 2 * np.pi, 16, endpoint=False)
+    if phi.dim == 2:
+        ring = centre + _FAR * np.stack([np.cos(angles), np.sin(angles)], axis=-1)
+    else:
+        ring = centre + _FAR * np.vstack([np.eye(phi.dim), -np.eye(phi.dim)])
+    values = phi.value(ring)
+    with np.errstate(invalid="ignore"):
+        bad = ~(values > 0.0)
+    if np.any(bad):
+        where = ring[np.argmax(bad)]
+        raise ParameterError(
+            "reactive",
+            "positive far from the obstacle (the reactive area {φ < 0} must be bounded; if your φ "
+            "is positive inside the obstacle, negate it)",
+            f"φ = {values[np.argmax(bad)]:.3g} at {np.round(where, 1).tolist()}",
+        )
