@@ -165,8 +165,19 @@ def _path_block(part: KernelPart, offset: int, normalized: bool, jacobian: bool)
     return lines
 
 
-def _point_function(name: str, parts: list[KernelPart], layout: _Layout, normalized: bool, jacobian: bool) -> str:
-    head = ["l1 = p[0]", "l2 = p[1]", "kp = p[2]", "gam = p[3]", "ps = 1.0", "r0 = 0.0", "r1 = 0.0", "flag = 0"]
+def _point_function(
+    name: str, parts: list[KernelPart], layout: _Layout, normalized: bool, jacobian: bool
+) -> str:
+    head = [
+        "l1 = p[0]",
+        "l2 = p[1]",
+        "kp = p[2]",
+        "gam = p[3]",
+        "ps = 1.0",
+        "r0 = 0.0",
+        "r1 = 0.0",
+        "flag = 0",
+    ]
     if jacobian:
         head += ["gp0 = 0.0", "gp1 = 0.0", "a00 = 0.0", "a01 = 0.0", "a10 = 0.0", "a11 = 0.0"]
     body = list(head)
@@ -175,11 +186,15 @@ def _point_function(name: str, parts: list[KernelPart], layout: _Layout, normali
     body += _path_block(parts[0], layout.path_offset, normalized, jacobian)
     outputs = ["r0", "r1"] + (["a00", "a01", "a10", "a11"] if jacobian else [])
     finite = " and ".join(f"math.isfinite({v})" for v in outputs)
-    body += [f"if not ({finite}):", f"    flag |= {FLAG_NONFINITE}", f"return {', '.join(outputs)}, flag"]
+    body += [
+        f"if not ({finite}):",
+        f"    flag |= {FLAG_NONFINITE}",
+        f"return {', '.join(outputs)}, flag",
+    ]
     return "@_jit\ndef " + name + "(x0, x1, t, p):\n" + "".join(f"    {line}\n" for line in body)
 
 
-_LOOPS = '''
+_LOOPS = """
 def _field_loop(P, t, p, out, flags):
     for i in numba.prange(P.shape[0]):
         r0, r1, fl = point_field(P[i, 0], P[i, 1], t, p)
@@ -205,7 +220,7 @@ field_parallel = numba.njit(parallel=True, **_options)(_field_loop)
 field_serial = numba.njit(**_options)(_field_loop)
 jacobian_parallel = numba.njit(parallel=True, **_options)(_jacobian_loop)
 jacobian_serial = numba.njit(**_options)(_jacobian_loop)
-'''
+"""
 
 
 def kernel_source(field: Any) -> tuple[str, _Layout]:

@@ -175,7 +175,9 @@ class CompositeField:
 
         Raises :class:`SingularPointError` at a singular point.
         """
-        r0, r1, flag = self.compiled.point_field(float(point[0]), float(point[1]), float(t), self.compiled.params)
+        r0, r1, flag = self.compiled.point_field(
+            float(point[0]), float(point[1]), float(t), self.compiled.params
+        )
         if flag:
             _finish(np.array([r0, r1]), np.array(flag), "raise", np.asarray(point, dtype=float))
         return np.array((r0, r1))
@@ -186,7 +188,7 @@ class CompositeField:
         return (flags & FLAG_SINGULAR) != 0
 
     def regions(self, points: Any, t: float = 0.0) -> Regions:
-        """Which area each point of ``(..., n)`` lies in: repulsive, mixed or outside, and of which obstacle."""
+        """Which area each point ``(..., n)`` lies in (repulsive, mixed, outside) and of which obstacle."""
         p = _validate.points(points, self.dim)
         kind = np.zeros(p.shape[:-1], dtype=np.int8)
         which = np.full(p.shape[:-1], -1, dtype=np.int64)
@@ -208,7 +210,11 @@ class CompositeField:
         shape = p.shape[:-1]
         if jacobian:
             values, jac, flags = self.compiled.jacobian(flat, time)
-            return values.reshape(p.shape), jac.reshape(*shape, self.dim, self.dim), flags.reshape(shape)
+            return (
+                values.reshape(p.shape),
+                jac.reshape(*shape, self.dim, self.dim),
+                flags.reshape(shape),
+            )
         values, flags = self.compiled.field(flat, time)
         return values.reshape(p.shape), None, flags.reshape(shape)
 
@@ -221,16 +227,23 @@ class CompositeField:
         for obstacle in self.obstacles:
             value = obstacle.reactive.value(p, t)
             active = value < 0.0
-            s, z = zero_in(value, obstacle.c, self.l1, self.l2), zero_out(value, obstacle.c, self.l1, self.l2)
+            s, z = (
+                zero_in(value, obstacle.c, self.l1, self.l2),
+                zero_out(value, obstacle.c, self.l1, self.l2),
+            )
             ds = zero_in_derivative(value, obstacle.c, self.l1, self.l2)
-            unit, unit_jac, bad = self._guiding(obstacle.reactive, obstacle.k, obstacle.direction, p, t, jacobian)
+            unit, unit_jac, bad = self._guiding(
+                obstacle.reactive, obstacle.k, obstacle.direction, p, t, jacobian
+            )
             singular |= bad & active
             unit = np.where(active[..., None], unit, 0.0)
             grad = obstacle.reactive.gradient(p, t)
             total += z[..., None] * unit
             if jacobian:
                 unit_jac = np.where(active[..., None, None], unit_jac, 0.0)
-                total_jac += z[..., None, None] * unit_jac - unit[..., :, None] * (ds[..., None] * grad)[..., None, :]
+                total_jac += (
+                    z[..., None, None] * unit_jac - unit[..., :, None] * (ds[..., None] * grad)[..., None, :]
+                )
                 grad_product = grad_product * s[..., None] + (product * ds)[..., None] * grad
             product = product * s
         unit, unit_jac, bad = self._guiding(self.path, self.k, self.direction, p, t, jacobian)
@@ -241,14 +254,26 @@ class CompositeField:
         jac = None
         if jacobian:
             unit_jac = np.where(needed[..., None, None], unit_jac, 0.0)
-            jac = product[..., None, None] * unit_jac + unit[..., :, None] * grad_product[..., None, :] + total_jac
+            jac = (
+                product[..., None, None] * unit_jac
+                + unit[..., :, None] * grad_product[..., None, :]
+                + total_jac
+            )
         flags = np.where(singular, FLAG_SINGULAR, 0)
         finite = np.all(np.isfinite(values), axis=-1)
         if jac is not None:
             finite &= np.all(np.isfinite(jac), axis=(-2, -1))
         return values, jac, flags | np.where(finite, 0, FLAG_NONFINITE)
 
-    def _guiding(self, phi: ImplicitFunction, k: float, direction: int, p: np.ndarray, t: float, jacobian: bool) -> tuple:
+    def _guiding(
+        self,
+        phi: ImplicitFunction,
+        k: float,
+        direction: int,
+        p: np.ndarray,
+        t: float,
+        jacobian: bool,
+    ) -> tuple:
         """(χ or χ̂, its Jacobian or None, singular mask) of one guiding field."""
         value, grad = phi.value(p, t), phi.gradient(p, t)
         with np.errstate(all="ignore"):

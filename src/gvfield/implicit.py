@@ -268,7 +268,7 @@ class Implicit:
     @property
     def expr(self) -> sp.Expr:
         """The sympy expression with its numbers in place."""
-        return self._template.xreplace(dict(zip(param_symbols(len(self._params)), self._params)))
+        return self._template.xreplace(dict(zip(param_symbols(len(self._params)), self._params, strict=True)))
 
     @property
     def template(self) -> sp.Expr:
@@ -285,9 +285,7 @@ class Implicit:
         """The coordinate symbols, in order."""
         return self._coords
 
-    def substitute(
-        self, mapping: dict[sp.Symbol, sp.Expr], new_params: Sequence[float]
-    ) -> Implicit:
+    def substitute(self, mapping: dict[sp.Symbol, sp.Expr], new_params: Sequence[float]) -> Implicit:
         """φ with coordinates replaced by expressions in new parameters ``_p{m}, _p{m+1}, ...``.
 
         ``mapping`` may use :func:`param_symbols(len(new_params), start=len(self.params))`.
@@ -377,6 +375,8 @@ def _check_sympy(expr: sp.Basic, names: Sequence[str]) -> sp.Expr:
     unknown = sorted(s.name for s in expr.free_symbols if s.name not in allowed)
     if unknown:
         raise ExpressionError(
-            f"unknown symbol {unknown[0]!r} (allowed: {', '.join(sorted(allowed))})", str(expr), None
+            f"unknown symbol {unknown[0]!r} (allowed: {', '.join(sorted(allowed))})",
+            str(expr),
+            None,
         )
     return expr.xreplace({s: symbol(s.name) for s in expr.free_symbols})
