@@ -1,0 +1,203 @@
+"""Field-evaluation benchmark on the Simulation I composite field (not a test).
+
+Prints points per second and the ratios, all measured in this one run:
+
+- the compiled kernel (generated from the sympy model) on 10⁶ points;
+- the NumPy reference (``backend="numpy"``);
+- a naive per-point Python loop (the NumPy reference called once per point);
+- a hand-written fused numba kernel of this one field (the ceiling);
+- the single-point call ``field.at`` (median);
+- the compile time of a new structure (cold, empty cache, in a subprocess) and its warm-cache load.
+
+Targets (issue 2): compiled ≥ 20× the NumPy reference, ≥ 70% of the hand-written ceiling, single-point
+call ≤ 5 µs median. Run: ``.venv/bin/python benchmarks/bench_field.py [--points N]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+import numba
+import numpy as np
+
+from gvfield.paper import simulation1
+
+# ---------------------------------------------------------------------------------------------
+# The ceiling: Simulation I's normalized composite field written by hand, constants folded in.
+# ---------------------------------------------------------------------------------------------
+_C45 = math.cos(math.pi / 4)
+_ELLIPSES = (  # (ox, oy, cos β, sin β, 1/a², 1/b², c)
+    (0.0, -2.0, 1.0, 0.0, 1.0, 4.0, -0.72),
+    (2.0, 0.0, _C45, _C45, 1.0, 4.0, -0.72),
+    (-2.6, 0.0, 1.0, 0.0, 4.0, 1.0, -0.2),
+    (-1.4, 0.0, 1.0, 0.0, 4.0, 1.0, -0.2),
+)
+_ELL = np.array(_ELLIPSES)
+
+
+@numba.njit(inline="always", error_model="numpy")
+def _blend(f, c):
+    if f <= c:
+        return 0.0, 1.0
+    u = 0.1 / (c - f) - 0.1 / f
+    e = math.exp(-abs(u))
+    return (1.0 / (1.0 + e), e / (1.0 + e)) if u >= 0.0 else (e / (1.0 + e), 1.0 / (1.0 + e))
+
+
+@numba.njit(inline="always", error_model="numpy")
+def _unit(v0, v1):
+    n = math.sqrt(v0 * v0 + v1 * v1)
+    return v0 / n, v1 / n
+
+
+@numba.njit(inline="always", error_model="numpy")
+def _hand_point(x, y, ell):
+    ps, r0, r1 = 1.0, 0.0, 0.0
+    for i in range(4):
+        ox, oy, cb, sb, ia, ib, c = ell[i]
+        u, v = x - ox, y - oy
+        a, b = u * cb + v * sb, u * sb - v * cb
+        f = a * a * ia + b * b * ib - 1.0
+        if f < 0.0:
+            g0 = 2.0 * (a * cb * ia + b * sb * ib)
+            g1 = 2.0 * (a * sb * ia - b * cb * ib)
+            s, z = _blend(f, c)
+            w0, w1 = _unit(-g1 - f * g0, g0 - f * g1)
+            r0 += z * w0
+            r1 += z * w1
+            ps *= s
+    d1 = (x - 0.9) ** 2 + (y - 2.0) ** 2
+    d2 = (x + 0.9) ** 2 + (y - 2.0) ** 2
+    f = d1 * d2 - 0.9
+    if f < 0.0:
+        g0 = 2.0 * (x - 0.9) * d2 + 2.0 * (x + 0.9) * d1
+        g1 = 2.0 * (y - 2.0) * (d1 + d2)
+        s, z = _blend(f, -0.23)
+        w0, w1 = _unit(-g1 - f * g0, g0 - f * g1)
+        r0 += z * w0
+        r1 += z * w1
+        ps *= s
+    if ps > 0.0:
+        f = x * x + y * y - 4.0
+        w0, w1 = _unit(-2.0 * y - f * 2.0 * x, 2.0 * x - f * 2.0 * y)
+        r0 += ps * w0
+        r1 += ps * w1
+    return r0, r1
+
+
+@numba.njit(parallel=True, error_model="numpy")
+def hand_written(points, ell, out):
+    for i in numba.prange(points.shape[0]):
+        out[i, 0], out[i, 1] = _hand_point(points[i, 0], points[i, 1], ell)
+
+
+# ---------------------------------------------------------------------------------------------
+
+
+def best_rate(function, count: int, repeats: int = 5) -> float:
+    """Points per second of the fastest of ``repeats`` runs."""
+    best = math.inf
+    for _ in range(repeats):
+        start = time.perf_counter()
+        function()
+        best = min(best, time.perf_counter() - start)
+    return count / best
+
+
+_COLD = """
+import time, numpy as np
+from gvfield import CompositeField, Obstacle, circle, ellipse, Implicit
+field = CompositeField(Implicit("x**2/9 + y**2 - 1"),
+    [Obstacle(ellipse((0, -1), (1, 0.5)), c=-0.5), Obstacle(circle((3, 0), 0.7), c=-0.3)])
+points = np.random.default_rng(0).uniform(-4, 4, (5000, 2))
+start = time.perf_counter(); field(points); field(points[:10])
+mid = time.perf_counter(); field.jacobian(points); field.jacobian(points[:10])
+print(mid - start, time.perf_counter() - mid)
+"""
+
+
+def compile_times() -> tuple[float, float, float]:
+    """(field kernels, Jacobian kernels) compile time of a new structure, then the warm load time."""
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "GVFIELD_CACHE_DIR": cache}
+        cold = subprocess.run(
+            [sys.executable, "-c", _COLD], env=env, capture_output=True, text=True, check=True
+        )
+        warm = subprocess.run(
+            [sys.executable, "-c", _COLD], env=env, capture_output=True, text=True, check=True
+        )
+    field_s, jac_s = map(float, cold.stdout.split())
+    warm_field, warm_jac = map(float, warm.stdout.split())
+    return field_s, jac_s, warm_field + warm_jac
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--points", type=int, default=1_000_000)
+    args = parser.parse_args()
+    n = args.points
+    field = simulation1()
+    points = np.random.default_rng(1).uniform(-4.0, 4.0, (n, 2))
+    points[0] = (0.0, 0.0)  # the path's singular point is handled (on_singular="zero")
+
+    compiled = lambda: field(points, on_singular="zero")  # noqa: E731
+    compiled()
+    out = np.empty_like(points)
+    hand_written(points, _ELL, out)
+    reference_points = points[: n // 10]
+    naive_points = points[:300]
+
+    rate_compiled = best_rate(compiled, n)
+    rate_hand = best_rate(lambda: hand_written(points, _ELL, out), n)
+    rate_numpy = best_rate(
+        lambda: field(reference_points, on_singular="zero", backend="numpy"), len(reference_points), 3
+    )
+    rate_naive = best_rate(
+        lambda: [field(p, on_singular="zero", backend="numpy") for p in naive_points], len(naive_points), 1
+    )
+    agree = np.max(np.abs(compiled()[1:1000] - out[1:1000]))
+    jac_points = points[:200_000]
+    field.jacobian(jac_points, on_singular="zero")
+    rate_jac = best_rate(lambda: field.jacobian(jac_points, on_singular="zero"), len(jac_points))
+    rate_jac_numpy = best_rate(
+        lambda: field.jacobian(jac_points[:20_000], on_singular="zero", backend="numpy"), 20_000, 3
+    )
+
+    single = (1.0, -1.0)
+    field.at(single)
+    samples = []
+    for _ in range(200):
+        start = time.perf_counter_ns()
+        for _ in range(100):
+            field.at(single)
+        samples.append((time.perf_counter_ns() - start) / 100 / 1000)
+    single_us = statistics.median(samples)
+    field_s, jac_s, warm_s = compile_times()
+
+    print(f"Simulation I composite field, {n:,} points, {numba.get_num_threads()} threads")
+    print(f"  compiled kernel        {rate_compiled:14,.0f} points/s")
+    print(f"  hand-written ceiling   {rate_hand:14,.0f} points/s   (max |Δ| vs compiled {agree:.1e})")
+    print(f"  NumPy reference        {rate_numpy:14,.0f} points/s")
+    print(f"  naive per-point loop   {rate_naive:14,.0f} points/s")
+    print(f"  Jacobian compiled      {rate_jac:14,.0f} points/s   NumPy {rate_jac_numpy:,.0f} points/s")
+    print("ratios")
+    print(f"  compiled / NumPy reference    {rate_compiled / rate_numpy:8.1f}x   (target >= 20x)")
+    print(f"  compiled / hand-written       {rate_compiled / rate_hand:8.1%}    (target >= 70%)")
+    print(f"  compiled / naive loop         {rate_compiled / rate_naive:8.0f}x")
+    print(f"  Jacobian compiled / NumPy     {rate_jac / rate_jac_numpy:8.1f}x")
+    print(f"single-point field.at: median {single_us:.2f} us   (target <= 5 us)")
+    print(
+        f"new structure: compile {field_s:.1f} s (field) + {jac_s:.1f} s (Jacobian); "
+        f"warm cache {warm_s:.2f} s"
+    )
+
+
+if __name__ == "__main__":
+    main()
