@@ -5,6 +5,7 @@ variables the caller allows), the constant ``pi``, the operators ``+ - * / **`` 
 the functions ``sin cos tan exp log sqrt abs atan2 sinh cosh tanh``.  Anything else — attribute access,
 ``__import__``, ``lambda``, strings, unknown names, calls to any other function, numbers that overflow a
 float — raises :class:`~gvfield.errors.ExpressionError` naming the offending token and its position.
+So do a division by zero and constants that are not finite reals (``log(0)``, ``sqrt(-1)``).
 User text is never passed to ``eval``, ``sympify`` or ``parse_expr``: the parser builds the sympy
 expression node by node.
 
@@ -16,6 +17,7 @@ x**2/9 + y**2 - 1
 
 from __future__ import annotations
 
+import contextlib
 import math
 import re
 from collections.abc import Iterable
@@ -49,6 +51,7 @@ FUNCTIONS: dict[str, tuple[object, int]] = {
 MAX_LENGTH = 10_000
 
 _LARGEST_EXACT_INT = 2**53
+_MAX_EXACT_BITS = 4096
 _TOKEN = re.compile(
     r"(?P<space>\s+)"
     r"|(?P<number>(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)"
@@ -64,6 +67,11 @@ _HINTS = {
     ":": " (lambda, slices and annotations are not allowed)",
     "=": " (assignments and comparisons are not allowed)",
 }
+
+
+def _exact_bits(expr: sp.Expr) -> int:
+    """Bits of the largest exact number (integer or rational) in ``expr``."""
+    return max((max(abs(n.p), n.q).bit_length() for n in expr.atoms(sp.Rational)), default=0)
 
 
 def symbol(name: str) -> sp.Symbol:
@@ -137,6 +145,23 @@ class _Parser:
         self._check_token(token)
         if token.kind != "end":
             raise self.fail(f"unexpected {token.text!r} (expected an operator)", token)
+        # sympy folds numbers exactly (1e308*10, (1e200*x)**2, long integer products) and evaluates
+        # functions of constants (log(0) is zoo, sqrt(-1) is I): reject what is not a finite real.
+        for number in expr.atoms(sp.Number):
+            if not math.isfinite(float(number)):
+                problem = "undefined" if number is sp.nan else "out of range"
+                raise ExpressionError(
+                    f"a number computed from the formula is {problem} ({str(sp.N(number, 4))[:40]})",
+                    self.text,
+                    None,
+                )
+        for constant in (sp.zoo, sp.I):
+            if expr.has(constant):
+                raise ExpressionError(
+                    f"the formula is not a finite real function ({constant}: a function outside its domain)",
+                    self.text,
+                    None,
+                )
         return expr
 
     def sum(self) -> sp.Expr:
@@ -150,8 +175,11 @@ class _Parser:
     def product(self) -> sp.Expr:
         expr = self.unary()
         while self.peek().kind == "op" and self.peek().text in ("*", "/"):
-            op = self.advance().text
+            token = self.advance()
+            op = token.text
             right = self.unary()
+            if op == "/" and right.is_Number and right.is_zero:
+                raise self.fail("division by zero", token)
             expr = expr * right if op == "*" else expr / right
         return expr
 
@@ -173,6 +201,12 @@ class _Parser:
         return base
 
     def _pow(self, base: sp.Expr, exponent: sp.Expr, token: _Token) -> sp.Expr:
+        # sympy raises the exact numbers in a base to an exact power: (1/3)**9**9, (3*x)**9**9 and
+        # (pi/3)**9**9 would all compute 3**387420489. Such powers are taken in floating point instead.
+        huge = exponent.is_Number and _exact_bits(base) * abs(float(exponent)) > _MAX_EXACT_BITS
+        if huge and not base.is_Number and base.is_number:
+            with contextlib.suppress(TypeError):  # a complex constant: rejected once parsed
+                base = sp.Float(float(base))
         if base.is_Number and exponent.is_Number:
             # Fold in floating point: an exact power like 9**9**9 must not be computed exactly.
             try:
@@ -181,9 +215,9 @@ class _Parser:
                 raise self.fail("the power of these numbers is out of range", token) from None
             if not math.isfinite(value):
                 raise self.fail("the power of these numbers is out of range", token)
-            exact = sp.Pow(base, exponent) if abs(value) < _LARGEST_EXACT_INT else None
+            exact = sp.Pow(base, exponent) if abs(value) < _LARGEST_EXACT_INT and not huge else None
             return exact if exact is not None and exact.is_real else sp.Float(value)
-        return sp.Pow(base, exponent)
+        return sp.Pow(base, sp.Float(exponent) if huge else exponent)
 
     def atom(self) -> sp.Expr:
         token = self.advance()
@@ -241,7 +275,12 @@ class _Parser:
         if len(args) != arity:
             plural = "argument" if arity == 1 else "arguments"
             raise self.fail(f"{name} takes {arity} {plural}, got {len(args)}", token)
-        return function(*args)
+        result = function(*args)
+        if name == "atan2" and not isinstance(result, sp.atan2) and result.has(sp.I):
+            # sympy writes atan2 of constants whose signs it cannot decide as a complex logarithm
+            with contextlib.suppress(TypeError):  # complex arguments: rejected once parsed
+                result = sp.Float(math.atan2(float(args[0]), float(args[1])))
+        return result
 
 
 def parse(text: str, variables: Iterable[str] = VARIABLES) -> sp.Expr:

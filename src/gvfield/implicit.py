@@ -341,6 +341,13 @@ class Implicit:
     def __setattr__(self, name: str, value: Any) -> None:
         raise AttributeError("Implicit is immutable")
 
+    def __delattr__(self, name: str) -> None:
+        raise AttributeError("Implicit is immutable")
+
+    def __reduce__(self) -> tuple:
+        # copy, deepcopy and pickle would otherwise restore the slots through the blocked __setattr__.
+        return (type(self).from_template, (self._template, self._params, self._coords))
+
     def __repr__(self) -> str:
         return f"Implicit({str(self.expr)!r})"
 
@@ -379,4 +386,10 @@ def _check_sympy(expr: sp.Basic, names: Sequence[str]) -> sp.Expr:
             str(expr),
             None,
         )
+    # A formula string cannot carry these (the parser rejects them); a sympy expression can.
+    bad = [n for n in expr.atoms(sp.Number) if not np.isfinite(float(n))]
+    bad += [c for c in (sp.I, sp.zoo) if expr.has(c)]
+    if bad:
+        shown = str(sp.N(bad[0], 4) if bad[0].is_Number else bad[0])[:40]
+        raise ExpressionError(f"{shown} is not a finite real number", str(expr)[:80], None)
     return expr.xreplace({s: symbol(s.name) for s in expr.free_symbols})
