@@ -576,3 +576,8 @@ def test_kernel_source_of_a_time_varying_function_uses_t() -> None:
     assert ns[f"{name}_v"](2.0, 1.0, 0.0, params, 0) == pytest.approx(4.0, abs=1e-14)
     dphi, dgx, dgy = ns[f"{name}_t"](3.0, 0.0, 2.0, params, 0)
     assert (dphi, dgx, dgy) == pytest.approx((-2.0, -2.0, 0.0), abs=1e-14)
+
+
+def test_from_function_never_sympifies_text():
+    with pytest.raises(ParameterError, match=r"function: must be a callable returning a sympy expression"):
+        Implicit.from_function(lambda x, y: "__import__('os').system('true')")

@@ -26,12 +26,22 @@ def bump(f, c, l1, l2):
         return 0.0, 1.0, 0.0
     if f >= 0.0:
         return 1.0, 0.0, 0.0
-    u = l1 / (c - f) - l2 / f
-    e = math.exp(-abs(u))
-    if u >= 0.0:
-        s, z = 1.0 / (1.0 + e), e / (1.0 + e)
+    if f != f:
+        return f, f, f
+    level = l2 * c / (l1 + l2)
+    if f == level:
+        u = 0.0
     else:
-        s, z = e / (1.0 + e), 1.0 / (1.0 + e)
+        u = l1 / (c - f) - l2 / f
+        if u != u:
+            u = math.inf if f > level else -math.inf
+    e = math.exp(-abs(u))
+    small = e / (1.0 + e)
+    big = 1.0 - small
+    if u >= 0.0:
+        s, z = big, small
+    else:
+        s, z = small, big
     w = s * z
     if w == 0.0:
         return s, z, 0.0
@@ -57,18 +67,18 @@ def guiding_jac2(f, g0, g1, h00, h01, h11, k, gam):
 
 @_jit
 def normalize2(v0, v1):
-    """(χ̂, ‖χ‖); χ̂ = 0 where ‖χ‖ = 0."""
-    n = math.sqrt(v0 * v0 + v1 * v1)
-    if n > 0.0:
-        return v0 / n, v1 / n, n
-    return 0.0, 0.0, n
+    """(χ̂, ‖χ‖); χ̂ = 0 where ‖χ‖ = 0 (NaN where χ is not finite)."""
+    n = math.hypot(v0, v1)
+    if n == 0.0:
+        return 0.0, 0.0, n
+    return v0 / n, v1 / n, n
 
 
 @_jit
 def normalize_jac2(v0, v1, j00, j01, j10, j11):
-    """(χ̂, (I − χ̂χ̂ᵀ) J/‖χ‖, ‖χ‖); zeros where ‖χ‖ = 0."""
-    n = math.sqrt(v0 * v0 + v1 * v1)
-    if not n > 0.0:
+    """(χ̂, (I − χ̂χ̂ᵀ) J/‖χ‖, ‖χ‖); zeros where ‖χ‖ = 0 (NaN where χ is not finite)."""
+    n = math.hypot(v0, v1)
+    if n == 0.0:
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, n
     u0, u1 = v0 / n, v1 / n
     m00, m01, m11 = (1.0 - u0 * u0) / n, -u0 * u1 / n, (1.0 - u1 * u1) / n

@@ -7,9 +7,10 @@ underflow near the boundaries, so S and Z are evaluated as logistic functions of
     u = l₁/(c − φ) − l₂/φ,     S = σ(u) = 1/(1 + e^(−u)),     Z = σ(−u) = 1 − S,
 
 which equals the paper's quotient exactly in the mixed area c < φ < 0 and never overflows, divides 0
-by 0 or returns NaN for a finite φ. Outside the mixed area the values are set exactly: S = 0, Z = 1 on
-the closed repulsive area φ ≤ c and S = 1, Z = 0 on the closed non-reactive area φ ≥ 0. S = Z exactly
-on the level φ = l₂c/(l₁ + l₂) (the set 𝓔 of the paper), where u = 0.
+by 0 or returns NaN for a finite φ (a NaN φ gives NaN). Outside the mixed area the values are set
+exactly: S = 0, Z = 1 on the closed repulsive area φ ≤ c and S = 1, Z = 0 on the closed non-reactive
+area φ ≥ 0. S + Z = 1 exactly (the larger is 1 minus the smaller), and S = Z = 1/2 exactly on the level
+φ = l₂c/(l₁ + l₂) (the set 𝓔 of the paper), where u is set to 0.
 
 >>> zero_in([-1.0, -0.5, -0.25, 0.0], c=-0.5, l1=0.1, l2=0.1)
 array([0. , 0. , 0.5, 1. ])
@@ -49,33 +50,46 @@ def equal_level(c: float, l1: float = 0.1, l2: float = 0.1) -> float:
 
 
 def _logistic_argument(phi: np.ndarray, c: float, l1: float, l2: float) -> tuple:
-    """u = l₁/(c − φ) − l₂/φ on the mixed area, and the mask of that area."""
+    """u = l₁/(c − φ) − l₂/φ on the mixed area, and the mask of that area.
+
+    u is set to exactly 0 on the level φ = l₂c/(l₁ + l₂) (rounding would leave a few ulps there), and
+    where both terms overflow (∞ − ∞: a tiny |c| or huge l₁, l₂) to ±∞ with the sign of φ − l₂c/(l₁ + l₂).
+    """
     mixed = (phi > c) & (phi < 0.0)
     safe = np.where(mixed, phi, 0.5 * c)
-    with np.errstate(over="ignore", divide="ignore"):
+    level = equal_level(c, l1, l2)
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
         u = l1 / (c - safe) - l2 / safe
+    u = np.where(np.isnan(u), np.where(safe > level, np.inf, -np.inf), u)
+    u = np.where(safe == level, 0.0, u)
     return np.where(mixed, u, 0.0), mixed, safe
 
 
-def _sigma(u: np.ndarray) -> np.ndarray:
-    """The logistic 1/(1 + e^(−u)), evaluated without overflow."""
+def _weights(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(σ(u), σ(−u)) with σ(u) = 1/(1 + e^(−u)), without overflow and summing to 1 exactly.
+
+    The smaller of the two is e/(1 + e) with e = e^(−|u|), the larger is 1 minus it.
+    """
     with np.errstate(over="ignore"):
         e = np.exp(-np.abs(u))
-    return np.where(u >= 0.0, 1.0 / (1.0 + e), e / (1.0 + e))
+    small = e / (1.0 + e)
+    big = 1.0 - small
+    positive = u >= 0.0
+    return np.where(positive, big, small), np.where(positive, small, big)
 
 
 def zero_in(phi: Any, c: float, l1: float = 0.1, l2: float = 0.1) -> np.ndarray:
     """The zero-in function S(φ): 0 for φ ≤ c, 1 for φ ≥ 0, f₁/(f₁ + f₂) between. Shape of ``phi``."""
     phi = np.asarray(phi, dtype=float)
     u, mixed, _ = _logistic_argument(phi, c, l1, l2)
-    return np.where(mixed, _sigma(u), np.where(phi >= 0.0, 1.0, 0.0))
+    return np.where(mixed, _weights(u)[0], np.where(phi >= 0.0, 1.0, np.where(phi <= c, 0.0, np.nan)))
 
 
 def zero_out(phi: Any, c: float, l1: float = 0.1, l2: float = 0.1) -> np.ndarray:
     """The zero-out function Z(φ): 1 for φ ≤ c, 0 for φ ≥ 0, f₂/(f₁ + f₂) between. Shape of ``phi``."""
     phi = np.asarray(phi, dtype=float)
     u, mixed, _ = _logistic_argument(phi, c, l1, l2)
-    return np.where(mixed, _sigma(-u), np.where(phi <= c, 1.0, 0.0))
+    return np.where(mixed, _weights(u)[1], np.where(phi <= c, 1.0, np.where(phi >= 0.0, 0.0, np.nan)))
 
 
 def zero_in_derivative(phi: Any, c: float, l1: float = 0.1, l2: float = 0.1) -> np.ndarray:
@@ -85,8 +99,9 @@ def zero_in_derivative(phi: Any, c: float, l1: float = 0.1, l2: float = 0.1) -> 
     """
     phi = np.asarray(phi, dtype=float)
     u, mixed, safe = _logistic_argument(phi, c, l1, l2)
-    s, z = _sigma(u), _sigma(-u)
+    s, z = _weights(u)
     weight = s * z
-    with np.errstate(over="ignore"):
+    with np.errstate(over="ignore", divide="ignore"):
         rate = l1 / (c - safe) ** 2 + l2 / safe**2
-    return np.where(mixed & (weight > 0.0), weight * np.where(weight > 0.0, rate, 0.0), 0.0)
+    derivative = np.where(mixed & (weight > 0.0), weight * np.where(weight > 0.0, rate, 0.0), 0.0)
+    return np.where(np.isnan(phi), np.nan, derivative)

@@ -114,7 +114,8 @@ def _layout(field: Any, parts: list[KernelPart]) -> _Layout:
 def _obstacle_block(part: KernelPart, offset: int, normalized: bool, jacobian: bool) -> list[str]:
     """Lines (indented by 4) adding obstacle i's contribution where φᵢ < 0."""
     n, c, k, g, o = part.name, f"p[{offset}]", f"p[{offset + 1}]", f"p[{offset + 2}]", offset + 3
-    lines = [f"f = {n}_v(x0, x1, t, p, {o})", "if f < 0.0:", f"    s, z, ds = bump(f, {c}, l1, l2)"]
+    # `not f >= 0.0` also lets a NaN φᵢ (a formula outside its domain) through, to be flagged non-finite
+    lines = [f"f = {n}_v(x0, x1, t, p, {o})", "if not f >= 0.0:", f"    s, z, ds = bump(f, {c}, l1, l2)"]
     if jacobian:
         lines.append(f"    f, g0, g1, h00, h01, h11 = {n}_h(x0, x1, t, p, {o})")
         lines.append(f"    v0, v1, j00, j01, j10, j11 = guiding_jac2(f, g0, g1, h00, h01, h11, {k}, {g})")
@@ -134,7 +135,7 @@ def _obstacle_block(part: KernelPart, offset: int, normalized: bool, jacobian: b
         if normalized:
             lines.append("    v0, v1, nrm = normalize2(v0, v1)")
     if normalized:
-        lines += ["    if not nrm > 0.0:", f"        flag |= {FLAG_SINGULAR}"]
+        lines += ["    if nrm == 0.0:", f"        flag |= {FLAG_SINGULAR}"]
     lines += ["    r0 += z * v0", "    r1 += z * v1", "    ps *= s"]
     return lines
 
@@ -160,7 +161,7 @@ def _path_block(part: KernelPart, offset: int, normalized: bool, jacobian: bool)
         if normalized:
             lines.append("    v0, v1, nrm = normalize2(v0, v1)")
     if normalized:
-        lines += ["    if not nrm > 0.0:", f"        flag |= {FLAG_SINGULAR}"]
+        lines += ["    if nrm == 0.0:", f"        flag |= {FLAG_SINGULAR}"]
     lines += ["    r0 += ps * v0", "    r1 += ps * v1"]
     return lines
 
@@ -194,8 +195,11 @@ def _point_function(
     return "@_jit\ndef " + name + "(x0, x1, t, p):\n" + "".join(f"    {line}\n" for line in body)
 
 
-_LOOPS = """
-def _field_loop(P, t, p, out, flags):
+# The serial and the parallel loops are distinct functions: numba's cache keys a function by its name,
+# signature and bytecode but not by its options, so one function jitted twice (parallel and not) would
+# load one machine code for both.
+_LOOP = """
+def _field_loop_{kind}(P, t, p, out, flags):
     for i in numba.prange(P.shape[0]):
         r0, r1, fl = point_field(P[i, 0], P[i, 1], t, p)
         out[i, 0] = r0
@@ -203,7 +207,7 @@ def _field_loop(P, t, p, out, flags):
         flags[i] = fl
 
 
-def _jacobian_loop(P, t, p, out, jac, flags):
+def _jacobian_loop_{kind}(P, t, p, out, jac, flags):
     for i in numba.prange(P.shape[0]):
         r0, r1, a00, a01, a10, a11, fl = point_jacobian(P[i, 0], P[i, 1], t, p)
         out[i, 0] = r0
@@ -213,14 +217,20 @@ def _jacobian_loop(P, t, p, out, jac, flags):
         jac[i, 1, 0] = a10
         jac[i, 1, 1] = a11
         flags[i] = fl
+"""
 
+_LOOPS = (
+    _LOOP.format(kind="serial")
+    + _LOOP.format(kind="parallel")
+    + """
 
 _options = dict(cache=True, error_model="numpy", nogil=True)
-field_parallel = numba.njit(parallel=True, **_options)(_field_loop)
-field_serial = numba.njit(**_options)(_field_loop)
-jacobian_parallel = numba.njit(parallel=True, **_options)(_jacobian_loop)
-jacobian_serial = numba.njit(**_options)(_jacobian_loop)
+field_parallel = numba.njit(parallel=True, **_options)(_field_loop_parallel)
+field_serial = numba.njit(**_options)(_field_loop_serial)
+jacobian_parallel = numba.njit(parallel=True, **_options)(_jacobian_loop_parallel)
+jacobian_serial = numba.njit(**_options)(_jacobian_loop_serial)
 """
+)
 
 
 def kernel_source(field: Any) -> tuple[str, _Layout]:

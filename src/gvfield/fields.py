@@ -60,10 +60,15 @@ def normalize(
     """χ̂ = χ/‖χ‖ and its Jacobian (I − χ̂χ̂ᵀ) J/‖χ‖, with the mask of points where χ = 0.
 
     Where ‖χ‖ = 0 the returned vector and Jacobian are 0 and the mask is True: the caller decides
-    what that means (see ``on_singular`` in :class:`~gvfield.composite.CompositeField`).
+    what that means (see ``on_singular`` in :class:`~gvfield.composite.CompositeField`). A non-finite
+    χ is not singular: it gives NaN, so that the caller sees it.
     """
-    norm = np.linalg.norm(vectors, axis=-1)
-    singular = ~(norm > 0.0)
+    # hypot: ‖χ‖² would underflow (a tiny χ taken for 0) or overflow (a huge χ normalized to 0)
+    if vectors.shape[-1] == 2:
+        norm = np.hypot(vectors[..., 0], vectors[..., 1])
+    else:
+        norm = np.linalg.norm(vectors, axis=-1)
+    singular = norm == 0.0
     safe = np.where(singular, 1.0, norm)
     unit = np.where(singular[..., None], 0.0, vectors / safe[..., None])
     if jacobians is None:

@@ -93,7 +93,7 @@ def parametrize(expr: sp.Expr) -> tuple[sp.Expr, tuple[float, ...]]:
             return e
         return e.func(*(visit(a) for a in e.args))
 
-    return visit(sp.sympify(expr)), tuple(values)
+    return visit(expr), tuple(values)
 
 
 @functools.lru_cache(maxsize=512)
@@ -213,7 +213,11 @@ class Implicit:
         if len(use) != n:
             raise ParameterError("dim", f"equal to the callable's number of coordinates ({len(use)})", dim)
         args = [symbol(c) for c in use] + ([TIME] if time else [])
-        expr = sp.sympify(function(*args))
+        result = function(*args)
+        if isinstance(result, bool) or not isinstance(result, (sp.Basic, int, float)):
+            # never sympify text: a string would bypass the whitelist parser
+            raise ParameterError("function", "a callable returning a sympy expression or a number", result)
+        expr = result if isinstance(result, sp.Basic) else sp.Float(result)
         return cls(expr, dim=n, variables=use)
 
     # -- the protocol ------------------------------------------------------------------------

@@ -85,7 +85,7 @@ def _check_sign_convention(phi: ImplicitFunction, c: float) -> None:
     lowest = None
     for seed in _seeds(phi.dim):
         point, value = _minimize(phi, seed)
-        if value < _UNBOUNDED or np.linalg.norm(point) > _FAR / 10:
+        if value < _UNBOUNDED:
             raise ParameterError(
                 "reactive",
                 "negative only on a bounded area (φ < 0 inside the reactive boundary, φ > 0 outside); "
@@ -120,14 +120,36 @@ def _seeds(dim: int) -> list[np.ndarray]:
     return spread
 
 
+class _Unbounded(Exception):
+    """The minimization left the finite numbers or went below ``_UNBOUNDED``."""
+
+
 def _minimize(phi: ImplicitFunction, seed: np.ndarray) -> tuple[np.ndarray, float]:
-    result = minimize(
-        lambda x: float(phi.value(x)),
-        seed,
-        jac=lambda x: phi.gradient(x),
-        method="BFGS",
-        options={"gtol": 1e-10, "maxiter": 200},
-    )
+    """A local minimum of φ from ``seed``; on an unbounded descent, the lowest point visited."""
+    lowest = [np.asarray(seed, dtype=float), float(phi.value(seed))]
+
+    def objective(x: np.ndarray) -> float:
+        if not np.all(np.isfinite(x)):
+            raise _Unbounded
+        value = float(phi.value(x))
+        if value < lowest[1]:
+            lowest[:] = [np.array(x, dtype=float), value]
+        if value < _UNBOUNDED:
+            raise _Unbounded
+        return value
+
+    def gradient(x: np.ndarray) -> np.ndarray:
+        if not np.all(np.isfinite(x)):
+            raise _Unbounded
+        return phi.gradient(x)
+
+    try:
+        with np.errstate(all="ignore"):
+            result = minimize(
+                objective, seed, jac=gradient, method="BFGS", options={"gtol": 1e-10, "maxiter": 200}
+            )
+    except _Unbounded:
+        return lowest[0], lowest[1]
     return np.asarray(result.x, dtype=float), float(result.fun)
 
 
