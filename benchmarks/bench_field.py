@@ -2,10 +2,12 @@
 
 Prints points per second and the ratios, all measured in this one run:
 
-- the compiled kernel (generated from the sympy model) on 10⁶ points;
+- the compiled kernel (generated from the sympy model) on 10⁶ points, and the public call
+  ``field(points)`` around it (validation, flags, the singular-point policy);
 - the NumPy reference (``backend="numpy"``);
 - a naive per-point Python loop (the NumPy reference called once per point);
-- a hand-written fused numba kernel of this one field (the ceiling);
+- a hand-written fused numba kernel of this one field (the ceiling), allocating its output as the
+  compiled kernel does;
 - the single-point call ``field.at`` (median);
 - the compile time of a new structure (cold, empty cache, in a subprocess) and its warm-cache load.
 
@@ -103,12 +105,21 @@ def hand_written(points, ell, out):
 
 def best_rate(function, count: int, repeats: int = 5) -> float:
     """Points per second of the fastest of ``repeats`` runs."""
-    best = math.inf
-    for _ in range(repeats):
-        start = time.perf_counter()
-        function()
-        best = min(best, time.perf_counter() - start)
-    return count / best
+    return best_rates({"f": function}, count, repeats)["f"]
+
+
+def best_rates(functions: dict, count: int, rounds: int = 15) -> dict:
+    """Points per second of each function, fastest of ``rounds`` runs taken in turn.
+
+    Interleaving the runs exposes every function to the same machine load, so their ratios are fair.
+    """
+    best = dict.fromkeys(functions, math.inf)
+    for _ in range(rounds):
+        for name, function in functions.items():
+            start = time.perf_counter()
+            function()
+            best[name] = min(best[name], time.perf_counter() - start)
+    return {name: count / seconds for name, seconds in best.items()}
 
 
 _COLD = """
@@ -147,22 +158,21 @@ def main() -> None:
     points = np.random.default_rng(1).uniform(-4.0, 4.0, (n, 2))
     points[0] = (0.0, 0.0)  # the path's singular point is handled (on_singular="zero")
 
-    compiled = lambda: field(points, on_singular="zero")  # noqa: E731
-    compiled()
+    public = lambda: field(points, on_singular="zero")  # noqa: E731
+    kernel = lambda: field.compiled.field(points, 0.0)  # noqa: E731
+    hand = lambda: hand_written(points, _ELL, np.empty_like(points))  # noqa: E731
+    public()
     out = np.empty_like(points)
     hand_written(points, _ELL, out)
-    reference_points = points[: n // 10]
     naive_points = points[:300]
 
-    rate_compiled = best_rate(compiled, n)
-    rate_hand = best_rate(lambda: hand_written(points, _ELL, out), n)
-    rate_numpy = best_rate(
-        lambda: field(reference_points, on_singular="zero", backend="numpy"), len(reference_points), 3
-    )
+    rates = best_rates({"kernel": kernel, "public": public, "hand": hand}, n)
+    rate_compiled, rate_public, rate_hand = rates["kernel"], rates["public"], rates["hand"]
+    rate_numpy = best_rate(lambda: field(points, on_singular="zero", backend="numpy"), n, 3)
     rate_naive = best_rate(
         lambda: [field(p, on_singular="zero", backend="numpy") for p in naive_points], len(naive_points), 1
     )
-    agree = np.max(np.abs(compiled()[1:1000] - out[1:1000]))
+    agree = np.max(np.abs(public()[1:1000] - out[1:1000]))
     jac_points = points[:200_000]
     field.jacobian(jac_points, on_singular="zero")
     rate_jac = best_rate(lambda: field.jacobian(jac_points, on_singular="zero"), len(jac_points))
@@ -182,7 +192,8 @@ def main() -> None:
     field_s, jac_s, warm_s = compile_times()
 
     print(f"Simulation I composite field, {n:,} points, {numba.get_num_threads()} threads")
-    print(f"  compiled kernel        {rate_compiled:14,.0f} points/s")
+    print(f"  compiled kernel        {rate_compiled:14,.0f} points/s   (field.compiled.field)")
+    print(f"  public call field()    {rate_public:14,.0f} points/s   (validation, singular-point policy)")
     print(f"  hand-written ceiling   {rate_hand:14,.0f} points/s   (max |Δ| vs compiled {agree:.1e})")
     print(f"  NumPy reference        {rate_numpy:14,.0f} points/s")
     print(f"  naive per-point loop   {rate_naive:14,.0f} points/s")
@@ -190,6 +201,7 @@ def main() -> None:
     print("ratios")
     print(f"  compiled / NumPy reference    {rate_compiled / rate_numpy:8.1f}x   (target >= 20x)")
     print(f"  compiled / hand-written       {rate_compiled / rate_hand:8.1%}    (target >= 70%)")
+    print(f"  public call / hand-written    {rate_public / rate_hand:8.1%}")
     print(f"  compiled / naive loop         {rate_compiled / rate_naive:8.0f}x")
     print(f"  Jacobian compiled / NumPy     {rate_jac / rate_jac_numpy:8.1f}x")
     print(f"single-point field.at: median {single_us:.2f} us   (target <= 5 us)")

@@ -12,6 +12,7 @@ from gvfield.primitives import cassini, ellipse
 
 SOURCE = """
 def square_sum(a, b):
+    '''A docstring does not stop inlining.'''
     s = a * a
     u = b * b
     return s + u, s - u

@@ -16,8 +16,15 @@ from collections.abc import Collection
 __all__ = ["inline_calls"]
 
 
+def _body(function: ast.FunctionDef) -> list[ast.stmt]:
+    """The statements of a function, without its docstring."""
+    first = function.body[0]
+    docstring = isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant)
+    return function.body[1:] if docstring and len(function.body) > 1 else function.body
+
+
 def _straight_line(function: ast.FunctionDef) -> bool:
-    *assignments, last = function.body
+    *assignments, last = _body(function)
     simple = all(
         isinstance(s, ast.Assign) and all(isinstance(t, ast.Name) for t in s.targets) for s in assignments
     )
@@ -46,10 +53,11 @@ def _copy(node: ast.expr) -> ast.expr:
 def _expand(function: ast.FunctionDef, call: ast.Call, target: ast.expr, prefix: str) -> list[ast.stmt]:
     names = [a.arg for a in function.args.args]
     arguments = dict(zip(names, call.args, strict=True))
-    local = {t.id for s in function.body[:-1] for t in s.targets}
+    *statements, last = _body(function)
+    local = {t.id for s in statements for t in s.targets}
     substitute = _Substitute(arguments, local, prefix)
-    body = [substitute.visit(ast.parse(ast.unparse(s)).body[0]) for s in function.body[:-1]]
-    result = substitute.visit(_copy(function.body[-1].value))
+    body = [substitute.visit(ast.parse(ast.unparse(s)).body[0]) for s in statements]
+    result = substitute.visit(_copy(last.value))
     return [*body, ast.Assign(targets=[target], value=result, lineno=0)]
 
 
@@ -72,7 +80,7 @@ class _Inliner:
     def body(self, statements: list[ast.stmt]) -> list[ast.stmt]:
         result: list[ast.stmt] = []
         for statement in statements:
-            if isinstance(statement, ast.If):
+            if isinstance(statement, ast.If | ast.For | ast.While):
                 statement.body, statement.orelse = self.body(statement.body), self.body(statement.orelse)
             site = self._call_site(statement)
             if site is None:

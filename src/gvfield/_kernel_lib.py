@@ -67,21 +67,28 @@ def guiding_jac2(f, g0, g1, h00, h01, h11, k, gam):
 
 @_jit
 def normalize2(v0, v1):
-    """(χ̂, ‖χ‖); χ̂ = 0 where ‖χ‖ = 0 (NaN where χ is not finite)."""
-    n = math.hypot(v0, v1)
-    if n == 0.0:
-        return 0.0, 0.0, n
-    return v0 / n, v1 / n, n
+    """(χ̂, ‖χ‖); χ̂ = 0 where ‖χ‖ = 0 (NaN where χ is not finite). Straight-line, to be inlined.
+
+    ‖χ‖ is sqrt(v0² + v1²) where the squares neither underflow nor overflow, else hypot(v0, v1).
+    """
+    s = v0 * v0 + v1 * v1
+    n = math.sqrt(s) if 1e-290 < s < 1e290 else math.hypot(v0, v1)
+    u0 = v0 / n if n != 0.0 else 0.0
+    u1 = v1 / n if n != 0.0 else 0.0
+    return u0, u1, n
 
 
 @_jit
 def normalize_jac2(v0, v1, j00, j01, j10, j11):
-    """(χ̂, (I − χ̂χ̂ᵀ) J/‖χ‖, ‖χ‖); zeros where ‖χ‖ = 0 (NaN where χ is not finite)."""
-    n = math.hypot(v0, v1)
-    if n == 0.0:
-        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, n
-    u0, u1 = v0 / n, v1 / n
-    m00, m01, m11 = (1.0 - u0 * u0) / n, -u0 * u1 / n, (1.0 - u1 * u1) / n
+    """(χ̂, (I − χ̂χ̂ᵀ) J/‖χ‖, ‖χ‖); zeros where ‖χ‖ = 0 (NaN where χ is not finite). Straight-line."""
+    s = v0 * v0 + v1 * v1
+    n = math.sqrt(s) if 1e-290 < s < 1e290 else math.hypot(v0, v1)
+    inv = 1.0 / n if n != 0.0 else 0.0
+    u0 = v0 / n if n != 0.0 else 0.0
+    u1 = v1 / n if n != 0.0 else 0.0
+    m00 = (1.0 - u0 * u0) * inv
+    m01 = -u0 * u1 * inv
+    m11 = (1.0 - u1 * u1) * inv
     a00 = m00 * j00 + m01 * j10
     a01 = m00 * j01 + m01 * j11
     a10 = m01 * j00 + m11 * j10

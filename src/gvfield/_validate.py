@@ -50,18 +50,26 @@ def vector(name: str, value: Any, length: int | None = None) -> tuple[float, ...
     return tuple(float(v) for v in array)
 
 
-def points(value: Any, dim: int, name: str = "points") -> np.ndarray:
-    """Return ``value`` as a float array of shape ``(..., dim)`` with finite entries, or raise."""
+def points(value: Any, dim: int, name: str = "points", finite: bool = True) -> np.ndarray:
+    """Return ``value`` as a float array of shape ``(..., dim)`` (with finite entries), or raise.
+
+    ``finite=False`` skips the finiteness check, for callers whose kernels flag non-finite input.
+    """
     try:
         array = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
         raise ParameterError(name, f"an array of shape (..., {dim})", value) from None
     if array.ndim == 0 or array.shape[-1] != dim:
         raise ParameterError(name, f"an array of shape (..., {dim})", f"shape {array.shape}")
-    if not np.all(np.isfinite(array)):
-        bad = np.argwhere(~np.all(np.isfinite(array), axis=-1))[0]
-        raise ParameterError(name, "finite", f"a non-finite point at index {tuple(bad.tolist())}")
+    if finite and not np.all(np.isfinite(array)):
+        raise_not_finite(array, ~np.all(np.isfinite(array), axis=-1), name)
     return array
+
+
+def raise_not_finite(array: np.ndarray, bad: np.ndarray, name: str = "points") -> None:
+    """Raise the error for the non-finite points ``array[bad]`` (``bad`` a mask of the leading axes)."""
+    index = np.argwhere(bad)[0]
+    raise ParameterError(name, "finite", f"a non-finite point at index {tuple(index.tolist())}")
 
 
 def choice(name: str, value: Any, options: tuple[str, ...]) -> str:

@@ -14,7 +14,10 @@ a second run — or a second scenario of the same structure — compiles nothing
 
 Layout of the parameter vector: ``[l1, l2, k_p, γ_p, path numbers..., then per obstacle
 c_i, k_i, γ_i, its numbers...]``. Flags per point: bit 1 — a normalized field needed there vanishes
-(singular point); bit 2 — a non-finite result.
+(singular point); bit 2 — a non-finite result; bit 4 — a non-finite input point.
+
+Calls to straight-line functions are inlined into the point functions at the source level
+(:mod:`gvfield._inline`), which gives LLVM one flat function to optimize.
 """
 
 from __future__ import annotations
@@ -32,12 +35,14 @@ from typing import Any
 import numpy as np
 
 from . import _kernel_lib
+from ._inline import inline_calls
 from .codegen import KernelPart, structure_hash
 
-__all__ = ["FLAG_NONFINITE", "FLAG_SINGULAR", "CompiledField", "cache_dir", "cache_info"]
+__all__ = ["FLAG_BAD_INPUT", "FLAG_NONFINITE", "FLAG_SINGULAR", "CompiledField", "cache_dir", "cache_info"]
 
 FLAG_SINGULAR = 1
 FLAG_NONFINITE = 2
+FLAG_BAD_INPUT = 4
 #: Below this many points the serial loop is used (thread start-up would dominate).
 PARALLEL_THRESHOLD = 2048
 
@@ -166,71 +171,79 @@ def _path_block(part: KernelPart, offset: int, normalized: bool, jacobian: bool)
     return lines
 
 
-def _point_function(
-    name: str, parts: list[KernelPart], layout: _Layout, normalized: bool, jacobian: bool
-) -> str:
-    head = [
-        "l1 = p[0]",
-        "l2 = p[1]",
-        "kp = p[2]",
-        "gam = p[3]",
-        "ps = 1.0",
-        "r0 = 0.0",
-        "r1 = 0.0",
-        "flag = 0",
-    ]
-    if jacobian:
-        head += ["gp0 = 0.0", "gp1 = 0.0", "a00 = 0.0", "a01 = 0.0", "a10 = 0.0", "a11 = 0.0"]
+_OUTPUTS = {False: ("r0", "r1"), True: ("r0", "r1", "a00", "a01", "a10", "a11")}
+
+
+def _point_body(parts: list[KernelPart], layout: _Layout, normalized: bool, jacobian: bool) -> list[str]:
+    """Lines computing the outputs (χ_c, and J_c row-major) and ``flag`` from ``x0, x1, t, p``."""
+    outputs = _OUTPUTS[jacobian]
+    head = ["l1 = p[0]", "l2 = p[1]", "kp = p[2]", "gam = p[3]", "ps = 1.0", "flag = 0"]
+    head += [f"{v} = 0.0" for v in outputs] + (["gp0 = 0.0", "gp1 = 0.0"] if jacobian else [])
     body = list(head)
     for part, offset in zip(parts[1:], layout.obstacle_offsets, strict=True):
         body += _obstacle_block(part, offset, normalized, jacobian)
     body += _path_block(parts[0], layout.path_offset, normalized, jacobian)
-    outputs = ["r0", "r1"] + (["a00", "a01", "a10", "a11"] if jacobian else [])
-    finite = " and ".join(f"math.isfinite({v})" for v in outputs)
-    body += [
-        f"if not ({finite}):",
-        f"    flag |= {FLAG_NONFINITE}",
-        f"return {', '.join(outputs)}, flag",
-    ]
-    return "@_jit\ndef " + name + "(x0, x1, t, p):\n" + "".join(f"    {line}\n" for line in body)
+    body += [f"if {_not_finite(outputs)}:", f"    flag |= {FLAG_NONFINITE}"]
+    guard = f"if {_not_finite(('x0', 'x1'))}:"
+    bad = [f"    {v} = 0.0" for v in outputs] + [f"    flag = {FLAG_BAD_INPUT}"]
+    return [guard, *bad, "else:", *(f"    {line}" for line in body)]
+
+
+def _not_finite(names: tuple[str, ...]) -> str:
+    """A test true iff one of ``names`` is NaN or ±∞: Σ (v − v) is 0 for finite v, NaN otherwise.
+
+    One comparison instead of one ``isfinite`` per value (no fast-math, so v − v is not folded).
+    """
+    return "(" + " + ".join(f"({v} - {v})" for v in names) + ") != 0.0"
+
+
+def _indent(lines: list[str], depth: int) -> str:
+    return "".join(" " * (4 * depth) + line + "\n" for line in lines)
+
+
+def _point_function(name: str, body: list[str], jacobian: bool) -> str:
+    """``name(x0, x1, t, p) -> (outputs..., flag)``: one point (for controllers)."""
+    result = ", ".join(_OUTPUTS[jacobian])
+    return f"@_jit\ndef {name}(x0, x1, t, p):\n" + _indent([*body, f"return {result}, flag"], 1)
+
+
+def _loop_function(name: str, body: list[str], jacobian: bool) -> str:
+    """``name(P, t, p, out[, jac], flags)``: the point body inlined in a (p)range loop over points."""
+    stores = ["out[i, 0] = r0", "out[i, 1] = r1", "flags[i] = flag"]
+    if jacobian:
+        stores += [f"jac[i, {a}, {b}] = a{a}{b}" for a in range(2) for b in range(2)]
+    args = "P, t, p, out, jac, flags" if jacobian else "P, t, p, out, flags"
+    loop = ["for i in numba.prange(P.shape[0]):", "    x0 = P[i, 0]", "    x1 = P[i, 1]"]
+    loop += [f"    {line}" for line in [*body, *stores]]
+    return f"def {name}({args}):\n" + _indent(loop, 1)
 
 
 # The serial and the parallel loops are distinct functions: numba's cache keys a function by its name,
 # signature and bytecode but not by its options, so one function jitted twice (parallel and not) would
 # load one machine code for both.
-_LOOP = """
-def _field_loop_{kind}(P, t, p, out, flags):
-    for i in numba.prange(P.shape[0]):
-        r0, r1, fl = point_field(P[i, 0], P[i, 1], t, p)
-        out[i, 0] = r0
-        out[i, 1] = r1
-        flags[i] = fl
-
-
-def _jacobian_loop_{kind}(P, t, p, out, jac, flags):
-    for i in numba.prange(P.shape[0]):
-        r0, r1, a00, a01, a10, a11, fl = point_jacobian(P[i, 0], P[i, 1], t, p)
-        out[i, 0] = r0
-        out[i, 1] = r1
-        jac[i, 0, 0] = a00
-        jac[i, 0, 1] = a01
-        jac[i, 1, 0] = a10
-        jac[i, 1, 1] = a11
-        flags[i] = fl
-"""
-
-_LOOPS = (
-    _LOOP.format(kind="serial")
-    + _LOOP.format(kind="parallel")
-    + """
-
+_JIT_LOOPS = """
 _options = dict(cache=True, error_model="numpy", nogil=True)
 field_parallel = numba.njit(parallel=True, **_options)(_field_loop_parallel)
 field_serial = numba.njit(**_options)(_field_loop_serial)
 jacobian_parallel = numba.njit(parallel=True, **_options)(_jacobian_loop_parallel)
 jacobian_serial = numba.njit(**_options)(_jacobian_loop_serial)
 """
-)
+
+
+def _evaluation_functions(parts: list[KernelPart], layout: _Layout, normalized: bool) -> list[str]:
+    """The point functions and the loops.
+
+    The field loops carry the point body inline (a call per point costs ~15% of the throughput); the
+    Jacobian loops call ``point_jacobian``, which keeps their compile time low.
+    """
+    pieces = []
+    for jacobian, name in ((False, "field"), (True, "jacobian")):
+        body = _point_body(parts, layout, normalized, jacobian)
+        pieces.append(_point_function(f"point_{name}", body, jacobian))
+        if jacobian:
+            body = [f"{', '.join(_OUTPUTS[True])}, flag = point_jacobian(x0, x1, t, p)"]
+        pieces += [_loop_function(f"_{name}_loop_{kind}", body, jacobian) for kind in ("serial", "parallel")]
+    return [*pieces, _JIT_LOOPS]
 
 
 def kernel_source(field: Any) -> tuple[str, _Layout]:
@@ -244,11 +257,13 @@ def kernel_source(field: Any) -> tuple[str, _Layout]:
         "# Generated by gvfield.compile: do not edit. The file name is the hash of this text.",
         _library_source(),
         *distinct.values(),
-        _point_function("point_field", parts, layout, field.normalized, jacobian=False),
-        _point_function("point_jacobian", parts, layout, field.normalized, jacobian=True),
-        _LOOPS,
+        *_evaluation_functions(parts, layout, field.normalized),
     ]
-    return "\n\n".join(pieces), layout
+    inline_into = {
+        f"{prefix}{kind}" for prefix in ("_field_loop_", "_jacobian_loop_") for kind in ("serial", "parallel")
+    }
+    inline_into |= {"point_field", "point_jacobian"}
+    return inline_calls("\n\n".join(pieces), inline_into), layout
 
 
 class CompiledField:
@@ -271,7 +286,7 @@ class CompiledField:
     def field(self, points: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
         """χ_c at points ``(N, 2)`` (C-contiguous float64): returns ``(values (N, 2), flags (N,))``."""
         out = np.empty_like(points)
-        flags = np.empty(points.shape[0], dtype=np.int64)
+        flags = np.empty(points.shape[0], dtype=np.uint8)
         loop = self.module.field_parallel if len(points) >= PARALLEL_THRESHOLD else self.module.field_serial
         loop(points, float(t), self.params, out, flags)
         return out, flags
@@ -280,7 +295,7 @@ class CompiledField:
         """χ_c and ∂χ_c/∂ξ at points ``(N, 2)``: returns ``(values, jacobians (N, 2, 2), flags)``."""
         n = points.shape[0]
         out, jac = np.empty_like(points), np.empty((n, 2, 2))
-        flags = np.empty(n, dtype=np.int64)
+        flags = np.empty(n, dtype=np.uint8)
         big = n >= PARALLEL_THRESHOLD
         loop = self.module.jacobian_parallel if big else self.module.jacobian_serial
         loop(points, float(t), self.params, out, jac, flags)

@@ -26,7 +26,7 @@ import numpy as np
 
 from . import _validate
 from .blending import equal_level, zero_in, zero_in_derivative, zero_out
-from .compile import FLAG_NONFINITE, FLAG_SINGULAR, CompiledField
+from .compile import FLAG_BAD_INPUT, FLAG_NONFINITE, FLAG_SINGULAR, CompiledField
 from .errors import EvaluationError, ParameterError, SingularPointError
 from .fields import GuidingField, guiding_jacobian, guiding_vector, normalize
 from .implicit import Implicit, ImplicitFunction
@@ -175,6 +175,8 @@ class CompositeField:
 
         Raises :class:`SingularPointError` at a singular point.
         """
+        if len(point) != self.dim:
+            raise ParameterError("point", f"a point of {self.dim} coordinates", point)
         r0, r1, flag = self.compiled.point_field(
             float(point[0]), float(point[1]), float(t), self.compiled.params
         )
@@ -185,6 +187,8 @@ class CompositeField:
     def singular(self, points: Any, t: float = 0.0) -> np.ndarray:
         """Mask ``(...)`` of the points where a normalized field that χ_c needs is undefined."""
         _, _, flags = self._evaluate(points, t, "compiled", jacobian=False)
+        if np.any(flags & FLAG_BAD_INPUT):
+            _validate.raise_not_finite(np.asarray(points, dtype=float), (flags & FLAG_BAD_INPUT) != 0)
         return (flags & FLAG_SINGULAR) != 0
 
     def regions(self, points: Any, t: float = 0.0) -> Regions:
@@ -202,7 +206,7 @@ class CompositeField:
 
     def _evaluate(self, points: Any, t: float, backend: str, jacobian: bool) -> tuple:
         _validate.choice("backend", backend, _BACKENDS)
-        p = _validate.points(points, self.dim)
+        p = _validate.points(points, self.dim, finite=backend == "numpy")
         time = _validate.finite_float("t", t)
         if backend == "numpy":
             return self._reference(p, time, jacobian)
@@ -288,10 +292,14 @@ def _finish(values: np.ndarray, flags: np.ndarray, on_singular: str, points: Any
     """Apply the ``on_singular`` policy; raise on non-finite results."""
     _validate.choice("on_singular", on_singular, _ON_SINGULAR)
     flags = np.asarray(flags)
+    if not flags.any():
+        return values
+    p = np.asarray(points, dtype=float)
+    if np.any(flags & FLAG_BAD_INPUT):
+        _validate.raise_not_finite(p, (flags & FLAG_BAD_INPUT) != 0)
     nonfinite = (flags & FLAG_NONFINITE) != 0
     singular = (flags & FLAG_SINGULAR) != 0
     nonfinite &= ~singular
-    p = np.asarray(points, dtype=float)
     if np.any(nonfinite):
         first = p.reshape(-1, p.shape[-1])[np.flatnonzero(nonfinite)[0]]
         raise EvaluationError(
@@ -308,6 +316,5 @@ def _finish(values: np.ndarray, flags: np.ndarray, on_singular: str, points: Any
             "(a critical point); pass on_singular='zero' or 'nan' to get 0 or NaN there, or use "
             "normalized=False"
         )
-    fill = 0.0 if on_singular == "zero" else np.nan
-    mask = singular.reshape(singular.shape + (1,) * (values.ndim - singular.ndim))
-    return np.where(mask, fill, values)
+    values[singular] = 0.0 if on_singular == "zero" else np.nan  # values is a fresh array: fill in place
+    return values
