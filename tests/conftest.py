@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import os
 
+os.environ.setdefault("MPLBACKEND", "Agg")  # no screen: figures are checked by their data
+
 from hypothesis import HealthCheck, settings
 
 settings.register_profile(
