@@ -17,10 +17,11 @@ from pathlib import Path
 import numba
 import numpy as np
 import pytest
+from helpers import newton_to_level, sim
 from hypothesis import given
 from hypothesis import strategies as st
 
-from gvfield import CompositeField, Implicit, Obstacle, Region, compile
+from gvfield import CompositeField, Obstacle, Region, compile
 from gvfield.compile import FLAG_NONFINITE, FLAG_SINGULAR, PARALLEL_THRESHOLD, kernel_source
 from gvfield.paper import simulation1
 from gvfield.primitives import cassini, circle, ellipse
@@ -36,20 +37,6 @@ DISPATCHERS = (
     "point_field",
     "point_jacobian",
 )
-
-
-@cache
-def sim(normalized: bool = True) -> CompositeField:
-    return simulation1(normalized=normalized)
-
-
-def newton_to_level(phi: Implicit, starts: np.ndarray, target: float, iterations: int = 60) -> np.ndarray:
-    """Move points along ∇φ until φ = target."""
-    x = np.array(starts, dtype=float)
-    for _ in range(iterations):
-        g = phi.gradient(x)
-        x = x - ((phi.value(x) - target) / np.sum(g * g, axis=-1))[..., None] * g
-    return x
 
 
 @cache

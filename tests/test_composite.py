@@ -15,6 +15,7 @@ from functools import cache
 
 import numpy as np
 import pytest
+from helpers import central_jacobian, newton_to_level, sim
 from hypothesis import assume, given
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose, assert_array_equal
@@ -32,7 +33,6 @@ from gvfield import (
     zero_out,
 )
 from gvfield.fields import GuidingField, normalize
-from gvfield.paper import simulation1
 from gvfield.primitives import circle, ellipse
 
 BACKENDS = ("numpy", "compiled")
@@ -40,20 +40,6 @@ BACKENDS = ("numpy", "compiled")
 CENTRES = np.array([(0.0, -2.0), (2.0, 0.0), (-2.6, 0.0), (-1.4, 0.0), (0.0, 2.0)])
 MINIMA = (-1.0, -1.0, -1.0, -1.0, -0.9)
 SINGULAR = np.array([(0.0, 0.0), *CENTRES, (0.9, 2.0), (-0.9, 2.0)])
-
-
-@cache
-def sim(normalized: bool = True) -> CompositeField:
-    return simulation1(normalized=normalized)
-
-
-def newton_to_level(phi: Implicit, starts: np.ndarray, target: float, iterations: int = 60) -> np.ndarray:
-    """Move points along ∇φ until φ = target (Newton's method on the gradient line)."""
-    x = np.array(starts, dtype=float)
-    for _ in range(iterations):
-        g = phi.gradient(x)
-        x = x - ((phi.value(x) - target) / np.sum(g * g, axis=-1))[..., None] * g
-    return x
 
 
 def ring(centre: np.ndarray, radius: float, n: int, phase: float = 0.1) -> np.ndarray:
@@ -236,15 +222,6 @@ def jacobian_points() -> np.ndarray:
         value = o.reactive.value(points)
         keep &= (np.abs(value) > 0.02) & (np.abs(value - o.c) > 0.02)
     return points[keep]
-
-
-def central_jacobian(function, points: np.ndarray, h: float = 1e-6) -> np.ndarray:
-    columns = []
-    for j in range(2):
-        step = np.zeros(2)
-        step[j] = h
-        columns.append((function(points + step) - function(points - step)) / (2 * h))
-    return np.stack(columns, axis=-1)
 
 
 @pytest.mark.parametrize("backend", BACKENDS)

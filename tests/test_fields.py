@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
+from helpers import central_jacobian
 from hypothesis import given
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose, assert_array_equal
@@ -229,16 +230,6 @@ def test_direction_flips_the_tangential_part(curve: Curve, k: float, gamma: int)
 
 
 # -- the Jacobian ------------------------------------------------------------------------------------
-
-
-def central_jacobian(function: Callable, points: np.ndarray, h: float) -> np.ndarray:
-    """(∂f/∂ξ) by central differences, shape (..., m, 2)."""
-    columns = []
-    for j in range(2):
-        step = np.zeros(2)
-        step[j] = h
-        columns.append((function(points + step) - function(points - step)) / (2 * h))
-    return np.stack(columns, axis=-1)
 
 
 @given(curve=curves, k=gain, gamma=direction, data=st.data())
