@@ -20,8 +20,12 @@ from .errors import ParameterError as ParameterError
 from .errors import SingularPointError as SingularPointError
 from .expr import parse as parse
 from .fields import GuidingField as GuidingField
+from .hybrid import Guard as Guard
+from .hybrid import HybridField as HybridField
+from .hybrid import Mode as Mode
 from .implicit import Implicit as Implicit
 from .implicit import ImplicitFunction as ImplicitFunction
+from .metrics import Metrics as Metrics
 from .obstacle import Obstacle as Obstacle
 from .primitives import cassini as cassini
 from .primitives import circle as circle
@@ -29,5 +33,10 @@ from .primitives import ellipse as ellipse
 from .primitives import line as line
 from .primitives import sinusoid as sinusoid
 from .primitives import superellipse as superellipse
+from .robots import SingleIntegrator as SingleIntegrator
+from .robots import Unicycle as Unicycle
+from .simulate import Event as Event
+from .simulate import Trajectory as Trajectory
+from .simulate import simulate as simulate
 
 __version__ = "0.1.0"

@@ -99,5 +99,10 @@ class SingleMode:
     def jacobian(self, mode: Mode, t: float, x: np.ndarray) -> np.ndarray:
         return self.field.jacobian(x, t)
 
+    def time_derivative(self, mode: Mode, t: float, x: np.ndarray) -> np.ndarray:
+        """∂χ/∂t (zero for a field without a ``time_derivative`` method: a static field)."""
+        method = getattr(self.field, "time_derivative", None)
+        return np.zeros(self.dim) if method is None else method(x, t)
+
     def guards(self, mode: Mode) -> tuple[Guard, ...]:
         return ()

@@ -1,0 +1,361 @@
+"""Accurate simulation of one trajectory, with exact event handling.
+
+``simulate(system, x0, t_final, robot=SingleIntegrator())`` integrates with scipy's DOP853 (an
+8th-order adaptive Runge–Kutta method with dense output) between events. Every mode switch of a
+hybrid field and every crossing of a reactive or repulsive boundary is an event function whose zero is
+located to solver tolerance on the accepted step's dense output — never decided inside the right-hand
+side, never at rejected trial stages. At a switch the integration restarts from the located state in
+the new mode.
+
+Outcomes are a status with a message, not exceptions: ``completed``, ``reached_singular_set``,
+``entered_repulsive_area``, ``stalled``, ``max_steps``. Bad arguments are exceptions.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from . import _validate
+from .composite import CompositeField
+from .errors import ParameterError, SingularPointError
+from .hybrid import Guard, HybridField, Mode, SingleMode
+from .metrics import Metrics, compute_metrics
+from .robots import Robot, SingleIntegrator
+
+__all__ = ["STATUSES", "Event", "Trajectory", "simulate"]
+
+STATUSES = ("completed", "reached_singular_set", "entered_repulsive_area", "stalled", "max_steps")
+_MAX_SEGMENTS = 100_000
+
+
+@dataclass(frozen=True)
+class Event:
+    """One located event: its time, the state there, its kind, and the obstacle it concerns."""
+
+    t: float
+    state: np.ndarray = field(repr=False)
+    kind: str
+    obstacle: int | None
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """The result of :func:`simulate`.
+
+    Attributes
+    ----------
+    t
+        Sample times ``(N,)``: the solver's steps, a uniform grid and the events.
+    states
+        The states at those times, ``(N, n_state)``.
+    sigma
+        The mode σ at those times, ``(N,)`` (1: composite field, 2: perturbed reactive field).
+    events
+        Every located event in time order (boundary crossings, switches, the stop).
+    status, message
+        The outcome, one of :data:`STATUSES`, and what happened and what to try.
+    metrics
+        The trajectory's figures (:class:`~gvfield.metrics.Metrics`).
+    """
+
+    t: np.ndarray
+    states: np.ndarray
+    sigma: np.ndarray
+    events: tuple[Event, ...]
+    status: str
+    message: str
+    metrics: Metrics
+
+    @property
+    def final_state(self) -> np.ndarray:
+        """The state at the last time."""
+        return self.states[-1]
+
+
+class _Stop(Exception):
+    """Raised inside the right-hand side to end the integration with a status."""
+
+    def __init__(self, status: str, t: float, state: np.ndarray, detail: str = "") -> None:
+        super().__init__(status)
+        self.status, self.t, self.state, self.detail = status, t, state, detail
+
+
+@dataclass
+class _Run:
+    """Mutable bookkeeping of one simulation (internal)."""
+
+    system: HybridField
+    composite: CompositeField
+    robot: Robot
+    options: dict
+    evaluations: int = 0
+    pieces: list = field(default_factory=list)  # (times, states, mode) per integration segment
+    events: list = field(default_factory=list)
+    switch_times: list = field(default_factory=list)
+    skip: dict = field(default_factory=dict)  # guard index -> time of a non-firing crossing
+
+    def rhs(self, mode: Mode) -> Callable:
+        def derivative(t: float, y: np.ndarray) -> np.ndarray:
+            self.evaluations += 1
+            if self.evaluations > self.options["max_evaluations"]:
+                raise _Stop("max_steps", t, y)
+            try:
+                return self.robot.derivative(self.system, mode, t, y)
+            except SingularPointError as error:
+                raise _Stop("reached_singular_set", t, y, str(error)) from None
+
+        return derivative
+
+
+def _as_hybrid(system: Any) -> tuple[HybridField, CompositeField]:
+    if isinstance(system, CompositeField):
+        return SingleMode(system), system
+    if isinstance(system, HybridField) and isinstance(getattr(system, "composite", None), CompositeField):
+        return system, system.composite
+    raise ParameterError(
+        "system", "a CompositeField or a switching field built on one", type(system).__name__
+    )
+
+
+def _boundary_events(run: _Run) -> list[tuple[Callable, str, int | None]]:
+    """Event functions of the reactive (φᵢ = 0) and repulsive (φᵢ = cᵢ) boundaries, by direction."""
+    found = []
+    for i, obstacle in enumerate(run.composite.obstacles):
+        for level, name in ((0.0, "reactive"), (obstacle.c, "repulsive")):
+
+            def g(t: float, y: np.ndarray, phi=obstacle.reactive, level=level) -> float:
+                return float(phi.value(run.robot.position(y), t)) - level
+
+            for direction, verb in ((-1, "enter"), (1, "leave")):
+                terminal = (name, verb) == ("repulsive", "enter")
+                found.append((_directed(g, direction, terminal), f"{verb}_{name}", i))
+    return found
+
+
+def _directed(g: Callable, direction: int, terminal: bool) -> Callable:
+    def event(t: float, y: np.ndarray) -> float:
+        return g(t, y)
+
+    event.direction = direction
+    event.terminal = terminal
+    return event
+
+
+def _guard_event(run: _Run, index: int, guard: Guard) -> Callable:
+    """A terminal event for a guard; just after a non-firing crossing it keeps its post-crossing sign."""
+
+    def event(t: float, y: np.ndarray) -> float:
+        skipped = run.skip.get(index)
+        if skipped is not None and t <= skipped and guard.direction != 0:
+            return guard.direction * 1e-300
+        return float(guard.function(t, run.robot.position(y)))
+
+    event.direction = guard.direction
+    event.terminal = True
+    return event
+
+
+def _validate_arguments(system: HybridField, x0: Any, t_final: Any, robot: Robot) -> tuple[np.ndarray, float]:
+    n_state = robot.state_dim(system.dim)
+    state = np.asarray(x0, dtype=float)
+    if state.shape != (n_state,):
+        raise ParameterError("x0", f"a state of {n_state} numbers for {type(robot).__name__}", x0)
+    if not np.all(np.isfinite(state)):
+        raise ParameterError("x0", "finite", x0)
+    return state, _validate.positive_float("t_final", t_final)
+
+
+def simulate(
+    system: Any,
+    x0: Any,
+    t_final: float,
+    robot: Robot | None = None,
+    *,
+    rtol: float = 1e-9,
+    atol: float = 1e-12,
+    max_step: float = math.inf,
+    max_evaluations: int = 5_000_000,
+    stall_speed: float = 1e-6,
+    stall_time: float = 5.0,
+    output_dt: float = 0.01,
+) -> Trajectory:
+    """Integrate one trajectory of a composite or switching field.
+
+    Parameters
+    ----------
+    system
+        A :class:`~gvfield.composite.CompositeField` or a switching field (a
+        :class:`~gvfield.hybrid.HybridField` with a ``composite`` attribute).
+    x0
+        The initial state: the position ``(n,)`` for a single integrator, ``(x, y, θ)`` for a unicycle.
+    t_final
+        The horizon, > 0.
+    robot
+        The robot model (default :class:`~gvfield.robots.SingleIntegrator`).
+    rtol, atol, max_step
+        DOP853 tolerances and largest step.
+    max_evaluations
+        Right-hand-side evaluations allowed before the status ``max_steps``.
+    stall_speed, stall_time
+        A trajectory whose speed stays below ``stall_speed`` over the last ``stall_time`` has stalled.
+    output_dt
+        Spacing of the uniform output grid (added to the solver's steps and the events).
+
+    Returns
+    -------
+    Trajectory
+    """
+    robot = SingleIntegrator() if robot is None else robot
+    hybrid, composite = _as_hybrid(system)
+    state, t_end = _validate_arguments(hybrid, x0, t_final, robot)
+    for name, value in (("rtol", rtol), ("atol", atol), ("max_step", max_step), ("output_dt", output_dt)):
+        if not (isinstance(value, int | float) and value > 0):
+            raise ParameterError(name, "a positive number", value)
+    options = {"rtol": rtol, "atol": atol, "max_step": max_step, "max_evaluations": int(max_evaluations)}
+    run = _Run(hybrid, composite, robot, options)
+    mode = hybrid.initial_mode(0.0, robot.position(state))
+    status, message = _integrate(run, state, t_end, mode, output_dt)
+    return _finish(run, status, message, t_end, stall_speed, stall_time)
+
+
+def _integrate(run: _Run, state: np.ndarray, t_end: float, mode: Mode, output_dt: float) -> tuple[str, str]:
+    t = 0.0
+    boundary = _boundary_events(run)
+    for _ in range(_MAX_SEGMENTS):
+        guards = run.system.guards(mode)
+        events = [e for e, _, _ in boundary] + [_guard_event(run, k, g) for k, g in enumerate(guards)]
+        try:
+            sol = solve_ivp(
+                run.rhs(mode), (t, t_end), state, method="DOP853", events=events, dense_output=True,
+                rtol=run.options["rtol"], atol=run.options["atol"], max_step=run.options["max_step"],
+            )  # fmt: skip
+        except _Stop as stop:
+            return _stopped(run, stop, mode)
+        if sol.status < 0:
+            return "max_steps", f"the solver failed at t = {sol.t[-1]:.6g}: {sol.message}; try a larger rtol"
+        _record(run, sol, mode, output_dt, boundary)
+        if sol.status == 0:
+            return "completed", f"integrated to t = {t_end:g}"
+        t, state, fired = _first_terminal(sol, len(boundary))
+        if fired < len(boundary):
+            _, _, i = boundary[fired]
+            return "entered_repulsive_area", (
+                f"at t = {t:.6g} the trajectory entered the closed repulsive area of obstacle {i} at "
+                f"{np.round(run.robot.position(state), 6).tolist()}; check the paper's conditions for this "
+                "scenario (Theorem 1), or use a switching field"
+            )
+        mode = _apply_guard(run, guards, fired - len(boundary), t, state, mode)
+    return "max_steps", f"more than {_MAX_SEGMENTS} integration segments: the switching does not settle"
+
+
+def _first_terminal(sol: Any, offset: int) -> tuple[float, np.ndarray, int]:
+    """(time, state, event index) of the terminal event that stopped the segment."""
+    best = None
+    for index, (times, states) in enumerate(zip(sol.t_events, sol.y_events, strict=True)):
+        if len(times) and (best is None or times[-1] >= best[0]) and np.isclose(times[-1], sol.t[-1]):
+            best = (float(times[-1]), np.array(states[-1]), index)
+    return best
+
+
+def _apply_guard(run: _Run, guards: tuple, index: int, t: float, state: np.ndarray, mode: Mode) -> Mode:
+    guard = guards[index]
+    position = run.robot.position(state)
+    if not guard.condition(t, position):
+        run.skip[index] = t
+        return mode
+    run.skip.clear()
+    run.switch_times.append(t)
+    run.events.append(Event(t, state, f"switch:{guard.kind}", guard.obstacle))
+    return guard.target
+
+
+def _stopped(run: _Run, stop: _Stop, mode: Mode) -> tuple[str, str]:
+    """Log the stop; the samples of the interrupted segment end at the stop point."""
+    run.events.append(Event(stop.t, np.array(stop.state), stop.status, None))
+    run.pieces.append((np.array([stop.t]), np.array([stop.state], dtype=float), mode))
+    position = np.round(run.robot.position(np.asarray(stop.state)), 6).tolist()
+    if stop.status == "max_steps":
+        return stop.status, (
+            f"stopped after {run.options['max_evaluations']} field evaluations at t = {stop.t:.6g}; "
+            "raise max_evaluations, or loosen rtol"
+        )
+    return stop.status, (
+        f"at t = {stop.t:.6g} the trajectory reached {position}, where the normalized field is undefined "
+        f"({stop.detail}); start elsewhere or use normalized=False"
+    )
+
+
+def _record(run: _Run, sol: Any, mode: Mode, output_dt: float, boundary: list) -> None:
+    """Keep the segment's samples (solver steps + uniform grid) and its boundary events."""
+    t0, t1 = float(sol.t[0]), float(sol.t[-1])
+    grid = np.arange(math.ceil(t0 / output_dt) * output_dt, t1, output_dt)
+    times = np.unique(np.concatenate([sol.t, grid[(grid > t0) & (grid < t1)]]))
+    states = sol.sol(times).T
+    states[0], states[-1] = sol.y[:, 0], sol.y[:, -1]
+    run.pieces.append((times, states, mode))
+    for index, (_, kind, obstacle) in enumerate(boundary):
+        for te, ye in zip(sol.t_events[index], sol.y_events[index], strict=True):
+            if not _duplicate(run.events, float(te), kind, obstacle):
+                run.events.append(Event(float(te), np.array(ye), kind, obstacle))
+
+
+def _duplicate(events: list, t: float, kind: str, obstacle: int | None) -> bool:
+    return any(abs(e.t - t) < 1e-9 and e.kind == kind and e.obstacle == obstacle for e in events[-8:])
+
+
+def _finish(
+    run: _Run, status: str, message: str, t_end: float, stall_speed: float, stall_time: float
+) -> Trajectory:
+    times = np.concatenate([p[0] for p in run.pieces])
+    states = np.concatenate([p[1] for p in run.pieces])
+    sigma = np.concatenate([np.full(len(p[0]), p[2].sigma) for p in run.pieces])
+    positions = np.array([run.robot.position(s) for s in states])
+    stalled = status == "completed" and _stalled(run, stall_speed, stall_time)
+    if stalled:
+        status = "stalled"
+        message = (
+            f"the speed stayed below {stall_speed:g} from t = {t_end - stall_time:g} on, near "
+            f"{np.round(positions[-1], 6).tolist()}: the trajectory is stuck at an equilibrium; a switching "
+            "field escapes it (SwitchingField)"
+        )
+    metrics = _metrics(run, times, positions, sigma, stalled)
+    events = tuple(sorted(run.events, key=lambda e: e.t))
+    return Trajectory(times, states, sigma, events, status, message, metrics)
+
+
+def _stalled(run: _Run, speed: float, window: float) -> bool:
+    """Whether the speed stayed below ``speed`` on every sample of the last ``window`` of time."""
+    t_last = run.pieces[-1][0][-1]
+    if t_last - run.pieces[0][0][0] < window:
+        return False
+    for times, states, mode in run.pieces:
+        for t, state in zip(times, states, strict=True):
+            if t < t_last - window:
+                continue
+            velocity = run.robot.derivative(run.system, mode, float(t), state)
+            if np.linalg.norm(velocity[: run.system.dim]) >= speed:
+                return False
+    return True
+
+
+def _metrics(
+    run: _Run, times: np.ndarray, positions: np.ndarray, sigma: np.ndarray, stalled: bool
+) -> Metrics:
+    composite = run.composite
+    path = composite.path.value(positions)
+    columns = [_values_over_time(o.reactive, positions, times) for o in composite.obstacles]
+    obstacle_values = np.stack(columns, axis=1) if columns else np.zeros((len(times), 0))
+    levels = [o.c for o in composite.obstacles]
+    return compute_metrics(times, path, obstacle_values, levels, sigma, run.switch_times, stalled)
+
+
+def _values_over_time(phi: Any, positions: np.ndarray, times: np.ndarray) -> np.ndarray:
+    if not phi.time_varying:
+        return phi.value(positions)
+    return np.array([float(phi.value(p, t)) for p, t in zip(positions, times, strict=True)])
