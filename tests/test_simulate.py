@@ -113,9 +113,9 @@ def test_normalized_field_reports_the_singular_point():
 
 
 def test_max_steps_is_a_status():
-    trajectory = simulate(sim(), (1.0, -1.0), 100.0, max_evaluations=500)
+    trajectory = simulate(sim(), (1.0, -1.0), 100.0, max_steps=50)
     assert trajectory.status == "max_steps"
-    assert "max_evaluations" in trajectory.message
+    assert "max_steps" in trajectory.message
     assert trajectory.status in STATUSES
 
 

@@ -1,11 +1,11 @@
 """Accurate simulation of one trajectory, with exact event handling.
 
 ``simulate(system, x0, t_final, robot=SingleIntegrator())`` integrates with scipy's DOP853 (an
-8th-order adaptive Runge–Kutta method with dense output) between events. Every mode switch of a
-hybrid field and every crossing of a reactive or repulsive boundary is an event function whose zero is
-located to solver tolerance on the accepted step's dense output — never decided inside the right-hand
-side, never at rejected trial stages. At a switch the integration restarts from the located state in
-the new mode.
+8th-order adaptive Runge–Kutta method with dense output), stepped by :mod:`gvfield.stepper`. Every
+mode switch of a hybrid field and every crossing of a reactive or repulsive boundary is an event
+function whose zero is located on the accepted step's dense output — never decided inside the
+right-hand side, never at rejected trial stages. At a switch the integration restarts from the located
+state in the new mode.
 
 Outcomes are a status with a message, not exceptions: ``completed``, ``reached_singular_set``,
 ``entered_repulsive_area``, ``stalled``, ``max_steps``. Bad arguments are exceptions.
@@ -19,7 +19,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from . import _validate
 from .composite import CompositeField
@@ -27,6 +26,7 @@ from .errors import ParameterError, SingularPointError
 from .hybrid import Guard, HybridField, Mode, SingleMode
 from .metrics import Metrics, compute_metrics
 from .robots import Robot, SingleIntegrator
+from .stepper import Crossing, EventFunction, Segment, integrate_segment
 
 __all__ = ["STATUSES", "Event", "Trajectory", "simulate"]
 
@@ -94,17 +94,13 @@ class _Run:
     composite: CompositeField
     robot: Robot
     options: dict
-    evaluations: int = 0
     pieces: list = field(default_factory=list)  # (times, states, mode) per integration segment
     events: list = field(default_factory=list)
     switch_times: list = field(default_factory=list)
-    skip: dict = field(default_factory=dict)  # guard index -> time of a non-firing crossing
+    steps: int = 0
 
     def rhs(self, mode: Mode) -> Callable:
         def derivative(t: float, y: np.ndarray) -> np.ndarray:
-            self.evaluations += 1
-            if self.evaluations > self.options["max_evaluations"]:
-                raise _Stop("max_steps", t, y)
             try:
                 return self.robot.derivative(self.system, mode, t, y)
             except SingularPointError as error:
@@ -123,8 +119,11 @@ def _as_hybrid(system: Any) -> tuple[HybridField, CompositeField]:
     )
 
 
-def _boundary_events(run: _Run) -> list[tuple[Callable, str, int | None]]:
-    """Event functions of the reactive (φᵢ = 0) and repulsive (φᵢ = cᵢ) boundaries, by direction."""
+def _boundary_events(run: _Run) -> list[EventFunction]:
+    """Events of the reactive (φᵢ = 0) and repulsive (φᵢ = cᵢ) boundaries, one per direction.
+
+    Entering a closed repulsive area is terminal (a safety violation); the others are only logged.
+    """
     found = []
     for i, obstacle in enumerate(run.composite.obstacles):
         for level, name in ((0.0, "reactive"), (obstacle.c, "repulsive")):
@@ -134,31 +133,19 @@ def _boundary_events(run: _Run) -> list[tuple[Callable, str, int | None]]:
 
             for direction, verb in ((-1, "enter"), (1, "leave")):
                 terminal = (name, verb) == ("repulsive", "enter")
-                found.append((_directed(g, direction, terminal), f"{verb}_{name}", i))
+                found.append(EventFunction(g, direction, terminal, (f"{verb}_{name}", i)))
     return found
 
 
-def _directed(g: Callable, direction: int, terminal: bool) -> Callable:
-    def event(t: float, y: np.ndarray) -> float:
-        return g(t, y)
+def _guard_events(run: _Run, guards: tuple[Guard, ...]) -> list[EventFunction]:
+    """Terminal events of a mode's guards; a crossing where the guard's condition fails is only logged."""
 
-    event.direction = direction
-    event.terminal = terminal
-    return event
+    def on_position(function: Callable) -> Callable:
+        return lambda t, y: function(t, run.robot.position(y))
 
-
-def _guard_event(run: _Run, index: int, guard: Guard) -> Callable:
-    """A terminal event for a guard; just after a non-firing crossing it keeps its post-crossing sign."""
-
-    def event(t: float, y: np.ndarray) -> float:
-        skipped = run.skip.get(index)
-        if skipped is not None and t <= skipped and guard.direction != 0:
-            return guard.direction * 1e-300
-        return float(guard.function(t, run.robot.position(y)))
-
-    event.direction = guard.direction
-    event.terminal = True
-    return event
+    return [
+        EventFunction(on_position(g.function), g.direction, True, g, on_position(g.condition)) for g in guards
+    ]
 
 
 def _validate_arguments(system: HybridField, x0: Any, t_final: Any, robot: Robot) -> tuple[np.ndarray, float]:
@@ -180,7 +167,7 @@ def simulate(
     rtol: float = 1e-9,
     atol: float = 1e-12,
     max_step: float = math.inf,
-    max_evaluations: int = 5_000_000,
+    max_steps: int = 1_000_000,
     stall_speed: float = 1e-6,
     stall_time: float = 5.0,
     output_dt: float = 0.01,
@@ -200,8 +187,8 @@ def simulate(
         The robot model (default :class:`~gvfield.robots.SingleIntegrator`).
     rtol, atol, max_step
         DOP853 tolerances and largest step.
-    max_evaluations
-        Right-hand-side evaluations allowed before the status ``max_steps``.
+    max_steps
+        Accepted solver steps allowed before the status ``max_steps``.
     stall_speed, stall_time
         A trajectory whose speed stays below ``stall_speed`` over the last ``stall_time`` has stalled.
     output_dt
@@ -217,92 +204,87 @@ def simulate(
     for name, value in (("rtol", rtol), ("atol", atol), ("max_step", max_step), ("output_dt", output_dt)):
         if not (isinstance(value, int | float) and value > 0):
             raise ParameterError(name, "a positive number", value)
-    options = {"rtol": rtol, "atol": atol, "max_step": max_step, "max_evaluations": int(max_evaluations)}
+    options = {
+        "rtol": rtol,
+        "atol": atol,
+        "max_step": max_step,
+        "max_steps": int(max_steps),
+        "output_dt": output_dt,
+    }
     run = _Run(hybrid, composite, robot, options)
     mode = hybrid.initial_mode(0.0, robot.position(state))
-    status, message = _integrate(run, state, t_end, mode, output_dt)
+    status, message = _integrate(run, state, t_end, mode)
     return _finish(run, status, message, t_end, stall_speed, stall_time)
 
 
-def _integrate(run: _Run, state: np.ndarray, t_end: float, mode: Mode, output_dt: float) -> tuple[str, str]:
-    t = 0.0
-    boundary = _boundary_events(run)
+def _integrate(run: _Run, state: np.ndarray, t_end: float, mode: Mode) -> tuple[str, str]:
+    t, boundary = 0.0, _boundary_events(run)
     for _ in range(_MAX_SEGMENTS):
-        guards = run.system.guards(mode)
-        events = [e for e, _, _ in boundary] + [_guard_event(run, k, g) for k, g in enumerate(guards)]
+        segment = Segment()
+        events = boundary + _guard_events(run, run.system.guards(mode))
+        options = {**run.options, "max_steps": run.options["max_steps"] - run.steps}
         try:
-            sol = solve_ivp(
-                run.rhs(mode), (t, t_end), state, method="DOP853", events=events, dense_output=True,
-                rtol=run.options["rtol"], atol=run.options["atol"], max_step=run.options["max_step"],
-            )  # fmt: skip
+            integrate_segment(run.rhs(mode), t, state, t_end, events, options, segment)
         except _Stop as stop:
-            return _stopped(run, stop, mode)
-        if sol.status < 0:
-            return "max_steps", f"the solver failed at t = {sol.t[-1]:.6g}: {sol.message}; try a larger rtol"
-        _record(run, sol, mode, output_dt, boundary)
-        if sol.status == 0:
+            _record(run, segment, mode)
+            return _stopped(run, stop)
+        _record(run, segment, mode)
+        if segment.end == "t_end":
             return "completed", f"integrated to t = {t_end:g}"
-        t, state, fired = _first_terminal(sol, len(boundary))
-        if fired < len(boundary):
-            _, _, i = boundary[fired]
-            return "entered_repulsive_area", (
-                f"at t = {t:.6g} the trajectory entered the closed repulsive area of obstacle {i} at "
-                f"{np.round(run.robot.position(state), 6).tolist()}; check the paper's conditions for this "
-                "scenario (Theorem 1), or use a switching field"
+        if segment.end == "max_steps":
+            return (
+                "max_steps",
+                f"stopped after {run.options['max_steps']} steps at t = {segment.times[-1]:.6g}; "
+                "raise max_steps, or loosen rtol",
             )
-        mode = _apply_guard(run, guards, fired - len(boundary), t, state, mode)
+        if segment.end == "failed":
+            return (
+                "max_steps",
+                f"the solver failed at t = {segment.times[-1]:.6g}: {segment.message}; try a larger rtol",
+            )
+        crossing = segment.crossings[-1]
+        t, state = crossing.t, crossing.y
+        if isinstance(crossing.event.label, Guard):
+            mode = _switch(run, crossing)
+            continue
+        _, i = crossing.event.label
+        return "entered_repulsive_area", (
+            f"at t = {t:.6g} the trajectory entered the closed repulsive area of obstacle {i} at "
+            f"{np.round(run.robot.position(state), 6).tolist()}; check the paper's conditions for this "
+            "scenario (Theorem 1), or use a switching field"
+        )
     return "max_steps", f"more than {_MAX_SEGMENTS} integration segments: the switching does not settle"
 
 
-def _first_terminal(sol: Any, offset: int) -> tuple[float, np.ndarray, int]:
-    """(time, state, event index) of the terminal event that stopped the segment."""
-    best = None
-    for index, (times, states) in enumerate(zip(sol.t_events, sol.y_events, strict=True)):
-        if len(times) and (best is None or times[-1] >= best[0]) and np.isclose(times[-1], sol.t[-1]):
-            best = (float(times[-1]), np.array(states[-1]), index)
-    return best
-
-
-def _apply_guard(run: _Run, guards: tuple, index: int, t: float, state: np.ndarray, mode: Mode) -> Mode:
-    guard = guards[index]
-    position = run.robot.position(state)
-    if not guard.condition(t, position):
-        run.skip[index] = t
-        return mode
-    run.skip.clear()
-    run.switch_times.append(t)
-    run.events.append(Event(t, state, f"switch:{guard.kind}", guard.obstacle))
+def _switch(run: _Run, crossing: Crossing) -> Mode:
+    guard = crossing.event.label
+    run.switch_times.append(crossing.t)
+    run.events.append(Event(crossing.t, crossing.y, f"switch:{guard.kind}", guard.obstacle))
     return guard.target
 
 
-def _stopped(run: _Run, stop: _Stop, mode: Mode) -> tuple[str, str]:
-    """Log the stop; the samples of the interrupted segment end at the stop point."""
+def _stopped(run: _Run, stop: _Stop) -> tuple[str, str]:
+    """Log the stop (the samples end at the last accepted step before it)."""
     run.events.append(Event(stop.t, np.array(stop.state), stop.status, None))
-    run.pieces.append((np.array([stop.t]), np.array([stop.state], dtype=float), mode))
     position = np.round(run.robot.position(np.asarray(stop.state)), 6).tolist()
-    if stop.status == "max_steps":
-        return stop.status, (
-            f"stopped after {run.options['max_evaluations']} field evaluations at t = {stop.t:.6g}; "
-            "raise max_evaluations, or loosen rtol"
-        )
     return stop.status, (
         f"at t = {stop.t:.6g} the trajectory reached {position}, where the normalized field is undefined "
         f"({stop.detail}); start elsewhere or use normalized=False"
     )
 
 
-def _record(run: _Run, sol: Any, mode: Mode, output_dt: float, boundary: list) -> None:
-    """Keep the segment's samples (solver steps + uniform grid) and its boundary events."""
-    t0, t1 = float(sol.t[0]), float(sol.t[-1])
-    grid = np.arange(math.ceil(t0 / output_dt) * output_dt, t1, output_dt)
-    times = np.unique(np.concatenate([sol.t, grid[(grid > t0) & (grid < t1)]]))
-    states = sol.sol(times).T
-    states[0], states[-1] = sol.y[:, 0], sol.y[:, -1]
-    run.pieces.append((times, states, mode))
-    for index, (_, kind, obstacle) in enumerate(boundary):
-        for te, ye in zip(sol.t_events[index], sol.y_events[index], strict=True):
-            if not _duplicate(run.events, float(te), kind, obstacle):
-                run.events.append(Event(float(te), np.array(ye), kind, obstacle))
+def _record(run: _Run, segment: Segment, mode: Mode) -> None:
+    """Keep a segment's samples and its logged boundary crossings."""
+    run.steps += segment.steps
+    if segment.times:
+        run.pieces.append((np.array(segment.times), np.array(segment.states), mode))
+    for crossing in segment.crossings:
+        label = crossing.event.label
+        if isinstance(label, Guard):
+            continue
+        kind, obstacle = label
+        if not _duplicate(run.events, crossing.t, kind, obstacle):
+            run.events.append(Event(crossing.t, crossing.y, kind, obstacle))
 
 
 def _duplicate(events: list, t: float, kind: str, obstacle: int | None) -> bool:
