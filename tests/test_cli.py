@@ -2,15 +2,24 @@
 
 from __future__ import annotations
 
+import json
+
 from gvfield.cli import main
 
 
-def test_demo_writes_the_simulation1_figure(tmp_path, capsys):
+def test_demo_writes_the_figures_and_the_metrics(tmp_path, capsys):
     assert main(["demo", "--out", str(tmp_path)]) == 0
-    figure = tmp_path / "simulation1_field.png"
-    assert figure.stat().st_size > 10_000
-    assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    assert str(figure) in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    for name in ("simulation1_field", "simulation1_trajectories", "simulation2_composite"):
+        figure = tmp_path / f"{name}.png"
+        assert figure.stat().st_size > 10_000
+        assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        assert str(figure) in printed
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert [run["status"] for run in metrics["simulation1"]] == ["completed"] * 8
+    assert not any(run["entered_repulsive"] for run in metrics["simulation1"])
+    assert metrics["simulation2_composite"][0]["start"] == [2.0, 0.0]
+    assert metrics["simulation2_composite"][0]["status"] == "stalled"
 
 
 def test_usage_errors_exit_with_2(capsys):

@@ -1,6 +1,7 @@
 """The ``gvfield`` command line.
 
-``gvfield demo [--out DIR]`` draws the paper's Simulation I composite field to ``DIR`` (default ``out``).
+``gvfield demo [--out DIR]`` runs the paper's built-in simulations and writes their figures and metrics
+to ``DIR`` (default ``out``); see :mod:`gvfield.demo`.
 Exit codes: 0 success, 1 a run or check found a failure, 2 bad input or usage.
 """
 
@@ -20,19 +21,10 @@ def _demo(args: argparse.Namespace) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from .demo import run_demo
 
-    from .paper import simulation1
-    from .plotting import field_figure
-
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    field = simulation1()
-    fig = field_figure(field, title=r"Simulation I: the composite vector field $\chi_c$")
-    target = out / "simulation1_field.png"
-    fig.savefig(target, dpi=130, bbox_inches="tight")
-    plt.close(fig)
-    print(f"wrote {target}")
+    for path in run_demo(Path(args.out)):
+        print(f"wrote {path}")
     return 0
 
 

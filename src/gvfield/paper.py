@@ -9,10 +9,11 @@ from __future__ import annotations
 import math
 
 from .composite import CompositeField
+from .implicit import Implicit
 from .obstacle import Obstacle
 from .primitives import cassini, circle, ellipse
 
-__all__ = ["SIMULATION1_STARTS", "simulation1"]
+__all__ = ["SIMULATION1_STARTS", "SIMULATION2_STARTS", "simulation1", "simulation2"]
 
 #: The eight initial positions of Simulation I.
 SIMULATION1_STARTS = (
@@ -25,6 +26,21 @@ SIMULATION1_STARTS = (
     (0.5, 0.5),
     (-0.4, -0.8),
 )
+
+
+#: The three initial positions of Simulation II (published code).
+SIMULATION2_STARTS = ((2.0, 0.0), (-1.4, 1.0), (-2.8, -4.0))
+
+
+def simulation2() -> CompositeField:
+    """Simulation II's composite field: the ellipse x²/9 + y² − 1 and the "curved square" obstacle.
+
+    Reactive boundary 2x⁴ + 2(y+1)⁴ − 3x²(y+1)² − 2 = 0, c = −1.5, k_p = 1, k_r = 0.4, l₁ = l₂ = 0.1.
+    Its mixed area holds a stable equilibrium, so the composite field alone deadlocks; the switching
+    field (ε = 0.1, δ = 0.5, k_δ = 0.4 in the published code) escapes it.
+    """
+    square = Obstacle(Implicit("2*x**4 + 2*(y+1)**4 - 3*x**2*(y+1)**2 - 2"), c=-1.5, k=0.4)
+    return CompositeField(Implicit("x**2/9 + y**2 - 1"), [square], k=1.0, l1=0.1, l2=0.1)
 
 
 def simulation1(normalized: bool = True) -> CompositeField:

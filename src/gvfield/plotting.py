@@ -127,3 +127,34 @@ def field_figure(
     if title:
         ax.set_title(title)
     return fig
+
+
+#: Trajectory colour per mode σ (switching fields).
+MODE_COLORS = {1: "tab:purple", 2: "orange"}
+
+
+def plot_trajectory(
+    trajectory: Any, ax: Any = None, color: str | None = None, poses: int = 0, label: str | None = None
+) -> list[Any]:
+    """The trajectory's positions; coloured by mode σ unless ``color`` is given.
+
+    ``poses`` > 0 draws that many robot poses as triangles (for states with a heading θ). The start
+    is a dot. Returns the artists (lines, then the start marker, then the pose markers).
+    """
+    ax = _axes(ax)
+    positions, sigma = trajectory.states[:, :2], trajectory.sigma
+    artists = []
+    if color is not None or np.all(sigma == sigma[0]):
+        chosen = color or MODE_COLORS.get(int(sigma[0]), "tab:purple")
+        artists += ax.plot(positions[:, 0], positions[:, 1], color=chosen, lw=1.4, label=label)
+    else:
+        breaks = np.flatnonzero(np.diff(sigma)) + 1
+        for start, stop in zip(np.r_[0, breaks], np.r_[breaks, len(sigma)], strict=True):
+            piece = positions[max(start - 1, 0) : stop]
+            artists += ax.plot(piece[:, 0], piece[:, 1], color=MODE_COLORS[int(sigma[start])], lw=1.4)
+    artists += ax.plot(*positions[0], "o", color=artists[0].get_color(), ms=4)
+    if poses and trajectory.states.shape[1] >= 3:
+        for k in np.linspace(0, len(positions) - 1, poses).astype(int):
+            marker = (3, 0, np.degrees(trajectory.states[k, 2]) - 90)
+            artists += ax.plot(*positions[k], marker=marker, ms=9, color=artists[0].get_color(), ls="")
+    return artists

@@ -1,0 +1,81 @@
+"""The built-in demonstration: the paper's simulations, their figures and their metrics.
+
+``run_demo(out)`` writes to the folder ``out``:
+
+- ``simulation1_field.png``: the composite field of Simulation I, arrows coloured by region;
+- ``simulation1_trajectories.png``: the eight trajectories of Simulation I over 100 s;
+- ``simulation2_composite.png``: Simulation II's composite field deadlocking at a stable equilibrium;
+- ``metrics.json``: per simulation and start, the status and the figures of the trajectory.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import matplotlib.pyplot as plt
+
+from .paper import SIMULATION1_STARTS, SIMULATION2_STARTS, simulation1, simulation2
+from .plotting import field_figure, plot_boundaries, plot_field, plot_trajectory
+from .simulate import Trajectory, simulate
+
+__all__ = ["run_demo"]
+
+
+def _summary(start: Any, trajectory: Trajectory) -> dict:
+    return {
+        "start": list(start),
+        "status": trajectory.status,
+        "message": trajectory.message,
+        "final_state": trajectory.final_state.tolist(),
+        **trajectory.metrics.as_dict(),
+    }
+
+
+def _save(fig: Any, path: Path) -> Path:
+    fig.savefig(path, dpi=130, bbox_inches="tight")
+    plt.close(fig)
+    return path
+
+
+def _trajectories_figure(field: Any, runs: dict, bounds: tuple, title: str) -> Any:
+    fig, ax = plt.subplots(figsize=(7, 7))
+    plot_field(field, bounds, density=25, ax=ax)
+    for artists in ax.collections:
+        artists.set_alpha(0.25)
+    plot_boundaries(field, bounds, ax=ax)
+    for trajectory in runs.values():
+        plot_trajectory(trajectory, ax=ax, color="tab:purple")
+    ax.set_title(title)
+    return fig
+
+
+def run_demo(out: Path) -> list[Path]:
+    """Run the built-in simulations and write their figures and metrics to ``out``; returns the files."""
+    out.mkdir(parents=True, exist_ok=True)
+    field1 = simulation1()
+    written = [_save(field_figure(field1, title=r"Simulation I: the composite vector field $\chi_c$"),
+                     out / "simulation1_field.png")]  # fmt: skip
+    runs1 = {start: simulate(field1, start, 100.0) for start in SIMULATION1_STARTS}
+    title1 = "Simulation I: eight starts, 100 s (composite field)"
+    written.append(
+        _save(
+            _trajectories_figure(field1, runs1, (-4, 4, -4, 4), title1), out / "simulation1_trajectories.png"
+        )
+    )
+    field2 = simulation2()
+    runs2 = {start: simulate(field2, start, 50.0) for start in SIMULATION2_STARTS}
+    title2 = "Simulation II: the composite field deadlocks in the mixed area"
+    written.append(
+        _save(
+            _trajectories_figure(field2, runs2, (-4, 4, -4.5, 2), title2), out / "simulation2_composite.png"
+        )
+    )
+    metrics = {
+        "simulation1": [_summary(s, t) for s, t in runs1.items()],
+        "simulation2_composite": [_summary(s, t) for s, t in runs2.items()],
+    }
+    target = out / "metrics.json"
+    target.write_text(json.dumps(metrics, indent=2))
+    return [*written, target]
