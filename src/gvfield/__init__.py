@@ -5,6 +5,8 @@ Occluded Paths", IEEE Transactions on Automatic Control, 2022.
 """
 
 from . import primitives as primitives
+from .batch import BatchResult as BatchResult
+from .batch import simulate_batch as simulate_batch
 from .blending import Blending as Blending
 from .blending import equal_level as equal_level
 from .blending import zero_in as zero_in

@@ -1,0 +1,81 @@
+"""Batch-simulation benchmark on Simulation I (not a test).
+
+10⁴ starts over 20 s: ``simulate_batch`` (compiled, parallel RK4) against a loop of ``simulate``
+(DOP853 with events) and against a plain ``scipy.integrate.solve_ivp`` loop on the NumPy reference
+field. The loops run on a random subset and are reported per trajectory; the ratios compare the time
+per trajectory at matching accuracy (the final states of the batch and of ``simulate`` agree to
+1e-6 on the subset; the agreement is printed). Target (issue 3): batch ≥ 30× the ``simulate`` loop.
+
+Run: ``.venv/bin/python benchmarks/bench_simulate.py [--starts N] [--subset K]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from gvfield.batch import simulate_batch
+from gvfield.paper import simulation1
+from gvfield.simulate import simulate
+
+T_FINAL = 20.0
+
+
+def random_starts(field, count: int, seed: int = 0) -> np.ndarray:
+    """Uniform starts in [−4, 4]² outside every closed repulsive area."""
+    rng = np.random.default_rng(seed)
+    points = rng.uniform(-4.0, 4.0, (3 * count, 2))
+    outside = np.all([o.reactive.value(points) > o.c for o in field.obstacles], axis=0)
+    return points[outside][:count]
+
+
+def timed(function):
+    start = time.perf_counter()
+    result = function()
+    return result, time.perf_counter() - start
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--starts", type=int, default=10_000)
+    parser.add_argument("--subset", type=int, default=16)
+    parser.add_argument("--dt", type=float, default=2e-3)
+    args = parser.parse_args()
+    field = simulation1()
+    starts = random_starts(field, args.starts)
+    simulate_batch(field, starts[:4], 0.1, dt=args.dt)  # compile (or load) the kernel first
+
+    batch, batch_s = timed(lambda: simulate_batch(field, starts, T_FINAL, dt=args.dt, progress=False))
+    subset = starts[: args.subset]
+    loop, loop_s = timed(lambda: [simulate(field, s, T_FINAL, rtol=1e-10, atol=1e-12) for s in subset])
+
+    def scipy_one(start):
+        rhs = lambda t, y: field(y, t, backend="numpy")  # noqa: E731
+        return solve_ivp(rhs, (0.0, T_FINAL), start, method="DOP853", rtol=1e-10, atol=1e-12).y[:, -1]
+
+    plain, plain_s = timed(lambda: [scipy_one(s) for s in subset[:4]])
+    finals = np.array([t.final_state for t in loop])
+    agree = np.max(np.abs(batch.final_states[: args.subset] - finals))
+    agree_plain = np.max(np.abs(np.array(plain) - finals[:4]))
+    per_batch = batch_s / len(starts)
+    per_loop = loop_s / len(subset)
+    per_plain = plain_s / 4
+    print(f"Simulation I, {len(starts):,} starts over {T_FINAL:g} s, batch dt = {args.dt:g}")
+    print(f"  simulate_batch          {batch_s:8.2f} s total   {per_batch * 1e3:9.3f} ms per trajectory")
+    print(f"  simulate loop           {per_loop * 1e3:9.1f} ms per trajectory ({len(subset)} trajectories)")
+    print(f"  solve_ivp, NumPy field  {per_plain * 1e3:9.1f} ms per trajectory (4 trajectories)")
+    print(f"  statuses: {batch.counts()}")
+    print(
+        f"  max |final state difference|: batch vs simulate {agree:.1e}, "
+        f"solve_ivp vs simulate {agree_plain:.1e}"
+    )
+    print("ratios (time per trajectory)")
+    print(f"  simulate loop / batch        {per_loop / per_batch:8.0f}x   (target >= 30x)")
+    print(f"  solve_ivp loop / batch       {per_plain / per_batch:8.0f}x")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,241 @@
+"""Many trajectories at once: a compiled, parallel fixed-step RK4 kernel (``simulate_batch``).
+
+For a composite field, a second generated module sits beside the field's kernel module: it imports the
+field's ``point_field``, adds the scalar functions of φ and of every φᵢ, and runs one ``prange`` loop
+over the initial conditions, each integrated with the classical 4th-order Runge–Kutta method at a fixed
+step. After every step the obstacles' functions are evaluated; a step over which φᵢ − cᵢ changes sign
+downward entered the closed repulsive area of obstacle i, and the entry time is located by bisection
+inside the step (re-integrating the partial step). Per trajectory the kernel keeps the figures of
+:class:`~gvfield.metrics.Metrics` that do not need the whole path.
+
+Statuses are those of :func:`~gvfield.simulate.simulate`: ``completed``, ``reached_singular_set``,
+``entered_repulsive_area``, ``stalled``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from . import _validate
+from .compile import _library_source, _load
+from .composite import CompositeField
+from .errors import ParameterError
+
+__all__ = ["BATCH_STATUSES", "BatchResult", "simulate_batch"]
+
+BATCH_STATUSES = ("completed", "reached_singular_set", "entered_repulsive_area", "stalled")
+
+_LOOP = '''
+@numba.njit(inline="always", cache=True, error_model="numpy")
+def _rk4(x0, x1, t, h, p):
+    a0, a1, f1 = point_field(x0, x1, t, p)
+    b0, b1, f2 = point_field(x0 + 0.5 * h * a0, x1 + 0.5 * h * a1, t + 0.5 * h, p)
+    c0, c1, f3 = point_field(x0 + 0.5 * h * b0, x1 + 0.5 * h * b1, t + 0.5 * h, p)
+    d0, d1, f4 = point_field(x0 + h * c0, x1 + h * c1, t + h, p)
+    y0 = x0 + h / 6.0 * (a0 + 2.0 * b0 + 2.0 * c0 + d0)
+    y1 = x1 + h / 6.0 * (a1 + 2.0 * b1 + 2.0 * c1 + d1)
+    return y0, y1, f1 | f2 | f3 | f4, math.sqrt(a0 * a0 + a1 * a1)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _entry(x0, x1, t, h, p, q, j, c):
+    """Bisection on τ in (0, h] for φ_j(RK4 step of length τ) = c_j: the entry time and state."""
+    values = np.empty(NOBS)
+    low, high = 0.0, h
+    y0, y1 = x0, x1
+    for _ in range(60):
+        mid = 0.5 * (low + high)
+        z0, z1, fl, sp = _rk4(x0, x1, t, mid, p)
+        obstacle_values(z0, z1, t + mid, q, values)
+        if values[j] <= c[j]:
+            high, y0, y1 = mid, z0, z1
+        else:
+            low = mid
+    return t + high, y0, y1
+
+
+def _batch_loop(
+    X0, t0, h, steps, p, q, c, stall_speed, stall_steps,
+    final, stop, status, clearance, reactive, path_error, decreasing,
+):
+    m = c.shape[0]
+    for i in numba.prange(X0.shape[0]):
+        x0, x1, t = X0[i, 0], X0[i, 1], t0
+        previous = np.empty(m)
+        current = np.empty(m)
+        obstacle_values(x0, x1, t, q, previous)
+        for j in range(m):
+            clearance[i, j] = previous[j] - c[j]
+            reactive[i, j] = 0.0
+        error = abs(path_value(x0, x1, t, q))
+        code, still, monotone = 0, 0, True
+        for _ in range(steps):
+            y0, y1, fl, speed = _rk4(x0, x1, t, h, p)
+            if fl != 0:
+                code = 1
+                break
+            obstacle_values(y0, y1, t + h, q, current)
+            outside = True
+            for j in range(m):
+                clearance[i, j] = min(clearance[i, j], current[j] - c[j])
+                reactive[i, j] += 0.5 * h * ((previous[j] < 0.0) + (current[j] < 0.0))
+                outside = outside and previous[j] > 0.0 and current[j] > 0.0
+                if previous[j] > c[j] and current[j] <= c[j] and code == 0:
+                    code = 2
+                    t_hit, hit0, hit1 = _entry(x0, x1, t, h, p, q, j, c)
+            new_error = abs(path_value(y0, y1, t + h, q))
+            if outside and not (new_error < error or new_error <= 1e-9):
+                monotone = False
+            if code == 2:
+                t, x0, x1 = t_hit, hit0, hit1
+                break
+            still = still + 1 if speed < stall_speed else 0
+            x0, x1, t, error = y0, y1, t + h, new_error
+            for j in range(m):
+                previous[j] = current[j]
+            if still >= stall_steps:
+                code = 3
+                break
+        final[i, 0], final[i, 1] = x0, x1
+        stop[i], status[i], path_error[i], decreasing[i] = t, code, error, monotone
+
+
+batch_parallel = numba.njit(parallel=True, cache=True, error_model="numpy")(_batch_loop)
+'''
+
+
+def _value_functions(field: CompositeField) -> tuple[str, np.ndarray]:
+    """Generated ``path_value(x0, x1, t, q)`` and ``obstacle_values(x0, x1, t, q, out)``, and q."""
+    parts = [field.path.kernel_part()] + [o.reactive.kernel_part() for o in field.obstacles]
+    offsets = np.cumsum([0] + [len(part.params) for part in parts])
+    sources = {part.name: part.source for part in parts}
+    lines = ["@_jit", "def path_value(x0, x1, t, q):", f"    return {parts[0].name}_v(x0, x1, t, q, 0)", ""]
+    lines += ["@_jit", "def obstacle_values(x0, x1, t, q, out):"]
+    lines += [
+        f"    out[{j}] = {part.name}_v(x0, x1, t, q, {offsets[j + 1]})" for j, part in enumerate(parts[1:])
+    ]
+    lines += ["    return 0"]
+    q = np.concatenate([part.params for part in parts]) if parts else np.zeros(0)
+    return "\n\n".join(sources.values()) + "\n\n" + "\n".join(lines) + "\n", q.astype(float)
+
+
+def _batch_module(field: CompositeField) -> tuple[Any, np.ndarray]:
+    compiled = field.compiled
+    values, q = _value_functions(field)
+    header = (
+        "# Generated by gvfield.batch: do not edit.\nimport numpy as np\n"
+        f"from {compiled.module.__name__} import point_field\n"
+        f"NOBS = {len(field.obstacles)}\n"
+    )
+    return _load(header + _library_source() + "\n\n" + values + _LOOP), q
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """Per-trajectory outcomes of :func:`simulate_batch` (arrays over the N initial conditions).
+
+    Attributes
+    ----------
+    initial, final_states
+        ``(N, 2)``.
+    t_stop
+        When each trajectory ended (t_final unless it stopped), ``(N,)``.
+    status
+        ``(N,)`` strings from :data:`BATCH_STATUSES`.
+    min_clearance, time_in_reactive
+        ``(N, m)``: min over time of φᵢ − cᵢ (at the steps), time with φᵢ < 0.
+    entered_repulsive
+        ``(N,)``: the trajectory crossed into a closed repulsive area from outside it.
+    final_path_error, path_error_decreasing, stalled
+        ``(N,)``.
+    """
+
+    initial: np.ndarray
+    final_states: np.ndarray
+    t_stop: np.ndarray
+    status: np.ndarray
+    min_clearance: np.ndarray
+    time_in_reactive: np.ndarray
+    entered_repulsive: np.ndarray
+    final_path_error: np.ndarray
+    path_error_decreasing: np.ndarray
+    stalled: np.ndarray
+
+    def counts(self) -> dict[str, int]:
+        """How many trajectories ended with each status."""
+        return {name: int(np.sum(self.status == name)) for name in BATCH_STATUSES}
+
+
+def _check(field: Any, X0: Any, t_final: Any, dt: Any) -> tuple[np.ndarray, int, float]:
+    """Validated starts, the number of steps and the step that divides t_final."""
+    if not isinstance(field, CompositeField):
+        rule = "a CompositeField (switching fields are not compiled yet)"
+        raise ParameterError("system", rule, type(field).__name__)
+    starts = _validate.points(X0, field.dim, name="X0")
+    if starts.ndim != 2:
+        raise ParameterError("X0", "an array of shape (N, 2)", f"shape {starts.shape}")
+    horizon = _validate.positive_float("t_final", t_final)
+    steps = max(1, math.ceil(horizon / _validate.positive_float("dt", dt) - 1e-9))
+    return np.ascontiguousarray(starts), steps, horizon / steps
+
+
+def simulate_batch(
+    system: CompositeField,
+    X0: Any,
+    t_final: float,
+    dt: float = 1e-3,
+    *,
+    stall_speed: float = 1e-6,
+    stall_time: float = 5.0,
+    chunk: int = 4096,
+    progress: bool | None = None,
+) -> BatchResult:
+    """Integrate many single-integrator trajectories of a composite field at once (compiled, parallel).
+
+    Parameters
+    ----------
+    system
+        The composite field.
+    X0
+        Initial positions, ``(N, 2)``.
+    t_final, dt
+        The horizon and the fixed RK4 step (``dt`` is shrunk so that it divides ``t_final``).
+    stall_speed, stall_time
+        A trajectory whose speed stays below ``stall_speed`` for ``stall_time`` has stalled (and stops).
+    chunk, progress
+        Trajectories per kernel call, and whether to show a progress bar (default: for > 4 chunks).
+    """
+    starts, steps, h = _check(system, X0, t_final, dt)
+    module, q = _batch_module(system)
+    n, m = len(starts), len(system.obstacles)
+    c = np.array([o.c for o in system.obstacles], dtype=float)
+    out = {
+        "final": np.empty((n, 2)), "stop": np.empty(n), "status": np.empty(n, dtype=np.int64),
+        "clearance": np.empty((n, m)), "reactive": np.empty((n, m)), "path_error": np.empty(n),
+        "decreasing": np.empty(n, dtype=np.bool_),
+    }  # fmt: skip
+    stall_steps = max(1, math.ceil(stall_time / h))
+    bounds = range(0, n, chunk)
+    show = len(bounds) > 4 if progress is None else progress
+    for start in tqdm(bounds, disable=not show, desc="simulate_batch", unit="chunk"):
+        s = slice(start, min(start + chunk, n))
+        module.batch_parallel(
+            starts[s], 0.0, h, steps, system.compiled.params, q, c, stall_speed, stall_steps,
+            *(array[s] for array in out.values()),
+        )  # fmt: skip
+    return _result(starts, out)
+
+
+def _result(starts: np.ndarray, out: dict) -> BatchResult:
+    status = np.array(BATCH_STATUSES)[out["status"]]
+    return BatchResult(
+        initial=starts, final_states=out["final"], t_stop=out["stop"], status=status,
+        min_clearance=out["clearance"], time_in_reactive=out["reactive"],
+        entered_repulsive=status == "entered_repulsive_area", final_path_error=out["path_error"],
+        path_error_decreasing=out["decreasing"], stalled=status == "stalled",
+    )  # fmt: skip

@@ -1,0 +1,69 @@
+"""simulate_batch(): agrees with simulate(), and reports the same outcomes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from helpers import sim
+
+from gvfield import CompositeField, Obstacle, ParameterError, circle, simulate
+from gvfield.batch import BATCH_STATUSES, simulate_batch
+from gvfield.paper import SIMULATION1_STARTS, simulation2
+
+
+def test_batch_agrees_with_simulate_on_the_simulation1_starts():
+    starts = np.array(SIMULATION1_STARTS)
+    batch = simulate_batch(sim(), starts, 20.0, dt=2e-3)
+    assert list(batch.status) == ["completed"] * 8
+    for i, start in enumerate(SIMULATION1_STARTS):
+        reference = simulate(sim(), start, 20.0, rtol=1e-11, atol=1e-13)
+        np.testing.assert_allclose(batch.final_states[i], reference.final_state, atol=1e-6)
+        assert batch.final_path_error[i] == pytest.approx(reference.metrics.final_path_error, abs=1e-6)
+        np.testing.assert_allclose(batch.min_clearance[i], reference.metrics.min_clearance, atol=1e-3)
+        np.testing.assert_allclose(batch.time_in_reactive[i], reference.metrics.time_in_reactive, atol=0.02)
+        assert batch.path_error_decreasing[i] == reference.metrics.path_error_decreasing
+    assert not batch.entered_repulsive.any()
+    assert batch.counts() == {"completed": 8, **dict.fromkeys(BATCH_STATUSES[1:], 0)}
+
+
+def test_batch_detects_the_simulation2_deadlock():
+    batch = simulate_batch(simulation2(), [[2.0, 0.0]], 50.0, dt=5e-3)
+    assert batch.status[0] == "stalled"
+    reference = simulate(simulation2(), (2.0, 0.0), 50.0)
+    np.testing.assert_allclose(batch.final_states[0], reference.final_state, atol=1e-5)
+
+
+def test_a_step_over_the_repulsive_boundary_counts_and_the_entry_is_located_in_it():
+    # a thin mixed area and a long step: RK4 jumps from outside the reactive area into the repulsive one
+    field = CompositeField(circle((0, 0), 2), [Obstacle(circle((2, 0), 0.5), c=-0.01)])
+    batch = simulate_batch(field, [[2.0, -0.8]], 3.0, dt=0.5)
+    assert batch.status[0] == "entered_repulsive_area"
+    assert batch.entered_repulsive[0]
+    obstacle = field.obstacles[0]
+    assert float(obstacle.reactive.value(batch.final_states[0])) == pytest.approx(obstacle.c, abs=1e-9)
+    assert 0.0 < batch.t_stop[0] < 3.0
+
+
+def test_a_singular_start_is_reported():
+    batch = simulate_batch(CompositeField(circle((0, 0), 2)), [[0.0, 0.0], [1.0, 0.0]], 1.0)
+    assert list(batch.status) == ["reached_singular_set", "completed"]
+
+
+@pytest.mark.parametrize(
+    ("args", "name"),
+    [
+        (([[1.0, 2.0, 3.0]], 1.0, 0.1), "X0"),
+        (([1.0, 2.0], 1.0, 0.1), "X0"),
+        (([[1.0, 2.0]], 0.0, 0.1), "t_final"),
+        (([[1.0, 2.0]], 1.0, -0.1), "dt"),
+    ],
+)
+def test_bad_arguments(args, name):
+    with pytest.raises(ParameterError) as error:
+        simulate_batch(sim(), *args)
+    assert error.value.name == name
+
+
+def test_only_composite_fields_are_compiled():
+    with pytest.raises(ParameterError, match=r"^system: must be a CompositeField"):
+        simulate_batch("field", [[1.0, 2.0]], 1.0)
