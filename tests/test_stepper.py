@@ -68,6 +68,9 @@ class Shuttle:
     def jacobian(self, mode, t, x):
         return np.zeros((2, 2))
 
+    def time_derivative(self, mode, t, x):
+        return np.zeros(2)
+
     def guards(self, mode):
         if mode.sigma == 1:
             return (Guard("turn_back", 0, lambda t, x: x[0] - 1.0, +1, Mode(2, 0)),)

@@ -27,6 +27,9 @@ from .hybrid import HybridField as HybridField
 from .hybrid import Mode as Mode
 from .implicit import Implicit as Implicit
 from .implicit import ImplicitFunction as ImplicitFunction
+from .levelset import LevelCurve as LevelCurve
+from .levelset import curve_intersections as curve_intersections
+from .levelset import trace_level as trace_level
 from .metrics import Metrics as Metrics
 from .obstacle import Obstacle as Obstacle
 from .primitives import cassini as cassini
@@ -40,5 +43,8 @@ from .robots import Unicycle as Unicycle
 from .simulate import Event as Event
 from .simulate import Trajectory as Trajectory
 from .simulate import simulate as simulate
+from .switching import Equilibrium as Equilibrium
+from .switching import ObstacleSwitching as ObstacleSwitching
+from .switching import SwitchingField as SwitchingField
 
 __version__ = "0.1.0"
