@@ -10,7 +10,12 @@ from gvfield.cli import main
 def test_demo_writes_the_figures_and_the_metrics(tmp_path, capsys):
     assert main(["demo", "--out", str(tmp_path)]) == 0
     printed = capsys.readouterr().out
-    for name in ("simulation1_field", "simulation1_trajectories", "simulation2_composite"):
+    for name in (
+        "simulation1_field",
+        "simulation1_trajectories",
+        "simulation2_composite",
+        "simulation2_switching",
+    ):
         figure = tmp_path / f"{name}.png"
         assert figure.stat().st_size > 10_000
         assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -20,6 +25,9 @@ def test_demo_writes_the_figures_and_the_metrics(tmp_path, capsys):
     assert not any(run["entered_repulsive"] for run in metrics["simulation1"])
     assert metrics["simulation2_composite"][0]["start"] == [2.0, 0.0]
     assert metrics["simulation2_composite"][0]["status"] == "stalled"
+    escaped = metrics["simulation2_switching"][0]
+    assert escaped["status"] == "completed" and not escaped["entered_repulsive"]
+    assert escaped["min_dwell_time"] > 0.1
 
 
 def test_usage_errors_exit_with_2(capsys):

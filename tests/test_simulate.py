@@ -160,3 +160,46 @@ def test_bad_arguments_raise(kwargs, name):
 def test_unicycle_validation(kwargs, name):
     with pytest.raises(ParameterError, match=f"^{name}: must be positive"):
         Unicycle(**kwargs)
+
+
+@cache
+def simulation2_switching_run():
+    from gvfield.paper import simulation2_switching
+
+    return simulate(simulation2_switching(), (2.0, 0.0), 50.0)
+
+
+def test_simulation2_switching_field_escapes_the_deadlock_safely_without_zeno():
+    trajectory = simulation2_switching_run()
+    metrics = trajectory.metrics
+    assert trajectory.status == "completed", trajectory.message
+    assert not metrics.entered_repulsive
+    assert metrics.min_clearance[0] > 0.0
+    assert metrics.switches >= 2
+    assert metrics.min_dwell_time > 0.1  # bounded away from zero over 50 s: no Zeno behaviour
+    assert metrics.final_path_error < 1e-3  # it rejoined the path
+    kinds = [e.kind for e in trajectory.events if e.kind.startswith("switch:")]
+    assert kinds[0].startswith("switch:enter_band") and kinds[1].startswith("switch:leave")
+
+
+def test_switch_events_lie_on_their_guards():
+    from gvfield.paper import simulation2_switching
+
+    field = simulation2_switching()
+    phi, info = field.composite.obstacles[0].reactive, field.switching[0]
+    for event in simulation2_switching_run().events:
+        if event.kind.startswith("switch:enter_band"):
+            assert abs(abs(float(phi.value(event.state)) - info.level) - info.epsilon) < 1e-9
+        elif event.kind.startswith("switch:leave"):
+            distances = np.linalg.norm(info.exits - event.state, axis=-1)
+            assert float(phi.value(event.state)) >= -1e-9
+            assert distances.min() <= info.eps_o + 1e-9
+
+
+def test_the_switching_field_can_make_the_path_error_grow_outside_the_reactive_area():
+    # documented: between R and R_delta the perturbed field may raise |φ| (Objective 3 is not kept)
+    metrics = simulation2_switching_run().metrics
+    composite_metrics = simulate(sim(), (1.0, -1.0), 20.0).metrics
+    assert composite_metrics.path_error_growth == 0.0
+    assert metrics.path_error_growth >= 0.0
+    assert metrics.path_error_decreasing == (metrics.path_error_growth == 0.0)

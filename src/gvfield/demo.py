@@ -5,6 +5,8 @@
 - ``simulation1_field.png``: the composite field of Simulation I, arrows coloured by region;
 - ``simulation1_trajectories.png``: the eight trajectories of Simulation I over 100 s;
 - ``simulation2_composite.png``: Simulation II's composite field deadlocking at a stable equilibrium;
+- ``simulation2_switching.png``: the switching field from (2, 0) escaping it (coloured by σ), with the
+  equilibria on 𝓔 (crosses: saddles, circle: stable), 𝓡_δ and the ε_o balls;
 - ``metrics.json``: per simulation and start, the status and the figures of the trajectory.
 """
 
@@ -16,7 +18,7 @@ from typing import Any
 
 import matplotlib.pyplot as plt
 
-from .paper import SIMULATION1_STARTS, SIMULATION2_STARTS, simulation1, simulation2
+from .paper import SIMULATION1_STARTS, SIMULATION2_STARTS, simulation1, simulation2, simulation2_switching
 from .plotting import field_figure, plot_boundaries, plot_field, plot_trajectory
 from .simulate import Trajectory, simulate
 
@@ -51,6 +53,26 @@ def _trajectories_figure(field: Any, runs: dict, bounds: tuple, title: str) -> A
     return fig
 
 
+def _switching_figure(switching: Any, stuck: Trajectory, escape: Trajectory) -> Any:
+    bounds = (-4, 4, -4.5, 2)
+    fig, ax = plt.subplots(figsize=(8, 6))
+    plot_boundaries(switching.composite, bounds, ax=ax)
+    info = switching.switching[0]
+    ax.plot(*info.boundary.points.T, color="green", ls="dashdot", lw=1, label=r"$\mathcal{R}_\delta$")
+    for q in info.exits:
+        ax.add_patch(plt.Circle(q, info.eps_o, color="gray", alpha=0.35))
+    plot_trajectory(stuck, ax=ax, color="magenta", label="composite field (deadlock)")
+    plot_trajectory(escape, ax=ax)
+    for equilibrium in info.equilibria:
+        marker = "o" if equilibrium.kind == "stable" else "x"
+        ax.plot(*equilibrium.point, marker, color="red", ms=8, mfc="none", mew=2)
+    ax.set_title("Simulation II: the switching field escapes (purple σ = 1, orange σ = 2)")
+    ax.legend(loc="lower right", fontsize=8)
+    ax.set_xlim(bounds[0], bounds[1])
+    ax.set_ylim(bounds[2], bounds[3])
+    return fig
+
+
 def run_demo(out: Path) -> list[Path]:
     """Run the built-in simulations and write their figures and metrics to ``out``; returns the files."""
     out.mkdir(parents=True, exist_ok=True)
@@ -72,9 +94,18 @@ def run_demo(out: Path) -> list[Path]:
             _trajectories_figure(field2, runs2, (-4, 4, -4.5, 2), title2), out / "simulation2_composite.png"
         )
     )
+    switching = simulation2_switching()
+    runs2s = {start: simulate(switching, start, 50.0) for start in SIMULATION2_STARTS}
+    written.append(
+        _save(
+            _switching_figure(switching, runs2[(2.0, 0.0)], runs2s[(2.0, 0.0)]),
+            out / "simulation2_switching.png",
+        )
+    )
     metrics = {
         "simulation1": [_summary(s, t) for s, t in runs1.items()],
         "simulation2_composite": [_summary(s, t) for s, t in runs2.items()],
+        "simulation2_switching": [_summary(s, t) for s, t in runs2s.items()],
     }
     target = out / "metrics.json"
     target.write_text(json.dumps(metrics, indent=2))

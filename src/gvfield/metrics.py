@@ -34,6 +34,9 @@ class Metrics:
     path_error_decreasing
         Whether |φ| is strictly decreasing on every time interval spent outside all closed reactive
         areas (Objective 3 of the VF-CAPF problem), up to |φ| ≤ 1e-9 (on the path).
+    path_error_growth
+        How much that fails: the largest rise of |φ| within one interval outside all closed reactive
+        areas (0 when Objective 3 holds). A switching field can make |φ| grow between 𝓡 and 𝓡_δ.
     stalled
         Whether the speed stayed below the stall threshold until the end (stuck at an equilibrium).
     switches
@@ -50,6 +53,7 @@ class Metrics:
     final_path_error: float
     max_path_error: float
     path_error_decreasing: bool
+    path_error_growth: float
     stalled: bool
     switches: int
     min_dwell_time: float
@@ -73,6 +77,15 @@ def _decreasing_outside(path_error: np.ndarray, outside: np.ndarray) -> bool:
     steps = np.diff(path_error)
     allowed = (steps < 0.0) | (path_error[1:] <= ON_PATH)
     return bool(np.all(allowed[both]))
+
+
+def _largest_rise(path_error: np.ndarray, outside: np.ndarray) -> float:
+    """max over the runs of consecutive samples outside, of |φ|(t) − min of |φ| earlier in the run."""
+    rise, lowest = 0.0, np.inf
+    for value, out in zip(path_error, outside, strict=True):
+        lowest = min(lowest, value) if out else np.inf
+        rise = max(rise, value - lowest) if out else rise
+    return float(rise)
 
 
 def _dwell(switch_times: Sequence[float]) -> float:
@@ -120,6 +133,7 @@ def compute_metrics(
         final_path_error=float(path_error[-1]),
         max_path_error=float(path_error.max()),
         path_error_decreasing=_decreasing_outside(path_error, outside),
+        path_error_growth=_largest_rise(path_error, outside),
         stalled=stalled,
         switches=len(switch_times),
         min_dwell_time=_dwell(switch_times),

@@ -12,8 +12,9 @@ from .composite import CompositeField
 from .implicit import Implicit
 from .obstacle import Obstacle
 from .primitives import cassini, circle, ellipse
+from .switching import SwitchingField
 
-__all__ = ["SIMULATION1_STARTS", "SIMULATION2_STARTS", "simulation1", "simulation2"]
+__all__ = ["SIMULATION1_STARTS", "SIMULATION2_STARTS", "simulation1", "simulation2", "simulation2_switching"]
 
 #: The eight initial positions of Simulation I.
 SIMULATION1_STARTS = (
@@ -41,6 +42,11 @@ def simulation2() -> CompositeField:
     """
     square = Obstacle(Implicit("2*x**4 + 2*(y+1)**4 - 3*x**2*(y+1)**2 - 2"), c=-1.5, k=0.4)
     return CompositeField(Implicit("x**2/9 + y**2 - 1"), [square], k=1.0, l1=0.1, l2=0.1)
+
+
+def simulation2_switching() -> SwitchingField:
+    """Simulation II's switching field: ε = 0.1, δ = 0.5, k_δ = 0.4 (published code), unnormalized χ_Rδ."""
+    return SwitchingField(simulation2(), epsilon=0.1, delta=0.5, k_delta=0.4)
 
 
 def simulation1(normalized: bool = True) -> CompositeField:
