@@ -76,32 +76,24 @@ def _switching_figure(switching: Any, stuck: Trajectory, escape: Trajectory) -> 
 def run_demo(out: Path) -> list[Path]:
     """Run the built-in simulations and write their figures and metrics to ``out``; returns the files."""
     out.mkdir(parents=True, exist_ok=True)
-    field1 = simulation1()
-    written = [_save(field_figure(field1, title=r"Simulation I: the composite vector field $\chi_c$"),
-                     out / "simulation1_field.png")]  # fmt: skip
+    field1, field2, switching = simulation1(), simulation2(), simulation2_switching()
     runs1 = {start: simulate(field1, start, 100.0) for start in SIMULATION1_STARTS}
-    title1 = "Simulation I: eight starts, 100 s (composite field)"
-    written.append(
-        _save(
-            _trajectories_figure(field1, runs1, (-4, 4, -4, 4), title1), out / "simulation1_trajectories.png"
-        )
-    )
-    field2 = simulation2()
     runs2 = {start: simulate(field2, start, 50.0) for start in SIMULATION2_STARTS}
-    title2 = "Simulation II: the composite field deadlocks in the mixed area"
-    written.append(
-        _save(
-            _trajectories_figure(field2, runs2, (-4, 4, -4.5, 2), title2), out / "simulation2_composite.png"
-        )
-    )
-    switching = simulation2_switching()
     runs2s = {start: simulate(switching, start, 50.0) for start in SIMULATION2_STARTS}
-    written.append(
-        _save(
-            _switching_figure(switching, runs2[(2.0, 0.0)], runs2s[(2.0, 0.0)]),
-            out / "simulation2_switching.png",
-        )
-    )
+    first = SIMULATION2_STARTS[0]
+    figures = {
+        "simulation1_field": lambda: field_figure(
+            field1, title=r"Simulation I: the composite vector field $\chi_c$"
+        ),
+        "simulation1_trajectories": lambda: _trajectories_figure(
+            field1, runs1, (-4, 4, -4, 4), "Simulation I: eight starts, 100 s (composite field)"
+        ),
+        "simulation2_composite": lambda: _trajectories_figure(
+            field2, runs2, (-4, 4, -4.5, 2), "Simulation II: the composite field deadlocks in the mixed area"
+        ),
+        "simulation2_switching": lambda: _switching_figure(switching, runs2[first], runs2s[first]),
+    }
+    written = [_save(make(), out / f"{name}.png") for name, make in figures.items()]
     metrics = {
         "simulation1": [_summary(s, t) for s, t in runs1.items()],
         "simulation2_composite": [_summary(s, t) for s, t in runs2.items()],
