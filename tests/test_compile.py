@@ -162,10 +162,15 @@ def test_moving_obstacle_agrees_with_numpy(normalized: bool) -> None:
         p = points[~mask]
         assert_agree(field(p, t), field(p, t, backend="numpy"))
         assert_agree(field.jacobian(p, t), field.jacobian(p, t, backend="numpy"))
+        assert_agree(field.time_derivative(p, t), field.time_derivative(p, t, backend="numpy"))
     # the obstacle's centre moves: at t = 2.5 it is at (1, −1.25), in the repulsive area
     assert field.regions([1.0, -1.25], t=2.5).kind == Region.REPULSIVE
     assert field.regions([1.0, -1.25], t=0.0).kind == Region.OUTSIDE
-    assert field.singular([1.0, -1.25], t=2.5) == normalized
+    # the centre is a critical point of φ₁: the term ϖ of a moving obstacle divides by ‖∇φ₁‖² there, so
+    # it is singular whether the field is normalized or not (a static obstacle's would be so only when
+    # normalized)
+    assert field.singular([1.0, -1.25], t=2.5)
+    assert not field.singular([1.0, -1.25], t=0.0) and not field.singular([1.0, -1.0], t=2.5)
 
 
 @pytest.mark.parametrize("normalized", [True, False])

@@ -65,6 +65,7 @@ def _reference(expr: sp.Expr, dim: int) -> dict:
         "hessian": make(hessian),
         "dt": make(dt),
         "dt_gradient": make(dt_gradient),
+        "dt2": make(sp.diff(expr, T, 2)),
     }
 
 
@@ -94,6 +95,25 @@ def test_constructors_agree() -> None:
     assert from_text == from_sympy == from_plain == from_function
     assert from_text.expr == X**2 + Y**2 - 4.0  # the numbers come back as floats
     assert isinstance(from_text, ImplicitFunction)
+
+
+def test_the_protocol_includes_the_second_time_derivative() -> None:
+    # moving obstacles need ∂²φ/∂t² (the time derivative of ϖ): an implementation without it is not one
+    class Partial:
+        dim, time_varying = 2, False
+
+        def value(self, points, t=0.0): ...
+        def gradient(self, points, t=0.0): ...
+        def hessian(self, points, t=0.0): ...
+        def time_derivative(self, points, t=0.0): ...
+        def time_gradient(self, points, t=0.0): ...
+        def kernel_part(self): ...
+
+    class Complete(Partial):
+        def time_second_derivative(self, points, t=0.0): ...
+
+    assert not isinstance(Partial(), ImplicitFunction)
+    assert isinstance(Complete(), ImplicitFunction)
 
 
 def test_from_function_names_and_time() -> None:
@@ -186,9 +206,17 @@ def test_shapes_and_batching(text: str, dim: int, batch: tuple[int, ...]) -> Non
     assert phi.hessian(points, t).shape == (*batch, dim, dim)
     assert phi.time_derivative(points, t).shape == batch
     assert phi.time_gradient(points, t).shape == (*batch, dim)
+    assert phi.time_second_derivative(points, t).shape == batch
     # a batch is the stack of the single-point results
     flat = points.reshape(-1, dim)
-    for method in ("value", "gradient", "hessian", "time_derivative", "time_gradient"):
+    for method in (
+        "value",
+        "gradient",
+        "hessian",
+        "time_derivative",
+        "time_gradient",
+        "time_second_derivative",
+    ):
         batched = getattr(phi, method)(points, t)
         single = np.array([getattr(phi, method)(p, t) for p in flat])
         assert_allclose(batched.reshape(single.shape), single, rtol=1e-14, atol=1e-14)
@@ -203,6 +231,7 @@ def test_constant_derivatives_are_broadcast(batch: tuple[int, ...]) -> None:
     assert_array_equal(phi.hessian(points), np.zeros((*batch, 2, 2)))
     assert_array_equal(phi.time_derivative(points), np.zeros(batch))
     assert_array_equal(phi.time_gradient(points), np.zeros((*batch, 2)))
+    assert_array_equal(phi.time_second_derivative(points), np.zeros(batch))
     circle = Implicit("x**2 + y**2 - 1")
     assert_array_equal(circle.hessian(points), np.broadcast_to(2 * np.eye(2), (*batch, 2, 2)))
     constant = Implicit("5 + 0*x")
@@ -219,7 +248,9 @@ def test_points_accept_lists_and_integers() -> None:
     assert phi.value((1, 1)).dtype == np.float64
 
 
-@pytest.mark.parametrize("method", ["value", "gradient", "hessian", "time_derivative", "time_gradient"])
+@pytest.mark.parametrize(
+    "method", ["value", "gradient", "hessian", "time_derivative", "time_gradient", "time_second_derivative"]
+)
 def test_bad_points_raise_parameter_error(method: str) -> None:
     phi = Implicit("x**2 + y**2 - 4")
     call = getattr(phi, method)
@@ -275,6 +306,8 @@ def test_derivatives_match_sympy_diff(text: str, expr: sp.Expr) -> None:
         )
         expected_tg = np.stack([np.broadcast_to(g, n) for g in reference["dt_gradient"](*args)], axis=-1)
         assert_allclose(phi.time_gradient(points, t), expected_tg, rtol=1e-12, atol=1e-12)
+        expected_tt = np.broadcast_to(reference["dt2"](*args), n)
+        assert_allclose(phi.time_second_derivative(points, t), expected_tt, rtol=1e-12, atol=1e-12)
 
 
 @given(index=st.integers(0, len(FORMULAS) - 1), coords=st.tuples(_coord, _coord, _coord), t=_time)
@@ -292,6 +325,8 @@ def test_derivatives_match_finite_differences(index: int, coords: tuple[float, .
     assert_allclose(phi.time_derivative(point, t), fd_t, rtol=1e-6, atol=1e-6 * scale)
     fd_tg = (phi.gradient(point, t + h) - phi.gradient(point, t - h)) / (2 * h)
     assert_allclose(phi.time_gradient(point, t), fd_tg, rtol=1e-6, atol=1e-6 * scale)
+    fd_tt = (phi.time_derivative(point, t + h) - phi.time_derivative(point, t - h)) / (2 * h)
+    assert_allclose(phi.time_second_derivative(point, t), fd_tt, rtol=1e-6, atol=1e-6 * scale)
 
 
 def test_time_derivative_of_a_moving_circle() -> None:
@@ -305,6 +340,9 @@ def test_time_derivative_of_a_moving_circle() -> None:
     assert_allclose(phi.time_derivative(points, t), expected, rtol=1e-13, atol=1e-13)
     expected_tg = np.broadcast_to([2 * math.sin(t), -2 * math.cos(t)], (10, 2))
     assert_allclose(phi.time_gradient(points, t), expected_tg, rtol=1e-13, atol=1e-13)
+    # ∂²φ/∂t² = 2 (x cos t + y sin t) − 2 (cos²t + sin²t) + 2 = 2 (x cos t + y sin t)
+    expected_tt = 2 * (x * math.cos(t) + y * math.sin(t))
+    assert_allclose(phi.time_second_derivative(points, t), expected_tt, rtol=1e-13, atol=1e-13)
     # the zero set at time t is the unit circle centred at (cos t, sin t)
     on = np.array([math.cos(t) + math.cos(1.0), math.sin(t) + math.sin(1.0)])
     assert abs(phi.value(on, t)) < 1e-14
@@ -367,7 +405,7 @@ def test_kernel_name_depends_only_on_structure() -> None:
     assert f1.kernel_part().name == f2.kernel_part().name
     assert f1.kernel_part().source == f2.kernel_part().source
     assert Implicit("x**3/9 + y**2 - 1").kernel_part().name != f1.kernel_part().name
-    for suffix in ("_v", "_g", "_h", "_t"):
+    for suffix in ("_v", "_g", "_h", "_t", "_tt"):
         assert f"def {k1.name}{suffix}(x0, x1, t, p, o):" in k1.source
     # no number of the function leaks into the source
     assert "1.5" not in k2.source
@@ -440,6 +478,9 @@ def test_moving() -> None:
         # chain rule: ∂φ/∂t = −∇φ(ξ − vt)·v and ∂∇φ/∂t = −∇²φ(ξ − vt) v
         assert_allclose(moving.time_derivative(points, t), -phi.gradient(moved) @ v, rtol=1e-13, atol=1e-13)
         assert_allclose(moving.time_gradient(points, t), -phi.hessian(moved) @ v, rtol=1e-13, atol=1e-13)
+        # ∂²φ/∂t² = vᵀ∇²φ(ξ − vt) v
+        expected_tt = np.einsum("i,...ij,j->...", v, phi.hessian(moved), v)
+        assert_allclose(moving.time_second_derivative(points, t), expected_tt, rtol=1e-13, atol=1e-13)
     with pytest.raises(ParameterError, match=r"^moving: must be applied to a static function"):
         moving.moving(v)
     with pytest.raises(ParameterError, match=r"^velocity: must be a sequence of 2 numbers"):
@@ -451,7 +492,14 @@ def test_negation() -> None:
     neg = -phi
     points = _random_points(8, (10, 2))
     t = 0.3
-    for method in ("value", "gradient", "hessian", "time_derivative", "time_gradient"):
+    for method in (
+        "value",
+        "gradient",
+        "hessian",
+        "time_derivative",
+        "time_gradient",
+        "time_second_derivative",
+    ):
         assert_allclose(getattr(neg, method)(points, t), -getattr(phi, method)(points, t), rtol=1e-15)
     assert neg.params == phi.params
     assert neg != phi
@@ -539,7 +587,7 @@ def test_kernel_source_reproduces_numpy_methods(make) -> None:
     phi = make()
     ns, params, name = _exec_kernel(phi)
     n = phi.dim
-    v, g, h, dt = (ns[f"{name}{s}"] for s in ("_v", "_g", "_h", "_t"))
+    v, g, h, dt, dtt = (ns[f"{name}{s}"] for s in ("_v", "_g", "_h", "_t", "_tt"))
     rng = np.random.default_rng(10)
     upper = [(a, b) for a in range(n) for b in range(a, n)]
     # the kernel reads its numbers at an offset o in a longer parameter vector
@@ -565,7 +613,9 @@ def test_kernel_source_reproduces_numpy_methods(make) -> None:
             got_t = dt(*args)
             assert len(got_t) == 1 + n
             assert_allclose(got_t, [time_d, *time_g], rtol=1e-12, atol=1e-12)
-            assert all(isinstance(r, float) for r in (v(*args), *got_g, *got_h, *got_t))
+            got_tt = dtt(*args)
+            assert_allclose(got_tt, phi.time_second_derivative(point, t), rtol=1e-12, atol=1e-12)
+            assert all(isinstance(r, float) for r in (v(*args), *got_g, *got_h, *got_t, got_tt))
 
 
 def test_kernel_source_of_a_time_varying_function_uses_t() -> None:
@@ -576,6 +626,8 @@ def test_kernel_source_of_a_time_varying_function_uses_t() -> None:
     assert ns[f"{name}_v"](2.0, 1.0, 0.0, params, 0) == pytest.approx(4.0, abs=1e-14)
     dphi, dgx, dgy = ns[f"{name}_t"](3.0, 0.0, 2.0, params, 0)
     assert (dphi, dgx, dgy) == pytest.approx((-2.0, -2.0, 0.0), abs=1e-14)
+    # φ = (x − t)² + y² − 1: ∂²φ/∂t² = 2
+    assert ns[f"{name}_tt"](3.0, 0.0, 2.0, params, 0) == pytest.approx(2.0, abs=1e-14)
 
 
 def test_from_function_never_sympifies_text():

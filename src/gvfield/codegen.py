@@ -1,6 +1,6 @@
 """How an implicit function contributes to a compiled kernel.
 
-A :class:`KernelPart` is Python source (valid numba ``njit`` code) that defines four scalar functions
+A :class:`KernelPart` is Python source (valid numba ``njit`` code) that defines five scalar functions
 of one point, all with the signature ``(x0, ..., x{n-1}, t, p, o)`` where ``p`` is the kernel's flat
 parameter vector and ``o`` the offset of this function's numbers in it::
 
@@ -8,6 +8,12 @@ parameter vector and ``o`` the offset of this function's numbers in it::
     <name>_g(...) -> (φ, ∂φ/∂x0, ..., ∂φ/∂x{n-1})
     <name>_h(...) -> (φ, ∇φ..., H00, H01, ..., H0{n-1}, H11, ...)     # upper triangle, row by row
     <name>_t(...) -> (∂φ/∂t, ∂²φ/∂t∂x0, ..., ∂²φ/∂t∂x{n-1})
+    <name>_tt(...) -> ∂²φ/∂t²
+
+``<name>_tt`` is called only for a time-varying reactive function (the time derivative of the term ϖ
+of a moving obstacle, Remark "Moving obstacles", needs it); a hand-written part of a static function
+may leave it out. ``<name>_t`` of a static function returns zeros; it is only called for moving
+obstacles and for an error term ρ on ∂φ/∂t.
 
 The source depends only on the *structure* of the function (never on its numbers), so scenarios that
 differ only in centres, axes or gains share one compiled kernel. Any class that can write such source —
@@ -43,7 +49,7 @@ class KernelPart:
         The prefix of the functions the source defines (``<name>_v`` etc.), derived from the
         structure so that equal structures give equal names.
     source
-        Python source defining the four functions (decorated with ``@_jit``, which the kernel module
+        Python source defining the five functions (decorated with ``@_jit``, which the kernel module
         provides).
     params
         The numbers, shape ``(m,)``: they are read from ``p[o:o+m]`` at run time.
@@ -114,9 +120,9 @@ def scalar_functions_source(
     coords: Sequence[sp.Symbol],
     time: sp.Symbol,
     params: Sequence[sp.Symbol],
-    derivatives: tuple[Sequence[sp.Expr], Sequence[Sequence[sp.Expr]], Sequence[sp.Expr]],
+    derivatives: tuple,
 ) -> tuple[str, str]:
-    """Write the four kernel functions of a sympy-backed implicit function.
+    """Write the five kernel functions of a sympy-backed implicit function.
 
     Parameters
     ----------
@@ -125,15 +131,17 @@ def scalar_functions_source(
     coords, time, params
         The symbols, in argument order.
     derivatives
-        ``(gradient, hessian, time_derivatives)`` where ``time_derivatives`` is
-        ``(∂φ/∂t, ∂²φ/∂t∂x0, ...)``.
+        ``(gradient, hessian, time_derivatives[, second_time_derivative])`` where
+        ``time_derivatives`` is ``(∂φ/∂t, ∂²φ/∂t∂x0, ...)`` and ``second_time_derivative`` ∂²φ/∂t²
+        (differentiated here when it is not given).
 
     Returns
     -------
     (name, source)
         The function-name prefix (a hash of the structure) and the source.
     """
-    gradient, hessian, time_derivatives = derivatives
+    gradient, hessian, time_derivatives = derivatives[:3]
+    second = derivatives[3] if len(derivatives) > 3 else sp.diff(time_derivatives[0], time)
     n = len(coords)
     upper = [hessian[a][b] for a in range(n) for b in range(a, n)]
     pieces = [
@@ -141,6 +149,7 @@ def scalar_functions_source(
         ("_g", [expr, *gradient]),
         ("_h", [expr, *gradient, *upper]),
         ("_t", list(time_derivatives)),
+        ("_tt", [second]),
     ]
     template = "".join(_function_source("NAME" + s, o, coords, time, params) for s, o in pieces)
     name = "imp_" + structure_hash(template)

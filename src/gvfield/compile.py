@@ -2,8 +2,11 @@
 
 For a composite field the generator writes one Python module: the kernel library
 (:mod:`gvfield._kernel_lib`), the scalar functions of each distinct implicit-function structure
-(:class:`~gvfield.codegen.KernelPart`), and per-point functions for the field and for the field with
-its Jacobian, unrolled over the obstacles. Each obstacle first evaluates φᵢ alone and only computes its
+(:class:`~gvfield.codegen.KernelPart`), and per-point functions for the field, for the field with its
+Jacobian, and for the field with its Jacobian and its time derivative ∂χ_c/∂t, unrolled over the
+obstacles. A moving obstacle (φᵢ depends on t) is a different structure from a static one: its block
+adds ϖᵢ = (−∂φᵢ/∂t + ρᵢ − lᵢφᵢ)∇φᵢ/‖∇φᵢ‖² (Remark "Moving obstacles") and flags ∇φᵢ = 0 as singular;
+an error term ρᵢ brings its own kernel part. Each obstacle first evaluates φᵢ alone and only computes its
 gradient, Hessian and reactive field where φᵢ < 0, so the cost of a point reflects the obstacles whose
 reactive area contains it (Remark "localobs"). Loops over points run in parallel (``numba.prange``).
 
@@ -13,8 +16,9 @@ module's source depends on the structure only. Its file name is the hash of its 
 a second run — or a second scenario of the same structure — compiles nothing.
 
 Layout of the parameter vector: ``[l1, l2, k_p, γ_p, path numbers..., then per obstacle
-c_i, k_i, γ_i, its numbers...]``. Flags per point: bit 1 — a normalized field needed there vanishes
-(singular point); bit 2 — a non-finite result; bit 4 — a non-finite input point.
+c_i, k_i, γ_i, (l_i if it moves), its numbers..., (the numbers of ρ_i)]``. Flags per point: bit 1 — a
+singular point (a normalized field needed there vanishes, or ∇φᵢ = 0 in the reactive area of a moving
+obstacle, where ϖᵢ is undefined); bit 2 — a non-finite result; bit 4 — a non-finite input point.
 
 Calls to straight-line functions are inlined into the point functions at the source level
 (:mod:`gvfield._inline`), which gives LLVM one flat function to optimize.
@@ -37,6 +41,7 @@ import numpy as np
 from . import _kernel_lib
 from ._inline import inline_calls
 from .codegen import KernelPart, structure_hash
+from .errors import ParameterError
 
 __all__ = ["FLAG_BAD_INPUT", "FLAG_NONFINITE", "FLAG_SINGULAR", "CompiledField", "cache_dir", "cache_info"]
 
@@ -101,55 +106,123 @@ class _Layout:
 
     params: np.ndarray
     path_offset: int
-    obstacle_offsets: tuple[int, ...]  # offset of c_i; k_i, γ_i follow, then the numbers
+    obstacle_offsets: tuple[int, ...]  # offset of c_i; k_i, γ_i (and l_i if moving) follow, then the numbers
+    error_offsets: tuple[int | None, ...] = ()  # offset of the numbers of ρ_i (None: no error term)
 
 
-def _layout(field: Any, parts: list[KernelPart]) -> _Layout:
+@dataclass(frozen=True)
+class _Slot:
+    """One obstacle in the generated code: its parts, whether it moves, where its numbers are."""
+
+    part: KernelPart
+    offset: int
+    moving: bool
+    error: KernelPart | None
+    error_offset: int | None
+
+
+def _layout(field: Any, parts: list[KernelPart], errors: list[KernelPart | None]) -> _Layout:
     values = [field.l1, field.l2, field.k, float(field.direction)]
     path_offset = len(values)
     values.extend(parts[0].params)
-    offsets = []
-    for obstacle, part in zip(field.obstacles, parts[1:], strict=True):
+    offsets, error_offsets = [], []
+    for obstacle, part, error in zip(field.obstacles, parts[1:], errors, strict=True):
         offsets.append(len(values))
         values.extend([obstacle.c, obstacle.k, float(obstacle.direction)])
+        if obstacle.moving:
+            values.append(obstacle.l)
         values.extend(part.params)
-    return _Layout(np.array(values, dtype=float), path_offset, tuple(offsets))
+        error_offsets.append(None if error is None else len(values))
+        if error is not None:
+            values.extend(error.params)
+    return _Layout(np.array(values, dtype=float), path_offset, tuple(offsets), tuple(error_offsets))
 
 
-def _obstacle_block(part: KernelPart, offset: int, normalized: bool, jacobian: bool) -> list[str]:
-    """Lines (indented by 4) adding obstacle i's contribution where φᵢ < 0."""
-    n, c, k, g, o = part.name, f"p[{offset}]", f"p[{offset + 1}]", f"p[{offset + 2}]", offset + 3
-    # `not f >= 0.0` also lets a NaN φᵢ (a formula outside its domain) through, to be flagged non-finite
-    lines = [f"f = {n}_v(x0, x1, t, p, {o})", "if not f >= 0.0:", f"    s, z, ds = bump(f, {c}, l1, l2)"]
-    if jacobian:
-        lines.append(f"    f, g0, g1, h00, h01, h11 = {n}_h(x0, x1, t, p, {o})")
-        lines.append(f"    v0, v1, j00, j01, j10, j11 = guiding_jac2(f, g0, g1, h00, h01, h11, {k}, {g})")
-        if normalized:
-            lines.append("    v0, v1, j00, j01, j10, j11, nrm = normalize_jac2(v0, v1, j00, j01, j10, j11)")
-        lines += [
-            "    a00 += z * j00 - v0 * ds * g0",
-            "    a01 += z * j01 - v0 * ds * g1",
-            "    a10 += z * j10 - v1 * ds * g0",
-            "    a11 += z * j11 - v1 * ds * g1",
-            "    gp0 = gp0 * s + ps * ds * g0",
-            "    gp1 = gp1 * s + ps * ds * g1",
-        ]
+_MODES = ("field", "jacobian", "derivatives")
+
+
+def _moving_lines(slot: _Slot, mode: str) -> list[str]:
+    """Lines adding ϖ (and its derivatives) to the raw reactive field v (j, e) of a moving obstacle."""
+    n, o, lr = slot.part.name, slot.offset + 4, f"p[{slot.offset + 3}]"
+    k, g = f"p[{slot.offset + 1}]", f"p[{slot.offset + 2}]"
+    jac, dt = mode != "field", mode == "derivatives"
+    lines = [f"ft, fb0, fb1 = {n}_t(x0, x1, t, p, {o})", f"w = -ft - {lr} * f"]
+    rho = None if slot.error is None else (slot.error.name, slot.error_offset)
+    if rho is not None:
+        name, offset = rho
+        lines.append(
+            f"e, eg0, eg1 = {name}_g(x0, x1, t, p, {offset})"
+            if jac
+            else f"e = {name}_v(x0, x1, t, p, {offset})"
+        )
+        lines.append("w = w + e")
+    if jac:
+        lines += [f"wg0 = -fb0 - {lr} * g0", f"wg1 = -fb1 - {lr} * g1"]
+        if rho is not None:
+            lines += ["wg0 = wg0 + eg0", "wg1 = wg1 + eg1"]
+        lines.append("w0, w1, m00, m01, m10, m11, q = varpi_jac2(g0, g1, h00, h01, h11, w, wg0, wg1)")
+        lines += [f"j{a}{b} = j{a}{b} + m{a}{b}" for a in range(2) for b in range(2)]
     else:
-        lines.append(f"    f, g0, g1 = {n}_g(x0, x1, t, p, {o})")
-        lines.append(f"    v0, v1 = guiding2(f, g0, g1, {k}, {g})")
-        if normalized:
-            lines.append("    v0, v1, nrm = normalize2(v0, v1)")
-    if normalized:
-        lines += ["    if nrm == 0.0:", f"        flag |= {FLAG_SINGULAR}"]
-    lines += ["    r0 += z * v0", "    r1 += z * v1", "    ps *= s"]
+        lines.append("w0, w1, q = varpi2(g0, g1, w)")
+    if dt:
+        lines += [f"ftt = {n}_tt(x0, x1, t, p, {o})", f"wt = -ftt - {lr} * ft"]
+        if rho is not None:
+            lines += [f"et, etg0, etg1 = {name}_t(x0, x1, t, p, {offset})", "wt = wt + et"]
+        lines.append(f"e0, e1 = guiding_dt2(f, g0, g1, ft, fb0, fb1, {k}, {g})")
+        lines += ["y0, y1 = varpi_dt2(g0, g1, w, wt, fb0, fb1)", "e0 = e0 + y0", "e1 = e1 + y1"]
+    lines += ["v0 = v0 + w0", "v1 = v1 + w1", "if q == 0.0:", f"    flag |= {FLAG_SINGULAR}"]
     return lines
 
 
-def _path_block(part: KernelPart, offset: int, normalized: bool, jacobian: bool) -> list[str]:
+def _obstacle_block(slot: _Slot, normalized: bool, mode: str) -> list[str]:
+    """Lines (indented by 4) adding obstacle i's contribution where φᵢ < 0."""
+    offset = slot.offset
+    n, c, k, g = slot.part.name, f"p[{offset}]", f"p[{offset + 1}]", f"p[{offset + 2}]"
+    o = offset + (4 if slot.moving else 3)
+    jac, dt = mode != "field", mode == "derivatives"
+    # `not f >= 0.0` also lets a NaN φᵢ (a formula outside its domain) through, to be flagged non-finite
+    lines = [f"f = {n}_v(x0, x1, t, p, {o})", "if not f >= 0.0:", f"    s, z, ds = bump(f, {c}, l1, l2)"]
+    body = []
+    if jac:
+        body.append(f"f, g0, g1, h00, h01, h11 = {n}_h(x0, x1, t, p, {o})")
+        body.append(f"v0, v1, j00, j01, j10, j11 = guiding_jac2(f, g0, g1, h00, h01, h11, {k}, {g})")
+    else:
+        body.append(f"f, g0, g1 = {n}_g(x0, x1, t, p, {o})")
+        body.append(f"v0, v1 = guiding2(f, g0, g1, {k}, {g})")
+    if slot.moving:
+        body += _moving_lines(slot, mode)
+    if normalized:
+        if jac:
+            body.append("v0, v1, j00, j01, j10, j11, nrm = normalize_jac2(v0, v1, j00, j01, j10, j11)")
+        else:
+            body.append("v0, v1, nrm = normalize2(v0, v1)")
+        if dt and slot.moving:
+            body.append("e0, e1 = normalize_dt2(v0, v1, nrm, e0, e1)")
+        body += ["if nrm == 0.0:", f"    flag |= {FLAG_SINGULAR}"]
+    body += ["r0 += z * v0", "r1 += z * v1"]
+    if jac:
+        body += [
+            "a00 += z * j00 - v0 * ds * g0",
+            "a01 += z * j01 - v0 * ds * g1",
+            "a10 += z * j10 - v1 * ds * g0",
+            "a11 += z * j11 - v1 * ds * g1",
+        ]
+    if dt and slot.moving:
+        # ∂Zᵢ/∂t = −Sᵢ′ ∂φᵢ/∂t; ∂∏S/∂t by the product rule, as ∇∏S
+        body += ["d0 += z * e0 - v0 * ds * ft", "d1 += z * e1 - v1 * ds * ft", "pt = pt * s + ps * ds * ft"]
+    elif dt:
+        body.append("pt = pt * s")
+    if jac:
+        body += ["gp0 = gp0 * s + ps * ds * g0", "gp1 = gp1 * s + ps * ds * g1"]
+    body.append("ps *= s")
+    return lines + [f"    {line}" for line in body]
+
+
+def _path_block(part: KernelPart, offset: int, normalized: bool, mode: str) -> list[str]:
     """Lines adding the path-following term where ∏Sᵢ > 0."""
     n, o = part.name, offset
     lines = ["if ps > 0.0:"]
-    if jacobian:
+    if mode != "field":
         lines.append(f"    f, g0, g1, h00, h01, h11 = {n}_h(x0, x1, t, p, {o})")
         lines.append("    v0, v1, j00, j01, j10, j11 = guiding_jac2(f, g0, g1, h00, h01, h11, kp, gam)")
         if normalized:
@@ -160,6 +233,8 @@ def _path_block(part: KernelPart, offset: int, normalized: bool, jacobian: bool)
             "    a10 += ps * j10 + v1 * gp0",
             "    a11 += ps * j11 + v1 * gp1",
         ]
+        if mode == "derivatives":  # the path is static: only ∂∏S/∂t contributes
+            lines += ["    d0 += v0 * pt", "    d1 += v1 * pt"]
     else:
         lines.append(f"    f, g0, g1 = {n}_g(x0, x1, t, p, {o})")
         lines.append("    v0, v1 = guiding2(f, g0, g1, kp, gam)")
@@ -171,18 +246,26 @@ def _path_block(part: KernelPart, offset: int, normalized: bool, jacobian: bool)
     return lines
 
 
-_OUTPUTS = {False: ("r0", "r1"), True: ("r0", "r1", "a00", "a01", "a10", "a11")}
+_JACOBIAN = ("a00", "a01", "a10", "a11")
+_OUTPUTS = {
+    "field": ("r0", "r1"),
+    "jacobian": ("r0", "r1", *_JACOBIAN),
+    "derivatives": ("r0", "r1", *_JACOBIAN, "d0", "d1"),
+}
 
 
-def _point_body(parts: list[KernelPart], layout: _Layout, normalized: bool, jacobian: bool) -> list[str]:
-    """Lines computing the outputs (χ_c, and J_c row-major) and ``flag`` from ``x0, x1, t, p``."""
-    outputs = _OUTPUTS[jacobian]
+def _point_body(
+    path: KernelPart, slots: list[_Slot], layout: _Layout, normalized: bool, mode: str
+) -> list[str]:
+    """Lines computing the outputs (χ_c, J_c row-major, ∂χ_c/∂t) and ``flag`` from ``x0, x1, t, p``."""
+    outputs = _OUTPUTS[mode]
     head = ["l1 = p[0]", "l2 = p[1]", "kp = p[2]", "gam = p[3]", "ps = 1.0", "flag = 0"]
-    head += [f"{v} = 0.0" for v in outputs] + (["gp0 = 0.0", "gp1 = 0.0"] if jacobian else [])
+    head += [f"{v} = 0.0" for v in outputs] + (["gp0 = 0.0", "gp1 = 0.0"] if mode != "field" else [])
+    head += ["pt = 0.0"] if mode == "derivatives" else []
     body = list(head)
-    for part, offset in zip(parts[1:], layout.obstacle_offsets, strict=True):
-        body += _obstacle_block(part, offset, normalized, jacobian)
-    body += _path_block(parts[0], layout.path_offset, normalized, jacobian)
+    for slot in slots:
+        body += _obstacle_block(slot, normalized, mode)
+    body += _path_block(path, layout.path_offset, normalized, mode)
     body += [f"if {_not_finite(outputs)}:", f"    flag |= {FLAG_NONFINITE}"]
     guard = f"if {_not_finite(('x0', 'x1'))}:"
     bad = [f"    {v} = 0.0" for v in outputs] + [f"    flag = {FLAG_BAD_INPUT}"]
@@ -201,21 +284,25 @@ def _indent(lines: list[str], depth: int) -> str:
     return "".join(" " * (4 * depth) + line + "\n" for line in lines)
 
 
-def _point_function(name: str, body: list[str], jacobian: bool) -> str:
+def _point_function(name: str, body: list[str], mode: str) -> str:
     """``name(x0, x1, t, p) -> (outputs..., flag)``: one point (for controllers)."""
-    result = ", ".join(_OUTPUTS[jacobian])
+    result = ", ".join(_OUTPUTS[mode])
     return f"@_jit\ndef {name}(x0, x1, t, p):\n" + _indent([*body, f"return {result}, flag"], 1)
 
 
-def _loop_function(name: str, body: list[str], jacobian: bool) -> str:
-    """``name(P, t, p, out[, jac], flags)``: the point body inlined in a (p)range loop over points."""
+_ARRAYS = {"field": "out, flags", "jacobian": "out, jac, flags", "derivatives": "out, jac, dt, flags"}
+
+
+def _loop_function(name: str, body: list[str], mode: str) -> str:
+    """``name(P, t, p, out[, jac[, dt]], flags)``: the point body in a (p)range loop over points."""
     stores = ["out[i, 0] = r0", "out[i, 1] = r1", "flags[i] = flag"]
-    if jacobian:
+    if mode != "field":
         stores += [f"jac[i, {a}, {b}] = a{a}{b}" for a in range(2) for b in range(2)]
-    args = "P, t, p, out, jac, flags" if jacobian else "P, t, p, out, flags"
+    if mode == "derivatives":
+        stores += ["dt[i, 0] = d0", "dt[i, 1] = d1"]
     loop = ["for i in numba.prange(P.shape[0]):", "    x0 = P[i, 0]", "    x1 = P[i, 1]"]
     loop += [f"    {line}" for line in [*body, *stores]]
-    return f"def {name}({args}):\n" + _indent(loop, 1)
+    return f"def {name}(P, t, p, {_ARRAYS[mode]}):\n" + _indent(loop, 1)
 
 
 # The serial and the parallel loops are distinct functions: numba's cache keys a function by its name,
@@ -227,42 +314,69 @@ field_parallel = numba.njit(parallel=True, **_options)(_field_loop_parallel)
 field_serial = numba.njit(**_options)(_field_loop_serial)
 jacobian_parallel = numba.njit(parallel=True, **_options)(_jacobian_loop_parallel)
 jacobian_serial = numba.njit(**_options)(_jacobian_loop_serial)
+derivatives_parallel = numba.njit(parallel=True, **_options)(_derivatives_loop_parallel)
+derivatives_serial = numba.njit(**_options)(_derivatives_loop_serial)
 """
 
 
-def _evaluation_functions(parts: list[KernelPart], layout: _Layout, normalized: bool) -> list[str]:
+def _evaluation_functions(
+    path: KernelPart, slots: list[_Slot], layout: _Layout, normalized: bool
+) -> list[str]:
     """The point functions and the loops.
 
     The field loops carry the point body inline (a call per point costs ~15% of the throughput); the
-    Jacobian loops call ``point_jacobian``, which keeps their compile time low.
+    Jacobian and derivative loops call ``point_jacobian`` and ``point_derivatives``, which keeps their
+    compile time low.
     """
     pieces = []
-    for jacobian, name in ((False, "field"), (True, "jacobian")):
-        body = _point_body(parts, layout, normalized, jacobian)
-        pieces.append(_point_function(f"point_{name}", body, jacobian))
-        if jacobian:
-            body = [f"{', '.join(_OUTPUTS[True])}, flag = point_jacobian(x0, x1, t, p)"]
-        pieces += [_loop_function(f"_{name}_loop_{kind}", body, jacobian) for kind in ("serial", "parallel")]
+    for mode in _MODES:
+        body = _point_body(path, slots, layout, normalized, mode)
+        pieces.append(_point_function(f"point_{mode}", body, mode))
+        if mode != "field":
+            body = [f"{', '.join(_OUTPUTS[mode])}, flag = point_{mode}(x0, x1, t, p)"]
+        pieces += [_loop_function(f"_{mode}_loop_{kind}", body, mode) for kind in ("serial", "parallel")]
     return [*pieces, _JIT_LOOPS]
+
+
+def _slots(field: Any) -> tuple[KernelPart, list[_Slot], _Layout]:
+    path = field.path.kernel_part()
+    parts = [o.reactive.kernel_part() for o in field.obstacles]
+    errors = [None if o.dt_error is None else o.dt_error.kernel_part() for o in field.obstacles]
+    for i, (obstacle, part) in enumerate(zip(field.obstacles, parts, strict=True)):
+        if obstacle.moving and f"def {part.name}_tt(" not in part.source:
+            raise ParameterError(
+                f"obstacles[{i}].reactive",
+                f"a function whose kernel part defines {part.name}_tt (∂²φ/∂t², needed for a time-varying φ)",
+                part.name,
+            )
+    layout = _layout(field, [path, *parts], errors)
+    slots = [
+        _Slot(part, offset, obstacle.moving, error, error_offset)
+        for obstacle, part, error, offset, error_offset in zip(
+            field.obstacles, parts, errors, layout.obstacle_offsets, layout.error_offsets, strict=True
+        )
+    ]
+    return path, slots, layout
 
 
 def kernel_source(field: Any) -> tuple[str, _Layout]:
     """The kernel module's source for a composite field (structure only) and its parameter layout."""
     if field.path.dim != 2:
         raise NotImplementedError("compiled kernels are generated for 2D fields")
-    parts = [field.path.kernel_part()] + [o.reactive.kernel_part() for o in field.obstacles]
-    layout = _layout(field, parts)
-    distinct = {part.name: part.source for part in parts}
+    path, slots, layout = _slots(field)
+    distinct = {path.name: path.source}
+    for slot in slots:
+        distinct[slot.part.name] = slot.part.source
+        if slot.error is not None:
+            distinct[slot.error.name] = slot.error.source
     pieces = [
         "# Generated by gvfield.compile: do not edit. The file name is the hash of this text.",
         _library_source(),
         *distinct.values(),
-        *_evaluation_functions(parts, layout, field.normalized),
+        *_evaluation_functions(path, slots, layout, field.normalized),
     ]
-    inline_into = {
-        f"{prefix}{kind}" for prefix in ("_field_loop_", "_jacobian_loop_") for kind in ("serial", "parallel")
-    }
-    inline_into |= {"point_field", "point_jacobian"}
+    inline_into = {f"_{mode}_loop_{kind}" for mode in _MODES for kind in ("serial", "parallel")}
+    inline_into |= {f"point_{mode}" for mode in _MODES}
     return inline_calls("\n\n".join(pieces), inline_into), layout
 
 
@@ -282,6 +396,7 @@ class CompiledField:
         self.params = layout.params
         self.point_field = self.module.point_field
         self.point_jacobian = self.module.point_jacobian
+        self.point_derivatives = self.module.point_derivatives
 
     def field(self, points: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
         """χ_c at points ``(N, 2)`` (C-contiguous float64): returns ``(values (N, 2), flags (N,))``."""
@@ -300,3 +415,13 @@ class CompiledField:
         loop = self.module.jacobian_parallel if big else self.module.jacobian_serial
         loop(points, float(t), self.params, out, jac, flags)
         return out, jac, flags
+
+    def derivatives(self, points: np.ndarray, t: float) -> tuple[np.ndarray, ...]:
+        """χ_c, ∂χ_c/∂ξ and ∂χ_c/∂t at points ``(N, 2)``: ``(values, jacobians, time derivatives, flags)``."""
+        n = points.shape[0]
+        out, jac, dt = np.empty_like(points), np.empty((n, 2, 2)), np.empty_like(points)
+        flags = np.empty(n, dtype=np.uint8)
+        big = n >= PARALLEL_THRESHOLD
+        loop = self.module.derivatives_parallel if big else self.module.derivatives_serial
+        loop(points, float(t), self.params, out, jac, dt, flags)
+        return out, jac, dt, flags

@@ -1,4 +1,4 @@
-"""The composite vector field (paper eq. ``eqcompvf`` and the Remark after Theorem 1).
+"""The composite vector field (paper eqs. ``eqcompvf``, ``eqcompvf_original`` and the Remark after Theorem 1).
 
     χ_c(ξ) = (∏ᵢ Sᵢ(ξ)) χ̂_P(ξ) + Σᵢ Zᵢ(ξ) χ̂_Rᵢ(ξ)          (normalized, eq. eqcompvf)
     χ_c(ξ) = (∏ᵢ Sᵢ(ξ)) χ_P(ξ) + Σᵢ Zᵢ(ξ) χ_Rᵢ(ξ)            (normalized=False)
@@ -7,12 +7,19 @@ with Sᵢ, Zᵢ the zero-in/zero-out functions of obstacle i (:mod:`gvfield.blen
 (disjoint reactive areas) this is χ̂_Rᵢ on the closed repulsive area of i, Sᵢχ̂_P + Zᵢχ̂_Rᵢ on its
 mixed area and χ̂_P outside every reactive area (eq. eqcompvf_detail).
 
+With moving obstacles (φᵢ depends on t; Remark "Moving obstacles") the field is time-varying and the
+reactive field of each moving obstacle is χ′_Rᵢ = χ_Rᵢ + ϖᵢ, ϖᵢ = (−∂φᵢ/∂t + ρᵢ − lᵢφᵢ)∇φᵢ/‖∇φᵢ‖²
+(eqs. eqnewvf, eq14). The paper blends the *unnormalized* fields then (eq. eqcompvf_original), which is
+the default (``normalized=None`` means False when an obstacle moves, True otherwise); the published run
+of Simulation III normalized both, which ``normalized=True`` gives.
+
 Singular points: a normalized field is undefined where the raw field it normalizes vanishes, i.e. at
 the critical points of φ (needed wherever ∏Sᵢ > 0) and of φᵢ (needed wherever φᵢ < 0). There
 ``field(points)`` raises :class:`~gvfield.errors.SingularPointError`; ``on_singular="zero"`` returns 0
 and ``on_singular="nan"`` returns NaN at those points instead, and :meth:`CompositeField.singular`
 gives the mask. A point where the blend itself vanishes (an equilibrium in a mixed area) is not
-singular: the field is 0 there.
+singular: the field is 0 there. The term ϖᵢ of a moving obstacle divides by ‖∇φᵢ‖²: the critical
+points of φᵢ in its reactive area are singular whether the field is normalized or not.
 """
 
 from __future__ import annotations
@@ -28,7 +35,14 @@ from . import _validate
 from .blending import equal_level, zero_in, zero_in_derivative, zero_out
 from .compile import FLAG_BAD_INPUT, FLAG_NONFINITE, FLAG_SINGULAR, CompiledField
 from .errors import EvaluationError, ParameterError, SingularPointError
-from .fields import GuidingField, guiding_jacobian, guiding_vector, normalize
+from .fields import (
+    GuidingField,
+    guiding_jacobian,
+    guiding_vector,
+    moving_reactive,
+    normalize,
+    normalize_time_derivative,
+)
 from .implicit import Implicit, ImplicitFunction
 from .obstacle import Obstacle
 
@@ -81,7 +95,8 @@ class CompositeField:
         The rates of the zero-in/zero-out functions (> 0).
     normalized
         True: eq. eqcompvf (unit fields blended); False: the unnormalized variant of the Remark after
-        Theorem 1.
+        Theorem 1 and eq. eqcompvf_original. None (the default): False when an obstacle moves (as the
+        paper's Remark "Moving obstacles" prescribes), True otherwise. After construction it is a bool.
 
     Examples
     --------
@@ -97,7 +112,7 @@ class CompositeField:
     direction: int = 1
     l1: float = 0.1
     l2: float = 0.1
-    normalized: bool = True
+    normalized: bool | None = None
 
     def __post_init__(self) -> None:
         path = Implicit(self.path) if isinstance(self.path, str) else self.path
@@ -116,14 +131,25 @@ class CompositeField:
         for name in ("k", "l1", "l2"):
             object.__setattr__(self, name, _validate.positive_float(name, getattr(self, name)))
         object.__setattr__(self, "direction", _validate.direction("direction", self.direction))
-        if not isinstance(self.normalized, bool):
-            raise ParameterError("normalized", "True or False", self.normalized)
+        if self.normalized is None:
+            object.__setattr__(self, "normalized", not any(o.moving for o in obstacles))
+        elif not isinstance(self.normalized, bool):
+            raise ParameterError(
+                "normalized",
+                "True or False (or None: False when an obstacle moves, True otherwise)",
+                self.normalized,
+            )
 
     # -- structure -------------------------------------------------------------------------
     @property
     def dim(self) -> int:
         """The dimension of the space."""
         return self.path.dim
+
+    @property
+    def moving(self) -> bool:
+        """Whether an obstacle moves (φᵢ depends on t), so that χ_c depends on t."""
+        return any(o.moving for o in self.obstacles)
 
     @property
     def path_field(self) -> GuidingField:
@@ -149,8 +175,8 @@ class CompositeField:
         ``on_singular`` says what to do at singular points (``"raise"``, ``"zero"``, ``"nan"``);
         ``backend`` is ``"compiled"`` (numba) or ``"numpy"`` (the reference).
         """
-        values, _, flags = self._evaluate(points, t, backend, jacobian=False)
-        return _finish(values, flags, on_singular, points)
+        values, _, _, flags = self._evaluate(points, t, backend, "field")
+        return self._finish(values, flags, on_singular, points)
 
     def jacobian(
         self, points: Any, t: float = 0.0, *, on_singular: str = "raise", backend: str = "compiled"
@@ -158,17 +184,33 @@ class CompositeField:
         """The exact Jacobian ∂χ_c/∂ξ at points ``(..., n)``; returns ``(..., n, n)``.
 
         J_c = P Ĵ_P + χ̂_P ∇Pᵀ + Σᵢ (Zᵢ Ĵ_Rᵢ − χ̂_Rᵢ Sᵢ′ ∇φᵢᵀ), with P = ∏Sᵢ, ∇P = Σᵢ (∏_{j≠i} Sⱼ) Sᵢ′ ∇φᵢ
-        and Ĵ = (I − χ̂χ̂ᵀ) J/‖χ‖ for a normalized field.
+        and Ĵ = (I − χ̂χ̂ᵀ) J/‖χ‖ for a normalized field. For a moving obstacle J_Rᵢ includes ∂ϖᵢ/∂ξ
+        (which needs ∂∇φᵢ/∂t, ∇²φᵢ and ∇ρᵢ).
         """
-        _, jac, flags = self._evaluate(points, t, backend, jacobian=True)
-        return _finish(jac, flags, on_singular, points)
+        _, jac, _, flags = self._evaluate(points, t, backend, "jacobian")
+        return self._finish(jac, flags, on_singular, points)
 
     def value_and_jacobian(
         self, points: Any, t: float = 0.0, *, on_singular: str = "raise", backend: str = "compiled"
     ) -> tuple[np.ndarray, np.ndarray]:
         """χ_c and ∂χ_c/∂ξ in one pass; shapes ``(..., n)`` and ``(..., n, n)``."""
-        values, jac, flags = self._evaluate(points, t, backend, jacobian=True)
-        return _finish(values, flags, on_singular, points), _finish(jac, flags, on_singular, points)
+        values, jac, _, flags = self._evaluate(points, t, backend, "jacobian")
+        finish = self._finish
+        return finish(values, flags, on_singular, points), finish(jac, flags, on_singular, points)
+
+    def time_derivative(
+        self, points: Any, t: float = 0.0, *, on_singular: str = "raise", backend: str = "compiled"
+    ) -> np.ndarray:
+        """The exact partial time derivative ∂χ_c/∂t at points ``(..., n)``; returns ``(..., n)``.
+
+        ∂χ_c/∂t = (∂P/∂t) χ̂_P + Σᵢ (Zᵢ ∂χ̂_Rᵢ/∂t − χ̂_Rᵢ Sᵢ′ ∂φᵢ/∂t), with ∂P/∂t = Σᵢ (∏_{j≠i} Sⱼ) Sᵢ′
+        ∂φᵢ/∂t, ∂χ̂/∂t = (I − χ̂χ̂ᵀ)(∂χ/∂t)/‖χ‖ for a normalized field, and ∂χ′_Rᵢ/∂t (which needs
+        ∂²φᵢ/∂t² and ∂ρᵢ/∂t) for a moving obstacle. Zero for a static field. With ∂χ_c/∂ξ it gives
+        the derivative along a trajectory, χ̇_c = (∂χ_c/∂ξ) ξ̇ + ∂χ_c/∂t (see :meth:`derivatives_at`).
+        The evaluation computes the Jacobian too, so a point where it is not finite is an error here.
+        """
+        _, _, dt, flags = self._evaluate(points, t, backend, "derivatives")
+        return self._finish(dt, flags, on_singular, points)
 
     def at(self, point: Any, t: float = 0.0) -> np.ndarray:
         """χ_c at one point (fast path for controllers); returns shape ``(n,)``.
@@ -181,12 +223,28 @@ class CompositeField:
             float(point[0]), float(point[1]), float(t), self.compiled.params
         )
         if flag:
-            _finish(np.array([r0, r1]), np.array(flag), "raise", np.asarray(point, dtype=float))
+            self._finish(np.array([r0, r1]), np.array(flag), "raise", np.asarray(point, dtype=float))
         return np.array((r0, r1))
 
+    def derivatives_at(self, point: Any, t: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """χ_c, ∂χ_c/∂ξ and ∂χ_c/∂t at one point, in one compiled call (for controllers).
+
+        Returns arrays of shapes ``(n,)``, ``(n, n)`` and ``(n,)``; raises
+        :class:`SingularPointError` at a singular point.
+        """
+        if len(point) != self.dim:
+            raise ParameterError("point", f"a point of {self.dim} coordinates", point)
+        *out, flag = self.compiled.point_derivatives(
+            float(point[0]), float(point[1]), float(t), self.compiled.params
+        )
+        if flag:
+            self._finish(np.array(out[:2]), np.array(flag), "raise", np.asarray(point, dtype=float))
+        return np.array(out[:2]), np.array(out[2:6]).reshape(2, 2), np.array(out[6:])
+
     def singular(self, points: Any, t: float = 0.0) -> np.ndarray:
-        """Mask ``(...)`` of the points where a normalized field that χ_c needs is undefined."""
-        _, _, flags = self._evaluate(points, t, "compiled", jacobian=False)
+        """Mask ``(...)`` of the points where χ_c is undefined: a normalized field that χ_c needs vanishes, or
+        ∇φᵢ = 0 in the reactive area of a moving obstacle (where ϖᵢ is undefined)."""
+        _, _, _, flags = self._evaluate(points, t, "compiled", "field")
         if np.any(flags & FLAG_BAD_INPUT):
             _validate.raise_not_finite(np.asarray(points, dtype=float), (flags & FLAG_BAD_INPUT) != 0)
         return (flags & FLAG_SINGULAR) != 0
@@ -204,29 +262,30 @@ class CompositeField:
                 kind[new], which[new] = region, i
         return Regions(kind, which)
 
-    def _evaluate(self, points: Any, t: float, backend: str, jacobian: bool) -> tuple:
+    def _evaluate(self, points: Any, t: float, backend: str, mode: str) -> tuple:
+        """(values, Jacobians or None, time derivatives or None, flags); ``mode`` is ``"field"``,
+        ``"jacobian"`` or ``"derivatives"`` (all three)."""
         _validate.choice("backend", backend, _BACKENDS)
         p = _validate.points(points, self.dim, finite=backend == "numpy")
         time = _validate.finite_float("t", t)
         if backend == "numpy":
-            return self._reference(p, time, jacobian)
+            return self._reference(p, time, mode != "field", mode == "derivatives")
         flat = np.ascontiguousarray(p.reshape(-1, self.dim))
-        shape = p.shape[:-1]
-        if jacobian:
-            values, jac, flags = self.compiled.jacobian(flat, time)
-            return (
-                values.reshape(p.shape),
-                jac.reshape(*shape, self.dim, self.dim),
-                flags.reshape(shape),
-            )
-        values, flags = self.compiled.field(flat, time)
-        return values.reshape(p.shape), None, flags.reshape(shape)
-
-    def _reference(self, p: np.ndarray, t: float, jacobian: bool) -> tuple:
-        """The NumPy reference evaluation of χ_c (and ∂χ_c/∂ξ), over all obstacles."""
         shape, n = p.shape[:-1], self.dim
-        product, grad_product = np.ones(shape), np.zeros((*shape, n))
-        total, total_jac = np.zeros((*shape, n)), np.zeros((*shape, n, n))
+        if mode == "field":
+            values, flags = self.compiled.field(flat, time)
+            return values.reshape(p.shape), None, None, flags.reshape(shape)
+        if mode == "jacobian":
+            values, jac, flags = self.compiled.jacobian(flat, time)
+            return values.reshape(p.shape), jac.reshape(*shape, n, n), None, flags.reshape(shape)
+        values, jac, dt, flags = self.compiled.derivatives(flat, time)
+        return values.reshape(p.shape), jac.reshape(*shape, n, n), dt.reshape(p.shape), flags.reshape(shape)
+
+    def _reference(self, p: np.ndarray, t: float, jacobian: bool, time: bool = False) -> tuple:
+        """The NumPy reference evaluation of χ_c (and ∂χ_c/∂ξ, ∂χ_c/∂t), over all obstacles."""
+        shape, n = p.shape[:-1], self.dim
+        product, grad_product, dt_product = np.ones(shape), np.zeros((*shape, n)), np.zeros(shape)
+        total, total_jac, total_dt = np.zeros((*shape, n)), np.zeros((*shape, n, n)), np.zeros((*shape, n))
         singular = np.zeros(shape, dtype=bool)
         for obstacle in self.obstacles:
             value = obstacle.reactive.value(p, t)
@@ -236,9 +295,7 @@ class CompositeField:
                 zero_out(value, obstacle.c, self.l1, self.l2),
             )
             ds = zero_in_derivative(value, obstacle.c, self.l1, self.l2)
-            unit, unit_jac, bad = self._guiding(
-                obstacle.reactive, obstacle.k, obstacle.direction, p, t, jacobian
-            )
+            unit, unit_jac, unit_dt, bad = self._reactive(obstacle, p, t, jacobian, time)
             singular |= bad & active
             unit = np.where(active[..., None], unit, 0.0)
             grad = obstacle.reactive.gradient(p, t)
@@ -249,13 +306,21 @@ class CompositeField:
                     z[..., None, None] * unit_jac - unit[..., :, None] * (ds[..., None] * grad)[..., None, :]
                 )
                 grad_product = grad_product * s[..., None] + (product * ds)[..., None] * grad
+            if time and obstacle.moving:
+                # ∂Zᵢ/∂t = −Sᵢ′ ∂φᵢ/∂t, and ∂∏S/∂t by the product rule
+                rate = obstacle.reactive.time_derivative(p, t)
+                unit_dt = np.where(active[..., None], unit_dt, 0.0)
+                total_dt += z[..., None] * unit_dt - unit * (ds * rate)[..., None]
+                dt_product = dt_product * s + product * ds * rate
+            elif time:
+                dt_product = dt_product * s
             product = product * s
         unit, unit_jac, bad = self._guiding(self.path, self.k, self.direction, p, t, jacobian)
         needed = product > 0.0
         singular |= bad & needed
         unit = np.where(needed[..., None], unit, 0.0)
         values = product[..., None] * unit + total
-        jac = None
+        jac = dt = None
         if jacobian:
             unit_jac = np.where(needed[..., None, None], unit_jac, 0.0)
             jac = (
@@ -263,11 +328,43 @@ class CompositeField:
                 + unit[..., :, None] * grad_product[..., None, :]
                 + total_jac
             )
+        if time:  # the path is static: only ∂∏S/∂t contributes to its term
+            dt = dt_product[..., None] * unit + total_dt
         flags = np.where(singular, FLAG_SINGULAR, 0)
         finite = np.all(np.isfinite(values), axis=-1)
         if jac is not None:
             finite &= np.all(np.isfinite(jac), axis=(-2, -1))
-        return values, jac, flags | np.where(finite, 0, FLAG_NONFINITE)
+        if dt is not None:
+            finite &= np.all(np.isfinite(dt), axis=-1)
+        return values, jac, dt, flags | np.where(finite, 0, FLAG_NONFINITE)
+
+    def _reactive(self, obstacle: Obstacle, p: np.ndarray, t: float, jacobian: bool, time: bool) -> tuple:
+        """(χ_R or χ̂_R, its Jacobian or None, its time derivative or None, singular mask) of an obstacle.
+
+        A static obstacle's time derivative is 0 (returned as None: the caller skips it).
+        """
+        if not obstacle.moving:
+            unit, unit_jac, bad = self._guiding(
+                obstacle.reactive, obstacle.k, obstacle.direction, p, t, jacobian
+            )
+            return unit, unit_jac, None, bad
+        vector, jac, dt, bad = moving_reactive(
+            obstacle.reactive,
+            obstacle.k,
+            obstacle.direction,
+            obstacle.l,
+            obstacle.dt_error,
+            p,
+            t,
+            jacobian=jacobian,
+            time=time,
+        )
+        if not self.normalized:
+            return vector, jac, dt, bad
+        with np.errstate(all="ignore"):
+            unit_dt = normalize_time_derivative(vector, dt) if time else None
+            unit, unit_jac, zero = normalize(vector, jac)
+        return unit, unit_jac, unit_dt, bad | zero
 
     def _guiding(
         self,
@@ -287,8 +384,13 @@ class CompositeField:
                 return vector, jac, np.zeros(value.shape, dtype=bool)
             return normalize(vector, jac)
 
+    def _finish(self, values: np.ndarray, flags: np.ndarray, on_singular: str, points: Any) -> np.ndarray:
+        return _finish(values, flags, on_singular, points, moving=self.moving)
 
-def _finish(values: np.ndarray, flags: np.ndarray, on_singular: str, points: Any) -> np.ndarray:
+
+def _finish(
+    values: np.ndarray, flags: np.ndarray, on_singular: str, points: Any, moving: bool = False
+) -> np.ndarray:
     """Apply the ``on_singular`` policy; raise on non-finite results."""
     _validate.choice("on_singular", on_singular, _ON_SINGULAR)
     flags = np.asarray(flags)
@@ -308,6 +410,14 @@ def _finish(values: np.ndarray, flags: np.ndarray, on_singular: str, points: Any
         )
     if not np.any(singular):
         return values
+    if on_singular == "raise" and moving:
+        first = p.reshape(-1, p.shape[-1])[np.flatnonzero(singular)[0]]
+        raise SingularPointError(
+            f"the field is undefined at {int(singular.sum())} point(s), first at {first.tolist()}, where "
+            "the gradient of the path's or an obstacle's function vanishes (a critical point: the term ϖ "
+            "of a moving obstacle divides by ‖∇φᵢ‖², a normalized field by its norm); pass "
+            "on_singular='zero' or 'nan' to get 0 or NaN there"
+        )
     if on_singular == "raise":
         first = p.reshape(-1, p.shape[-1])[np.flatnonzero(singular)[0]]
         raise SingularPointError(

@@ -2,9 +2,9 @@
 
 A desired path is the zero level set of φ (paper eq. ``path``); a reactive boundary is the zero level
 set of φᵢ and a repulsive boundary its cᵢ level set (eqs. ``reactive``, ``repulsive``). The fields only
-ever ask an implicit function for its value, gradient ∇φ, Hessian ∇²φ, time derivatives, and for the
-source of its compiled kernel functions: that is :class:`ImplicitFunction`. :class:`Implicit` holds one
-sympy expression and derives all of these exactly.
+ever ask an implicit function for its value, gradient ∇φ, Hessian ∇²φ, time derivatives (∂φ/∂t, ∂∇φ/∂t,
+∂²φ/∂t²), and for the source of its compiled kernel functions: that is :class:`ImplicitFunction`.
+:class:`Implicit` holds one sympy expression and derives all of these exactly.
 
 The numbers of an expression are kept apart from its structure: every number that is not an exponent
 becomes a parameter (``x**2/9 + y**2 - 1`` has the structure ``x**2*p0 + y**2 + p1`` and the numbers
@@ -46,7 +46,9 @@ class ImplicitFunction(Protocol):
     """What the fields need of an implicit function φ: ℝⁿ × ℝ → ℝ (twice differentiable).
 
     Shapes: ``points`` is ``(..., n)``; values are ``(...)``, gradients ``(..., n)``, Hessians
-    ``(..., n, n)``. Implementations must give *exact* derivatives.
+    ``(..., n, n)``. Implementations must give *exact* derivatives. ``time_derivative`` is ∂φ/∂t,
+    ``time_gradient`` ∂∇φ/∂t and ``time_second_derivative`` ∂²φ/∂t² (zeros for a static function; the
+    last two are used by moving obstacles only, for the Jacobian and the time derivative of ϖ).
     """
 
     @property
@@ -64,6 +66,8 @@ class ImplicitFunction(Protocol):
     def time_derivative(self, points: Any, t: float = 0.0) -> np.ndarray: ...
 
     def time_gradient(self, points: Any, t: float = 0.0) -> np.ndarray: ...
+
+    def time_second_derivative(self, points: Any, t: float = 0.0) -> np.ndarray: ...
 
     def kernel_part(self) -> KernelPart: ...
 
@@ -98,12 +102,13 @@ def parametrize(expr: sp.Expr) -> tuple[sp.Expr, tuple[float, ...]]:
 
 @functools.lru_cache(maxsize=512)
 def _derivatives(template: sp.Expr, coords: tuple[sp.Symbol, ...]) -> tuple:
-    """Exact ∇φ, ∇²φ, ∂φ/∂t and ∂∇φ/∂t of a template (cached by structure)."""
+    """Exact ∇φ, ∇²φ, (∂φ/∂t, ∂∇φ/∂t) and ∂²φ/∂t² of a template (cached by structure)."""
     drop = _drop_deltas
     gradient = tuple(drop(sp.diff(template, c)) for c in coords)
     hessian = tuple(tuple(drop(sp.diff(g, c)) for c in coords) for g in gradient)
-    time_derivatives = (drop(sp.diff(template, TIME)), *(drop(sp.diff(g, TIME)) for g in gradient))
-    return gradient, hessian, time_derivatives
+    dt = drop(sp.diff(template, TIME))
+    time_derivatives = (dt, *(drop(sp.diff(g, TIME)) for g in gradient))
+    return gradient, hessian, time_derivatives, drop(sp.diff(dt, TIME))
 
 
 def _drop_deltas(expr: sp.Expr) -> sp.Expr:
@@ -113,7 +118,7 @@ def _drop_deltas(expr: sp.Expr) -> sp.Expr:
 @functools.lru_cache(maxsize=512)
 def _numpy_functions(template: sp.Expr, coords: tuple[sp.Symbol, ...], nparams: int) -> dict:
     """Lambdified NumPy functions for φ and its derivatives (cached by structure)."""
-    gradient, hessian, time_derivatives = _derivatives(template, coords)
+    gradient, hessian, time_derivatives, second = _derivatives(template, coords)
     args = [*coords, TIME, *param_symbols(nparams)]
     flat_hessian = [h for row in hessian for h in row]
 
@@ -126,6 +131,7 @@ def _numpy_functions(template: sp.Expr, coords: tuple[sp.Symbol, ...], nparams: 
         "hessian": make(flat_hessian),
         "dt": make([time_derivatives[0]]),
         "dt_gradient": make(list(time_derivatives[1:])),
+        "dt2": make([second]),
     }
 
 
@@ -256,6 +262,15 @@ class Implicit:
         """∂∇φ/∂t at points ``(..., n)``; returns ``(..., n)``."""
         p = _validate.points(points, self.dim)
         return _stack(self._call("dt_gradient", p, t), p.shape[:-1])
+
+    def time_second_derivative(self, points: Any, t: float = 0.0) -> np.ndarray:
+        """∂²φ/∂t² at points ``(..., n)``; returns ``(...)`` (zeros for a static function).
+
+        Needed by the time derivative ∂χ′_R/∂t of a moving obstacle's reactive field (the term ϖ
+        contains ∂φ/∂t).
+        """
+        p = _validate.points(points, self.dim)
+        return _stack(self._call("dt2", p, t), p.shape[:-1])[..., 0]
 
     def kernel_part(self) -> KernelPart:
         """The compiled-kernel functions of this structure and this function's numbers."""

@@ -3,7 +3,12 @@
 Sign convention (the paper's): φᵢ < 0 inside the reactive area, and cᵢ < 0, so the repulsive area
 {φᵢ < cᵢ} lies inside the reactive area {φᵢ < 0}. :class:`Obstacle` checks this numerically on
 construction — it looks for a point with φᵢ < cᵢ by minimizing φᵢ from a few seeds, and checks that φᵢ
-is positive far away (a bounded reactive area) — and says how to fix a reversed sign.
+is positive far away (a bounded reactive area) — and says how to fix a reversed sign. For a moving
+obstacle (φᵢ depends on t) the check is made at t = 0.
+
+A moving obstacle's reactive field is χ′_Rᵢ = γᵢE∇φᵢ − k_rᵢφᵢ∇φᵢ + ϖᵢ with
+ϖᵢ = (−∂φᵢ/∂t + ρᵢ − lᵢφᵢ)∇φᵢ/‖∇φᵢ‖² (Remark "Moving obstacles", eqs. eqnewvf and eq14; ρᵢ the optional
+error on ∂φᵢ/∂t of Remark "Robustness").
 """
 
 from __future__ import annotations
@@ -15,7 +20,7 @@ from scipy.optimize import minimize
 
 from . import _validate
 from .errors import ParameterError
-from .fields import GuidingField
+from .fields import GuidingField, MovingReactiveField
 from .implicit import Implicit, ImplicitFunction
 
 __all__ = ["Obstacle"]
@@ -38,18 +43,30 @@ class Obstacle:
         The gain k_rᵢ > 0 of the reactive field χ_Rᵢ = γᵢ E∇φᵢ − k_rᵢ φᵢ ∇φᵢ (eq. eqrvf).
     direction
         γᵢ = +1 (bypass counter-clockwise) or −1.
+    l
+        The gain lᵢ > 0 of the term ϖᵢ = (−∂φᵢ/∂t + ρᵢ − lᵢφᵢ)∇φᵢ/‖∇φᵢ‖² of a moving obstacle (eq. eq14):
+        along χ′_Rᵢ, ½φᵢ² decreases at least at the rate 2lᵢ. Validated, but ignored for a static
+        obstacle (φᵢ independent of t), whose reactive field has no ϖᵢ.
+    dt_error
+        An additive error ρᵢ(t, ξ) on ∂φᵢ/∂t (an implicit function or a formula in ``x, y, t``), for
+        the robustness study of Remark "Robustness": ϖᵢ = (−∂φᵢ/∂t + ρᵢ − lᵢφᵢ)∇φᵢ/‖∇φᵢ‖². Only for
+        a moving obstacle; default None (ρᵢ = 0).
 
     Examples
     --------
     >>> from gvfield.primitives import ellipse
     >>> Obstacle(ellipse((0, -2), (1, 0.5)), c=-0.72).c
     -0.72
+    >>> Obstacle("(x + 5 - 0.5*t)**2/4 + y**2 - 1", c=-0.72, k=1.0, l=10.0).moving
+    True
     """
 
     reactive: ImplicitFunction
     c: float
     k: float = 1.0
     direction: int = 1
+    l: float = 1.0  # noqa: E741 (the paper's name)
+    dt_error: ImplicitFunction | None = None
 
     def __post_init__(self) -> None:
         reactive = Implicit(self.reactive) if isinstance(self.reactive, str) else self.reactive
@@ -67,6 +84,8 @@ class Obstacle:
         object.__setattr__(self, "c", c)
         object.__setattr__(self, "k", _validate.positive_float("k", self.k))
         object.__setattr__(self, "direction", _validate.direction("direction", self.direction))
+        object.__setattr__(self, "l", _validate.positive_float("l", self.l))
+        object.__setattr__(self, "dt_error", _dt_error(self.dt_error, reactive))
         _check_sign_convention(reactive, c)
 
     @property
@@ -75,9 +94,35 @@ class Obstacle:
         return self.reactive.dim
 
     @property
-    def field(self) -> GuidingField:
-        """The reactive field χ_Rᵢ = γᵢ E∇φᵢ − k_rᵢ φᵢ ∇φᵢ."""
+    def moving(self) -> bool:
+        """Whether φᵢ depends on t (then the reactive field carries the term ϖᵢ)."""
+        return bool(self.reactive.time_varying)
+
+    @property
+    def field(self) -> GuidingField | MovingReactiveField:
+        """The reactive field: χ_Rᵢ = γᵢ E∇φᵢ − k_rᵢ φᵢ ∇φᵢ, or χ′_Rᵢ = χ_Rᵢ + ϖᵢ for a moving obstacle."""
+        if self.moving:
+            return MovingReactiveField(self.reactive, self.k, self.direction, self.l, self.dt_error)
         return GuidingField(self.reactive, self.k, self.direction)
+
+
+def _dt_error(value: object, reactive: ImplicitFunction) -> ImplicitFunction | None:
+    """Validate the error ρ on ∂φ/∂t: None, or an implicit function of the obstacle's dimension."""
+    if value is None:
+        return None
+    rho = Implicit(value, dim=reactive.dim) if isinstance(value, str) else value
+    if not isinstance(rho, ImplicitFunction):
+        raise ParameterError("dt_error", "None, an implicit function or a formula in x, y and t", value)
+    if rho.dim != reactive.dim:
+        raise ParameterError("dt_error", f"a function of the obstacle's dimension {reactive.dim}", rho.dim)
+    if not reactive.time_varying:
+        raise ParameterError(
+            "dt_error",
+            "None for a static obstacle (ρ perturbs ∂φ/∂t in the term ϖ, which only a moving "
+            "obstacle, whose φ depends on t, has)",
+            value if isinstance(value, str) else rho,
+        )
+    return rho
 
 
 def _check_sign_convention(phi: ImplicitFunction, c: float) -> None:
