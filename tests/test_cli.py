@@ -28,6 +28,7 @@ def test_demo_writes_the_figures_and_the_metrics(tmp_path, capsys):
     escaped = metrics["simulation2_switching"][0]
     assert escaped["status"] == "completed" and not escaped["entered_repulsive"]
     assert escaped["min_dwell_time"] > 0.1
+    assert [run["status"] for run in metrics["simulation3"]] == ["completed", "completed"]
 
 
 def test_usage_errors_exit_with_2(capsys):

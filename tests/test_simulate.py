@@ -10,7 +10,7 @@ import pytest
 from helpers import sim
 
 from gvfield import CompositeField, Implicit, Obstacle, ParameterError, circle
-from gvfield.paper import SIMULATION1_STARTS
+from gvfield.paper import SIMULATION1_STARTS, SIMULATION3_START, simulation3
 from gvfield.robots import Unicycle
 from gvfield.simulate import STATUSES, simulate
 
@@ -203,3 +203,29 @@ def test_the_switching_field_can_make_the_path_error_grow_outside_the_reactive_a
     assert composite_metrics.path_error_growth == 0.0
     assert metrics.path_error_growth >= 0.0
     assert metrics.path_error_decreasing == (metrics.path_error_growth == 0.0)
+
+
+@pytest.mark.parametrize(
+    ("normalized", "robot", "start"),
+    [
+        (None, None, SIMULATION3_START[:2]),  # unnormalized, as the paper's remark prescribes
+        (True, None, SIMULATION3_START[:2]),
+        (True, Unicycle(speed=1.0, k_theta=3.0), SIMULATION3_START),  # as the published run
+    ],
+)
+def test_simulation3_bypasses_the_moving_obstacle_and_converges_to_the_path(normalized, robot, start):
+    field = simulation3(normalized=normalized)
+    trajectory = simulate(field, start, 50.0, robot=robot)
+    assert trajectory.status == "completed", trajectory.message
+    assert not trajectory.metrics.entered_repulsive
+    assert trajectory.metrics.min_clearance[0] > 0.2
+    assert trajectory.metrics.time_in_reactive[0] > 0.5  # it did meet the obstacle
+    assert trajectory.metrics.final_path_error < 1e-6
+
+
+def test_simulation3_unicycle_on_the_unnormalized_field_meets_a_zero_of_the_field():
+    # a constant-speed robot cannot follow a field through a zero: reported, not integrated forever
+    trajectory = simulate(simulation3(), SIMULATION3_START, 50.0, robot=Unicycle(speed=1.0, k_theta=3.0))
+    assert trajectory.status == "reached_singular_set"
+    assert "normalized=True" in trajectory.message
+    assert not trajectory.metrics.entered_repulsive

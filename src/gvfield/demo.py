@@ -7,6 +7,8 @@
 - ``simulation2_composite.png``: Simulation II's composite field deadlocking at a stable equilibrium;
 - ``simulation2_switching.png``: the switching field from (2, 0) escaping it (coloured by σ), with the
   equilibria on 𝓔 (crosses: saddles, circle: stable), 𝓡_δ and the ε_o balls;
+- ``simulation3_snapshots.png``: Simulation III at the paper's six times: the moving obstacle, the
+  single integrator (unnormalized field, black) and the unicycle (normalized, as published; magenta);
 - ``metrics.json``: per simulation and start, the status and the figures of the trajectory.
 """
 
@@ -18,8 +20,18 @@ from typing import Any
 
 import matplotlib.pyplot as plt
 
-from .paper import SIMULATION1_STARTS, SIMULATION2_STARTS, simulation1, simulation2, simulation2_switching
+from .paper import (
+    SIMULATION1_STARTS,
+    SIMULATION2_STARTS,
+    SIMULATION3_SNAPSHOTS,
+    SIMULATION3_START,
+    simulation1,
+    simulation2,
+    simulation2_switching,
+    simulation3,
+)
 from .plotting import field_figure, plot_boundaries, plot_field, plot_trajectory
+from .robots import Unicycle
 from .simulate import Trajectory, simulate
 
 __all__ = ["run_demo"]
@@ -73,6 +85,26 @@ def _switching_figure(switching: Any, stuck: Trajectory, escape: Trajectory) -> 
     return fig
 
 
+def _until(trajectory: Trajectory, t: float) -> Any:
+    """The trajectory's samples up to time t (a light stand-in with the attributes plotting uses)."""
+    keep = trajectory.t <= t + 1e-9
+    return type("Partial", (), {"states": trajectory.states[keep], "sigma": trajectory.sigma[keep]})
+
+
+def _snapshots_figure(field: Any, point: Trajectory, car: Trajectory) -> Any:
+    bounds = (-8, 4, -3, 3)
+    fig, axes = plt.subplots(3, 2, figsize=(11, 9), sharex=True, sharey=True)
+    for ax, t in zip(axes.flat, SIMULATION3_SNAPSHOTS, strict=True):
+        plot_boundaries(field, bounds, resolution=250, t=t, ax=ax)
+        plot_trajectory(_until(point, t), ax=ax, color="black")
+        plot_trajectory(_until(car, t), ax=ax, color="magenta", poses=4)
+        ax.set_title(f"t = {t:g} s", fontsize=9)
+        ax.set_xlim(bounds[0], bounds[1])
+        ax.set_ylim(bounds[2], bounds[3])
+    fig.suptitle("Simulation III: a moving obstacle (black: single integrator, magenta: unicycle)")
+    return fig
+
+
 def run_demo(out: Path) -> list[Path]:
     """Run the built-in simulations and write their figures and metrics to ``out``; returns the files."""
     out.mkdir(parents=True, exist_ok=True)
@@ -81,6 +113,8 @@ def run_demo(out: Path) -> list[Path]:
     runs2 = {start: simulate(field2, start, 50.0) for start in SIMULATION2_STARTS}
     runs2s = {start: simulate(switching, start, 50.0) for start in SIMULATION2_STARTS}
     first = SIMULATION2_STARTS[0]
+    point3 = simulate(simulation3(), SIMULATION3_START[:2], 50.0)
+    car3 = simulate(simulation3(normalized=True), SIMULATION3_START, 50.0, robot=Unicycle(1.0, 3.0))
     figures = {
         "simulation1_field": lambda: field_figure(
             field1, title=r"Simulation I: the composite vector field $\chi_c$"
@@ -92,12 +126,14 @@ def run_demo(out: Path) -> list[Path]:
             field2, runs2, (-4, 4, -4.5, 2), "Simulation II: the composite field deadlocks in the mixed area"
         ),
         "simulation2_switching": lambda: _switching_figure(switching, runs2[first], runs2s[first]),
+        "simulation3_snapshots": lambda: _snapshots_figure(simulation3(), point3, car3),
     }
     written = [_save(make(), out / f"{name}.png") for name, make in figures.items()]
     metrics = {
         "simulation1": [_summary(s, t) for s, t in runs1.items()],
         "simulation2_composite": [_summary(s, t) for s, t in runs2.items()],
         "simulation2_switching": [_summary(s, t) for s, t in runs2s.items()],
+        "simulation3": [_summary(SIMULATION3_START[:2], point3), _summary(SIMULATION3_START, car3)],
     }
     target = out / "metrics.json"
     target.write_text(json.dumps(metrics, indent=2))

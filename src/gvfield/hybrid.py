@@ -106,5 +106,9 @@ class SingleMode:
         method = getattr(self.field, "time_derivative", None)
         return np.zeros(self.dim) if method is None else method(x, t)
 
+    def derivatives(self, mode: Mode, t: float, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(χ, ∂χ/∂ξ, ∂χ/∂t) at one point in one compiled call (what a unicycle controller needs)."""
+        return self.field.derivatives_at(x, t)
+
     def guards(self, mode: Mode) -> tuple[Guard, ...]:
         return ()

@@ -11,10 +11,24 @@ import math
 from .composite import CompositeField
 from .implicit import Implicit
 from .obstacle import Obstacle
-from .primitives import cassini, circle, ellipse
+from .primitives import cassini, circle, ellipse, sinusoid
 from .switching import SwitchingField
 
-__all__ = ["SIMULATION1_STARTS", "SIMULATION2_STARTS", "simulation1", "simulation2", "simulation2_switching"]
+__all__ = [
+    "SIMULATION1_STARTS",
+    "SIMULATION2_STARTS",
+    "SIMULATION3_SNAPSHOTS",
+    "SIMULATION3_START",
+    "simulation1",
+    "simulation2",
+    "simulation2_switching",
+    "simulation3",
+]
+
+#: Simulation III's start: (x, y) for the single integrator, (x, y, θ) for the unicycle.
+SIMULATION3_START = (0.8, -0.6, 0.0)
+#: The times of the paper's Simulation III snapshots.
+SIMULATION3_SNAPSHOTS = (0.0, 4.47, 5.67, 6.57, 7.82, 10.32)
 
 #: The eight initial positions of Simulation I.
 SIMULATION1_STARTS = (
@@ -66,3 +80,14 @@ def simulation1(normalized: bool = True) -> CompositeField:
     ]
     obstacles = [Obstacle(phi, c=c, k=1.0) for phi, c in boundaries]
     return CompositeField(circle((0.0, 0.0), 2.0), obstacles, k=1.0, l1=0.1, l2=0.1, normalized=normalized)
+
+
+def simulation3(normalized: bool | None = None) -> CompositeField:
+    """Simulation III: the path y − sin x and the ellipse (x + 5 − 0.5t)²/4 + y² − 1 moving along +x.
+
+    c = −0.72, k_p = k_r = 1, l = 10 (the ϖ gain), l₁ = l₂ = 0.1. By default the fields are not normalized
+    (eq. eqcompvf_original, as the paper's remark prescribes); the published run normalized both,
+    ``normalized=True`` reproduces it. Unicycle: s = 1, k_θ = 3.
+    """
+    moving = Obstacle(Implicit("(x + 5 - 0.5*t)**2/4 + y**2 - 1"), c=-0.72, k=1.0, l=10.0)
+    return CompositeField(sinusoid(), [moving], k=1.0, l1=0.1, l2=0.1, normalized=normalized)

@@ -66,6 +66,8 @@ class Unicycle:
     speed: float = 1.0
     k_theta: float = 3.0
     max_turn_rate: float | None = None
+    #: The robot cannot slow down: where χ vanishes its desired heading is undefined.
+    constant_speed = True
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "speed", _validate.positive_float("speed", self.speed))
@@ -85,9 +87,9 @@ class Unicycle:
     def turn_rate(self, field: HybridField, mode: Mode, t: float, state: np.ndarray) -> float:
         """u_θ = θ̇_d + k_θ sin(θ_d − θ) (clipped to ±ω_max)."""
         position, theta = state[:2], float(state[2])
-        chi = field.vector(mode, t, position)
+        chi, jacobian, chi_t = _derivatives(field, mode, t, position)
         velocity = self.speed * np.array([math.cos(theta), math.sin(theta)])
-        chi_dot = field.jacobian(mode, t, position) @ velocity + _time_derivative(field, mode, t, position)
+        chi_dot = jacobian @ velocity + chi_t
         norm2 = float(chi @ chi)
         theta_d = math.atan2(chi[1], chi[0])
         theta_d_dot = (chi[0] * chi_dot[1] - chi[1] * chi_dot[0]) / norm2 if norm2 > 0.0 else 0.0
@@ -102,7 +104,10 @@ class Unicycle:
         return np.array([self.speed * math.cos(theta), self.speed * math.sin(theta), u])
 
 
-def _time_derivative(field: Any, mode: Mode, t: float, position: np.ndarray) -> np.ndarray:
-    """∂χ/∂t of the active field (zero for fields that do not provide it: static fields)."""
-    method = getattr(field, "time_derivative", None)
-    return np.zeros(position.shape) if method is None else method(mode, t, position)
+def _derivatives(field: Any, mode: Mode, t: float, position: np.ndarray) -> tuple:
+    """(χ, ∂χ/∂ξ, ∂χ/∂t) of the active field: in one call where the field offers it."""
+    together = getattr(field, "derivatives", None)
+    if together is not None:
+        return together(mode, t, position)
+    chi, jacobian = field.vector(mode, t, position), field.jacobian(mode, t, position)
+    return chi, jacobian, field.time_derivative(mode, t, position)

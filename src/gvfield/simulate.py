@@ -32,6 +32,8 @@ __all__ = ["STATUSES", "Event", "Trajectory", "simulate"]
 
 STATUSES = ("completed", "reached_singular_set", "entered_repulsive_area", "stalled", "max_steps")
 _MAX_SEGMENTS = 100_000
+#: |χ| below this where the solver gives up counts as a zero of the field.
+_ZERO_FIELD = 1e-6
 
 
 @dataclass(frozen=True)
@@ -221,7 +223,7 @@ def _integrate(run: _Run, state: np.ndarray, t_end: float, mode: Mode) -> tuple[
     t, boundary = 0.0, _boundary_events(run)
     for _ in range(_MAX_SEGMENTS):
         segment = Segment()
-        events = boundary + _guard_events(run, run.system.guards(mode))
+        events = boundary + _guard_events(run, run.system.guards(mode)) + _heading_events(run, mode)
         options = {**run.options, "max_steps": run.options["max_steps"] - run.steps}
         try:
             integrate_segment(run.rhs(mode), t, state, t_end, events, options, segment)
@@ -238,22 +240,52 @@ def _integrate(run: _Run, state: np.ndarray, t_end: float, mode: Mode) -> tuple[
                 "raise max_steps, or loosen rtol",
             )
         if segment.end == "failed":
-            return (
-                "max_steps",
-                f"the solver failed at t = {segment.times[-1]:.6g}: {segment.message}; try a larger rtol",
-            )
+            return _failed(run, segment, mode)
         crossing = segment.crossings[-1]
         t, state = crossing.t, crossing.y
         if isinstance(crossing.event.label, Guard):
             mode = _switch(run, crossing)
             continue
-        _, i = crossing.event.label
+        kind, i = crossing.event.label
+        if kind == "field_vanishes":
+            return _vanished(t, run.robot.position(state), _ZERO_FIELD)
         return "entered_repulsive_area", (
             f"at t = {t:.6g} the trajectory entered the closed repulsive area of obstacle {i} at "
             f"{np.round(run.robot.position(state), 6).tolist()}; check the paper's conditions for this "
             "scenario (Theorem 1), or use a switching field"
         )
     return "max_steps", f"more than {_MAX_SEGMENTS} integration segments: the switching does not settle"
+
+
+def _heading_events(run: _Run, mode: Mode) -> list[EventFunction]:
+    """For a constant-speed robot: the field's norm falling to ~0, where its heading is undefined."""
+    if not getattr(run.robot, "constant_speed", False):
+        return []
+
+    def g(t: float, y: np.ndarray) -> float:
+        return float(np.linalg.norm(run.system.vector(mode, t, run.robot.position(y)))) - _ZERO_FIELD
+
+    return [EventFunction(g, -1, True, ("field_vanishes", None))]
+
+
+def _failed(run: _Run, segment: Segment, mode: Mode) -> tuple[str, str]:
+    """The solver could not go on: at a zero of the field (a heading that is undefined) or otherwise."""
+    t, state = segment.times[-1], segment.states[-1]
+    position = run.robot.position(state)
+    speed = float(np.linalg.norm(run.system.vector(mode, t, position)))
+    if speed <= _ZERO_FIELD:
+        return _vanished(t, position, speed)
+    where = np.round(position, 6).tolist()
+    return "max_steps", f"the solver failed at t = {t:.6g} at {where}: {segment.message}; try a larger rtol"
+
+
+def _vanished(t: float, position: np.ndarray, speed: float) -> tuple[str, str]:
+    return "reached_singular_set", (
+        f"at t = {t:.6g} the field vanishes at {np.round(position, 6).tolist()} (|χ| = {speed:.1e}), "
+        "where a constant-speed robot's desired heading is undefined; the unnormalized composite field "
+        "has zeros in mixed areas — try normalized=True (as the paper's published runs), or a single "
+        "integrator"
+    )
 
 
 def _switch(run: _Run, crossing: Crossing) -> Mode:
