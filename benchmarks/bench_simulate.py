@@ -5,6 +5,7 @@
 field. The loops run on a random subset and are reported per trajectory; the ratios compare the time
 per trajectory at matching accuracy (the final states of the batch and of ``simulate`` agree to
 1e-6 on the subset; the agreement is printed). Target (issue 3): batch ≥ 30× the ``simulate`` loop.
+Also the median time of one deployment-controller tick (target ≤ 10 µs).
 
 Run: ``.venv/bin/python benchmarks/bench_simulate.py [--starts N] [--subset K]``.
 """
@@ -18,7 +19,9 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from gvfield.batch import simulate_batch
-from gvfield.paper import simulation1
+from gvfield.controller import Controller
+from gvfield.paper import simulation1, simulation3
+from gvfield.robots import Unicycle
 from gvfield.simulate import simulate
 
 T_FINAL = 20.0
@@ -36,6 +39,27 @@ def timed(function):
     start = time.perf_counter()
     result = function()
     return result, time.perf_counter() - start
+
+
+def median_call_us(function, *args, rounds: int = 200, calls: int = 100) -> float:
+    """Median over ``rounds`` of the mean time of ``calls`` calls, in microseconds."""
+    samples = []
+    for _ in range(rounds):
+        start = time.perf_counter_ns()
+        for _ in range(calls):
+            function(*args)
+        samples.append((time.perf_counter_ns() - start) / calls / 1000)
+    return float(np.median(samples))
+
+
+def controller_timings() -> dict[str, float]:
+    """Median time per control tick: single integrator on Simulation I, unicycle on Simulation III."""
+    point = Controller(simulation1())
+    car = Controller(simulation3(normalized=True), Unicycle(speed=1.0, k_theta=3.0))
+    return {
+        "single integrator, Simulation I": median_call_us(point, 0.0, (1.0, -1.0)),
+        "unicycle, Simulation III (moving)": median_call_us(car, 5.0, (-2.0, -0.9, 3.0)),
+    }
 
 
 def main() -> None:
@@ -72,6 +96,8 @@ def main() -> None:
         f"  max |final state difference|: batch vs simulate {agree:.1e}, "
         f"solve_ivp vs simulate {agree_plain:.1e}"
     )
+    for name, microseconds in controller_timings().items():
+        print(f"  controller tick, {name}: median {microseconds:.2f} us   (target <= 10 us)")
     print("ratios (time per trajectory)")
     print(f"  simulate loop / batch        {per_loop / per_batch:8.0f}x   (target >= 30x)")
     print(f"  solve_ivp loop / batch       {per_plain / per_batch:8.0f}x")

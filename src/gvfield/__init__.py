@@ -15,6 +15,7 @@ from .blending import zero_out as zero_out
 from .composite import CompositeField as CompositeField
 from .composite import Region as Region
 from .composite import Regions as Regions
+from .controller import Controller as Controller
 from .errors import EvaluationError as EvaluationError
 from .errors import ExpressionError as ExpressionError
 from .errors import GvfieldError as GvfieldError
@@ -22,6 +23,7 @@ from .errors import ParameterError as ParameterError
 from .errors import SingularPointError as SingularPointError
 from .expr import parse as parse
 from .fields import GuidingField as GuidingField
+from .fields import MovingReactiveField as MovingReactiveField
 from .hybrid import Guard as Guard
 from .hybrid import HybridField as HybridField
 from .hybrid import Mode as Mode

@@ -1,0 +1,93 @@
+"""Deployment: one state in, one command out, per control tick.
+
+``Controller(field, robot)(t, state)`` returns
+
+- for a :class:`~gvfield.robots.SingleIntegrator`: the velocity command χ_c(t, ξ), shape ``(n,)``;
+- for a :class:`~gvfield.robots.Unicycle`: the turn rate u_θ = θ̇_d + k_θ sin(θ_d − θ) (a float), from one
+  compiled call that gives χ_c, its exact Jacobian and ∂χ_c/∂t, and a compiled heading law.
+
+Both run in about a microsecond or two (``benchmarks/bench_simulate.py`` reports the median). The field
+must be a :class:`~gvfield.composite.CompositeField`; the kernels are compiled (or loaded from the
+cache) when the controller is built, not at the first tick.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numba
+import numpy as np
+
+from .composite import CompositeField
+from .errors import ParameterError, SingularPointError
+from .robots import Robot, SingleIntegrator, Unicycle
+
+__all__ = ["Controller"]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _turn_rate(r0, r1, a00, a01, a10, a11, d0, d1, theta, speed, k_theta, limit):  # pragma: no cover
+    """u_θ = θ̇_d + k_θ sin(θ_d − θ) with θ̇_d = (χ_x χ̇_y − χ_y χ̇_x)/‖χ‖², χ̇ = J s(cos θ, sin θ) + ∂χ/∂t."""
+    v0, v1 = speed * math.cos(theta), speed * math.sin(theta)
+    c0 = a00 * v0 + a01 * v1 + d0
+    c1 = a10 * v0 + a11 * v1 + d1
+    norm2 = r0 * r0 + r1 * r1
+    rate = (r0 * c1 - r1 * c0) / norm2 if norm2 > 0.0 else 0.0
+    u = rate + k_theta * math.sin(math.atan2(r1, r0) - theta)
+    return min(max(u, -limit), limit)
+
+
+class Controller:
+    """The guiding-vector-field control law of a robot, evaluated one tick at a time.
+
+    Parameters
+    ----------
+    field
+        A composite field (2D for a unicycle).
+    robot
+        :class:`~gvfield.robots.SingleIntegrator` (default) or :class:`~gvfield.robots.Unicycle`.
+
+    Examples
+    --------
+    >>> from gvfield import Unicycle, circle, CompositeField
+    >>> control = Controller(CompositeField(circle((0, 0), 2)), Unicycle(speed=1.0, k_theta=3.0))
+    >>> round(control(0.0, (2.0, 0.0, math.pi / 2)), 6)  # on the path, heading along it
+    0.5
+    """
+
+    def __init__(self, field: CompositeField, robot: Robot | None = None) -> None:
+        if not isinstance(field, CompositeField):
+            raise ParameterError("field", "a CompositeField", type(field).__name__)
+        self.field = field
+        self.robot = SingleIntegrator() if robot is None else robot
+        if not isinstance(self.robot, SingleIntegrator | Unicycle):
+            raise ParameterError("robot", "a SingleIntegrator or a Unicycle", type(self.robot).__name__)
+        self._dim = self.robot.state_dim(field.dim)
+        compiled = field.compiled
+        self._params = compiled.params
+        self._point_field = compiled.point_field
+        self._point_derivatives = compiled.module.point_derivatives
+        self(0.0, np.ones(self._dim))  # compile the point functions now, not at the first tick
+
+    def __call__(self, t: float, state: Any) -> Any:
+        """The command for ``state`` at time ``t`` (velocity ``(n,)`` or turn rate)."""
+        if len(state) != self._dim:
+            raise ParameterError("state", f"a state of {self._dim} numbers", state)
+        if isinstance(self.robot, SingleIntegrator):
+            r0, r1, flag = self._point_field(float(state[0]), float(state[1]), float(t), self._params)
+            if flag:
+                self._raise(t, state)
+            return np.array((r0, r1))
+        *out, flag = self._point_derivatives(float(state[0]), float(state[1]), float(t), self._params)
+        if flag:
+            self._raise(t, state)
+        robot = self.robot
+        limit = math.inf if robot.max_turn_rate is None else robot.max_turn_rate
+        return _turn_rate(*out, float(state[2]), robot.speed, robot.k_theta, limit)
+
+    def _raise(self, t: float, state: Any) -> None:
+        """Raise the field's own error for this point (singular, not finite, or a bad state)."""
+        point = np.asarray(state, dtype=float)[: self.field.dim]
+        self.field.derivatives_at(point, t)
+        raise SingularPointError(f"the field is undefined at {point.tolist()} (t = {t})")
