@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from helpers import sim
 
-from gvfield import CompositeField, Obstacle, ParameterError, circle, simulate
+from gvfield import CompositeField, Obstacle, ParameterError, SwitchingField, circle, simulate
 from gvfield.batch import BATCH_STATUSES, simulate_batch
-from gvfield.paper import SIMULATION1_STARTS, simulation2
+from gvfield.paper import SIMULATION1_STARTS, SIMULATION2_STARTS, simulation2, simulation2_switching
 
 
 def test_batch_agrees_with_simulate_on_the_simulation1_starts():
@@ -65,5 +65,37 @@ def test_bad_arguments(args, name):
 
 
 def test_only_composite_fields_are_compiled():
-    with pytest.raises(ParameterError, match=r"^system: must be a CompositeField"):
+    with pytest.raises(ParameterError, match=r"^system: must be a CompositeField or a SwitchingField"):
         simulate_batch("field", [[1.0, 2.0]], 1.0)
+
+
+def test_switching_batch_agrees_with_simulate_on_the_simulation2_starts():
+    field = simulation2_switching()
+    starts = np.array(SIMULATION2_STARTS)
+    batch = simulate_batch(field, starts, 50.0, dt=1e-3)
+    for i, start in enumerate(SIMULATION2_STARTS):
+        reference = simulate(field, start, 50.0, rtol=1e-11, atol=1e-13)
+        assert batch.status[i] == reference.status == "completed"
+        np.testing.assert_allclose(batch.final_states[i], reference.final_state, atol=1e-6)
+        assert batch.switches[i] == reference.metrics.switches
+        assert batch.min_dwell_time[i] == pytest.approx(reference.metrics.min_dwell_time, abs=1e-8)
+        assert batch.time_in_mode2[i] == pytest.approx(reference.metrics.time_in_mode2, abs=1e-8)
+        np.testing.assert_allclose(batch.min_clearance[i], reference.metrics.min_clearance, atol=1e-3)
+    assert not batch.entered_repulsive.any()
+
+
+def test_a_step_that_jumps_over_the_band_counts_as_entering_it():
+    # a band much thinner than one step: the level changes sign within the step, and the switch is
+    # still taken, at the located point, so the trajectory escapes the deadlock as with small steps
+    thin = SwitchingField(simulation2(), epsilon=0.005, delta=0.5, k_delta=0.4)
+    coarse = simulate_batch(thin, [[2.0, 0.0]], 50.0, dt=0.05)
+    assert coarse.status[0] == "completed"
+    assert coarse.switches[0] >= 2 and coarse.min_dwell_time[0] > 0.1
+    assert coarse.min_clearance[0, 0] > 0.0
+    fine = simulate_batch(thin, [[2.0, 0.0]], 50.0, dt=1e-3)
+    assert coarse.switches[0] == fine.switches[0]
+
+
+def test_composite_batch_reports_no_switches():
+    batch = simulate_batch(sim(), [[1.0, -1.0]], 1.0)
+    assert (batch.switches[0], batch.min_dwell_time[0], batch.time_in_mode2[0]) == (0, np.inf, 0.0)

@@ -153,6 +153,9 @@ class BatchResult:
         ``(N,)``: the trajectory crossed into a closed repulsive area from outside it.
     final_path_error, path_error_decreasing, stalled
         ``(N,)``.
+    switches, min_dwell_time, time_in_mode2
+        ``(N,)``: mode switches of a switching field, the shortest time between two (∞ with fewer than
+        two), and the time with σ = 2 (0, ∞, 0 for a composite field).
     """
 
     initial: np.ndarray
@@ -165,6 +168,9 @@ class BatchResult:
     final_path_error: np.ndarray
     path_error_decreasing: np.ndarray
     stalled: np.ndarray
+    switches: np.ndarray
+    min_dwell_time: np.ndarray
+    time_in_mode2: np.ndarray
 
     def counts(self) -> dict[str, int]:
         """How many trajectories ended with each status."""
@@ -173,9 +179,10 @@ class BatchResult:
 
 def _check(field: Any, X0: Any, t_final: Any, dt: Any) -> tuple[np.ndarray, int, float]:
     """Validated starts, the number of steps and the step that divides t_final."""
-    if not isinstance(field, CompositeField):
-        rule = "a CompositeField (switching fields are not compiled yet)"
-        raise ParameterError("system", rule, type(field).__name__)
+    from .switching import SwitchingField
+
+    if not isinstance(field, CompositeField | SwitchingField):
+        raise ParameterError("system", "a CompositeField or a SwitchingField", type(field).__name__)
     starts = _validate.points(X0, field.dim, name="X0")
     if starts.ndim != 2:
         raise ParameterError("X0", "an array of shape (N, 2)", f"shape {starts.shape}")
@@ -185,7 +192,7 @@ def _check(field: Any, X0: Any, t_final: Any, dt: Any) -> tuple[np.ndarray, int,
 
 
 def simulate_batch(
-    system: CompositeField,
+    system: Any,
     X0: Any,
     t_final: float,
     dt: float = 1e-3,
@@ -195,12 +202,13 @@ def simulate_batch(
     chunk: int = 4096,
     progress: bool | None = None,
 ) -> BatchResult:
-    """Integrate many single-integrator trajectories of a composite field at once (compiled, parallel).
+    """Integrate many single-integrator trajectories at once (compiled, parallel).
 
     Parameters
     ----------
     system
-        The composite field.
+        A composite field, or a switching field (:mod:`gvfield.batch_switching`: the same automaton as
+        :func:`~gvfield.simulate.simulate`, switches located by bisection inside the step).
     X0
         Initial positions, ``(N, 2)``.
     t_final, dt
@@ -211,24 +219,47 @@ def simulate_batch(
         Trajectories per kernel call, and whether to show a progress bar (default: for > 4 chunks).
     """
     starts, steps, h = _check(system, X0, t_final, dt)
-    module, q = _batch_module(system)
-    n, m = len(starts), len(system.obstacles)
-    c = np.array([o.c for o in system.obstacles], dtype=float)
+    composite = getattr(system, "composite", system)
+    n, m = len(starts), len(composite.obstacles)
+    c = np.array([o.c for o in composite.obstacles], dtype=float)
     out = {
         "final": np.empty((n, 2)), "stop": np.empty(n), "status": np.empty(n, dtype=np.int64),
         "clearance": np.empty((n, m)), "reactive": np.empty((n, m)), "path_error": np.empty(n),
         "decreasing": np.empty(n, dtype=np.bool_),
     }  # fmt: skip
+    out |= {"switches": np.zeros(n, dtype=np.int64), "dwell": np.full(n, np.inf), "mode2": np.zeros(n)}
     stall_steps = max(1, math.ceil(stall_time / h))
+    kernel = _kernel(system, h, steps, c, stall_speed, stall_steps)
     bounds = range(0, n, chunk)
     show = len(bounds) > 4 if progress is None else progress
     for start in tqdm(bounds, disable=not show, desc="simulate_batch", unit="chunk"):
         s = slice(start, min(start + chunk, n))
-        module.batch_parallel(
-            starts[s], 0.0, h, steps, system.compiled.params, q, c, stall_speed, stall_steps,
-            *(array[s] for array in out.values()),
-        )  # fmt: skip
+        kernel(starts[s], [array[s] for array in out.values()])
     return _result(starts, out)
+
+
+def _kernel(system: Any, h: float, steps: int, c: np.ndarray, stall_speed: float, stall_steps: int) -> Any:
+    """``run(starts, outputs)`` for a composite or a switching field."""
+    if isinstance(system, CompositeField):
+        module, q = _batch_module(system)
+        params = system.compiled.params
+
+        def run(starts: np.ndarray, outputs: list) -> None:
+            module.batch_parallel(starts, 0.0, h, steps, params, q, c, stall_speed, stall_steps, *outputs[:7])
+
+        return run
+    from .batch_switching import switching_arrays, switching_module
+
+    module, q, sw = switching_module(system)
+    band, exits = switching_arrays(system)
+    params = system.composite.compiled.params
+
+    def run_switching(starts: np.ndarray, outputs: list) -> None:
+        module.switching_parallel(
+            starts, 0.0, h, steps, params, q, sw, band, exits, c, stall_speed, stall_steps, *outputs
+        )
+
+    return run_switching
 
 
 def _result(starts: np.ndarray, out: dict) -> BatchResult:
@@ -238,4 +269,5 @@ def _result(starts: np.ndarray, out: dict) -> BatchResult:
         min_clearance=out["clearance"], time_in_reactive=out["reactive"],
         entered_repulsive=status == "entered_repulsive_area", final_path_error=out["path_error"],
         path_error_decreasing=out["decreasing"], stalled=status == "stalled",
+        switches=out["switches"], min_dwell_time=out["dwell"], time_in_mode2=out["mode2"],
     )  # fmt: skip

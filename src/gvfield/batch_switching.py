@@ -1,0 +1,203 @@
+"""The batch kernel of a switching field (eq. ``eqswitch``): RK4 per start, switches located in the step.
+
+Same scheme as :mod:`gvfield.batch`, with the automaton of :class:`~gvfield.switching.SwitchingField`:
+
+- σ = 1 → 2 (obstacle i) when the state enters the band E^ε_i = {|φᵢ − l₂cᵢ/(l₁+l₂)| ≤ εᵢ}; a step over
+  which φᵢ − l₂cᵢ/(l₁+l₂) changes sign jumped over the band and counts as entering it;
+- σ = 2 → 1 when φᵢ ≥ 0 and the state lies in one of the ε_o balls of J_int^o of obstacle i.
+
+The time of a switch is located by bisection inside the step (re-integrating the partial step), and
+the integration goes on from the located state in the new mode. In mode 2 the field is the perturbed
+reactive field χ_Rδ = γᵢE∇φᵢ − k_δ(φᵢ − δᵢ)∇φᵢ of the active obstacle (normalized if the switching
+field is).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .batch import _LOOP, _value_functions
+from .compile import _library_source, _load
+
+__all__ = ["switching_module"]
+
+_SWITCHING_LOOP = '''
+@numba.njit(inline="always", cache=True, error_model="numpy")
+def _rk4_mode(x0, x1, t, h, p, q, sw, mode):
+    if mode < 0:
+        return _rk4(x0, x1, t, h, p)
+    a0, a1 = perturbed(mode, x0, x1, t, q, sw)
+    b0, b1 = perturbed(mode, x0 + 0.5 * h * a0, x1 + 0.5 * h * a1, t + 0.5 * h, q, sw)
+    c0, c1 = perturbed(mode, x0 + 0.5 * h * b0, x1 + 0.5 * h * b1, t + 0.5 * h, q, sw)
+    d0, d1 = perturbed(mode, x0 + h * c0, x1 + h * c1, t + h, q, sw)
+    y0 = x0 + h / 6.0 * (a0 + 2.0 * b0 + 2.0 * c0 + d0)
+    y1 = x1 + h / 6.0 * (a1 + 2.0 * b1 + 2.0 * c1 + d1)
+    bad = 0 if (y0 - y0) + (y1 - y1) == 0.0 else 1
+    return y0, y1, bad, math.sqrt(a0 * a0 + a1 * a1)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _in_band(values, band):
+    """The first enabled obstacle whose band holds the point, or -1."""
+    for j in range(band.shape[0]):
+        if band[j, 2] > 0.0 and abs(values[j] - band[j, 0]) <= band[j, 1]:
+            return j
+    return -1
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _entered(previous, current, band):
+    """Obstacle whose band the step entered (or jumped over), or -1."""
+    for j in range(band.shape[0]):
+        if band[j, 2] > 0.0:
+            a, b = previous[j] - band[j, 0], current[j] - band[j, 0]
+            if abs(b) <= band[j, 1] or a * b < 0.0:
+                return j
+    return -1
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _in_exit(x0, x1, value, j, exits):
+    """φ_j ≥ 0 and the point lies in one of obstacle j's ε_o balls."""
+    if value < 0.0:
+        return False
+    for k in range(exits.shape[0]):
+        if exits[k, 0] == j and (x0 - exits[k, 1]) ** 2 + (x1 - exits[k, 2]) ** 2 <= exits[k, 3] ** 2:
+            return True
+    return False
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _switch_point(x0, x1, t, h, p, q, sw, mode, band, exits, start_values):
+    """Bisection for the first τ in (0, h] where the guard of ``mode`` holds: (t + τ, state)."""
+    values = np.empty(NOBS)
+    low, high = 0.0, h
+    y0, y1 = x0, x1
+    for _ in range(60):
+        mid = 0.5 * (low + high)
+        z0, z1, bad, speed = _rk4_mode(x0, x1, t, mid, p, q, sw, mode)
+        obstacle_values(z0, z1, t + mid, q, values)
+        if mode < 0:
+            hit = _entered(start_values, values, band) >= 0
+        else:
+            hit = _in_exit(z0, z1, values[mode], mode, exits)
+        if hit:
+            high, y0, y1 = mid, z0, z1
+        else:
+            low = mid
+    return t + high, y0, y1
+
+
+def _switching_loop(
+    X0, t0, h, steps, p, q, sw, band, exits, c, stall_speed, stall_steps,
+    final, stop, status, clearance, reactive, path_error, decreasing, switches, dwell, in_mode2,
+):
+    m = c.shape[0]
+    for i in numba.prange(X0.shape[0]):
+        x0, x1, t = X0[i, 0], X0[i, 1], t0
+        previous = np.empty(m)
+        current = np.empty(m)
+        obstacle_values(x0, x1, t, q, previous)
+        mode = _in_band(previous, band)
+        for j in range(m):
+            clearance[i, j] = previous[j] - c[j]
+            reactive[i, j] = 0.0
+        error = abs(path_value(x0, x1, t, q))
+        code, still, monotone = 0, 0, True
+        count, last, shortest, two = 0, -1.0, np.inf, 0.0
+        t_end = t0 + steps * h
+        while t < t_end - 1e-12 * max(1.0, t_end):
+            step = min(h, t_end - t)  # a switch shortens a step: the next steps end on the grid again
+            y0, y1, fl, speed = _rk4_mode(x0, x1, t, step, p, q, sw, mode)
+            if fl != 0:
+                code = 1
+                break
+            obstacle_values(y0, y1, t + h, q, current)
+            if mode < 0:
+                target = _entered(previous, current, band)
+                target = target if target >= 0 else -2
+            else:
+                target = -1 if _in_exit(y0, y1, current[mode], mode, exits) else -2
+            t_next = t + step
+            if target != -2:
+                t_next, y0, y1 = _switch_point(x0, x1, t, step, p, q, sw, mode, band, exits, previous)
+                obstacle_values(y0, y1, t_next, q, current)
+            if mode >= 0:
+                two += t_next - t
+            outside = True
+            for j in range(m):
+                clearance[i, j] = min(clearance[i, j], current[j] - c[j])
+                reactive[i, j] += 0.5 * (t_next - t) * ((previous[j] < 0.0) + (current[j] < 0.0))
+                outside = outside and previous[j] > 0.0 and current[j] > 0.0
+                if previous[j] > c[j] and current[j] <= c[j] and code == 0:
+                    code = 2
+            new_error = abs(path_value(y0, y1, t_next, q))
+            if outside and not (new_error < error or new_error <= 1e-9):
+                monotone = False
+            x0, x1, t, error = y0, y1, t_next, new_error
+            for j in range(m):
+                previous[j] = current[j]
+            if code == 2:
+                break
+            if target != -2:
+                if last >= 0.0:
+                    shortest = min(shortest, t - last)
+                count, last, mode = count + 1, t, target
+            still = still + 1 if speed < stall_speed else 0
+            if still >= stall_steps:
+                code = 3
+                break
+        final[i, 0], final[i, 1] = x0, x1
+        stop[i], status[i], path_error[i], decreasing[i] = t, code, error, monotone
+        switches[i], dwell[i], in_mode2[i] = count, shortest, two
+
+
+switching_parallel = numba.njit(parallel=True, cache=True, error_model="numpy")(_switching_loop)
+'''
+
+
+def _perturbed_function(system: Any) -> tuple[str, np.ndarray]:
+    """Generated ``perturbed(j, x0, x1, t, q, sw)`` → χ_Rδ of obstacle j, and ``sw`` = [γ, k_δ, δ] rows."""
+    composite = system.composite
+    parts = [composite.path.kernel_part()] + [o.reactive.kernel_part() for o in composite.obstacles]
+    offsets = np.cumsum([0] + [len(part.params) for part in parts])
+    lines = ["@_jit", "def perturbed(j, x0, x1, t, q, sw):"]
+    for j, part in enumerate(parts[1:]):
+        lines.append(f"    {'if' if j == 0 else 'elif'} j == {j}:")
+        lines.append(f"        f, g0, g1 = {part.name}_g(x0, x1, t, q, {offsets[j + 1]})")
+    lines += ["    else:", "        f, g0, g1 = 0.0, 0.0, 0.0"]
+    lines += [
+        "    u = sw[j, 1] * (f - sw[j, 2])",
+        "    v0, v1 = -sw[j, 0] * g1 - u * g0, sw[j, 0] * g0 - u * g1",
+    ]
+    if system.normalized:
+        lines += ["    n = math.sqrt(v0 * v0 + v1 * v1)", "    return v0 / n, v1 / n"]
+    else:
+        lines.append("    return v0, v1")
+    rows = [
+        (o.direction, s.k_delta, s.delta) for o, s in zip(composite.obstacles, system.switching, strict=True)
+    ]
+    return "\n".join(lines) + "\n", np.array(rows, dtype=float).reshape(-1, 3)
+
+
+def switching_arrays(system: Any) -> tuple[np.ndarray, np.ndarray]:
+    """``band`` rows [level, ε, enabled] per obstacle and ``exits`` rows [obstacle, qx, qy, ε_o]."""
+    band = np.array([(s.level, s.epsilon, float(s.enabled)) for s in system.switching], dtype=float)
+    exits = [(s.index, *q, s.eps_o) for s in system.switching if s.enabled for q in s.exits]
+    return band.reshape(-1, 3), np.array(exits, dtype=float).reshape(-1, 4)
+
+
+def switching_module(system: Any) -> tuple[Any, np.ndarray, np.ndarray]:
+    """The compiled module of a switching field's batch kernel, its ``q`` and ``sw`` parameters."""
+    composite = system.composite
+    values, q = _value_functions(composite)
+    perturbed, sw = _perturbed_function(system)
+    header = (
+        "# Generated by gvfield.batch_switching: do not edit.\nimport numpy as np\n"
+        f"from {composite.compiled.module.__name__} import point_field\n"
+        f"NOBS = {len(composite.obstacles)}\n"
+    )
+    source = header + _library_source() + "\n\n" + values + "\n" + perturbed + _LOOP + _SWITCHING_LOOP
+    return _load(source), q, sw
