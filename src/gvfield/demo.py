@@ -34,7 +34,7 @@ from .plotting import field_figure, plot_boundaries, plot_field, plot_trajectory
 from .robots import Unicycle
 from .simulate import Trajectory, simulate
 
-__all__ = ["run_demo"]
+__all__ = ["run_demo", "snapshots_figure", "switching_figure"]
 
 
 def _summary(start: Any, trajectory: Trajectory) -> dict:
@@ -65,7 +65,7 @@ def _trajectories_figure(field: Any, runs: dict, bounds: tuple, title: str) -> A
     return fig
 
 
-def _switching_figure(switching: Any, stuck: Trajectory, escape: Trajectory) -> Any:
+def switching_figure(switching: Any, stuck: Trajectory, escape: Trajectory) -> Any:
     bounds = (-4, 4, -4.5, 2)
     fig, ax = plt.subplots(figsize=(8, 6))
     plot_boundaries(switching.composite, bounds, ax=ax)
@@ -91,7 +91,7 @@ def _until(trajectory: Trajectory, t: float) -> Any:
     return type("Partial", (), {"states": trajectory.states[keep], "sigma": trajectory.sigma[keep]})
 
 
-def _snapshots_figure(field: Any, point: Trajectory, car: Trajectory) -> Any:
+def snapshots_figure(field: Any, point: Trajectory, car: Trajectory) -> Any:
     bounds = (-8, 4, -3, 3)
     fig, axes = plt.subplots(3, 2, figsize=(11, 9), sharex=True, sharey=True)
     for ax, t in zip(axes.flat, SIMULATION3_SNAPSHOTS, strict=True):
@@ -125,8 +125,8 @@ def run_demo(out: Path) -> list[Path]:
         "simulation2_composite": lambda: _trajectories_figure(
             field2, runs2, (-4, 4, -4.5, 2), "Simulation II: the composite field deadlocks in the mixed area"
         ),
-        "simulation2_switching": lambda: _switching_figure(switching, runs2[first], runs2s[first]),
-        "simulation3_snapshots": lambda: _snapshots_figure(simulation3(), point3, car3),
+        "simulation2_switching": lambda: switching_figure(switching, runs2[first], runs2s[first]),
+        "simulation3_snapshots": lambda: snapshots_figure(simulation3(), point3, car3),
     }
     written = [_save(make(), out / f"{name}.png") for name, make in figures.items()]
     metrics = {
