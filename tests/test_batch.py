@@ -6,9 +6,16 @@ import numpy as np
 import pytest
 from helpers import sim
 
-from gvfield import CompositeField, Obstacle, ParameterError, SwitchingField, circle, simulate
+from gvfield import CompositeField, Obstacle, ParameterError, SwitchingField, Unicycle, circle, simulate
 from gvfield.batch import BATCH_STATUSES, simulate_batch
-from gvfield.paper import SIMULATION1_STARTS, SIMULATION2_STARTS, simulation2, simulation2_switching
+from gvfield.paper import (
+    SIMULATION1_STARTS,
+    SIMULATION2_STARTS,
+    SIMULATION3_START,
+    simulation2,
+    simulation2_switching,
+    simulation3,
+)
 
 
 def test_batch_agrees_with_simulate_on_the_simulation1_starts():
@@ -99,3 +106,36 @@ def test_a_step_that_jumps_over_the_band_counts_as_entering_it():
 def test_composite_batch_reports_no_switches():
     batch = simulate_batch(sim(), [[1.0, -1.0]], 1.0)
     assert (batch.switches[0], batch.min_dwell_time[0], batch.time_in_mode2[0]) == (0, np.inf, 0.0)
+
+
+def test_unicycle_batch_agrees_with_simulate():
+    car = Unicycle(speed=1.0, k_theta=3.0)
+    starts = [(*start, 0.0) for start in SIMULATION1_STARTS[:4]]
+    batch = simulate_batch(sim(), starts, 20.0, dt=1e-3, robot=car)
+    assert batch.final_states.shape == (4, 3)
+    for i, start in enumerate(starts):
+        reference = simulate(sim(), start, 20.0, robot=car, rtol=1e-11, atol=1e-13)
+        assert batch.status[i] == reference.status == "completed"
+        np.testing.assert_allclose(batch.final_states[i], reference.final_state, atol=1e-6)
+        np.testing.assert_allclose(batch.min_clearance[i], reference.metrics.min_clearance, atol=1e-3)
+
+
+def test_unicycle_batch_on_the_moving_obstacle_and_its_zero():
+    car = Unicycle(speed=1.0, k_theta=3.0)
+    published = simulate_batch(simulation3(normalized=True), [SIMULATION3_START], 50.0, dt=1e-3, robot=car)
+    reference = simulate(simulation3(normalized=True), SIMULATION3_START, 50.0, robot=car, rtol=1e-11)
+    assert published.status[0] == "completed"
+    np.testing.assert_allclose(published.final_states[0], reference.final_state, atol=1e-6)
+    # the unnormalized field has a moving zero a constant-speed robot cannot pass: reported by both
+    stuck = simulate_batch(simulation3(), [SIMULATION3_START], 50.0, dt=1e-3, robot=car)
+    assert stuck.status[0] == "reached_singular_set"
+    assert stuck.t_stop[0] == pytest.approx(5.06, abs=0.05)
+
+
+def test_unicycle_batch_arguments():
+    with pytest.raises(ParameterError, match=r"^X0: must be an array of shape \(\.\.\., 3\)"):
+        simulate_batch(sim(), [[1.0, 2.0]], 1.0, robot=Unicycle())
+    with pytest.raises(ParameterError, match=r"^robot: must be a SingleIntegrator for a switching field"):
+        simulate_batch(simulation2_switching(), [[1.0, 2.0, 0.0]], 1.0, robot=Unicycle())
+    with pytest.raises(ParameterError, match=r"^robot: must be a SingleIntegrator or a Unicycle"):
+        simulate_batch(sim(), [[1.0, 2.0]], 1.0, robot="car")

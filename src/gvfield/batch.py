@@ -25,6 +25,7 @@ from . import _validate
 from .compile import _library_source, _load
 from .composite import CompositeField
 from .errors import ParameterError
+from .robots import SingleIntegrator, Unicycle
 
 __all__ = ["BATCH_STATUSES", "BatchResult", "simulate_batch"]
 
@@ -59,6 +60,29 @@ def _entry(x0, x1, t, h, p, q, j, c):
     return t + high, y0, y1
 
 
+@numba.njit(cache=True, error_model="numpy")
+def _begin(x0, x1, t, q, c, clearance, reactive, i, previous):
+    """φᵢ at the start into ``previous``, the row i of the figures initialized; returns |φ|."""
+    obstacle_values(x0, x1, t, q, previous)
+    for j in range(c.shape[0]):
+        clearance[i, j] = previous[j] - c[j]
+        reactive[i, j] = 0.0
+    return abs(path_value(x0, x1, t, q))
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _bookkeep(previous, current, c, clearance, reactive, i, dt):
+    """Update the figures over a step; (outside every closed reactive area, the obstacle entered or -1)."""
+    outside, entered = True, -1
+    for j in range(c.shape[0]):
+        clearance[i, j] = min(clearance[i, j], current[j] - c[j])
+        reactive[i, j] += 0.5 * dt * ((previous[j] < 0.0) + (current[j] < 0.0))
+        outside = outside and previous[j] > 0.0 and current[j] > 0.0
+        if entered < 0 and previous[j] > c[j] and current[j] <= c[j]:
+            entered = j
+    return outside, entered
+
+
 def _batch_loop(
     X0, t0, h, steps, p, q, c, stall_speed, stall_steps,
     final, stop, status, clearance, reactive, path_error, decreasing,
@@ -68,11 +92,7 @@ def _batch_loop(
         x0, x1, t = X0[i, 0], X0[i, 1], t0
         previous = np.empty(m)
         current = np.empty(m)
-        obstacle_values(x0, x1, t, q, previous)
-        for j in range(m):
-            clearance[i, j] = previous[j] - c[j]
-            reactive[i, j] = 0.0
-        error = abs(path_value(x0, x1, t, q))
+        error = _begin(x0, x1, t, q, c, clearance, reactive, i, previous)
         code, still, monotone = 0, 0, True
         for _ in range(steps):
             y0, y1, fl, speed = _rk4(x0, x1, t, h, p)
@@ -80,24 +100,17 @@ def _batch_loop(
                 code = 1
                 break
             obstacle_values(y0, y1, t + h, q, current)
-            outside = True
-            for j in range(m):
-                clearance[i, j] = min(clearance[i, j], current[j] - c[j])
-                reactive[i, j] += 0.5 * h * ((previous[j] < 0.0) + (current[j] < 0.0))
-                outside = outside and previous[j] > 0.0 and current[j] > 0.0
-                if previous[j] > c[j] and current[j] <= c[j] and code == 0:
-                    code = 2
-                    t_hit, hit0, hit1 = _entry(x0, x1, t, h, p, q, j, c)
+            outside, entered = _bookkeep(previous, current, c, clearance, reactive, i, h)
             new_error = abs(path_value(y0, y1, t + h, q))
             if outside and not (new_error < error or new_error <= 1e-9):
                 monotone = False
-            if code == 2:
-                t, x0, x1 = t_hit, hit0, hit1
+            if entered >= 0:
+                code = 2
+                t, x0, x1 = _entry(x0, x1, t, h, p, q, entered, c)
                 break
             still = still + 1 if speed < stall_speed else 0
             x0, x1, t, error = y0, y1, t + h, new_error
-            for j in range(m):
-                previous[j] = current[j]
+            previous[:] = current
             if still >= stall_steps:
                 code = 3
                 break
@@ -142,7 +155,7 @@ class BatchResult:
     Attributes
     ----------
     initial, final_states
-        ``(N, 2)``.
+        ``(N, 2)``, or ``(N, 3)`` for unicycles.
     t_stop
         When each trajectory ended (t_final unless it stopped), ``(N,)``.
     status
@@ -177,13 +190,17 @@ class BatchResult:
         return {name: int(np.sum(self.status == name)) for name in BATCH_STATUSES}
 
 
-def _check(field: Any, X0: Any, t_final: Any, dt: Any) -> tuple[np.ndarray, int, float]:
+def _check(field: Any, X0: Any, t_final: Any, dt: Any, robot: Any) -> tuple[np.ndarray, int, float]:
     """Validated starts, the number of steps and the step that divides t_final."""
     from .switching import SwitchingField
 
     if not isinstance(field, CompositeField | SwitchingField):
         raise ParameterError("system", "a CompositeField or a SwitchingField", type(field).__name__)
-    starts = _validate.points(X0, field.dim, name="X0")
+    if not isinstance(robot, SingleIntegrator | Unicycle):
+        raise ParameterError("robot", "a SingleIntegrator or a Unicycle", type(robot).__name__)
+    if isinstance(robot, Unicycle) and not isinstance(field, CompositeField):
+        raise ParameterError("robot", "a SingleIntegrator for a switching field (unicycles: to come)", robot)
+    starts = _validate.points(X0, robot.state_dim(field.dim), name="X0")
     if starts.ndim != 2:
         raise ParameterError("X0", "an array of shape (N, 2)", f"shape {starts.shape}")
     horizon = _validate.positive_float("t_final", t_final)
@@ -199,6 +216,7 @@ def simulate_batch(
     *,
     stall_speed: float = 1e-6,
     stall_time: float = 5.0,
+    robot: Any = None,
     chunk: int = 4096,
     progress: bool | None = None,
 ) -> BatchResult:
@@ -210,26 +228,30 @@ def simulate_batch(
         A composite field, or a switching field (:mod:`gvfield.batch_switching`: the same automaton as
         :func:`~gvfield.simulate.simulate`, switches located by bisection inside the step).
     X0
-        Initial positions, ``(N, 2)``.
+        Initial states, ``(N, 2)`` positions (single integrator) or ``(N, 3)`` poses (x, y, θ) (unicycle).
     t_final, dt
         The horizon and the fixed RK4 step (``dt`` is shrunk so that it divides ``t_final``).
     stall_speed, stall_time
         A trajectory whose speed stays below ``stall_speed`` for ``stall_time`` has stalled (and stops).
+    robot
+        :class:`~gvfield.robots.SingleIntegrator` (default) or :class:`~gvfield.robots.Unicycle`
+        (:mod:`gvfield.batch_unicycle`; composite fields).
     chunk, progress
         Trajectories per kernel call, and whether to show a progress bar (default: for > 4 chunks).
     """
-    starts, steps, h = _check(system, X0, t_final, dt)
+    robot = SingleIntegrator() if robot is None else robot
+    starts, steps, h = _check(system, X0, t_final, dt, robot)
     composite = getattr(system, "composite", system)
     n, m = len(starts), len(composite.obstacles)
     c = np.array([o.c for o in composite.obstacles], dtype=float)
     out = {
-        "final": np.empty((n, 2)), "stop": np.empty(n), "status": np.empty(n, dtype=np.int64),
+        "final": np.empty(starts.shape), "stop": np.empty(n), "status": np.empty(n, dtype=np.int64),
         "clearance": np.empty((n, m)), "reactive": np.empty((n, m)), "path_error": np.empty(n),
         "decreasing": np.empty(n, dtype=np.bool_),
     }  # fmt: skip
     out |= {"switches": np.zeros(n, dtype=np.int64), "dwell": np.full(n, np.inf), "mode2": np.zeros(n)}
     stall_steps = max(1, math.ceil(stall_time / h))
-    kernel = _kernel(system, h, steps, c, stall_speed, stall_steps)
+    kernel = _kernel(system, robot, h, steps, c, stall_speed, stall_steps)
     bounds = range(0, n, chunk)
     show = len(bounds) > 4 if progress is None else progress
     for start in tqdm(bounds, disable=not show, desc="simulate_batch", unit="chunk"):
@@ -238,8 +260,22 @@ def simulate_batch(
     return _result(starts, out)
 
 
-def _kernel(system: Any, h: float, steps: int, c: np.ndarray, stall_speed: float, stall_steps: int) -> Any:
-    """``run(starts, outputs)`` for a composite or a switching field."""
+def _kernel(
+    system: Any, robot: Any, h: float, steps: int, c: np.ndarray, stall_speed: float, stall_steps: int
+) -> Any:
+    """``run(starts, outputs)`` for a composite or a switching field, and the robot."""
+    if isinstance(robot, Unicycle):
+        from .batch_unicycle import unicycle_module
+
+        module, q = unicycle_module(system)
+        params = system.compiled.params
+        limit = math.inf if robot.max_turn_rate is None else robot.max_turn_rate
+        law = np.array([robot.speed, robot.k_theta, limit])
+
+        def run_car(starts: np.ndarray, outputs: list) -> None:
+            module.car_parallel(starts, 0.0, h, steps, params, q, c, law, *outputs[:7])
+
+        return run_car
     if isinstance(system, CompositeField):
         module, q = _batch_module(system)
         params = system.compiled.params

@@ -99,12 +99,8 @@ def _switching_loop(
         x0, x1, t = X0[i, 0], X0[i, 1], t0
         previous = np.empty(m)
         current = np.empty(m)
-        obstacle_values(x0, x1, t, q, previous)
+        error = _begin(x0, x1, t, q, c, clearance, reactive, i, previous)
         mode = _in_band(previous, band)
-        for j in range(m):
-            clearance[i, j] = previous[j] - c[j]
-            reactive[i, j] = 0.0
-        error = abs(path_value(x0, x1, t, q))
         code, still, monotone = 0, 0, True
         count, last, shortest, two = 0, -1.0, np.inf, 0.0
         t_end = t0 + steps * h
@@ -126,19 +122,14 @@ def _switching_loop(
                 obstacle_values(y0, y1, t_next, q, current)
             if mode >= 0:
                 two += t_next - t
-            outside = True
-            for j in range(m):
-                clearance[i, j] = min(clearance[i, j], current[j] - c[j])
-                reactive[i, j] += 0.5 * (t_next - t) * ((previous[j] < 0.0) + (current[j] < 0.0))
-                outside = outside and previous[j] > 0.0 and current[j] > 0.0
-                if previous[j] > c[j] and current[j] <= c[j] and code == 0:
-                    code = 2
+            outside, entered = _bookkeep(previous, current, c, clearance, reactive, i, t_next - t)
+            if entered >= 0:
+                code = 2
             new_error = abs(path_value(y0, y1, t_next, q))
             if outside and not (new_error < error or new_error <= 1e-9):
                 monotone = False
             x0, x1, t, error = y0, y1, t_next, new_error
-            for j in range(m):
-                previous[j] = current[j]
+            previous[:] = current
             if code == 2:
                 break
             if target != -2:
