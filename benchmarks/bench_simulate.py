@@ -20,7 +20,7 @@ from scipy.integrate import solve_ivp
 
 from gvfield.batch import simulate_batch
 from gvfield.controller import Controller
-from gvfield.paper import simulation1, simulation3
+from gvfield.paper import simulation1, simulation2_switching, simulation3
 from gvfield.robots import Unicycle
 from gvfield.simulate import simulate
 
@@ -56,9 +56,11 @@ def controller_timings() -> dict[str, float]:
     """Median time per control tick: single integrator on Simulation I, unicycle on Simulation III."""
     point = Controller(simulation1())
     car = Controller(simulation3(normalized=True), Unicycle(speed=1.0, k_theta=3.0))
+    switching = Controller(simulation2_switching())
     return {
         "single integrator, Simulation I": median_call_us(point, 0.0, (1.0, -1.0)),
         "unicycle, Simulation III (moving)": median_call_us(car, 5.0, (-2.0, -0.9, 3.0)),
+        "switching field, Simulation II": median_call_us(switching, 0.0, (2.0, 0.0)),
     }
 
 

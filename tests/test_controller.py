@@ -11,7 +11,8 @@ from helpers import sim
 from gvfield import CompositeField, ParameterError, SingularPointError, Unicycle, circle
 from gvfield.controller import Controller
 from gvfield.hybrid import COMPOSITE, SingleMode
-from gvfield.paper import simulation3
+from gvfield.paper import simulation2_switching, simulation3
+from gvfield.simulate import simulate
 
 
 def test_single_integrator_command_is_the_field():
@@ -42,5 +43,39 @@ def test_errors():
         Controller(sim())(0.0, (0.0, 0.0))
     with pytest.raises(ParameterError, match=r"^state: must be a state of 3 numbers"):
         Controller(sim(), Unicycle())(0.0, (1.0, 1.0))
-    with pytest.raises(ParameterError, match=r"^field: must be a CompositeField"):
+    with pytest.raises(ParameterError, match=r"^field: must be a CompositeField or a SwitchingField"):
         Controller("field")
+
+
+def test_switching_controller_reproduces_the_automaton_between_ticks():
+    field = simulation2_switching()
+    control = Controller(field)
+    state, t, dt, switches, mode = np.array([2.0, 0.0]), 0.0, 1e-3, [], -1
+    while t < 25.0:
+        command = control(t, state)
+        if control.mode != mode:
+            switches.append(t)
+            mode = control.mode
+        state, t = state + dt * command, t + dt  # explicit Euler at 1 kHz: a control loop
+    reference = simulate(field, (2.0, 0.0), 25.0)
+    expected = [e.t for e in reference.events if e.kind.startswith("switch:")]
+    assert len(switches) == len(expected) == 4
+    np.testing.assert_allclose(switches, expected, atol=0.01)
+    assert control.mode == -1  # back on the composite field after the second bypass
+
+
+def test_switching_controller_commands_and_reset():
+    field = simulation2_switching()
+    control = Controller(field)
+    band_point = np.array([-1.0, -1.6])  # inside E^ε of the curved square (near the stable equilibrium)
+    assert (
+        abs(float(field.composite.obstacles[0].reactive.value(band_point)) - field.switching[0].level) < 0.1
+    )
+    np.testing.assert_allclose(control(0.0, band_point), field.perturbed(0, band_point), atol=1e-12)
+    assert control.mode == 0
+    control.reset()
+    assert control.mode == -1
+    far = np.array([3.0, 1.0])
+    np.testing.assert_allclose(control(0.0, far), field.composite.at(far), atol=1e-15)
+    with pytest.raises(ParameterError, match=r"^robot: must be a SingleIntegrator for a switching field"):
+        Controller(field, Unicycle())

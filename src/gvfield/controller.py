@@ -4,11 +4,11 @@
 
 - for a :class:`~gvfield.robots.SingleIntegrator`: the velocity command χ_c(t, ξ), shape ``(n,)``;
 - for a :class:`~gvfield.robots.Unicycle`: the turn rate u_θ = θ̇_d + k_θ sin(θ_d − θ) (a float), from one
-  compiled call that gives χ_c, its exact Jacobian and ∂χ_c/∂t, and a compiled heading law.
+  compiled call that gives χ_c, its exact Jacobian and ∂χ_c/∂t, and a compiled heading law;
+- for a switching field (single integrator): χ_σ, with the mode kept between ticks.
 
-Both run in about a microsecond or two (``benchmarks/bench_simulate.py`` reports the median). The field
-must be a :class:`~gvfield.composite.CompositeField`; the kernels are compiled (or loaded from the
-cache) when the controller is built, not at the first tick.
+Each tick takes a few microseconds (``benchmarks/bench_simulate.py`` reports the medians); the kernels
+are compiled (or loaded from the cache) when the controller is built, not at the first tick.
 """
 
 from __future__ import annotations
@@ -44,7 +44,10 @@ class Controller:
     Parameters
     ----------
     field
-        A composite field (2D for a unicycle).
+        A composite field (2D for a unicycle), or a switching field (single integrator): the controller
+        then keeps the mode σ between ticks, switching when the state entered a band E^ε_i since the
+        last tick (or jumped over it) and back when φᵢ ≥ 0 inside an ε_o ball — the automaton of
+        eq. eqswitch, decided at the ticks. ``mode`` is −1 for σ = 1, else the active obstacle.
     robot
         :class:`~gvfield.robots.SingleIntegrator` (default) or :class:`~gvfield.robots.Unicycle`.
 
@@ -56,35 +59,83 @@ class Controller:
     0.5
     """
 
-    def __init__(self, field: CompositeField, robot: Robot | None = None) -> None:
-        if not isinstance(field, CompositeField):
-            raise ParameterError("field", "a CompositeField", type(field).__name__)
-        self.field = field
+    def __init__(self, field: Any, robot: Robot | None = None) -> None:
+        from .switching import SwitchingField
+
+        self.switching = field if isinstance(field, SwitchingField) else None
+        composite = field.composite if self.switching is not None else field
+        if not isinstance(composite, CompositeField):
+            raise ParameterError("field", "a CompositeField or a SwitchingField", type(field).__name__)
+        self.field = composite
         self.robot = SingleIntegrator() if robot is None else robot
         if not isinstance(self.robot, SingleIntegrator | Unicycle):
             raise ParameterError("robot", "a SingleIntegrator or a Unicycle", type(self.robot).__name__)
-        self._dim = self.robot.state_dim(field.dim)
-        compiled = field.compiled
+        if self.switching is not None and not isinstance(self.robot, SingleIntegrator):
+            raise ParameterError(
+                "robot", "a SingleIntegrator for a switching field", type(self.robot).__name__
+            )
+        self._dim = self.robot.state_dim(composite.dim)
+        compiled = composite.compiled
         self._params = compiled.params
         self._point_field = compiled.point_field
         self._point_derivatives = compiled.module.point_derivatives
-        self(0.0, np.ones(self._dim))  # compile the point functions now, not at the first tick
+        self._point_field(1.0, 1.0, 0.0, self._params)  # compile now, not at the first tick
+        self._point_derivatives(1.0, 1.0, 0.0, self._params)
+        _turn_rate(1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, math.inf)
+        if self.switching is not None:
+            self._init_switching()
+
+    def _init_switching(self) -> None:
+        from .batch_switching import switching_arrays, switching_module
+
+        self._module, self._q, self._sw = switching_module(self.switching)
+        self._band, self._exits = switching_arrays(self.switching)
+        self._values = np.empty(len(self.field.obstacles))
+        self._previous = np.empty(len(self.field.obstacles))
+        self.reset()
+        self._module.obstacle_values(1.0, 1.0, 0.0, self._q, self._values)  # compile now
+        self._module._entered(self._values, self._values, self._band)
+        self._module._in_exit(1.0, 1.0, 0.0, 0, self._exits)
+        if len(self._values):
+            self._module.perturbed(0, 1.0, 1.0, 0.0, self._q, self._sw)
+
+    def reset(self) -> None:
+        """Forget the mode: the next tick starts the automaton afresh (σ = 1 unless inside a band)."""
+        self.mode, self._started = -1, False
 
     def __call__(self, t: float, state: Any) -> Any:
         """The command for ``state`` at time ``t`` (velocity ``(n,)`` or turn rate)."""
         if len(state) != self._dim:
             raise ParameterError("state", f"a state of {self._dim} numbers", state)
+        x, y, t = float(state[0]), float(state[1]), float(t)
+        if self.switching is not None:
+            self._update_mode(x, y, t)
+            if self.mode >= 0:
+                return np.array(self._module.perturbed(self.mode, x, y, t, self._q, self._sw))
         if isinstance(self.robot, SingleIntegrator):
-            r0, r1, flag = self._point_field(float(state[0]), float(state[1]), float(t), self._params)
+            r0, r1, flag = self._point_field(x, y, t, self._params)
             if flag:
                 self._raise(t, state)
             return np.array((r0, r1))
-        *out, flag = self._point_derivatives(float(state[0]), float(state[1]), float(t), self._params)
+        *out, flag = self._point_derivatives(x, y, t, self._params)
         if flag:
             self._raise(t, state)
         robot = self.robot
         limit = math.inf if robot.max_turn_rate is None else robot.max_turn_rate
         return _turn_rate(*out, float(state[2]), robot.speed, robot.k_theta, limit)
+
+    def _update_mode(self, x: float, y: float, t: float) -> None:
+        """The automaton, decided between the last tick and this one."""
+        module, values = self._module, self._values
+        module.obstacle_values(x, y, t, self._q, values)
+        if not self._started:
+            self.mode = int(module._in_band(values, self._band))
+            self._started = True
+        elif self.mode < 0:
+            self.mode = int(module._entered(self._previous, values, self._band))
+        elif module._in_exit(x, y, values[self.mode], self.mode, self._exits):
+            self.mode = -1
+        self._previous[:] = values
 
     def _raise(self, t: float, state: Any) -> None:
         """Raise the field's own error for this point (singular, not finite, or a bad state)."""
