@@ -139,3 +139,19 @@ def test_unicycle_batch_arguments():
         simulate_batch(simulation2_switching(), [[1.0, 2.0, 0.0]], 1.0, robot=Unicycle())
     with pytest.raises(ParameterError, match=r"^robot: must be a SingleIntegrator or a Unicycle"):
         simulate_batch(sim(), [[1.0, 2.0]], 1.0, robot="car")
+
+
+def test_switching_batch_locates_a_repulsive_entry_in_the_step():
+    # a step far too long for the stiff perturbed field (RK4 at dt = 0.1 overshoots in mode 2): the
+    # violation is reported, and its time and state are located on the repulsive boundary
+    field = simulation2_switching()
+    batch = simulate_batch(field, [[2.0, 0.0]], 50.0, dt=0.1)
+    assert batch.status[0] == "entered_repulsive_area"
+    assert batch.switches[0] == 1
+    obstacle = field.composite.obstacles[0]
+    assert float(obstacle.reactive.value(batch.final_states[0])) == pytest.approx(obstacle.c, abs=1e-9)
+
+
+def test_progress_bar_for_long_batches(capsys):
+    simulate_batch(sim(), np.full((6, 2), 1.0) + np.arange(6)[:, None] * 0.01, 0.01, chunk=1, progress=True)
+    assert "simulate_batch" in capsys.readouterr().err

@@ -90,6 +90,23 @@ def _switch_point(x0, x1, t, h, p, q, sw, mode, band, exits, start_values):
     return t + high, y0, y1
 
 
+@numba.njit(cache=True, error_model="numpy")
+def _repulsive_entry(x0, x1, t, h, p, q, sw, mode, j, c):
+    """Bisection on τ in (0, h] for φ_j(RK4 step of length τ in ``mode``) = c_j: time and state."""
+    values = np.empty(NOBS)
+    low, high = 0.0, h
+    y0, y1 = x0, x1
+    for _ in range(60):
+        mid = 0.5 * (low + high)
+        z0, z1, bad, speed = _rk4_mode(x0, x1, t, mid, p, q, sw, mode)
+        obstacle_values(z0, z1, t + mid, q, values)
+        if values[j] <= c[j]:
+            high, y0, y1 = mid, z0, z1
+        else:
+            low = mid
+    return t + high, y0, y1
+
+
 def _switching_loop(
     X0, t0, h, steps, p, q, sw, band, exits, c, stall_speed, stall_steps,
     final, stop, status, clearance, reactive, path_error, decreasing, switches, dwell, in_mode2,
@@ -125,6 +142,7 @@ def _switching_loop(
             outside, entered = _bookkeep(previous, current, c, clearance, reactive, i, t_next - t)
             if entered >= 0:
                 code = 2
+                t_next, y0, y1 = _repulsive_entry(x0, x1, t, t_next - t, p, q, sw, mode, entered, c)
             new_error = abs(path_value(y0, y1, t_next, q))
             if outside and not (new_error < error or new_error <= 1e-9):
                 monotone = False
