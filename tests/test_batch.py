@@ -135,8 +135,6 @@ def test_unicycle_batch_on_the_moving_obstacle_and_its_zero():
 def test_unicycle_batch_arguments():
     with pytest.raises(ParameterError, match=r"^X0: must be an array of shape \(\.\.\., 3\)"):
         simulate_batch(sim(), [[1.0, 2.0]], 1.0, robot=Unicycle())
-    with pytest.raises(ParameterError, match=r"^robot: must be a SingleIntegrator for a switching field"):
-        simulate_batch(simulation2_switching(), [[1.0, 2.0, 0.0]], 1.0, robot=Unicycle())
     with pytest.raises(ParameterError, match=r"^robot: must be a SingleIntegrator or a Unicycle"):
         simulate_batch(sim(), [[1.0, 2.0]], 1.0, robot="car")
 
@@ -155,3 +153,15 @@ def test_switching_batch_locates_a_repulsive_entry_in_the_step():
 def test_progress_bar_for_long_batches(capsys):
     simulate_batch(sim(), np.full((6, 2), 1.0) + np.arange(6)[:, None] * 0.01, 0.01, chunk=1, progress=True)
     assert "simulate_batch" in capsys.readouterr().err
+
+
+def test_unicycle_batch_on_a_switching_field_agrees_with_simulate():
+    field, car = simulation2_switching(), Unicycle(speed=1.0, k_theta=3.0)
+    start = (2.0, 0.0, np.pi / 2)
+    batch = simulate_batch(field, [start], 50.0, dt=1e-3, robot=car)
+    reference = simulate(field, start, 50.0, robot=car, rtol=1e-11, atol=1e-13)
+    assert batch.status[0] == reference.status == "completed"
+    assert batch.switches[0] == reference.metrics.switches >= 2
+    assert batch.min_dwell_time[0] == pytest.approx(reference.metrics.min_dwell_time, abs=1e-6)
+    np.testing.assert_allclose(batch.final_states[0], reference.final_state, atol=1e-5)
+    assert not batch.entered_repulsive[0]

@@ -77,5 +77,10 @@ def test_switching_controller_commands_and_reset():
     assert control.mode == -1
     far = np.array([3.0, 1.0])
     np.testing.assert_allclose(control(0.0, far), field.composite.at(far), atol=1e-15)
-    with pytest.raises(ParameterError, match=r"^robot: must be a SingleIntegrator for a switching field"):
-        Controller(field, Unicycle())
+    car, hybrid = Controller(field, Unicycle(1.0, 3.0)), field
+    for state in ([-1.0, -1.6, 0.3], [3.0, 1.0, 2.0]):
+        car.reset()
+        expected = Unicycle(1.0, 3.0).turn_rate(
+            hybrid, hybrid.initial_mode(0.0, np.array(state[:2])), 0.0, np.array(state)
+        )
+        assert car(0.0, state) == pytest.approx(expected, abs=1e-10)

@@ -198,8 +198,6 @@ def _check(field: Any, X0: Any, t_final: Any, dt: Any, robot: Any) -> tuple[np.n
         raise ParameterError("system", "a CompositeField or a SwitchingField", type(field).__name__)
     if not isinstance(robot, SingleIntegrator | Unicycle):
         raise ParameterError("robot", "a SingleIntegrator or a Unicycle", type(robot).__name__)
-    if isinstance(robot, Unicycle) and not isinstance(field, CompositeField):
-        raise ParameterError("robot", "a SingleIntegrator for a switching field (unicycles: to come)", robot)
     starts = _validate.points(X0, robot.state_dim(field.dim), name="X0")
     if starts.ndim != 2:
         raise ParameterError("X0", "an array of shape (N, 2)", f"shape {starts.shape}")
@@ -264,13 +262,13 @@ def _kernel(
     system: Any, robot: Any, h: float, steps: int, c: np.ndarray, stall_speed: float, stall_steps: int
 ) -> Any:
     """``run(starts, outputs)`` for a composite or a switching field, and the robot."""
+    if isinstance(robot, Unicycle) and not isinstance(system, CompositeField):
+        return _switching_car_kernel(system, robot, h, steps, c)
     if isinstance(robot, Unicycle):
         from .batch_unicycle import unicycle_module
 
         module, q = unicycle_module(system)
-        params = system.compiled.params
-        limit = math.inf if robot.max_turn_rate is None else robot.max_turn_rate
-        law = np.array([robot.speed, robot.k_theta, limit])
+        params, law = system.compiled.params, _turn_law(robot)
 
         def run_car(starts: np.ndarray, outputs: list) -> None:
             module.car_parallel(starts, 0.0, h, steps, params, q, c, law, *outputs[:7])
@@ -296,6 +294,26 @@ def _kernel(
         )
 
     return run_switching
+
+
+def _turn_law(robot: Unicycle) -> np.ndarray:
+    """[s, k_θ, ω_max] for the compiled heading law."""
+    limit = math.inf if robot.max_turn_rate is None else robot.max_turn_rate
+    return np.array([robot.speed, robot.k_theta, limit])
+
+
+def _switching_car_kernel(system: Any, robot: Unicycle, h: float, steps: int, c: np.ndarray) -> Any:
+    from .batch_switching import switching_arrays
+    from .batch_unicycle import switching_unicycle_module
+
+    module, q, sw = switching_unicycle_module(system)
+    band, exits = switching_arrays(system)
+    params, law = system.composite.compiled.params, _turn_law(robot)
+
+    def run(starts: np.ndarray, outputs: list) -> None:
+        module.car_switching_parallel(starts, 0.0, h, steps, params, q, sw, band, exits, c, law, *outputs)
+
+    return run
 
 
 def _result(starts: np.ndarray, out: dict) -> BatchResult:

@@ -185,10 +185,30 @@ def _perturbed_function(system: Any) -> tuple[str, np.ndarray]:
         lines += ["    n = math.sqrt(v0 * v0 + v1 * v1)", "    return v0 / n, v1 / n"]
     else:
         lines.append("    return v0, v1")
+    lines += ["", *_perturbed_derivatives(parts, offsets, system.normalized)]
     rows = [
         (o.direction, s.k_delta, s.delta) for o, s in zip(composite.obstacles, system.switching, strict=True)
     ]
     return "\n".join(lines) + "\n", np.array(rows, dtype=float).reshape(-1, 3)
+
+
+def _perturbed_derivatives(parts: list, offsets: np.ndarray, normalized: bool) -> list[str]:
+    """``perturbed_derivatives(j, x0, x1, t, q, sw)`` → (χ_Rδ, ∂χ_Rδ/∂ξ row-major) of obstacle j.
+
+    ∂χ_Rδ/∂ξ = γ E H − k_δ (∇φ∇φᵀ + (φ − δ) H), through the library's ``guiding_jac2`` (and
+    ``normalize_jac2`` for a normalized field): the obstacles are static, so ∂χ_Rδ/∂t = 0.
+    """
+    lines = ["@_jit", "def perturbed_derivatives(j, x0, x1, t, q, sw):"]
+    for j, part in enumerate(parts[1:]):
+        lines.append(f"    {'if' if j == 0 else 'elif'} j == {j}:")
+        lines.append(f"        f, g0, g1, h00, h01, h11 = {part.name}_h(x0, x1, t, q, {offsets[j + 1]})")
+    lines += ["    else:", "        f, g0, g1, h00, h01, h11 = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0"]
+    lines.append("    k, gam = sw[j, 1], sw[j, 0]")
+    lines.append("    v0, v1, j00, j01, j10, j11 = guiding_jac2(f - sw[j, 2], g0, g1, h00, h01, h11, k, gam)")
+    if normalized:
+        lines.append("    v0, v1, j00, j01, j10, j11, n = normalize_jac2(v0, v1, j00, j01, j10, j11)")
+    lines.append("    return v0, v1, j00, j01, j10, j11")
+    return lines
 
 
 def switching_arrays(system: Any) -> tuple[np.ndarray, np.ndarray]:

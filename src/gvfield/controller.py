@@ -5,7 +5,7 @@
 - for a :class:`~gvfield.robots.SingleIntegrator`: the velocity command χ_c(t, ξ), shape ``(n,)``;
 - for a :class:`~gvfield.robots.Unicycle`: the turn rate u_θ = θ̇_d + k_θ sin(θ_d − θ) (a float), from one
   compiled call that gives χ_c, its exact Jacobian and ∂χ_c/∂t, and a compiled heading law;
-- for a switching field (single integrator): χ_σ, with the mode kept between ticks.
+- for a switching field: the same commands for χ_σ, with the mode kept between ticks.
 
 Each tick takes a few microseconds (``benchmarks/bench_simulate.py`` reports the medians); the kernels
 are compiled (or loaded from the cache) when the controller is built, not at the first tick.
@@ -44,8 +44,8 @@ class Controller:
     Parameters
     ----------
     field
-        A composite field (2D for a unicycle), or a switching field (single integrator): the controller
-        then keeps the mode σ between ticks, switching when the state entered a band E^ε_i since the
+        A composite field (2D for a unicycle), or a switching field: the controller then keeps the mode σ
+        between ticks, switching when the state entered a band E^ε_i since the
         last tick (or jumped over it) and back when φᵢ ≥ 0 inside an ε_o ball — the automaton of
         eq. eqswitch, decided at the ticks. ``mode`` is −1 for σ = 1, else the active obstacle.
     robot
@@ -70,10 +70,6 @@ class Controller:
         self.robot = SingleIntegrator() if robot is None else robot
         if not isinstance(self.robot, SingleIntegrator | Unicycle):
             raise ParameterError("robot", "a SingleIntegrator or a Unicycle", type(self.robot).__name__)
-        if self.switching is not None and not isinstance(self.robot, SingleIntegrator):
-            raise ParameterError(
-                "robot", "a SingleIntegrator for a switching field", type(self.robot).__name__
-            )
         self._dim = self.robot.state_dim(composite.dim)
         compiled = composite.compiled
         self._params = compiled.params
@@ -98,6 +94,7 @@ class Controller:
         self._module._in_exit(1.0, 1.0, 0.0, 0, self._exits)
         if len(self._values):
             self._module.perturbed(0, 1.0, 1.0, 0.0, self._q, self._sw)
+            self._module.perturbed_derivatives(0, 1.0, 1.0, 0.0, self._q, self._sw)
 
     def reset(self) -> None:
         """Forget the mode: the next tick starts the automaton afresh (σ = 1 unless inside a band)."""
@@ -111,7 +108,7 @@ class Controller:
         if self.switching is not None:
             self._update_mode(x, y, t)
             if self.mode >= 0:
-                return np.array(self._module.perturbed(self.mode, x, y, t, self._q, self._sw))
+                return self._perturbed_command(x, y, t, state)
         if isinstance(self.robot, SingleIntegrator):
             r0, r1, flag = self._point_field(x, y, t, self._params)
             if flag:
@@ -123,6 +120,15 @@ class Controller:
         robot = self.robot
         limit = math.inf if robot.max_turn_rate is None else robot.max_turn_rate
         return _turn_rate(*out, float(state[2]), robot.speed, robot.k_theta, limit)
+
+    def _perturbed_command(self, x: float, y: float, t: float, state: Any) -> Any:
+        """The command in mode 2: χ_Rδ of the active obstacle, or the unicycle's turn rate along it."""
+        if isinstance(self.robot, SingleIntegrator):
+            return np.array(self._module.perturbed(self.mode, x, y, t, self._q, self._sw))
+        out = self._module.perturbed_derivatives(self.mode, x, y, t, self._q, self._sw)
+        robot = self.robot
+        limit = math.inf if robot.max_turn_rate is None else robot.max_turn_rate
+        return _turn_rate(*out, 0.0, 0.0, float(state[2]), robot.speed, robot.k_theta, limit)
 
     def _update_mode(self, x: float, y: float, t: float) -> None:
         """The automaton, decided between the last tick and this one."""
