@@ -165,3 +165,10 @@ def test_unicycle_batch_on_a_switching_field_agrees_with_simulate():
     assert batch.min_dwell_time[0] == pytest.approx(reference.metrics.min_dwell_time, abs=1e-6)
     np.testing.assert_allclose(batch.final_states[0], reference.final_state, atol=1e-5)
     assert not batch.entered_repulsive[0]
+
+
+def test_a_step_too_long_for_the_field_is_reported_as_diverged():
+    # RK4 at dt = 0.3 is unstable for the stiff perturbed field of Simulation II: non-finite states
+    batch = simulate_batch(simulation2_switching(), [[2.0, 0.0]], 50.0, dt=0.3)
+    assert batch.status[0] == "diverged"
+    assert batch.counts()["diverged"] == 1

@@ -8,8 +8,9 @@ downward entered the closed repulsive area of obstacle i, and the entry time is 
 inside the step (re-integrating the partial step). Per trajectory the kernel keeps the figures of
 :class:`~gvfield.metrics.Metrics` that do not need the whole path.
 
-Statuses are those of :func:`~gvfield.simulate.simulate`: ``completed``, ``reached_singular_set``,
-``entered_repulsive_area``, ``stalled``.
+Statuses are those of :func:`~gvfield.simulate.simulate` — ``completed``, ``reached_singular_set``,
+``entered_repulsive_area``, ``stalled`` — and ``diverged``: the fixed-step integration produced a
+non-finite state (the step ``dt`` is too long for the field; reduce it).
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from .robots import SingleIntegrator, Unicycle
 
 __all__ = ["BATCH_STATUSES", "BatchResult", "simulate_batch"]
 
-BATCH_STATUSES = ("completed", "reached_singular_set", "entered_repulsive_area", "stalled")
+BATCH_STATUSES = ("completed", "reached_singular_set", "entered_repulsive_area", "stalled", "diverged")
 
 _LOOP = '''
 @numba.njit(inline="always", cache=True, error_model="numpy")
@@ -97,7 +98,7 @@ def _batch_loop(
         for _ in range(steps):
             y0, y1, fl, speed = _rk4(x0, x1, t, h, p)
             if fl != 0:
-                code = 1
+                code = 1 if fl & 1 else 4  # singular point, or a non-finite state: diverged
                 break
             obstacle_values(y0, y1, t + h, q, current)
             outside, entered = _bookkeep(previous, current, c, clearance, reactive, i, h)

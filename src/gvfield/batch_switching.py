@@ -34,7 +34,7 @@ def _rk4_mode(x0, x1, t, h, p, q, sw, mode):
     d0, d1 = perturbed(mode, x0 + h * c0, x1 + h * c1, t + h, q, sw)
     y0 = x0 + h / 6.0 * (a0 + 2.0 * b0 + 2.0 * c0 + d0)
     y1 = x1 + h / 6.0 * (a1 + 2.0 * b1 + 2.0 * c1 + d1)
-    bad = 0 if (y0 - y0) + (y1 - y1) == 0.0 else 1
+    bad = 0 if (y0 - y0) + (y1 - y1) == 0.0 else 2  # FLAG_NONFINITE
     return y0, y1, bad, math.sqrt(a0 * a0 + a1 * a1)
 
 
@@ -125,7 +125,7 @@ def _switching_loop(
             step = min(h, t_end - t)  # a switch shortens a step: the next steps end on the grid again
             y0, y1, fl, speed = _rk4_mode(x0, x1, t, step, p, q, sw, mode)
             if fl != 0:
-                code = 1
+                code = 1 if fl & 1 else 4  # singular point, or a non-finite state: diverged
                 break
             obstacle_values(y0, y1, t + h, q, current)
             if mode < 0:

@@ -74,7 +74,8 @@ def _car_loop(
         for _ in range(steps):
             y0, y1, y2, fl, norm, turn = _rk4_car(x0, x1, th, t, h, p, robot)
             if fl != 0 or norm <= 1e-6 or turn * h > 0.5:
-                code = 1  # undefined, or a heading rate no step resolves: the field (nearly) vanishes
+                # undefined, or a heading rate no step resolves (the field nearly vanishes), or diverged
+                code = 4 if fl & 6 and not fl & 1 else 1
                 break
             obstacle_values(y0, y1, t + h, q, current)
             outside, entered = _bookkeep(previous, current, c, clearance, reactive, i, h)
@@ -162,7 +163,7 @@ def _car_switching_loop(
             step = min(h, t_end - t)
             y0, y1, y2, fl, norm, turn = _rk4_car_mode(x0, x1, th, t, step, p, q, sw, robot, mode)
             if fl != 0 or norm <= 1e-6 or turn * step > 0.5:
-                code = 1
+                code = 4 if fl & 6 and not fl & 1 else 1
                 break
             obstacle_values(y0, y1, t + step, q, current)
             if mode < 0:
