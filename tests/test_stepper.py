@@ -88,3 +88,32 @@ def test_simulate_switches_at_the_located_guards_with_exact_dwell_times():
     assert trajectory.metrics.time_in_mode2 == pytest.approx(2.5, abs=0.02)
     assert np.all((trajectory.states[:, 0] > -1e-9) & (trajectory.states[:, 0] < 1 + 1e-9))
     assert trajectory.sigma[trajectory.t > 5.01][0] == 2
+
+
+def straight(t: float, y: np.ndarray) -> np.ndarray:
+    return np.array([1.0, 0.0])
+
+
+def test_inner_samples_catch_a_step_that_passes_through_a_small_ball():
+    # one DOP853 step covers the whole line (the field is constant); the ball lies inside that step
+    ball = lambda t, y: (y[0] - 5.0) ** 2 + y[1] ** 2 - 0.2**2  # noqa: E731
+    missed = integrate_segment(
+        straight, 0.0, np.array([0.0, 0.0]), 10.0, [EventFunction(ball, -1, True, "ball")], OPTIONS, Segment()
+    )
+    assert missed.end == "t_end"  # steps far longer than the ball, their ends outside it: nothing seen
+    seen = integrate_segment(
+        straight, 0.0, np.array([0.0, 0.0]), 10.0, [EventFunction(ball, -1, True, "ball", samples=4)],
+        OPTIONS, Segment(),
+    )  # fmt: skip
+    assert seen.end == "event"
+    assert seen.times[-1] == pytest.approx(4.8, abs=1e-9)
+
+
+def test_at_the_first_segment_an_event_next_to_zero_is_armed():
+    # a start 1e-13 above a downward crossing is found (only restarts at a located zero are disarmed)
+    event = [EventFunction(lambda t, y: y[0] - (1.0 - 1e-13), -1, True, "edge")]
+    down = lambda t, y: np.array([-1.0, 0.0])  # noqa: E731
+    first = integrate_segment(down, 0.0, np.array([1.0, 0.0]), 1.0, event, OPTIONS, Segment())
+    assert first.end == "event"
+    again = integrate_segment(down, 0.0, np.array([1.0, 0.0]), 1.0, event, OPTIONS, Segment(), restart=True)
+    assert again.end == "t_end"

@@ -122,12 +122,12 @@ def _switching_loop(
         count, last, shortest, two = 0, -1.0, np.inf, 0.0
         t_end = t0 + steps * h
         while t < t_end - 1e-12 * max(1.0, t_end):
-            step = min(h, t_end - t)  # a switch shortens a step: the next steps end on the grid again
+            step = min(h, t_end - t)  # the last step ends at t_end (a switch shortens its step)
             y0, y1, fl, speed = _rk4_mode(x0, x1, t, step, p, q, sw, mode)
             if fl != 0:
                 code = 1 if fl & 1 else 4  # singular point, or a non-finite state: diverged
                 break
-            obstacle_values(y0, y1, t + h, q, current)
+            obstacle_values(y0, y1, t + step, q, current)
             if mode < 0:
                 target = _entered(previous, current, band)
                 target = target if target >= 0 else -2

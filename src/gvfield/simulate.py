@@ -32,6 +32,8 @@ __all__ = ["STATUSES", "Event", "Trajectory", "simulate"]
 
 STATUSES = ("completed", "reached_singular_set", "entered_repulsive_area", "stalled", "max_steps")
 _MAX_SEGMENTS = 100_000
+#: Inner points of each step where guards are also looked at: a step can pass through an ε_o ball.
+_GUARD_SAMPLES = 4
 #: |χ| below this where the solver gives up counts as a zero of the field.
 _ZERO_FIELD = 1e-6
 
@@ -146,7 +148,8 @@ def _guard_events(run: _Run, guards: tuple[Guard, ...]) -> list[EventFunction]:
         return lambda t, y: function(t, run.robot.position(y))
 
     return [
-        EventFunction(on_position(g.function), g.direction, True, g, on_position(g.condition)) for g in guards
+        EventFunction(on_position(g.function), g.direction, True, g, on_position(g.condition), _GUARD_SAMPLES)
+        for g in guards
     ]
 
 
@@ -226,7 +229,7 @@ def _integrate(run: _Run, state: np.ndarray, t_end: float, mode: Mode) -> tuple[
         events = boundary + _guard_events(run, run.system.guards(mode)) + _heading_events(run, mode)
         options = {**run.options, "max_steps": run.options["max_steps"] - run.steps}
         try:
-            integrate_segment(run.rhs(mode), t, state, t_end, events, options, segment)
+            integrate_segment(run.rhs(mode), t, state, t_end, events, options, segment, restart=t > 0.0)
         except _Stop as stop:
             _record(run, segment, mode)
             return _stopped(run, stop)

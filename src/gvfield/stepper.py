@@ -41,6 +41,7 @@ class EventFunction:
     terminal: bool
     label: Any
     condition: Callable[[float, np.ndarray], bool] = _always
+    samples: int = 0  # interior points of each step where g is also looked at (a zero pair inside a step)
 
 
 @dataclass(frozen=True)
@@ -84,6 +85,21 @@ def _locate(event: EventFunction, interpolant: Callable, t_old: float, t_new: fl
     return float(brentq(g, t_old, t_new, xtol=tolerance, rtol=4 * np.finfo(float).eps))
 
 
+def _first_crossing(
+    event: EventFunction, interpolant: Callable, t_old: float, t_new: float, g_old: float, g_new: float
+) -> float | None:
+    """The first zero of g in the step in the event's direction, looking at ``event.samples`` inner points.
+
+    The inner points catch a pair of zeros between the step's ends (a step passing through a small ball).
+    """
+    times = np.linspace(t_old, t_new, event.samples + 2)
+    values = [g_old, *(event.function(t, interpolant(t)) for t in times[1:-1]), g_new]
+    for k in range(len(times) - 1):
+        if _crossed(values[k], values[k + 1], event.direction):
+            return _locate(event, interpolant, float(times[k]), float(times[k + 1]))
+    return None
+
+
 def _samples(t_old: float, t_new: float, dt: float) -> np.ndarray:
     start = math.floor(t_old / dt) + 1
     grid = np.arange(start, math.ceil(t_new / dt)) * dt
@@ -98,12 +114,14 @@ def integrate_segment(
     events: list[EventFunction],
     options: dict,
     segment: Segment,
+    restart: bool = False,
 ) -> Segment:
     """Integrate from ``(t0, y0)`` until ``t_end``, a firing terminal event, or ``options['max_steps']``.
 
     ``options``: ``rtol``, ``atol``, ``max_step``, ``max_steps``, ``output_dt``. Samples and crossings
     are appended to ``segment`` as they are accepted, so an exception raised by ``fun`` leaves the
-    samples so far in it.
+    samples so far in it. ``restart``: the segment starts at a located event, so events at zero there
+    are not armed yet (at the first segment every event is armed).
     """
     segment.times.append(t0)
     segment.states.append(np.array(y0, dtype=float))
@@ -111,7 +129,7 @@ def integrate_segment(
         fun, t0, y0, t_end, rtol=options["rtol"], atol=options["atol"], max_step=options["max_step"]
     )
     previous = [e.function(t0, y0) for e in events]
-    armed = [abs(value) > _AT_ZERO for value in previous]
+    armed = [abs(value) > _AT_ZERO or not restart for value in previous]
     while solver.status == "running":
         if segment.steps >= options["max_steps"]:
             segment.end, segment.message = "max_steps", f"{segment.steps} steps"
@@ -156,8 +174,9 @@ def _step_events(
         if not armed[k]:
             armed[k] = abs(current[k]) > _AT_ZERO
             continue
-        if _crossed(previous[k], current[k], event.direction):
-            found.append((_locate(event, interpolant, t_old, t_new), k))
+        crossing = _first_crossing(event, interpolant, t_old, t_new, previous[k], current[k])
+        if crossing is not None:
+            found.append((crossing, k))
     for t, k in sorted(found):
         event, y = events[k], interpolant(t)
         fired = event.terminal and bool(event.condition(t, y))
