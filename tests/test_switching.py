@@ -419,3 +419,22 @@ def test_a_switching_field_pickles() -> None:
     assert_allclose(copy.switching[0].exits, field.switching[0].exits)
     with pytest.raises(ValueError, match="read-only"):
         field.switching[0].exits[0, 0] = 0.0
+
+
+def test_exit_balls_stay_out_of_the_other_reactive_areas():
+    from gvfield.paper import simulation1
+
+    field = SwitchingField(simulation1(), epsilon=(0.1, 0.1, 0.05, 0.05, 0.05))
+    angles = np.linspace(0.0, 2 * np.pi, 256)
+    ring = np.stack([np.cos(angles), np.sin(angles)], axis=-1)
+    checked = 0
+    for s in field.switching:
+        if not s.enabled:
+            continue
+        for q in s.exits:
+            disk = q + s.eps_o * np.concatenate([ring, 0.5 * ring])
+            for j, obstacle in enumerate(field.composite.obstacles):
+                if j != s.index:
+                    assert np.all(obstacle.reactive.value(disk) > 0.0)
+            checked += 1
+    assert checked > 0

@@ -198,7 +198,8 @@ def obstacle_setup(
     common = dict(index=i, level=level, epsilon=eps, delta=used, delta_requested=delta, k_delta=gain)
     common.update(boundary=curve, intersections=crossings, exits=exits, normals=normals, equilibria=found)
     if len(exits):
-        radius = _eps_o(composite, i, exits, normals, level, eps, geometry[i].box, radius)
+        others = [curve for j, g in enumerate(geometry) if j != i for curve in g.reactive]
+        radius = _eps_o(composite, i, exits, normals, level, eps, geometry[i].box, radius, others)
         raised = f" (raised from {delta:.6g})" if used != delta else ""
         reason = f"on: J_int^o has {len(exits)} point(s) at δ = {used:.6g}{raised}; {_summary(found)}"
         return ObstacleSwitching(**common, eps_o=radius, enabled=True, reason=reason)
@@ -284,7 +285,7 @@ def _exits(composite: CompositeField, i: int, curve: LevelCurve) -> tuple:
     return crossings, crossings[outward], normals[outward]
 
 
-def _eps_o(composite, i, exits, normals, level, eps, box, radius) -> float:
+def _eps_o(composite, i, exits, normals, level, eps, box, radius, others=()) -> float:
     """The given radius if it meets the three conditions; if None, the largest 0.9·bound·2⁻ᵏ that does."""
     phi = composite.obstacles[i].reactive
     band = [
@@ -292,6 +293,7 @@ def _eps_o(composite, i, exits, normals, level, eps, box, radius) -> float:
         for lv in (level - eps, level + eps)
         for c in _levels(phi, lv, box, f"epsilon[{i}]", "the band edge")
     ]
+    band += list(others)  # the balls also stay out of the other reactive areas (and so their bands)
     if radius is not None:
         problem = _ball_problem(composite, exits, normals, band, radius)
         if problem:
@@ -319,7 +321,10 @@ def _ball_problem(composite, exits, normals, band, radius: float) -> str:
     for q, n in zip(exits, normals, strict=True):
         reach = min(float(c.distance(q)) for c in band)
         if radius >= reach:
-            return f"below the distance {reach:.6g} from {np.round(q, 6).tolist()} to the band E^ε"
+            return (
+                f"below the distance {reach:.6g} from {np.round(q, 6).tolist()} to the band E^ε "
+                "(or to another obstacle's reactive boundary)"
+            )
         sample = q + _ball_sample(radius)
         chi = composite.path_field(sample)
         with np.errstate(invalid="ignore", divide="ignore"):
