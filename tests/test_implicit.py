@@ -46,6 +46,9 @@ FORMULAS = FORMULAS_2D + FORMULAS_3D
 _coord = st.floats(-2.0, 2.0, allow_nan=False, allow_infinity=False)
 _time = st.floats(-3.0, 3.0, allow_nan=False, allow_infinity=False)
 
+#: Every evaluation method of the ImplicitFunction protocol.
+EVALUATIONS = ("value", "gradient", "hessian", "time_derivative", "time_gradient", "time_second_derivative")
+
 
 def _reference(expr: sp.Expr, dim: int) -> dict:
     """Value, gradient, Hessian and time derivatives by sympy's own diff, lambdified here."""
@@ -209,14 +212,7 @@ def test_shapes_and_batching(text: str, dim: int, batch: tuple[int, ...]) -> Non
     assert phi.time_second_derivative(points, t).shape == batch
     # a batch is the stack of the single-point results
     flat = points.reshape(-1, dim)
-    for method in (
-        "value",
-        "gradient",
-        "hessian",
-        "time_derivative",
-        "time_gradient",
-        "time_second_derivative",
-    ):
+    for method in EVALUATIONS:
         batched = getattr(phi, method)(points, t)
         single = np.array([getattr(phi, method)(p, t) for p in flat])
         assert_allclose(batched.reshape(single.shape), single, rtol=1e-14, atol=1e-14)
@@ -492,14 +488,7 @@ def test_negation() -> None:
     neg = -phi
     points = _random_points(8, (10, 2))
     t = 0.3
-    for method in (
-        "value",
-        "gradient",
-        "hessian",
-        "time_derivative",
-        "time_gradient",
-        "time_second_derivative",
-    ):
+    for method in EVALUATIONS:
         assert_allclose(getattr(neg, method)(points, t), -getattr(phi, method)(points, t), rtol=1e-15)
     assert neg.params == phi.params
     assert neg != phi

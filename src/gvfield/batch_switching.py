@@ -70,8 +70,8 @@ def _in_exit(x0, x1, value, j, exits):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _switch_point(x0, x1, t, h, p, q, sw, mode, band, exits, start_values):
-    """Bisection for the first τ in (0, h] where the guard of ``mode`` holds: (t + τ, state)."""
+def _event_point(x0, x1, t, h, p, q, sw, mode, band, exits, start_values, kind, j, c):
+    """Bisection for the first τ in (0, h]: kind 0 the guard of ``mode`` holds, kind 1 φ_j ≤ c_j."""
     values = np.empty(NOBS)
     low, high = 0.0, h
     y0, y1 = x0, x1
@@ -79,28 +79,13 @@ def _switch_point(x0, x1, t, h, p, q, sw, mode, band, exits, start_values):
         mid = 0.5 * (low + high)
         z0, z1, bad, speed = _rk4_mode(x0, x1, t, mid, p, q, sw, mode)
         obstacle_values(z0, z1, t + mid, q, values)
-        if mode < 0:
+        if kind == 1:
+            hit = values[j] <= c[j]
+        elif mode < 0:
             hit = _entered(start_values, values, band) >= 0
         else:
             hit = _in_exit(z0, z1, values[mode], mode, exits)
         if hit:
-            high, y0, y1 = mid, z0, z1
-        else:
-            low = mid
-    return t + high, y0, y1
-
-
-@numba.njit(cache=True, error_model="numpy")
-def _repulsive_entry(x0, x1, t, h, p, q, sw, mode, j, c):
-    """Bisection on τ in (0, h] for φ_j(RK4 step of length τ in ``mode``) = c_j: time and state."""
-    values = np.empty(NOBS)
-    low, high = 0.0, h
-    y0, y1 = x0, x1
-    for _ in range(60):
-        mid = 0.5 * (low + high)
-        z0, z1, bad, speed = _rk4_mode(x0, x1, t, mid, p, q, sw, mode)
-        obstacle_values(z0, z1, t + mid, q, values)
-        if values[j] <= c[j]:
             high, y0, y1 = mid, z0, z1
         else:
             low = mid
@@ -135,14 +120,16 @@ def _switching_loop(
                 target = -1 if _in_exit(y0, y1, current[mode], mode, exits) else -2
             t_next = t + step
             if target != -2:
-                t_next, y0, y1 = _switch_point(x0, x1, t, step, p, q, sw, mode, band, exits, previous)
+                t_next, y0, y1 = _event_point(x0, x1, t, step, p, q, sw, mode, band, exits, previous, 0, 0, c)
                 obstacle_values(y0, y1, t_next, q, current)
             if mode >= 0:
                 two += t_next - t
             outside, entered = _bookkeep(previous, current, c, clearance, reactive, i, t_next - t)
             if entered >= 0:
                 code = 2
-                t_next, y0, y1 = _repulsive_entry(x0, x1, t, t_next - t, p, q, sw, mode, entered, c)
+                t_next, y0, y1 = _event_point(
+                    x0, x1, t, t_next - t, p, q, sw, mode, band, exits, previous, 1, entered, c
+                )
             new_error = abs(path_value(y0, y1, t_next, q))
             if outside and not (new_error < error or new_error <= 1e-9):
                 monotone = False
