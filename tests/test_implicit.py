@@ -144,16 +144,17 @@ def test_dim_inference() -> None:
     assert Implicit("x + y", dim=3).dim == 3
     assert Implicit("u*v*w", variables=("u", "v", "w")).dim == 3
     assert Implicit("a + b + c + d", variables="abcd").dim == 4
+    names = tuple(sp.Symbol(f"x{j}", real=True) for j in (1, 2, 3, 4))
+    assert Implicit("x1 + x4", dim=4).coordinates == names
     assert Implicit("x + y").coordinates == (X, Y)
 
 
 @pytest.mark.parametrize(
     ("kwargs", "parts"),
     [
-        ({"formula": "x", "dim": 4}, ["dim: must be 2 or 3", "got 4"]),
-        ({"formula": "x", "dim": 1}, ["dim: must be 2 or 3", "got 1"]),
-        ({"formula": "x", "dim": True}, ["dim: must be 2 or 3", "got True"]),
-        ({"formula": "x", "dim": 2.0}, ["dim: must be 2 or 3", "got 2.0"]),
+        ({"formula": "x", "dim": 1}, ["dim: must be an integer ≥ 2", "got 1"]),
+        ({"formula": "x", "dim": True}, ["dim: must be an integer ≥ 2", "got True"]),
+        ({"formula": "x", "dim": 2.0}, ["dim: must be an integer ≥ 2", "got 2.0"]),
         ({"formula": "u", "variables": ("u", "v"), "dim": 3}, ["dim: must be equal to len(variables) = 2"]),
         ({"formula": "u", "variables": ("u", "t")}, ["variables: must be distinct names other than 't'"]),
         ({"formula": "u", "variables": ("u", "u")}, ["variables: must be distinct names"]),

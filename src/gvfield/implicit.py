@@ -33,7 +33,7 @@ from .codegen import KernelPart, scalar_functions_source
 from .errors import ExpressionError, ParameterError
 from .expr import parse, symbol
 
-__all__ = ["COORDINATES", "TIME", "Implicit", "ImplicitFunction"]
+__all__ = ["COORDINATES", "TIME", "Implicit", "ImplicitFunction", "default_coordinates"]
 
 #: Default coordinate names by position: x, y, z.
 COORDINATES: tuple[str, ...] = ("x", "y", "z")
@@ -156,9 +156,10 @@ class Implicit:
         A formula string (parsed by the whitelist parser, :func:`gvfield.expr.parse`) or a sympy
         expression in the symbols ``x, y[, z]`` and optionally ``t``.
     dim
-        The dimension n. Default: 3 if the formula uses ``z``, else 2.
+        The dimension n ≥ 2. Default: 3 if the formula uses ``z``, else 2.
     variables
-        Coordinate names, in order (default ``x, y, z`` cut to ``dim``).
+        Coordinate names, in order (default ``x, y`` for n = 2, ``x, y, z`` for n = 3 and
+        ``x1, ..., xn`` for n ≥ 4, e.g. the joints of an arm).
 
     Examples
     --------
@@ -215,7 +216,7 @@ class Implicit:
         time = bool(names) and names[-1] == "t"
         coords = names[:-1] if time else names
         n = dim if dim is not None else len(coords)
-        use = coords if all(c in COORDINATES for c in coords) else list(COORDINATES[:n])
+        use = coords if all(c in COORDINATES for c in coords) else list(default_coordinates(n))
         if len(use) != n:
             raise ParameterError("dim", f"equal to the callable's number of coordinates ({len(use)})", dim)
         args = [symbol(c) for c in use] + ([TIME] if time else [])
@@ -384,9 +385,14 @@ def _coordinate_names(formula: Any, dim: int | None, variables: Sequence[str] | 
             isinstance(formula, sp.Basic) and any(s.name == "z" for s in formula.free_symbols)
         )
         dim = 3 if uses_z else 2
-    if isinstance(dim, bool) or not isinstance(dim, int) or not 2 <= dim <= 3:
-        raise ParameterError("dim", "2 or 3 (give `variables` for other dimensions)", dim)
-    return list(COORDINATES[:dim])
+    if isinstance(dim, bool) or not isinstance(dim, int) or dim < 2:
+        raise ParameterError("dim", "an integer ≥ 2", dim)
+    return list(default_coordinates(dim))
+
+
+def default_coordinates(dim: int) -> tuple[str, ...]:
+    """The default coordinate names: ``x, y`` (n = 2), ``x, y, z`` (n = 3), ``x1, ..., xn`` (n ≥ 4)."""
+    return COORDINATES[:dim] if dim <= 3 else tuple(f"x{j + 1}" for j in range(dim))
 
 
 def _names_in(text: str) -> set[str]:
