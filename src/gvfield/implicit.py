@@ -227,6 +227,24 @@ class Implicit:
         expr = result if isinstance(result, sp.Basic) else sp.Float(result)
         return cls(expr, dim=n, variables=use)
 
+    @staticmethod
+    def rbf(
+        points: Any,
+        kernel: str = "r**2*log(r+1)",
+        *,
+        dim: int | None = None,
+        coordinates: Sequence[int] | None = None,
+        weights: Sequence[float] | None = None,
+    ) -> ImplicitFunction:
+        """A radial-basis-function interpolant φ(q) = −1 + Σₖ ωₖ f(‖q − q⁽ᵏ⁾‖) through sample points.
+
+        ω = G⁻¹1 with G = [f(‖q⁽ⁱ⁾ − q⁽ʲ⁾‖)] (or the given ``weights``), so φ vanishes at each of the
+        N > 1 ``points`` (paper, Simulation IV). See :class:`gvfield.rbf.RBFImplicit` for the parameters.
+        """
+        from .rbf import RBFImplicit  # imported here, not at the top: no import cycle
+
+        return RBFImplicit(points, kernel, dim=dim, coordinates=coordinates, weights=weights)
+
     # -- the protocol ------------------------------------------------------------------------
     @property
     def dim(self) -> int:
