@@ -32,6 +32,7 @@ from gvfield import (
     zero_in,
     zero_out,
 )
+from gvfield.curve import CurvePath
 from gvfield.fields import GuidingField, normalize
 from gvfield.primitives import circle, ellipse
 
@@ -629,7 +630,7 @@ def test_construction() -> None:
         True,
         2,
     )
-    assert field.path_field == GuidingField(field.path, 2.0, -1)
+    assert field.path_field == CurvePath((field.path,), 2.0, -1)
     assert field.equal_levels == (0.05 * -0.72 / (0.2 + 0.05),)
     assert CompositeField(circle((0, 0), 2), iter([WALL])).obstacles == (WALL,)
     # the path field of a field without obstacles
@@ -653,11 +654,12 @@ def test_construction() -> None:
         ({"normalized": "yes"}, "normalized", "True or False"),
         ({"path": "x**2 + y**2 - 4 - t"}, "path", "a static function"),
         ({"path": circle((0, 0), 2).moving((1.0, 0.0))}, "path", "a static function"),
-        ({"path": 4.0}, "path", "an implicit function or a formula"),
+        ({"path": 4.0}, "path", "an implicit function, a formula or a CurvePath"),
+        ({"path": "x + y + z"}, "path", "a CurvePath in ℝⁿ for n > 2"),
         ({"obstacles": [circle((0, -2), 1)]}, "obstacles[0]", "an Obstacle"),
         ({"obstacles": [WALL, "x**2 + y**2 - 1"]}, "obstacles[1]", "an Obstacle"),
         (
-            {"obstacles": [Obstacle("x**2 + y**2 + z**2 - 1", c=-0.5)]},
+            {"obstacles": [Obstacle("x**2 + y**2 + z**2 - 1", c=-0.5, v=(1, 0, 0))]},
             "obstacles[0]",
             "of the path's dimension 2",
         ),
@@ -672,4 +674,4 @@ def test_constructor_validation(kwargs: dict, name: str, rule: str) -> None:
 
 def test_dimension_message_gives_the_dimension() -> None:
     with pytest.raises(ParameterError, match=r"got 3$"):
-        CompositeField(circle((0, 0), 2), [Obstacle("x**2 + y**2 + z**2 - 1", c=-0.5)])
+        CompositeField(circle((0, 0), 2), [Obstacle("x**2 + y**2 + z**2 - 1", c=-0.5, v=(1, 0, 0))])

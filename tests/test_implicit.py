@@ -146,6 +146,8 @@ def test_dim_inference() -> None:
     assert Implicit("a + b + c + d", variables="abcd").dim == 4
     names = tuple(sp.Symbol(f"x{j}", real=True) for j in (1, 2, 3, 4))
     assert Implicit("x1 + x4", dim=4).coordinates == names
+    assert Implicit("x1 + x4").dim == 4
+    assert Implicit("x2 + x5").dim == 5
     assert Implicit("x + y").coordinates == (X, Y)
 
 

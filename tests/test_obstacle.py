@@ -65,9 +65,30 @@ def test_obstacles_far_from_the_origin() -> None:
 
 
 def test_three_dimensional_and_moving_obstacles() -> None:
-    assert Obstacle("x**2 + y**2 + z**2 - 1", c=-0.5).dim == 3
+    ball = Obstacle("x**2 + y**2 + z**2 - 1", c=-0.5, v=(1, 0, 0))
+    assert ball.dim == 3
+    assert ball.v == ((1.0, 0.0, 0.0),)
+    assert Obstacle("x1**2 + x2**2 + x3**2 + x4**2 - 1", c=-0.5, v=[(1, 0, 0, 0), (0, 1, 0, 0)]).dim == 4
     moving = circle((0.0, 0.0), 1.0).moving((1.0, 0.0))
     assert Obstacle(moving, c=-0.5).reactive.time_varying
+
+
+@pytest.mark.parametrize(
+    ("reactive", "v", "rule"),
+    [
+        ("x**2 + y**2 + z**2 - 1", (), "1 finite constant vector"),
+        ("x**2 + y**2 + z**2 - 1", (1, 0), "1 finite constant vector"),
+        ("x**2 + y**2 + z**2 - 1", (1, math.nan, 0), "1 finite constant vector"),
+        ("x**2 + y**2 + z**2 - 1", (0, 0, 0), "linearly independent"),
+        ("x**2 + y**2 - 1", (1, 0), "empty in ℝ²"),
+        ("x1**2 + x2**2 + x3**2 + x4**2 - 1", [(1, 0, 0, 0), (2, 0, 0, 0)], "linearly independent"),
+        ("x1**2 + x2**2 + x3**2 + x4**2 - 1", (1, 0, 0, 0), "2 finite constant vector"),
+    ],
+)
+def test_bypass_vectors_are_validated(reactive: str, v: object, rule: str) -> None:
+    dim = 4 if "x4" in reactive else None
+    with pytest.raises(ParameterError, match=f"^v: must be {rule}"):
+        Obstacle(Implicit(reactive, dim=dim), c=-0.5, v=v)
 
 
 @given(o=st.tuples(coordinate, coordinate), r=size, fraction=st.floats(0.01, 0.99))

@@ -34,15 +34,9 @@ import numpy as np
 from . import _validate
 from .blending import equal_level, zero_in, zero_in_derivative, zero_out
 from .compile import FLAG_BAD_INPUT, FLAG_NONFINITE, FLAG_SINGULAR, CompiledField
+from .curve import CurvePath
 from .errors import EvaluationError, ParameterError, SingularPointError
-from .fields import (
-    GuidingField,
-    guiding_jacobian,
-    guiding_vector,
-    moving_reactive,
-    normalize,
-    normalize_time_derivative,
-)
+from .fields import normalize, normalize_time_derivative
 from .implicit import Implicit, ImplicitFunction
 from .obstacle import Obstacle
 
@@ -84,13 +78,17 @@ class CompositeField:
     Parameters
     ----------
     path
-        φ, the desired path φ = 0 (an implicit function or a formula string).
+        The desired path: in ℝ², φ with the path φ = 0 (an implicit function or a formula string); in
+        ℝⁿ (also in ℝ²), a :class:`~gvfield.curve.CurvePath` φ₁ = … = φₙ₋₁ = 0 with its own gains and
+        direction.
     obstacles
-        The obstacles (reactive boundary φᵢ = 0, repulsive boundary φᵢ = cᵢ, gain, direction).
+        The obstacles (reactive boundary φᵢ = 0, repulsive boundary φᵢ = cᵢ, gain, direction; in ℝⁿ
+        the vectors vⱼ of the reactive field).
     k
-        The path gain k_p > 0.
+        The path gain k_p > 0 (default 1). For a CurvePath leave it None: its gains are used (after
+        construction ``k`` is then the CurvePath's tuple of gains).
     direction
-        γ₀ = ±1, the direction of travel along the path.
+        γ₀ = ±1, the direction of travel along the path (default +1). For a CurvePath leave it None.
     l1, l2
         The rates of the zero-in/zero-out functions (> 0).
     normalized
@@ -108,19 +106,16 @@ class CompositeField:
 
     path: ImplicitFunction
     obstacles: tuple[Obstacle, ...] = ()
-    k: float = 1.0
-    direction: int = 1
+    k: float | tuple[float, ...] | None = None
+    direction: int | None = None
     l1: float = 0.1
     l2: float = 0.1
     normalized: bool | None = None
 
     def __post_init__(self) -> None:
-        path = Implicit(self.path) if isinstance(self.path, str) else self.path
-        if not isinstance(path, ImplicitFunction):
-            raise ParameterError("path", "an implicit function or a formula", self.path)
-        if path.time_varying:
-            raise ParameterError("path", "a static function (the desired path does not move)", path)
+        path = _path(self.path)
         object.__setattr__(self, "path", path)
+        self._resolve_gains(path)
         obstacles = tuple(self.obstacles)
         for i, obstacle in enumerate(obstacles):
             if not isinstance(obstacle, Obstacle):
@@ -128,9 +123,8 @@ class CompositeField:
             if obstacle.dim != path.dim:
                 raise ParameterError(f"obstacles[{i}]", f"of the path's dimension {path.dim}", obstacle.dim)
         object.__setattr__(self, "obstacles", obstacles)
-        for name in ("k", "l1", "l2"):
+        for name in ("l1", "l2"):
             object.__setattr__(self, name, _validate.positive_float(name, getattr(self, name)))
-        object.__setattr__(self, "direction", _validate.direction("direction", self.direction))
         if self.normalized is None:
             object.__setattr__(self, "normalized", not any(o.moving for o in obstacles))
         elif not isinstance(self.normalized, bool):
@@ -139,6 +133,21 @@ class CompositeField:
                 "True or False (or None: False when an obstacle moves, True otherwise)",
                 self.normalized,
             )
+
+    def _resolve_gains(self, path: ImplicitFunction | CurvePath) -> None:
+        if isinstance(path, CurvePath):
+            for name in ("k", "direction"):
+                given, own = getattr(self, name), getattr(path, name)
+                if given is not None and given != own and not (name == "k" and _same_gains(given, own)):
+                    raise ParameterError(
+                        name, f"None (the CurvePath path carries its own {name}: {own})", given
+                    )
+            object.__setattr__(self, "k", path.k)
+            object.__setattr__(self, "direction", path.direction)
+            return
+        object.__setattr__(self, "k", _validate.positive_float("k", 1.0 if self.k is None else self.k))
+        direction = 1 if self.direction is None else self.direction
+        object.__setattr__(self, "direction", _validate.direction("direction", direction))
 
     # -- structure -------------------------------------------------------------------------
     @property
@@ -151,10 +160,16 @@ class CompositeField:
         """Whether an obstacle moves (φᵢ depends on t), so that χ_c depends on t."""
         return any(o.moving for o in self.obstacles)
 
-    @property
-    def path_field(self) -> GuidingField:
-        """The path-following field χ_P = γ₀ E∇φ − k_p φ ∇φ (eq. eqpvf)."""
-        return GuidingField(self.path, self.k, self.direction)
+    @cached_property
+    def path_field(self) -> CurvePath:
+        """The path-following field χ_P = γ₀⊗(∇φ₁, …, ∇φₙ₋₁) − Σ kᵢφᵢ∇φᵢ (γ₀E∇φ − k_pφ∇φ in ℝ², eq. eqpvf)."""
+        if isinstance(self.path, CurvePath):
+            return self.path
+        return CurvePath((self.path,), self.k, self.direction)
+
+    def path_error(self, points: Any) -> np.ndarray:
+        """The path error at points ``(..., n)``: ‖(φ₁, …, φₙ₋₁)‖ (|φ| in ℝ²); returns ``(...)``."""
+        return self.path_field.error(points)
 
     @property
     def equal_levels(self) -> tuple[float, ...]:
@@ -219,12 +234,10 @@ class CompositeField:
         """
         if len(point) != self.dim:
             raise ParameterError("point", f"a point of {self.dim} coordinates", point)
-        r0, r1, flag = self.compiled.point_field(
-            float(point[0]), float(point[1]), float(t), self.compiled.params
-        )
+        *out, flag = self.compiled.point_field(*map(float, point), float(t), self.compiled.params)
         if flag:
-            self._finish(np.array([r0, r1]), np.array(flag), "raise", np.asarray(point, dtype=float))
-        return np.array((r0, r1))
+            self._finish(np.array(out), np.array(flag), "raise", np.asarray(point, dtype=float))
+        return np.array(out)
 
     def derivatives_at(self, point: Any, t: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """χ_c, ∂χ_c/∂ξ and ∂χ_c/∂t at one point, in one compiled call (for controllers).
@@ -234,12 +247,11 @@ class CompositeField:
         """
         if len(point) != self.dim:
             raise ParameterError("point", f"a point of {self.dim} coordinates", point)
-        *out, flag = self.compiled.point_derivatives(
-            float(point[0]), float(point[1]), float(t), self.compiled.params
-        )
+        n = self.dim
+        *out, flag = self.compiled.point_derivatives(*map(float, point), float(t), self.compiled.params)
         if flag:
-            self._finish(np.array(out[:2]), np.array(flag), "raise", np.asarray(point, dtype=float))
-        return np.array(out[:2]), np.array(out[2:6]).reshape(2, 2), np.array(out[6:])
+            self._finish(np.array(out[:n]), np.array(flag), "raise", np.asarray(point, dtype=float))
+        return np.array(out[:n]), np.array(out[n : n + n * n]).reshape(n, n), np.array(out[n + n * n :])
 
     def singular(self, points: Any, t: float = 0.0) -> np.ndarray:
         """Mask ``(...)`` of the points where χ_c is undefined: a normalized field that χ_c needs vanishes, or
@@ -315,7 +327,7 @@ class CompositeField:
             elif time:
                 dt_product = dt_product * s
             product = product * s
-        unit, unit_jac, bad = self._guiding(self.path, self.k, self.direction, p, t, jacobian)
+        unit, unit_jac, _, bad = self._unit(self.path_field, p, t, jacobian, False)
         needed = product > 0.0
         singular |= bad & needed
         unit = np.where(needed[..., None], unit, 0.0)
@@ -343,22 +355,11 @@ class CompositeField:
 
         A static obstacle's time derivative is 0 (returned as None: the caller skips it).
         """
-        if not obstacle.moving:
-            unit, unit_jac, bad = self._guiding(
-                obstacle.reactive, obstacle.k, obstacle.direction, p, t, jacobian
-            )
-            return unit, unit_jac, None, bad
-        vector, jac, dt, bad = moving_reactive(
-            obstacle.reactive,
-            obstacle.k,
-            obstacle.direction,
-            obstacle.l,
-            obstacle.dt_error,
-            p,
-            t,
-            jacobian=jacobian,
-            time=time,
-        )
+        return self._unit(obstacle.field, p, t, jacobian, time and obstacle.moving)
+
+    def _unit(self, field: Any, p: np.ndarray, t: float, jacobian: bool, time: bool) -> tuple:
+        """(χ or χ̂, its Jacobian or None, its time derivative or None, singular mask) of one field."""
+        vector, jac, dt, bad = field.evaluate(p, t, jacobian=jacobian, time=time)
         if not self.normalized:
             return vector, jac, dt, bad
         with np.errstate(all="ignore"):
@@ -366,26 +367,35 @@ class CompositeField:
             unit, unit_jac, zero = normalize(vector, jac)
         return unit, unit_jac, unit_dt, bad | zero
 
-    def _guiding(
-        self,
-        phi: ImplicitFunction,
-        k: float,
-        direction: int,
-        p: np.ndarray,
-        t: float,
-        jacobian: bool,
-    ) -> tuple:
-        """(χ or χ̂, its Jacobian or None, singular mask) of one guiding field."""
-        value, grad = phi.value(p, t), phi.gradient(p, t)
-        with np.errstate(all="ignore"):
-            vector = guiding_vector(value, grad, k, direction)
-            jac = guiding_jacobian(value, grad, phi.hessian(p, t), k, direction) if jacobian else None
-            if not self.normalized:
-                return vector, jac, np.zeros(value.shape, dtype=bool)
-            return normalize(vector, jac)
-
     def _finish(self, values: np.ndarray, flags: np.ndarray, on_singular: str, points: Any) -> np.ndarray:
         return _finish(values, flags, on_singular, points, moving=self.moving)
+
+
+def _path(value: Any) -> ImplicitFunction | CurvePath:
+    """Validate the path: a planar φ (or formula), or a CurvePath in any dimension."""
+    if isinstance(value, CurvePath):
+        return value
+    path = Implicit(value) if isinstance(value, str) else value
+    if not isinstance(path, ImplicitFunction):
+        raise ParameterError("path", "an implicit function, a formula or a CurvePath", value)
+    if path.dim != 2:
+        raise ParameterError(
+            "path",
+            "a CurvePath in ℝⁿ for n > 2 (a path is the intersection of n − 1 surfaces: "
+            "CurvePath([φ₁, …, φₙ₋₁], k=...); one function is a path only in ℝ²)",
+            f"a function of dimension {path.dim}",
+        )
+    if path.time_varying:
+        raise ParameterError("path", "a static function (the desired path does not move)", path)
+    return path
+
+
+def _same_gains(given: Any, own: tuple[float, ...]) -> bool:
+    try:
+        gains = np.broadcast_to(np.asarray(given, dtype=float), (len(own),))
+    except (TypeError, ValueError):
+        return False
+    return bool(np.all(gains == np.asarray(own)))
 
 
 def _finish(

@@ -1,10 +1,20 @@
-"""The path-following and reactive vector fields (paper eqs. ``eqpvf``, ``eqrvf`` and ``eqnewvf``).
+"""The path-following and reactive vector fields in any dimension (eqs. ``eqpvf``, ``eqrvf``, ``eq3dpvf``,
+``eq3drvf``, ``eqnewvf``).
 
-Both have the form χ = γ E∇φ − k φ ∇φ with E the 90° rotation [[0, −1], [1, 0]], γ = ±1 the direction
-of travel and k > 0 the gain: the first term moves along the level sets of φ, the second pulls towards
-the zero level set. Along χ, d/dt ½φ² = φ∇φᵀχ = −k φ² ‖∇φ‖², and χ vanishes exactly where ∇φ = 0.
+All have the form χ = γ ⊗(∇φ₁, …, ∇φₘ, v₁, …, v_{n−1−m}) − Σᵢ kᵢ φᵢ ∇φᵢ, with ⊗ the generalized cross
+product (:mod:`gvfield.cross`), γ = ±1 the direction of travel and kᵢ > 0 the gains: the first term is
+tangent to every level set of every φᵢ, the second pulls towards their common zero set.
 
-A moving obstacle (φ depends on t; Remark "Moving obstacles") uses χ′_R = γ E∇φ − k φ ∇φ + ϖ with
+- In ℝ² (m = 1, no v): χ = γ E∇φ − k φ∇φ, E the 90° rotation [[0, −1], [1, 0]] (the paper's fields).
+- A path in ℝⁿ, the curve φ₁ = … = φₙ₋₁ = 0 (m = n − 1, no v): χ_P = γ⊗(∇φ₁, …, ∇φₙ₋₁) − Σ kᵢφᵢ∇φᵢ
+  (in ℝ³, ∇φ₁ × ∇φ₂ − Σ kᵢφᵢ∇φᵢ, eq. eq3dpvf); see :class:`gvfield.curve.CurvePath`.
+- A reactive hypersurface φ = 0 in ℝⁿ (m = 1, n − 2 constant vectors): χ_R = γ⊗(∇φ, v₁, …) − kφ∇φ
+  (in ℝ³, ∇φ × v − kφ∇φ, eq. eq3drvf).
+
+Along χ, d/dt ½φᵢ² = φᵢ∇φᵢᵀχ = −φᵢ Σⱼ kⱼ φⱼ ∇φᵢᵀ∇φⱼ, so d/dt ½Σφᵢ² = −φᵀ G K φ with G the Gram matrix of
+the gradients and K = diag(k): −kφ²‖∇φ‖² for one function.
+
+A moving obstacle (φ depends on t; Remark "Moving obstacles") uses χ′_R = χ_R + ϖ with
 ϖ = (−∂φ/∂t + ρ − lφ) ∇φ/‖∇φ‖² (eq. ``eq14``; ρ an optional error on ∂φ/∂t, Remark "Robustness"), so
 that along χ′_R, d/dt ½φ² = φ(∇φᵀχ′_R + ∂φ/∂t) = −k φ²‖∇φ‖² − lφ² + ρφ (eq. ``eq22`` divided by the
 Lyapunov gain). ϖ is undefined where ∇φ = 0: the functions here set it to 0 there and return the mask.
@@ -21,12 +31,17 @@ from typing import Any
 import numpy as np
 
 from . import _validate
-from .errors import SingularPointError
+from .cross import cross, cross_matrix
+from .errors import ParameterError, SingularPointError
 from .implicit import ImplicitFunction
 
 __all__ = [
     "GuidingField",
     "MovingReactiveField",
+    "bypass_vectors",
+    "curve_jacobian",
+    "curve_time_derivative",
+    "curve_vector",
     "guiding_jacobian",
     "guiding_time_derivative",
     "guiding_vector",
@@ -38,38 +53,131 @@ __all__ = [
     "varpi_time_derivative",
 ]
 
-#: The 90° rotation matrix E of the paper.
+#: The 90° rotation matrix E of the paper (⊗ of one vector in ℝ²).
 E = np.array([[0.0, -1.0], [1.0, 0.0]])
 
 
-def guiding_vector(value: np.ndarray, gradient: np.ndarray, k: float, direction: int) -> np.ndarray:
-    """χ = γ E∇φ − k φ ∇φ.
+def _rows(gradients: np.ndarray, constants: np.ndarray) -> np.ndarray:
+    """The rows (∇φ₁, …, ∇φₘ, v₁, …) of ⊗, shape ``(..., n − 1, n)``."""
+    if len(constants) == 0:
+        return gradients
+    fixed = np.broadcast_to(constants, (*gradients.shape[:-2], *np.shape(constants)))
+    return np.concatenate([gradients, fixed], axis=-2)
+
+
+def _constants(constants: Any, n: int) -> np.ndarray:
+    return np.asarray(constants, dtype=float).reshape(-1, n)
+
+
+def curve_vector(
+    values: np.ndarray, gradients: np.ndarray, gains: Any, direction: int, constants: Any = ()
+) -> np.ndarray:
+    """χ = γ ⊗(∇φ₁, …, ∇φₘ, v₁, …, v_{n−1−m}) − Σᵢ kᵢ φᵢ ∇φᵢ (eqs. eqpvf, eq3dpvf, eq3drvf).
+
+    Parameters
+    ----------
+    values
+        φᵢ, shape ``(..., m)``.
+    gradients
+        ∇φᵢ, shape ``(..., m, n)``.
+    gains, direction
+        The gains kᵢ > 0 ``(m,)`` and γ = ±1.
+    constants
+        The constant vectors vⱼ, shape ``(n − 1 − m, n)`` (empty for a path, m = n − 1).
+
+    Returns
+    -------
+    numpy.ndarray
+        χ, shape ``(..., n)``. In ℝ² with m = 1 this is γ E∇φ − k φ ∇φ.
+    """
+    n = gradients.shape[-1]
+    k = np.asarray(gains, dtype=float)
+    tangent = cross(_rows(gradients, _constants(constants, n)))
+    return direction * tangent - np.einsum("...i,...ij->...j", k * values, gradients)
+
+
+def curve_jacobian(
+    values: np.ndarray,
+    gradients: np.ndarray,
+    hessians: np.ndarray,
+    gains: Any,
+    direction: int,
+    constants: Any = (),
+) -> np.ndarray:
+    """∂χ/∂ξ = γ Σᵢ Cᵢ Hᵢ − Σᵢ kᵢ (∇φᵢ∇φᵢᵀ + φᵢ Hᵢ), shape ``(..., n, n)``.
+
+    ``hessians`` Hᵢ = ∇²φᵢ is ``(..., m, n, n)``; Cᵢ is the matrix of ⊗ as a linear function of its
+    i-th row (:func:`gvfield.cross.cross_matrix`; E in ℝ²).
+    """
+    n, m = gradients.shape[-1], gradients.shape[-2]
+    rows = _rows(gradients, _constants(constants, n))
+    result = np.zeros((*gradients.shape[:-2], n, n))
+    for i, k in enumerate(np.asarray(gains, dtype=float).reshape(m)):
+        g, h = gradients[..., i, :], hessians[..., i, :, :]
+        result += direction * (cross_matrix(rows, i) @ h)
+        result -= k * (g[..., :, None] * g[..., None, :] + values[..., i, None, None] * h)
+    return result
+
+
+def curve_time_derivative(
+    values: np.ndarray,
+    gradients: np.ndarray,
+    dt: np.ndarray,
+    dt_gradients: np.ndarray,
+    gains: Any,
+    direction: int,
+    constants: Any = (),
+) -> np.ndarray:
+    """∂χ/∂t = γ Σᵢ Cᵢ ∂∇φᵢ/∂t − Σᵢ kᵢ (∂φᵢ/∂t ∇φᵢ + φᵢ ∂∇φᵢ/∂t), shape ``(..., n)``.
+
+    ``dt`` is ∂φᵢ/∂t ``(..., m)``, ``dt_gradients`` ∂∇φᵢ/∂t ``(..., m, n)``.
+    """
+    n, m = gradients.shape[-1], gradients.shape[-2]
+    rows = _rows(gradients, _constants(constants, n))
+    result = np.zeros((*gradients.shape[:-2], n))
+    for i, k in enumerate(np.asarray(gains, dtype=float).reshape(m)):
+        b = dt_gradients[..., i, :]
+        result += direction * np.einsum("...ij,...j->...i", cross_matrix(rows, i), b)
+        result -= k * (dt[..., i, None] * gradients[..., i, :] + values[..., i, None] * b)
+    return result
+
+
+def guiding_vector(
+    value: np.ndarray, gradient: np.ndarray, k: float, direction: int, constants: Any = ()
+) -> np.ndarray:
+    """χ = γ ⊗(∇φ, v₁, …, vₙ₋₂) − k φ ∇φ of one function (γ E∇φ − k φ ∇φ in ℝ²).
 
     Parameters
     ----------
     value
         φ, shape ``(...)``.
     gradient
-        ∇φ, shape ``(..., 2)``.
+        ∇φ, shape ``(..., n)``.
     k, direction
         The gain k > 0 and the direction γ = ±1.
+    constants
+        v₁, …, vₙ₋₂, shape ``(n − 2, n)`` (none in ℝ²; v of eq. eq3drvf in ℝ³).
 
     Returns
     -------
     numpy.ndarray
-        χ, shape ``(..., 2)``.
+        χ, shape ``(..., n)``.
     """
-    tangent = np.stack([-gradient[..., 1], gradient[..., 0]], axis=-1)
-    return direction * tangent - k * value[..., None] * gradient
+    return curve_vector(value[..., None], gradient[..., None, :], (k,), direction, constants)
 
 
 def guiding_jacobian(
-    value: np.ndarray, gradient: np.ndarray, hessian: np.ndarray, k: float, direction: int
+    value: np.ndarray,
+    gradient: np.ndarray,
+    hessian: np.ndarray,
+    k: float,
+    direction: int,
+    constants: Any = (),
 ) -> np.ndarray:
-    """∂χ/∂ξ = γ E H − k (∇φ ∇φᵀ + φ H), shape ``(..., 2, 2)`` (H the Hessian, ``(..., 2, 2)``)."""
-    rotated = np.stack([-hessian[..., 1, :], hessian[..., 0, :]], axis=-2)
-    outer = gradient[..., :, None] * gradient[..., None, :]
-    return direction * rotated - k * (outer + value[..., None, None] * hessian)
+    """∂χ/∂ξ = γ C H − k (∇φ ∇φᵀ + φ H), shape ``(..., n, n)``; H the Hessian ``(..., n, n)``, C = E in ℝ²."""
+    return curve_jacobian(
+        value[..., None], gradient[..., None, :], hessian[..., None, :, :], (k,), direction, constants
+    )
 
 
 def guiding_time_derivative(
@@ -79,18 +187,26 @@ def guiding_time_derivative(
     dt_gradient: np.ndarray,
     k: float,
     direction: int,
+    constants: Any = (),
 ) -> np.ndarray:
-    """∂χ/∂t = γ E ∂∇φ/∂t − k (∂φ/∂t ∇φ + φ ∂∇φ/∂t), shape ``(..., 2)``.
+    """∂χ/∂t = γ C ∂∇φ/∂t − k (∂φ/∂t ∇φ + φ ∂∇φ/∂t), shape ``(..., n)``.
 
-    ``dt`` is ∂φ/∂t ``(...)``, ``dt_gradient`` ∂∇φ/∂t ``(..., 2)``.
+    ``dt`` is ∂φ/∂t ``(...)``, ``dt_gradient`` ∂∇φ/∂t ``(..., n)``.
     """
-    rotated = np.stack([-dt_gradient[..., 1], dt_gradient[..., 0]], axis=-1)
-    return direction * rotated - k * (dt[..., None] * gradient + value[..., None] * dt_gradient)
+    return curve_time_derivative(
+        value[..., None],
+        gradient[..., None, :],
+        dt[..., None],
+        dt_gradient[..., None, :],
+        (k,),
+        direction,
+        constants,
+    )
 
 
 def _inverse_square_norm(gradient: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(1/‖∇φ‖², with 0 where ∇φ = 0; the mask of ∇φ = 0)."""
-    q = gradient[..., 0] * gradient[..., 0] + gradient[..., 1] * gradient[..., 1]
+    q = np.sum(gradient * gradient, axis=-1)
     singular = q == 0.0
     with np.errstate(divide="ignore", over="ignore"):
         return np.where(singular, 0.0, 1.0 / np.where(singular, 1.0, q)), singular
@@ -141,8 +257,9 @@ def moving_reactive(
     t: float,
     jacobian: bool = False,
     time: bool = False,
+    constants: Any = (),
 ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None, np.ndarray]:
-    """χ′_R = γE∇φ − kφ∇φ + ϖ (eq. eqnewvf), its Jacobian and its time derivative, in one pass.
+    """χ′_R = γ⊗(∇φ, v…) − kφ∇φ + ϖ (eq. eqnewvf), its Jacobian and its time derivative, in one pass.
 
     Parameters
     ----------
@@ -151,9 +268,11 @@ def moving_reactive(
     l, dt_error
         The gain l > 0 of ϖ (eq. eq14) and the error ρ(t, ξ) on ∂φ/∂t (or None).
     points, t
-        Points ``(..., 2)`` (validated) and the time.
+        Points ``(..., n)`` (validated) and the time.
     jacobian, time
-        Whether to compute ∂χ′_R/∂ξ ``(..., 2, 2)`` and ∂χ′_R/∂t ``(..., 2)`` (else None).
+        Whether to compute ∂χ′_R/∂ξ ``(..., n, n)`` and ∂χ′_R/∂t ``(..., n)`` (else None).
+    constants
+        The constant vectors v₁, …, vₙ₋₂ of the tangent term ``(n − 2, n)`` (none in ℝ²).
 
     Returns
     -------
@@ -167,21 +286,21 @@ def moving_reactive(
         w = w + dt_error.value(points, t)
     with np.errstate(all="ignore"):
         extra, singular = varpi(gradient, w)
-        vector = guiding_vector(value, gradient, k, direction) + extra
+        vector = guiding_vector(value, gradient, k, direction, constants) + extra
         jac = dvec = None
         if jacobian:
             w_gradient = -dt_gradient - l * gradient
             if dt_error is not None:
                 w_gradient = w_gradient + dt_error.gradient(points, t)
             hessian = phi.hessian(points, t)
-            jac = guiding_jacobian(value, gradient, hessian, k, direction) + varpi_jacobian(
+            jac = guiding_jacobian(value, gradient, hessian, k, direction, constants) + varpi_jacobian(
                 gradient, hessian, w, w_gradient
             )
         if time:
             w_dt = -phi.time_second_derivative(points, t) - l * dt
             if dt_error is not None:
                 w_dt = w_dt + dt_error.time_derivative(points, t)
-            dvec = guiding_time_derivative(value, gradient, dt, dt_gradient, k, direction)
+            dvec = guiding_time_derivative(value, gradient, dt, dt_gradient, k, direction, constants)
             dvec = dvec + varpi_time_derivative(gradient, w, w_dt, dt_gradient)
     return vector, jac, dvec, singular
 
@@ -224,57 +343,101 @@ def normalize(
     return unit, np.where(singular[..., None, None], 0.0, jac), singular
 
 
+def bypass_vectors(v: Any, n: int, name: str = "v") -> tuple[tuple[float, ...], ...]:
+    """Validate the constant vectors v₁, …, vₙ₋₂ of a reactive field in ℝⁿ (eq. eq3drvf: v in ℝ³).
+
+    Accepts a sequence of n − 2 vectors of length n, or in ℝ³ one vector. Returns them as a tuple of
+    tuples (hashable, so that fields stay frozen values).
+    """
+    count = n - 2
+    try:
+        array = np.asarray(v if v is not None else (), dtype=float)
+    except (TypeError, ValueError):
+        array = None
+    if array is not None and count == 1 and array.shape == (n,):
+        array = array[None, :]
+    if array is not None and count == 0 and array.size == 0:
+        return ()
+    if array is None or array.shape != (count, n) or not np.all(np.isfinite(array)):
+        rule = (
+            "empty in ℝ² (the tangent is E∇φ)"
+            if count == 0
+            else f"{count} finite constant vector(s) of length {n} (the tangent is ⊗(∇φ, v…); in ℝ³ "
+            "one vector v, e.g. (1, 0, 0), which says how to bypass the obstacle)"
+        )
+        raise ParameterError(name, rule, v)
+    if count and np.linalg.matrix_rank(array) < count:
+        raise ParameterError(name, "linearly independent vectors (else ⊗(∇φ, v…) ≡ 0)", v)
+    return tuple(tuple(float(c) for c in row) for row in array)
+
+
 @dataclass(frozen=True)
 class GuidingField:
-    """The guiding vector field χ = γ E∇φ − k φ ∇φ of one implicit function (eqs. eqpvf, eqrvf).
+    """The guiding vector field χ = γ ⊗(∇φ, v₁, …, vₙ₋₂) − k φ ∇φ of one implicit function.
+
+    In ℝ² this is γ E∇φ − k φ ∇φ (eqs. eqpvf, eqrvf); in ℝ³ γ ∇φ × v − k φ ∇φ (eq. eq3drvf, the
+    reactive field of a surface, v saying how to go around it). Along χ, d/dt ½φ² = −kφ²‖∇φ‖².
 
     Attributes
     ----------
     phi
-        The implicit function (2D).
+        The implicit function, ℝⁿ → ℝ.
     k
         The gain k > 0 (k_p for a path, k_r for a reactive boundary).
     direction
-        γ = +1 (counter-clockwise around a closed curve with φ < 0 inside) or −1.
+        γ = +1 (in ℝ², counter-clockwise around a closed curve with φ < 0 inside) or −1.
+    v
+        The n − 2 constant vectors (none in ℝ², one in ℝ³). The tangent term vanishes where ∇φ lies in
+        their span (in ℝ³: ∇φ ∥ v), points of the reactive surface the planar theory does not have.
     """
 
     phi: ImplicitFunction
     k: float = 1.0
     direction: int = 1
+    v: Any = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "k", _validate.positive_float("k", self.k))
         object.__setattr__(self, "direction", _validate.direction("direction", self.direction))
+        object.__setattr__(self, "v", bypass_vectors(self.v, self.phi.dim))
+
+    @property
+    def dim(self) -> int:
+        """The dimension n."""
+        return self.phi.dim
+
+    def evaluate(self, p: np.ndarray, t: float, jacobian: bool = False, time: bool = False) -> tuple:
+        """(χ, ∂χ/∂ξ or None, ∂χ/∂t or None, mask of undefined points: none) at validated points."""
+        phi = self.phi
+        value, gradient = phi.value(p, t), phi.gradient(p, t)
+        with np.errstate(all="ignore"):
+            vector = guiding_vector(value, gradient, self.k, self.direction, self.v)
+            jac = dvec = None
+            if jacobian:
+                jac = guiding_jacobian(value, gradient, phi.hessian(p, t), self.k, self.direction, self.v)
+            if time:
+                dt, dt_gradient = phi.time_derivative(p, t), phi.time_gradient(p, t)
+                dvec = guiding_time_derivative(
+                    value, gradient, dt, dt_gradient, self.k, self.direction, self.v
+                )
+        return vector, jac, dvec, np.zeros(value.shape, dtype=bool)
 
     def __call__(self, points: Any, t: float = 0.0) -> np.ndarray:
-        """χ(ξ) at points ``(..., 2)``; returns ``(..., 2)``."""
-        p = _validate.points(points, self.phi.dim)
-        value, gradient = self.phi.value(p, t), self.phi.gradient(p, t)
-        return guiding_vector(value, gradient, self.k, self.direction)
+        """χ(ξ) at points ``(..., n)``; returns ``(..., n)``."""
+        return self.evaluate(_validate.points(points, self.dim), t)[0]
 
     def jacobian(self, points: Any, t: float = 0.0) -> np.ndarray:
-        """∂χ/∂ξ at points ``(..., 2)``; returns ``(..., 2, 2)``."""
-        p = _validate.points(points, self.phi.dim)
-        value, gradient, hessian = (f(p, t) for f in (self.phi.value, self.phi.gradient, self.phi.hessian))
-        return guiding_jacobian(value, gradient, hessian, self.k, self.direction)
+        """∂χ/∂ξ at points ``(..., n)``; returns ``(..., n, n)``."""
+        return self.evaluate(_validate.points(points, self.dim), t, jacobian=True)[1]
 
     def time_derivative(self, points: Any, t: float = 0.0) -> np.ndarray:
-        """∂χ/∂t at points ``(..., 2)``; returns ``(..., 2)`` (zeros for a static φ)."""
-        p = _validate.points(points, self.phi.dim)
-        phi = self.phi
-        return guiding_time_derivative(
-            phi.value(p, t),
-            phi.gradient(p, t),
-            phi.time_derivative(p, t),
-            phi.time_gradient(p, t),
-            self.k,
-            self.direction,
-        )
+        """∂χ/∂t at points ``(..., n)``; returns ``(..., n)`` (zeros for a static φ)."""
+        return self.evaluate(_validate.points(points, self.dim), t, time=True)[2]
 
 
 @dataclass(frozen=True)
 class MovingReactiveField:
-    """The reactive field of a moving obstacle, χ′_R = γE∇φ − kφ∇φ + ϖ (eqs. eqnewvf, eq14).
+    """The reactive field of a moving obstacle, χ′_R = γ⊗(∇φ, v…) − kφ∇φ + ϖ (eqs. eqnewvf, eq14).
 
     ϖ = (−∂φ/∂t + ρ − lφ) ∇φ/‖∇φ‖², ρ the optional error on ∂φ/∂t (Remark "Robustness"). Along it,
     d/dt ½φ² = −k φ²‖∇φ‖² − lφ² + ρφ. Where ∇φ = 0 the field is undefined: the methods raise
@@ -283,13 +446,15 @@ class MovingReactiveField:
     Attributes
     ----------
     phi
-        φ(t, ξ) (2D).
+        φ(t, ξ), ℝⁿ × ℝ → ℝ.
     k, direction
         The gain k_r > 0 and γ = ±1.
     l
         The gain l > 0 of ϖ.
     dt_error
         ρ(t, ξ), or None.
+    v
+        The n − 2 constant vectors of the tangent term (see :class:`GuidingField`).
     """
 
     phi: ImplicitFunction
@@ -297,17 +462,37 @@ class MovingReactiveField:
     direction: int = 1
     l: float = 1.0  # noqa: E741 (the paper's name)
     dt_error: ImplicitFunction | None = None
+    v: Any = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "k", _validate.positive_float("k", self.k))
         object.__setattr__(self, "direction", _validate.direction("direction", self.direction))
         object.__setattr__(self, "l", _validate.positive_float("l", self.l))
+        object.__setattr__(self, "v", bypass_vectors(self.v, self.phi.dim))
 
-    def _evaluate(self, points: Any, t: float, jacobian: bool, time: bool) -> tuple:
-        p = _validate.points(points, self.phi.dim)
-        result = moving_reactive(
-            self.phi, self.k, self.direction, self.l, self.dt_error, p, t, jacobian=jacobian, time=time
+    @property
+    def dim(self) -> int:
+        """The dimension n."""
+        return self.phi.dim
+
+    def evaluate(self, p: np.ndarray, t: float, jacobian: bool = False, time: bool = False) -> tuple:
+        """(χ′_R, ∂χ′_R/∂ξ or None, ∂χ′_R/∂t or None, mask of ∇φ = 0) at validated points."""
+        return moving_reactive(
+            self.phi,
+            self.k,
+            self.direction,
+            self.l,
+            self.dt_error,
+            p,
+            t,
+            jacobian=jacobian,
+            time=time,
+            constants=self.v,
         )
+
+    def _checked(self, points: Any, t: float, jacobian: bool, time: bool) -> tuple:
+        p = _validate.points(points, self.dim)
+        result = self.evaluate(p, t, jacobian, time)
         singular = result[-1]
         if np.any(singular):
             first = p.reshape(-1, p.shape[-1])[np.flatnonzero(singular)[0]]
@@ -318,13 +503,13 @@ class MovingReactiveField:
         return result
 
     def __call__(self, points: Any, t: float = 0.0) -> np.ndarray:
-        """χ′_R at points ``(..., 2)``; returns ``(..., 2)``."""
-        return self._evaluate(points, t, False, False)[0]
+        """χ′_R at points ``(..., n)``; returns ``(..., n)``."""
+        return self._checked(points, t, False, False)[0]
 
     def jacobian(self, points: Any, t: float = 0.0) -> np.ndarray:
-        """∂χ′_R/∂ξ at points ``(..., 2)``; returns ``(..., 2, 2)``."""
-        return self._evaluate(points, t, True, False)[1]
+        """∂χ′_R/∂ξ at points ``(..., n)``; returns ``(..., n, n)``."""
+        return self._checked(points, t, True, False)[1]
 
     def time_derivative(self, points: Any, t: float = 0.0) -> np.ndarray:
-        """∂χ′_R/∂t at points ``(..., 2)``; returns ``(..., 2)``."""
-        return self._evaluate(points, t, False, True)[2]
+        """∂χ′_R/∂t at points ``(..., n)``; returns ``(..., n)``."""
+        return self._checked(points, t, False, True)[2]

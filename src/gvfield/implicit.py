@@ -156,7 +156,8 @@ class Implicit:
         A formula string (parsed by the whitelist parser, :func:`gvfield.expr.parse`) or a sympy
         expression in the symbols ``x, y[, z]`` and optionally ``t``.
     dim
-        The dimension n ≥ 2. Default: 3 if the formula uses ``z``, else 2.
+        The dimension n ≥ 2. Default: n if the formula uses ``x1, ..., xn`` (n ≥ 4, the largest index),
+        else 3 if it uses ``z``, else 2.
     variables
         Coordinate names, in order (default ``x, y`` for n = 2, ``x, y, z`` for n = 3 and
         ``x1, ..., xn`` for n ≥ 4, e.g. the joints of an arm).
@@ -399,10 +400,7 @@ def _coordinate_names(formula: Any, dim: int | None, variables: Sequence[str] | 
             raise ParameterError("variables", "distinct names other than 't'", variables)
         return names
     if dim is None:
-        uses_z = (isinstance(formula, str) and "z" in _names_in(formula)) or (
-            isinstance(formula, sp.Basic) and any(s.name == "z" for s in formula.free_symbols)
-        )
-        dim = 3 if uses_z else 2
+        dim = _implied_dimension(formula)
     if isinstance(dim, bool) or not isinstance(dim, int) or dim < 2:
         raise ParameterError("dim", "an integer ≥ 2", dim)
     return list(default_coordinates(dim))
@@ -411,6 +409,20 @@ def _coordinate_names(formula: Any, dim: int | None, variables: Sequence[str] | 
 def default_coordinates(dim: int) -> tuple[str, ...]:
     """The default coordinate names: ``x, y`` (n = 2), ``x, y, z`` (n = 3), ``x1, ..., xn`` (n ≥ 4)."""
     return COORDINATES[:dim] if dim <= 3 else tuple(f"x{j + 1}" for j in range(dim))
+
+
+def _implied_dimension(formula: Any) -> int:
+    """n ≥ 4 if the formula uses ``x1, ..., xn`` (the largest index), else 3 if it uses ``z``, else 2."""
+    if isinstance(formula, str):
+        names = _names_in(formula)
+    elif isinstance(formula, sp.Basic):
+        names = {s.name for s in formula.free_symbols}
+    else:
+        names = set()
+    indices = [int(name[1:]) for name in names if name[:1] == "x" and name[1:].isdigit()]
+    if indices and max(indices) >= 4:
+        return max(indices)
+    return 3 if "z" in names else 2
 
 
 def _names_in(text: str) -> set[str]:

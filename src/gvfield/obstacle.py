@@ -14,13 +14,14 @@ error on ∂φᵢ/∂t of Remark "Robustness").
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy.optimize import minimize
 
 from . import _validate
 from .errors import ParameterError
-from .fields import GuidingField, MovingReactiveField
+from .fields import GuidingField, MovingReactiveField, bypass_vectors
 from .implicit import Implicit, ImplicitFunction
 
 __all__ = ["Obstacle"]
@@ -47,6 +48,12 @@ class Obstacle:
         The gain lᵢ > 0 of the term ϖᵢ = (−∂φᵢ/∂t + ρᵢ − lᵢφᵢ)∇φᵢ/‖∇φᵢ‖² of a moving obstacle (eq. eq14):
         along χ′_Rᵢ, ½φᵢ² decreases at least at the rate 2lᵢ. Validated, but ignored for a static
         obstacle (φᵢ independent of t), whose reactive field has no ϖᵢ.
+    v
+        The constant vectors v₁, …, vₙ₋₂ of the reactive field χ_Rᵢ = γᵢ⊗(∇φᵢ, v₁, …) − k_rᵢφᵢ∇φᵢ in
+        ℝⁿ: none in ℝ² (⊗(∇φ) = E∇φ), one vector in ℝ³ (χ_R = γ∇φ × v − k_rφ∇φ, eq. eq3drvf: v says
+        how to go around the reactive surface, e.g. (1, 0, 0)). The tangential part vanishes where ∇φᵢ
+        lies in their span (∇φᵢ ∥ v in ℝ³): two poles of a sphere, points the planar theory does not
+        have (see :func:`gvfield.surfaces.tangent_zeros`).
     dt_error
         An additive error ρᵢ(t, ξ) on ∂φᵢ/∂t (an implicit function or a formula in ``x, y, t``), for
         the robustness study of Remark "Robustness": ϖᵢ = (−∂φᵢ/∂t + ρᵢ − lᵢφᵢ)∇φᵢ/‖∇φᵢ‖². Only for
@@ -67,6 +74,7 @@ class Obstacle:
     direction: int = 1
     l: float = 1.0  # noqa: E741 (the paper's name)
     dt_error: ImplicitFunction | None = None
+    v: Any = ()
 
     def __post_init__(self) -> None:
         reactive = Implicit(self.reactive) if isinstance(self.reactive, str) else self.reactive
@@ -86,6 +94,7 @@ class Obstacle:
         object.__setattr__(self, "direction", _validate.direction("direction", self.direction))
         object.__setattr__(self, "l", _validate.positive_float("l", self.l))
         object.__setattr__(self, "dt_error", _dt_error(self.dt_error, reactive))
+        object.__setattr__(self, "v", bypass_vectors(self.v, reactive.dim))
         _check_sign_convention(reactive, c)
 
     @property
@@ -100,10 +109,10 @@ class Obstacle:
 
     @property
     def field(self) -> GuidingField | MovingReactiveField:
-        """The reactive field: χ_Rᵢ = γᵢ E∇φᵢ − k_rᵢ φᵢ ∇φᵢ, or χ′_Rᵢ = χ_Rᵢ + ϖᵢ for a moving obstacle."""
+        """The reactive field χ_Rᵢ = γᵢ⊗(∇φᵢ, v…) − k_rᵢφᵢ∇φᵢ, or χ′_Rᵢ = χ_Rᵢ + ϖᵢ for a moving obstacle."""
         if self.moving:
-            return MovingReactiveField(self.reactive, self.k, self.direction, self.l, self.dt_error)
-        return GuidingField(self.reactive, self.k, self.direction)
+            return MovingReactiveField(self.reactive, self.k, self.direction, self.l, self.dt_error, self.v)
+        return GuidingField(self.reactive, self.k, self.direction, self.v)
 
 
 def _dt_error(value: object, reactive: ImplicitFunction) -> ImplicitFunction | None:
