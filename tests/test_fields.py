@@ -19,7 +19,6 @@ from hypothesis import strategies as st
 from numpy.testing import assert_allclose, assert_array_equal
 
 from gvfield import GuidingField, Implicit, ParameterError
-from gvfield._kernel_lib import guiding2, guiding_jac2, normalize2, normalize_jac2
 from gvfield.fields import E, guiding_jacobian, guiding_vector, normalize
 from gvfield.primitives import cassini, circle, ellipse, superellipse
 
@@ -378,42 +377,3 @@ def test_guiding_field_rejects_bad_points(points: object) -> None:
         field(points)
     with pytest.raises(ParameterError, match="points"):
         field.jacobian(points)
-
-
-# -- the numba building blocks --------------------------------------------------------------------------
-
-moderate = st.floats(-1e3, 1e3)
-
-
-@given(
-    f=moderate,
-    g=st.tuples(moderate, moderate),
-    h=st.tuples(moderate, moderate, moderate),
-    k=gain,
-    gamma=direction,
-)
-def test_kernel_functions_match_numpy(f: float, g: tuple, h: tuple, k: float, gamma: int) -> None:
-    value, gradient = np.array(f), np.array(g)
-    hessian = np.array([[h[0], h[1]], [h[1], h[2]]])
-    chi = guiding_vector(value, gradient, k, gamma)
-    jac = guiding_jacobian(value, gradient, hessian, k, gamma)
-    scale = 1.0 + np.abs(jac).max() + np.abs(chi).max()
-    assert np.all(np.abs(np.array(guiding2(f, *g, k, float(gamma))) - chi) <= 1e-15 * scale)
-    v0, v1, *j = guiding_jac2(f, *g, *h, k, float(gamma))
-    assert np.all(np.abs(np.array([v0, v1]) - chi) <= 1e-15 * scale)
-    assert np.all(np.abs(np.array(j).reshape(2, 2) - jac) <= 1e-15 * scale)
-    unit, unit_jac, mask = normalize(chi, jac)
-    n0, n1, norm = normalize2(*chi)
-    assert (norm == 0.0) == bool(mask)
-    assert np.all(np.abs(np.array([n0, n1]) - unit) <= 1e-15)
-    u0, u1, *a, norm = normalize_jac2(*chi, *jac.ravel())
-    assert np.all(np.abs(np.array([u0, u1]) - unit) <= 1e-15)
-    assert np.all(np.abs(np.array(a).reshape(2, 2) - unit_jac) <= 1e-14 * (1.0 + np.abs(unit_jac).max()))
-
-
-def test_kernel_normalize_zero_and_nan() -> None:
-    assert normalize2(0.0, 0.0) == (0.0, 0.0, 0.0)
-    assert normalize_jac2(0.0, -0.0, 1.0, 2.0, 3.0, 4.0) == (0.0,) * 7
-    assert all(math.isnan(v) for v in normalize2(math.nan, 1.0))
-    assert all(math.isnan(v) for v in normalize_jac2(1.0, math.nan, 1.0, 0.0, 0.0, 1.0)[:6])
-    assert normalize2(3e-320, 4e-320)[:2] == pytest.approx((0.6, 0.8), rel=1e-3)

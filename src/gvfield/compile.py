@@ -40,6 +40,7 @@ import numpy as np
 
 from . import _kernel_lib
 from ._inline import inline_calls
+from ._kernel_gen import guiding_source, normalize_source, upper, varpi_source
 from .codegen import KernelPart, structure_hash
 from .errors import ParameterError
 
@@ -105,9 +106,10 @@ class _Layout:
     """Where each implicit function's numbers and each gain sit in the parameter vector."""
 
     params: np.ndarray
-    path_offset: int
-    obstacle_offsets: tuple[int, ...]  # offset of c_i; k_i, γ_i (and l_i if moving) follow, then the numbers
+    path_offset: int  # offset of the first surface's numbers (the gains k_1..k_m and γ_p precede)
+    obstacle_offsets: tuple[int, ...]  # offset of c_i; k_i, γ_i (l_i if moving), v_i, then the numbers
     error_offsets: tuple[int | None, ...] = ()  # offset of the numbers of ρ_i (None: no error term)
+    surface_offsets: tuple[int, ...] = ()  # offset of the numbers of each path surface
 
 
 @dataclass(frozen=True)
@@ -119,160 +121,215 @@ class _Slot:
     moving: bool
     error: KernelPart | None
     error_offset: int | None
+    constants: int = 0  # how many bypass vectors v (n − 2)
+    dim: int = 2
+
+    @property
+    def numbers(self) -> int:
+        """Offset of the function's numbers: after c, k, γ, (l) and the vectors v."""
+        return self.offset + 3 + int(self.moving) + self.constants * self.dim
 
 
 def _layout(field: Any, parts: list[KernelPart], errors: list[KernelPart | None]) -> _Layout:
-    values = [field.l1, field.l2, field.k, float(field.direction)]
+    path = field.path_field
+    values = [field.l1, field.l2, *path.k, float(path.direction)]
     path_offset = len(values)
-    values.extend(parts[0].params)
+    surface_offsets = []
+    for part in parts[: len(path.surfaces)]:
+        surface_offsets.append(len(values))
+        values.extend(part.params)
     offsets, error_offsets = [], []
-    for obstacle, part, error in zip(field.obstacles, parts[1:], errors, strict=True):
+    for obstacle, part, error in zip(field.obstacles, parts[len(path.surfaces) :], errors, strict=True):
         offsets.append(len(values))
         values.extend([obstacle.c, obstacle.k, float(obstacle.direction)])
         if obstacle.moving:
             values.append(obstacle.l)
+        values.extend(c for row in obstacle.v for c in row)
         values.extend(part.params)
         error_offsets.append(None if error is None else len(values))
         if error is not None:
             values.extend(error.params)
-    return _Layout(np.array(values, dtype=float), path_offset, tuple(offsets), tuple(error_offsets))
+    return _Layout(
+        np.array(values, dtype=float),
+        path_offset,
+        tuple(offsets),
+        tuple(error_offsets),
+        tuple(surface_offsets),
+    )
 
 
 _MODES = ("field", "jacobian", "derivatives")
 
 
-def _moving_lines(slot: _Slot, mode: str) -> list[str]:
+def _names(prefix: str, n: int) -> list[str]:
+    return [f"{prefix}{a}" for a in range(n)]
+
+
+def _matrix(prefix: str, n: int) -> list[str]:
+    return [f"{prefix}{a}_{b}" for a in range(n) for b in range(n)]
+
+
+def _tuple(names: list[str]) -> str:
+    return ", ".join(names)
+
+
+def _moving_lines(slot: _Slot, mode: str, n: int, x: str) -> list[str]:
     """Lines adding ϖ (and its derivatives) to the raw reactive field v (j, e) of a moving obstacle."""
-    n, o, lr = slot.part.name, slot.offset + 4, f"p[{slot.offset + 3}]"
+    name, o, lr = slot.part.name, slot.numbers, f"p[{slot.offset + 3}]"
     k, g = f"p[{slot.offset + 1}]", f"p[{slot.offset + 2}]"
     jac, dt = mode != "field", mode == "derivatives"
-    lines = [f"ft, fb0, fb1 = {n}_t(x0, x1, t, p, {o})", f"w = -ft - {lr} * f"]
+    grads, fb = _names("g", n), _names("fb", n)
+    lines = [f"ft, {_tuple(fb)} = {name}_t({x}, t, p, {o})", f"w = -ft - {lr} * f"]
     rho = None if slot.error is None else (slot.error.name, slot.error_offset)
     if rho is not None:
-        name, offset = rho
-        lines.append(
-            f"e, eg0, eg1 = {name}_g(x0, x1, t, p, {offset})"
-            if jac
-            else f"e = {name}_v(x0, x1, t, p, {offset})"
-        )
+        ename, offset = rho
+        if jac:
+            lines.append(f"e, {_tuple(_names('eg', n))} = {ename}_g({x}, t, p, {offset})")
+        else:
+            lines.append(f"e = {ename}_v({x}, t, p, {offset})")
         lines.append("w = w + e")
     if jac:
-        lines += [f"wg0 = -fb0 - {lr} * g0", f"wg1 = -fb1 - {lr} * g1"]
+        lines += [f"wg{a} = -fb{a} - {lr} * g{a}" for a in range(n)]
         if rho is not None:
-            lines += ["wg0 = wg0 + eg0", "wg1 = wg1 + eg1"]
-        lines.append("w0, w1, m00, m01, m10, m11, q = varpi_jac2(g0, g1, h00, h01, h11, w, wg0, wg1)")
-        lines += [f"j{a}{b} = j{a}{b} + m{a}{b}" for a in range(2) for b in range(2)]
+            lines += [f"wg{a} = wg{a} + eg{a}" for a in range(n)]
+        hess = upper(n, "h")
+        lines.append(
+            f"{_tuple(_names('w', n) + _matrix('m', n))}, q = varpi_jac_{n}"
+            f"({_tuple(grads + hess)}, w, {_tuple(_names('wg', n))})"
+        )
+        lines += [f"j{a}_{b} = j{a}_{b} + m{a}_{b}" for a in range(n) for b in range(n)]
     else:
-        lines.append("w0, w1, q = varpi2(g0, g1, w)")
+        lines.append(f"{_tuple(_names('w', n))}, q = varpi_{n}({_tuple(grads)}, w)")
     if dt:
-        lines += [f"ftt = {n}_tt(x0, x1, t, p, {o})", f"wt = -ftt - {lr} * ft"]
+        lines += [f"ftt = {name}_tt({x}, t, p, {o})", f"wt = -ftt - {lr} * ft"]
         if rho is not None:
-            lines += [f"et, etg0, etg1 = {name}_t(x0, x1, t, p, {offset})", "wt = wt + et"]
-        lines.append(f"e0, e1 = guiding_dt2(f, g0, g1, ft, fb0, fb1, {k}, {g})")
-        lines += ["y0, y1 = varpi_dt2(g0, g1, w, wt, fb0, fb1)", "e0 = e0 + y0", "e1 = e1 + y1"]
-    lines += ["v0 = v0 + w0", "v1 = v1 + w1", "if q == 0.0:", f"    flag |= {FLAG_SINGULAR}"]
-    return lines
+            lines += [f"et, {_tuple(_names('etg', n))} = {ename}_t({x}, t, p, {offset})", "wt = wt + et"]
+        lines.append(
+            f"{_tuple(_names('e', n))} = gvf_dt_{n}_1(f, {_tuple(grads)}, ft, {_tuple(fb)}, {k}, {g}"
+            f"{_constant_args(slot, n)})"
+        )
+        lines.append(f"{_tuple(_names('y', n))} = varpi_dt_{n}({_tuple(grads)}, w, wt, {_tuple(fb)})")
+        lines += [f"e{a} = e{a} + y{a}" for a in range(n)]
+    lines += [f"v{a} = v{a} + w{a}" for a in range(n)]
+    return [*lines, "if q == 0.0:", f"    flag |= {FLAG_SINGULAR}"]
 
 
-def _obstacle_block(slot: _Slot, normalized: bool, mode: str) -> list[str]:
+def _constant_args(slot: _Slot, n: int) -> str:
+    """``, p[..], ...``: the bypass vectors v of an obstacle, read from the parameter vector."""
+    start = slot.offset + 3 + int(slot.moving)
+    return "".join(f", p[{start + j}]" for j in range(slot.constants * n))
+
+
+def _obstacle_block(slot: _Slot, normalized: bool, mode: str, n: int) -> list[str]:
     """Lines (indented by 4) adding obstacle i's contribution where φᵢ < 0."""
-    offset = slot.offset
-    n, c, k, g = slot.part.name, f"p[{offset}]", f"p[{offset + 1}]", f"p[{offset + 2}]"
-    o = offset + (4 if slot.moving else 3)
+    offset, x = slot.offset, _tuple(_names("x", n))
+    name, c, k, g = slot.part.name, f"p[{offset}]", f"p[{offset + 1}]", f"p[{offset + 2}]"
+    o = slot.numbers
     jac, dt = mode != "field", mode == "derivatives"
+    grads, vs, js = _names("g", n), _names("v", n), _matrix("j", n)
+    consts = _constant_args(slot, n)
     # `not f >= 0.0` also lets a NaN φᵢ (a formula outside its domain) through, to be flagged non-finite
-    lines = [f"f = {n}_v(x0, x1, t, p, {o})", "if not f >= 0.0:", f"    s, z, ds = bump(f, {c}, l1, l2)"]
+    lines = [f"f = {name}_v({x}, t, p, {o})", "if not f >= 0.0:", f"    s, z, ds = bump(f, {c}, l1, l2)"]
     body = []
     if jac:
-        body.append(f"f, g0, g1, h00, h01, h11 = {n}_h(x0, x1, t, p, {o})")
-        body.append(f"v0, v1, j00, j01, j10, j11 = guiding_jac2(f, g0, g1, h00, h01, h11, {k}, {g})")
+        hess = upper(n, "h")
+        body.append(f"f, {_tuple(grads + hess)} = {name}_h({x}, t, p, {o})")
+        body.append(f"{_tuple(vs + js)} = gvf_jac_{n}_1(f, {_tuple(grads + hess)}, {k}, {g}{consts})")
     else:
-        body.append(f"f, g0, g1 = {n}_g(x0, x1, t, p, {o})")
-        body.append(f"v0, v1 = guiding2(f, g0, g1, {k}, {g})")
+        body.append(f"f, {_tuple(grads)} = {name}_g({x}, t, p, {o})")
+        body.append(f"{_tuple(vs)} = gvf_{n}_1(f, {_tuple(grads)}, {k}, {g}{consts})")
     if slot.moving:
-        body += _moving_lines(slot, mode)
+        body += _moving_lines(slot, mode, n, x)
     if normalized:
         if jac:
-            body.append("v0, v1, j00, j01, j10, j11, nrm = normalize_jac2(v0, v1, j00, j01, j10, j11)")
+            body.append(f"{_tuple(vs + js)}, nrm = normalize_jac_{n}({_tuple(vs + js)})")
         else:
-            body.append("v0, v1, nrm = normalize2(v0, v1)")
+            body.append(f"{_tuple(vs)}, nrm = normalize_{n}({_tuple(vs)})")
         if dt and slot.moving:
-            body.append("e0, e1 = normalize_dt2(v0, v1, nrm, e0, e1)")
+            es = _names("e", n)
+            body.append(f"{_tuple(es)} = normalize_dt_{n}({_tuple(vs)}, nrm, {_tuple(es)})")
         body += ["if nrm == 0.0:", f"    flag |= {FLAG_SINGULAR}"]
-    body += ["r0 += z * v0", "r1 += z * v1"]
+    body += [f"r{a} += z * v{a}" for a in range(n)]
     if jac:
-        body += [
-            "a00 += z * j00 - v0 * ds * g0",
-            "a01 += z * j01 - v0 * ds * g1",
-            "a10 += z * j10 - v1 * ds * g0",
-            "a11 += z * j11 - v1 * ds * g1",
-        ]
+        body += [f"a{a}_{b} += z * j{a}_{b} - v{a} * ds * g{b}" for a in range(n) for b in range(n)]
     if dt and slot.moving:
         # ∂Zᵢ/∂t = −Sᵢ′ ∂φᵢ/∂t; ∂∏S/∂t by the product rule, as ∇∏S
-        body += ["d0 += z * e0 - v0 * ds * ft", "d1 += z * e1 - v1 * ds * ft", "pt = pt * s + ps * ds * ft"]
+        body += [f"d{a} += z * e{a} - v{a} * ds * ft" for a in range(n)]
+        body.append("pt = pt * s + ps * ds * ft")
     elif dt:
         body.append("pt = pt * s")
     if jac:
-        body += ["gp0 = gp0 * s + ps * ds * g0", "gp1 = gp1 * s + ps * ds * g1"]
+        body += [f"gp{b} = gp{b} * s + ps * ds * g{b}" for b in range(n)]
     body.append("ps *= s")
     return lines + [f"    {line}" for line in body]
 
 
-def _path_block(part: KernelPart, offset: int, normalized: bool, mode: str) -> list[str]:
-    """Lines adding the path-following term where ∏Sᵢ > 0."""
-    n, o = part.name, offset
+def _path_block(parts: list[KernelPart], layout: _Layout, normalized: bool, mode: str, n: int) -> list[str]:
+    """Lines adding the path-following term γ⊗(∇φ₁, …) − Σkᵢφᵢ∇φᵢ where ∏Sᵢ > 0."""
+    m, x = len(parts), _tuple(_names("x", n))
+    gains = [f"p[{2 + i}]" for i in range(m)]
+    gamma = f"p[{2 + m}]"
+    values = [f"pf{i + 1}" for i in range(m)]
+    grads = [f"pg{i + 1}_{a}" for i in range(m) for a in range(n)]
+    vs, js = _names("v", n), _matrix("j", n)
     lines = ["if ps > 0.0:"]
-    if mode != "field":
-        lines.append(f"    f, g0, g1, h00, h01, h11 = {n}_h(x0, x1, t, p, {o})")
-        lines.append("    v0, v1, j00, j01, j10, j11 = guiding_jac2(f, g0, g1, h00, h01, h11, kp, gam)")
+    jac = mode != "field"
+    for i, (part, offset) in enumerate(zip(parts, layout.surface_offsets, strict=True)):
+        own = [f"pg{i + 1}_{a}" for a in range(n)]
+        if jac:
+            own += upper(n, f"ph{i + 1}_")
+            lines.append(f"    pf{i + 1}, {_tuple(own)} = {part.name}_h({x}, t, p, {offset})")
+        else:
+            lines.append(f"    pf{i + 1}, {_tuple(own)} = {part.name}_g({x}, t, p, {offset})")
+    tail = f"{_tuple(gains)}, {gamma}"
+    if jac:
+        hess = [h for i in range(m) for h in upper(n, f"ph{i + 1}_")]
+        args = _tuple(values + grads + hess)
+        lines.append(f"    {_tuple(vs + js)} = gvf_jac_{n}_{m}({args}, {tail})")
         if normalized:
-            lines.append("    v0, v1, j00, j01, j10, j11, nrm = normalize_jac2(v0, v1, j00, j01, j10, j11)")
-        lines += [
-            "    a00 += ps * j00 + v0 * gp0",
-            "    a01 += ps * j01 + v0 * gp1",
-            "    a10 += ps * j10 + v1 * gp0",
-            "    a11 += ps * j11 + v1 * gp1",
-        ]
+            lines.append(f"    {_tuple(vs + js)}, nrm = normalize_jac_{n}({_tuple(vs + js)})")
+        lines += [f"    a{a}_{b} += ps * j{a}_{b} + v{a} * gp{b}" for a in range(n) for b in range(n)]
         if mode == "derivatives":  # the path is static: only ∂∏S/∂t contributes
-            lines += ["    d0 += v0 * pt", "    d1 += v1 * pt"]
+            lines += [f"    d{a} += v{a} * pt" for a in range(n)]
     else:
-        lines.append(f"    f, g0, g1 = {n}_g(x0, x1, t, p, {o})")
-        lines.append("    v0, v1 = guiding2(f, g0, g1, kp, gam)")
+        lines.append(f"    {_tuple(vs)} = gvf_{n}_{m}({_tuple(values + grads)}, {tail})")
         if normalized:
-            lines.append("    v0, v1, nrm = normalize2(v0, v1)")
+            lines.append(f"    {_tuple(vs)}, nrm = normalize_{n}({_tuple(vs)})")
     if normalized:
         lines += ["    if nrm == 0.0:", f"        flag |= {FLAG_SINGULAR}"]
-    lines += ["    r0 += ps * v0", "    r1 += ps * v1"]
-    return lines
+    return lines + [f"    r{a} += ps * v{a}" for a in range(n)]
 
 
-_JACOBIAN = ("a00", "a01", "a10", "a11")
-_OUTPUTS = {
-    "field": ("r0", "r1"),
-    "jacobian": ("r0", "r1", *_JACOBIAN),
-    "derivatives": ("r0", "r1", *_JACOBIAN, "d0", "d1"),
-}
+def _outputs(mode: str, n: int) -> list[str]:
+    """The output names: χ_c (``r``), J_c row-major (``a``), ∂χ_c/∂t (``d``)."""
+    names = _names("r", n)
+    if mode != "field":
+        names += _matrix("a", n)
+    if mode == "derivatives":
+        names += _names("d", n)
+    return names
 
 
 def _point_body(
-    path: KernelPart, slots: list[_Slot], layout: _Layout, normalized: bool, mode: str
+    parts: list[KernelPart], slots: list[_Slot], layout: _Layout, normalized: bool, mode: str, n: int
 ) -> list[str]:
-    """Lines computing the outputs (χ_c, J_c row-major, ∂χ_c/∂t) and ``flag`` from ``x0, x1, t, p``."""
-    outputs = _OUTPUTS[mode]
-    head = ["l1 = p[0]", "l2 = p[1]", "kp = p[2]", "gam = p[3]", "ps = 1.0", "flag = 0"]
-    head += [f"{v} = 0.0" for v in outputs] + (["gp0 = 0.0", "gp1 = 0.0"] if mode != "field" else [])
+    """Lines computing the outputs and ``flag`` from ``x0, …, x{n-1}, t, p``."""
+    outputs = _outputs(mode, n)
+    head = ["l1 = p[0]", "l2 = p[1]", "ps = 1.0", "flag = 0"]
+    head += [f"{v} = 0.0" for v in outputs]
+    head += [f"gp{b} = 0.0" for b in range(n)] if mode != "field" else []
     head += ["pt = 0.0"] if mode == "derivatives" else []
     body = list(head)
     for slot in slots:
-        body += _obstacle_block(slot, normalized, mode)
-    body += _path_block(path, layout.path_offset, normalized, mode)
+        body += _obstacle_block(slot, normalized, mode, n)
+    body += _path_block(parts, layout, normalized, mode, n)
     body += [f"if {_not_finite(outputs)}:", f"    flag |= {FLAG_NONFINITE}"]
-    guard = f"if {_not_finite(('x0', 'x1'))}:"
+    guard = f"if {_not_finite(_names('x', n))}:"
     bad = [f"    {v} = 0.0" for v in outputs] + [f"    flag = {FLAG_BAD_INPUT}"]
     return [guard, *bad, "else:", *(f"    {line}" for line in body)]
 
 
-def _not_finite(names: tuple[str, ...]) -> str:
+def _not_finite(names: list[str]) -> str:
     """A test true iff one of ``names`` is NaN or ±∞: Σ (v − v) is 0 for finite v, NaN otherwise.
 
     One comparison instead of one ``isfinite`` per value (no fast-math, so v − v is not folded).
@@ -284,23 +341,25 @@ def _indent(lines: list[str], depth: int) -> str:
     return "".join(" " * (4 * depth) + line + "\n" for line in lines)
 
 
-def _point_function(name: str, body: list[str], mode: str) -> str:
-    """``name(x0, x1, t, p) -> (outputs..., flag)``: one point (for controllers)."""
-    result = ", ".join(_OUTPUTS[mode])
-    return f"@_jit\ndef {name}(x0, x1, t, p):\n" + _indent([*body, f"return {result}, flag"], 1)
+def _point_function(name: str, body: list[str], mode: str, n: int) -> str:
+    """``name(x0, …, x{n-1}, t, p) -> (outputs..., flag)``: one point (for controllers)."""
+    result = _tuple(_outputs(mode, n))
+    return f"@_jit\ndef {name}({_tuple(_names('x', n))}, t, p):\n" + _indent(
+        [*body, f"return {result}, flag"], 1
+    )
 
 
 _ARRAYS = {"field": "out, flags", "jacobian": "out, jac, flags", "derivatives": "out, jac, dt, flags"}
 
 
-def _loop_function(name: str, body: list[str], mode: str) -> str:
+def _loop_function(name: str, body: list[str], mode: str, n: int) -> str:
     """``name(P, t, p, out[, jac[, dt]], flags)``: the point body in a (p)range loop over points."""
-    stores = ["out[i, 0] = r0", "out[i, 1] = r1", "flags[i] = flag"]
+    stores = [f"out[i, {a}] = r{a}" for a in range(n)] + ["flags[i] = flag"]
     if mode != "field":
-        stores += [f"jac[i, {a}, {b}] = a{a}{b}" for a in range(2) for b in range(2)]
+        stores += [f"jac[i, {a}, {b}] = a{a}_{b}" for a in range(n) for b in range(n)]
     if mode == "derivatives":
-        stores += ["dt[i, 0] = d0", "dt[i, 1] = d1"]
-    loop = ["for i in numba.prange(P.shape[0]):", "    x0 = P[i, 0]", "    x1 = P[i, 1]"]
+        stores += [f"dt[i, {a}] = d{a}" for a in range(n)]
+    loop = ["for i in numba.prange(P.shape[0]):"] + [f"    x{a} = P[i, {a}]" for a in range(n)]
     loop += [f"    {line}" for line in [*body, *stores]]
     return f"def {name}(P, t, p, {_ARRAYS[mode]}):\n" + _indent(loop, 1)
 
@@ -320,7 +379,7 @@ derivatives_serial = numba.njit(**_options)(_derivatives_loop_serial)
 
 
 def _evaluation_functions(
-    path: KernelPart, slots: list[_Slot], layout: _Layout, normalized: bool
+    parts: list[KernelPart], slots: list[_Slot], layout: _Layout, normalized: bool, n: int
 ) -> list[str]:
     """The point functions and the loops.
 
@@ -329,17 +388,18 @@ def _evaluation_functions(
     compile time low.
     """
     pieces = []
+    x = _tuple(_names("x", n))
     for mode in _MODES:
-        body = _point_body(path, slots, layout, normalized, mode)
-        pieces.append(_point_function(f"point_{mode}", body, mode))
+        body = _point_body(parts, slots, layout, normalized, mode, n)
+        pieces.append(_point_function(f"point_{mode}", body, mode, n))
         if mode != "field":
-            body = [f"{', '.join(_OUTPUTS[mode])}, flag = point_{mode}(x0, x1, t, p)"]
-        pieces += [_loop_function(f"_{mode}_loop_{kind}", body, mode) for kind in ("serial", "parallel")]
+            body = [f"{_tuple(_outputs(mode, n))}, flag = point_{mode}({x}, t, p)"]
+        pieces += [_loop_function(f"_{mode}_loop_{kind}", body, mode, n) for kind in ("serial", "parallel")]
     return [*pieces, _JIT_LOOPS]
 
 
-def _slots(field: Any) -> tuple[KernelPart, list[_Slot], _Layout]:
-    path = field.path.kernel_part()
+def _slots(field: Any) -> tuple[list[KernelPart], list[_Slot], _Layout]:
+    surfaces = [s.kernel_part() for s in field.path_field.surfaces]
     parts = [o.reactive.kernel_part() for o in field.obstacles]
     errors = [None if o.dt_error is None else o.dt_error.kernel_part() for o in field.obstacles]
     for i, (obstacle, part) in enumerate(zip(field.obstacles, parts, strict=True)):
@@ -349,31 +409,40 @@ def _slots(field: Any) -> tuple[KernelPart, list[_Slot], _Layout]:
                 f"a function whose kernel part defines {part.name}_tt (∂²φ/∂t², needed for a time-varying φ)",
                 part.name,
             )
-    layout = _layout(field, [path, *parts], errors)
+    layout = _layout(field, [*surfaces, *parts], errors)
+    n = field.dim
     slots = [
-        _Slot(part, offset, obstacle.moving, error, error_offset)
+        _Slot(part, offset, obstacle.moving, error, error_offset, n - 2, n)
         for obstacle, part, error, offset, error_offset in zip(
             field.obstacles, parts, errors, layout.obstacle_offsets, layout.error_offsets, strict=True
         )
     ]
-    return path, slots, layout
+    return surfaces, slots, layout
+
+
+def _library_functions(n: int, m: int, slots: list[_Slot]) -> list[str]:
+    """The generated dimension-specific functions this structure calls (path: m surfaces, obstacles: 1)."""
+    moving = any(s.moving for s in slots)
+    counts = {m} | ({1} if slots else set())
+    guiding = [guiding_source(n, c, time=c == 1 and moving) for c in sorted(counts)]
+    return [*guiding, normalize_source(n), varpi_source(n)]
 
 
 def kernel_source(field: Any) -> tuple[str, _Layout]:
     """The kernel module's source for a composite field (structure only) and its parameter layout."""
-    if field.path.dim != 2:
-        raise NotImplementedError("compiled kernels are generated for 2D fields")
-    path, slots, layout = _slots(field)
-    distinct = {path.name: path.source}
+    surfaces, slots, layout = _slots(field)
+    distinct = {part.name: part.source for part in surfaces}
     for slot in slots:
         distinct[slot.part.name] = slot.part.source
         if slot.error is not None:
             distinct[slot.error.name] = slot.error.source
+    n = field.dim
     pieces = [
         "# Generated by gvfield.compile: do not edit. The file name is the hash of this text.",
         _library_source(),
+        *_library_functions(n, len(surfaces), slots),
         *distinct.values(),
-        *_evaluation_functions(path, slots, layout, field.normalized),
+        *_evaluation_functions(surfaces, slots, layout, field.normalized, n),
     ]
     inline_into = {f"_{mode}_loop_{kind}" for mode in _MODES for kind in ("serial", "parallel")}
     inline_into |= {f"point_{mode}" for mode in _MODES}
@@ -399,7 +468,7 @@ class CompiledField:
         self.point_derivatives = self.module.point_derivatives
 
     def field(self, points: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
-        """χ_c at points ``(N, 2)`` (C-contiguous float64): returns ``(values (N, 2), flags (N,))``."""
+        """χ_c at points ``(N, n)`` (C-contiguous float64): returns ``(values (N, n), flags (N,))``."""
         out = np.empty_like(points)
         flags = np.empty(points.shape[0], dtype=np.uint8)
         loop = self.module.field_parallel if len(points) >= PARALLEL_THRESHOLD else self.module.field_serial
@@ -407,21 +476,21 @@ class CompiledField:
         return out, flags
 
     def jacobian(self, points: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """χ_c and ∂χ_c/∂ξ at points ``(N, 2)``: returns ``(values, jacobians (N, 2, 2), flags)``."""
-        n = points.shape[0]
-        out, jac = np.empty_like(points), np.empty((n, 2, 2))
-        flags = np.empty(n, dtype=np.uint8)
-        big = n >= PARALLEL_THRESHOLD
+        """χ_c and ∂χ_c/∂ξ at points ``(N, n)``: returns ``(values, jacobians (N, n, n), flags)``."""
+        count, n = points.shape
+        out, jac = np.empty_like(points), np.empty((count, n, n))
+        flags = np.empty(count, dtype=np.uint8)
+        big = count >= PARALLEL_THRESHOLD
         loop = self.module.jacobian_parallel if big else self.module.jacobian_serial
         loop(points, float(t), self.params, out, jac, flags)
         return out, jac, flags
 
     def derivatives(self, points: np.ndarray, t: float) -> tuple[np.ndarray, ...]:
-        """χ_c, ∂χ_c/∂ξ and ∂χ_c/∂t at points ``(N, 2)``: ``(values, jacobians, time derivatives, flags)``."""
-        n = points.shape[0]
-        out, jac, dt = np.empty_like(points), np.empty((n, 2, 2)), np.empty_like(points)
-        flags = np.empty(n, dtype=np.uint8)
-        big = n >= PARALLEL_THRESHOLD
+        """χ_c, ∂χ_c/∂ξ and ∂χ_c/∂t at points ``(N, n)``: ``(values, jacobians, time derivatives, flags)``."""
+        count, n = points.shape
+        out, jac, dt = np.empty_like(points), np.empty((count, n, n)), np.empty_like(points)
+        flags = np.empty(count, dtype=np.uint8)
+        big = count >= PARALLEL_THRESHOLD
         loop = self.module.derivatives_parallel if big else self.module.derivatives_serial
         loop(points, float(t), self.params, out, jac, dt, flags)
         return out, jac, dt, flags

@@ -33,7 +33,8 @@ def cross(rows: np.ndarray) -> np.ndarray:
         return np.stack([-rows[..., 0, 1], rows[..., 0, 0]], axis=-1)
     if n == 3:
         return np.cross(rows[..., 0, :], rows[..., 1, :])
-    minors = [np.linalg.det(np.delete(rows, k, axis=-1)) for k in range(n)]
+    with np.errstate(all="ignore"):  # LAPACK's LU of a singular minor warns; its determinant is still 0
+        minors = [np.linalg.det(np.delete(rows, k, axis=-1)) for k in range(n)]
     return np.stack([(-1.0) ** (n - 1 + k) * m for k, m in enumerate(minors)], axis=-1)
 
 
