@@ -9,9 +9,11 @@ from __future__ import annotations
 import math
 
 from .composite import CompositeField
+from .curve import CurvePath
+from .errors import ParameterError
 from .implicit import Implicit
 from .obstacle import Obstacle
-from .primitives import cassini, circle, ellipse, sinusoid
+from .primitives import cassini, circle, ellipse, sinusoid, sphere
 from .switching import SwitchingField
 
 __all__ = [
@@ -19,10 +21,16 @@ __all__ = [
     "SIMULATION2_STARTS",
     "SIMULATION3_SNAPSHOTS",
     "SIMULATION3_START",
+    "SIMULATION4_CAR_START",
+    "SIMULATION4_POINTS",
+    "SIMULATION4_ROUNDED_WEIGHTS",
+    "SIMULATION4_START",
     "simulation1",
     "simulation2",
     "simulation2_switching",
     "simulation3",
+    "simulation4",
+    "simulation4_path",
 ]
 
 #: Simulation III's start: (x, y) for the single integrator, (x, y, θ) for the unicycle.
@@ -91,3 +99,44 @@ def simulation3(normalized: bool | None = None) -> CompositeField:
     """
     moving = Obstacle(Implicit("(x + 5 - 0.5*t)**2/4 + y**2 - 1"), c=-0.72, k=1.0, l=10.0)
     return CompositeField(sinusoid(), [moving], k=1.0, l1=0.1, l2=0.1, normalized=normalized)
+
+
+#: Simulation IV's six sample points of the path, in the plane z = 0.
+SIMULATION4_POINTS = ((1.5, 0.0), (1.5, 2.6), (-0.75, 1.3), (-3.0, 0.0), (-0.75, -1.3), (1.5, -2.6))
+#: The paper's rounded RBF weights ω (used by the published code).
+SIMULATION4_ROUNDED_WEIGHTS = (-0.048, 0.035, -0.048, 0.035, -0.048, 0.035)
+#: Simulation IV's starts: (x, y, z) of the single integrator, (x, y, z, θ) of the 3D Dubins car.
+SIMULATION4_START = (2.0, 1.0, 1.0)
+SIMULATION4_CAR_START = (0.5, -1.0, 0.3, -math.pi / 2)
+
+
+def simulation4_path(weights: str = "published", k_z: float = 2.0, k_rbf: float = 5.0) -> CurvePath:
+    """Simulation IV's path: the intersection of φ₁ = z and the RBF surface φ₂ = 0 (a vertical cylinder).
+
+    φ₂(q) = −1 + Σₖ ωₖ f(‖q − q⁽ᵏ⁾‖) with f(r) = r² ln(r + 1), the distance measured in the plane (x, y),
+    through :data:`SIMULATION4_POINTS`. ``weights="published"`` uses the paper's rounded ω (as the
+    authors' code does; the curve then passes within a few hundredths of the sample points), ``"exact"``
+    solves ω = G⁻¹1 (φ₂ = 0 at every sample point).
+
+    Gains: the paper's text reads k₁ = 5 on φ₁ = z and k₂ = 2 on φ₂; the published code puts 5 on the
+    RBF surface and 2 on z, which is the default here (``k_z``, ``k_rbf`` change them). The surfaces are
+    ordered (z, φ₂) with γ = +1 as in eq. eq3dpvf, so the tangent is ∇z × ∇φ₂ = (−∂φ₂/∂y, ∂φ₂/∂x, 0):
+    φ₂ is positive inside the curve, so the path is travelled clockwise seen from +z.
+    """
+    if weights not in ("published", "exact"):
+        raise ParameterError("weights", "'published' or 'exact'", weights)
+    omega = SIMULATION4_ROUNDED_WEIGHTS if weights == "published" else None
+    rbf = Implicit.rbf(SIMULATION4_POINTS, dim=3, coordinates=(0, 1), weights=omega)
+    return CurvePath([Implicit("z"), rbf], k=(k_z, k_rbf), direction=1)
+
+
+def simulation4(weights: str = "published", k_z: float = 2.0, k_rbf: float = 5.0) -> CompositeField:
+    """Simulation IV: the planar RBF path in ℝ³ (:func:`simulation4_path`) and a ball on it.
+
+    Reactive surface (x + 2.8)² + y² + z² − 1 = 0 with v = (1, 0, 0) (eq. eq3drvf: the field goes around
+    the ball in planes x = const), repulsive surface c = −0.72, k_r = 2, l₁ = l₂ = 0.1, normalized fields.
+    Robots (published code): the single integrator from (2, 1, 1), the 3D Dubins car with s = 1, k_θ = 3
+    from (0.5, −1, 0.3, −π/2); 30 s.
+    """
+    ball = Obstacle(sphere((-2.8, 0.0, 0.0), 1.0), c=-0.72, k=2.0, v=(1.0, 0.0, 0.0))
+    return CompositeField(simulation4_path(weights, k_z, k_rbf), [ball], l1=0.1, l2=0.1)
