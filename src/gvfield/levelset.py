@@ -2,9 +2,10 @@
 
 :func:`trace_level` finds every component of {ξ : φ(ξ) = L} in a search box: the sign changes of
 φ − L on a grid seed the components, and each component is followed by predictor–corrector
-continuation — a step h along the unit tangent τ = E∇φ/‖∇φ‖ (counter-clockwise around {φ < L}), then
-Newton's method back onto the level, ξ ← ξ − (φ(ξ) − L)∇φ/‖∇φ‖², to round-off — with the step
-adapted so that τ turns by at most ``max_angle`` per step. A component that leaves the box is returned
+continuation (:mod:`gvfield.continuation`) — a step h along the unit tangent τ = E∇φ/‖∇φ‖
+(counter-clockwise around {φ < L}), then Newton's method back onto the level,
+ξ ← ξ − (φ(ξ) − L)∇φ/‖∇φ‖², to round-off — with the step adapted so that τ turns by at most
+``max_angle`` per step. A component that leaves the box is returned
 open, clipped at the box.
 
 :func:`zeros_along` finds every zero of a function g along a traced curve: each sign change of g
@@ -34,6 +35,7 @@ import numpy as np
 from scipy.optimize import brentq, minimize, minimize_scalar
 
 from . import _validate
+from .continuation import Curve, march
 from .errors import ParameterError
 from .implicit import ImplicitFunction
 
@@ -48,7 +50,6 @@ __all__ = [
     "zeros_along",
 ]
 
-_MAX_POINTS = 200_000
 _NEWTON = 12
 
 
@@ -81,6 +82,16 @@ class LevelCurve:
         points = np.array(self.points, dtype=float)
         points.setflags(write=False)
         object.__setattr__(self, "points", points)
+
+    @property
+    def functions(self) -> tuple[ImplicitFunction, ...]:
+        """(φ,): the functions whose levels define the curve (see :class:`~gvfield.spacecurve.SpaceCurve`)."""
+        return (self.phi,)
+
+    @property
+    def levels(self) -> np.ndarray:
+        """(L,)."""
+        return np.array([self.level])
 
     @property
     def segments(self) -> tuple[np.ndarray, np.ndarray]:
@@ -269,81 +280,19 @@ def _seeds(spec: _Spec) -> np.ndarray:
 
 
 def _trace_component(spec: _Spec, seed: np.ndarray) -> LevelCurve:
-    forward, closed = _march(spec, seed, 1.0)
+    curve = Curve(
+        (spec.phi,), np.array([spec.level]), spec.t, spec.max_step, spec.cos_angle, spec.tol, spec.inside
+    )
+
+    def critical(x: np.ndarray) -> None:
+        _critical(spec, x)
+
+    forward, closed = march(curve, seed, 1.0, critical)
     if closed:
         return LevelCurve(np.array(forward), spec.level, True, spec.phi, spec.t)
-    backward, _ = _march(spec, seed, -1.0)
+    backward, _ = march(curve, seed, -1.0, critical)
     points = np.array(backward[:0:-1] + forward)
     return LevelCurve(points, spec.level, False, spec.phi, spec.t)
-
-
-def _tangent(spec: _Spec, x: np.ndarray) -> np.ndarray | None:
-    g = spec.phi.gradient(x, spec.t)
-    norm = math.hypot(g[0], g[1])
-    if not norm > 0.0 or not math.isfinite(norm):
-        return None
-    return np.array([-g[1], g[0]]) / norm
-
-
-def _march(spec: _Spec, start: np.ndarray, sign: float) -> tuple[list, bool]:
-    """Follow the level from ``start`` along sign·E∇φ until it closes or leaves the box."""
-    tau0 = _tangent(spec, start)
-    if tau0 is None:
-        _critical(spec, start)
-    tau0 = sign * tau0
-    x, tau, h = start, tau0, spec.max_step / 4
-    points, walked = [start], 0.0
-    while len(points) < _MAX_POINTS:
-        ahead = start - x
-        gap = math.hypot(ahead[0], ahead[1])
-        if walked > 2 * gap and gap <= h and ahead @ tau >= 0.8 * gap and tau @ tau0 > 0.5:
-            return points, True
-        step = _step(spec, x, tau, h, sign)
-        if step is None:
-            h /= 2
-            if h < 1e-9 * spec.max_step:
-                _critical(spec, x)
-            continue
-        y, tau = step
-        if not spec.inside(y):
-            points.append(y)
-            return points, False
-        if walked > 2 * h and _passes(start, x, y):
-            return points, True
-        walked += math.hypot(*(y - x))
-        points.append(y)
-        x, h = y, min(1.5 * h, spec.max_step)
-    raise ParameterError("phi", f"a level curve of fewer than {_MAX_POINTS} vertices", spec.level)
-
-
-def _passes(start: np.ndarray, x: np.ndarray, y: np.ndarray) -> bool:
-    """Whether the segment x → y passes (within a tenth of its length) over ``start``."""
-    d = y - x
-    dd = float(d @ d)
-    s = float((start - x) @ d) / dd
-    return 0.0 <= s <= 1.0 and math.hypot(*(start - x - s * d)) <= 0.1 * math.sqrt(dd)
-
-
-def _step(spec: _Spec, x: np.ndarray, tau: np.ndarray, h: float, sign: float) -> tuple | None:
-    """Predictor x + hτ, Newton corrector; None if it fails, lands far away or turns too much."""
-    predicted = x + h * tau
-    y = predicted
-    for _ in range(_NEWTON):
-        residual = float(spec.phi.value(y, spec.t)) - spec.level
-        if abs(residual) <= spec.tol:
-            break
-        g = spec.phi.gradient(y, spec.t)
-        gg = float(g @ g)
-        if not gg > 0.0 or not math.isfinite(gg):
-            return None
-        y = y - (residual / gg) * g
-    else:
-        return None
-    new_tau = _tangent(spec, y)
-    if new_tau is None or math.hypot(*(y - predicted)) > 0.3 * h:
-        return None
-    new_tau = sign * new_tau
-    return (y, new_tau) if new_tau @ tau >= spec.cos_angle else None
 
 
 def _critical(spec: _Spec, x: np.ndarray) -> None:
@@ -355,8 +304,11 @@ def _critical(spec: _Spec, x: np.ndarray) -> None:
     )
 
 
-def zeros_along(curve: LevelCurve, function: Callable[[np.ndarray], np.ndarray]) -> np.ndarray:
-    """Every point of the curve where ``function`` (points ``(m, 2)`` → ``(m,)``) vanishes, ``(k, 2)``.
+def zeros_along(curve: Any, function: Callable[[np.ndarray], np.ndarray]) -> np.ndarray:
+    """Every point of the curve where ``function`` (points ``(m, n)`` → ``(m,)``) vanishes, ``(k, n)``.
+
+    ``curve`` is a :class:`LevelCurve` or a :class:`~gvfield.spacecurve.SpaceCurve` (anything with
+    ``points``, ``closed`` and ``project``).
 
     Sign changes between consecutive vertices are refined by Brent's method along the curve (each
     trial point projected onto the level); at a local minimum of |g| over the vertices without a
@@ -409,43 +361,50 @@ def _hidden_pair(j: int, values: np.ndarray, m: int, at: Callable, g: Callable) 
     return [(j + u, at(j, u)) for u in roots]
 
 
-def _ordered(found: list, curve: LevelCurve, m: int) -> np.ndarray:
+def _ordered(found: list, curve: Any, m: int) -> np.ndarray:
     """Sort by position along the curve and merge duplicates (a zero exactly at a vertex)."""
     found.sort(key=lambda item: item[0] % m)
     scale = 1e-9 * max(1.0, float(np.max(np.abs(curve.points))))
     points: list[np.ndarray] = []
     for _, point in found:
-        if not points or (np.hypot(*(point - points[-1])) > scale and np.hypot(*(point - points[0])) > scale):
+        distinct = (
+            not points or min(np.linalg.norm(point - points[-1]), np.linalg.norm(point - points[0])) > scale
+        )
+        if distinct:
             points.append(point)
-    return np.array(points).reshape(-1, 2)
+    return np.array(points).reshape(-1, curve.points.shape[-1])
 
 
-def curve_intersections(curve: LevelCurve, other: ImplicitFunction, level: float = 0.0) -> np.ndarray:
-    """The points of the curve {f = L₁} where ``other`` g = L₂, ``(k, 2)``, in curve order.
+def curve_intersections(curve: Any, other: ImplicitFunction, level: float = 0.0) -> np.ndarray:
+    """The points of the curve {f₁ = L₁, …} where ``other`` g = L, ``(k, n)``, in curve order.
 
-    Each zero of g − L₂ along the curve (:func:`zeros_along`) is refined by Newton's method on
-    F(ξ) = (f(ξ) − L₁, g(ξ) − L₂) = 0 with ∂F/∂ξ = [∇fᵀ; ∇gᵀ] (kept unrefined if Newton does not
-    improve it, e.g. at a tangency).
+    ``curve`` is a planar :class:`LevelCurve` or a :class:`~gvfield.spacecurve.SpaceCurve` in ℝⁿ.
+    Each zero of g − L along the curve (:func:`zeros_along`) is refined by Newton's method on the
+    square system F(ξ) = (f₁(ξ) − L₁, …, g(ξ) − L) = 0 with ∂F/∂ξ = [∇f₁ᵀ; …; ∇gᵀ] (kept unrefined if
+    Newton does not improve it, e.g. at a tangency).
     """
     target = _validate.finite_float("level", level)
     zeros = zeros_along(curve, lambda p: other.value(p, curve.t) - target)
-    return np.array([_newton_pair(curve, other, target, z) for z in zeros]).reshape(-1, 2)
+    refined = [_newton_pair(curve, other, target, z) for z in zeros]
+    return np.array(refined).reshape(-1, curve.points.shape[-1])
 
 
-def _newton_pair(curve: LevelCurve, other: ImplicitFunction, target: float, x: np.ndarray) -> np.ndarray:
+def _newton_pair(curve: Any, other: ImplicitFunction, target: float, x: np.ndarray) -> np.ndarray:
+    functions, levels = (*curve.functions, other), np.append(curve.levels, target)
+
     def residual(y: np.ndarray) -> np.ndarray:
-        return np.array([curve.phi.value(y, curve.t) - curve.level, other.value(y, curve.t) - target])
+        return np.array([float(f.value(y, curve.t)) for f in functions]) - levels
 
     best, best_norm = x, float(np.max(np.abs(residual(x))))
     y = x
     for _ in range(_NEWTON):
-        jac = np.stack([curve.phi.gradient(y, curve.t), other.gradient(y, curve.t)])
+        jac = np.stack([f.gradient(y, curve.t) for f in functions])
         try:
             y = y - np.linalg.solve(jac, residual(y))
         except np.linalg.LinAlgError:
             break
         norm = float(np.max(np.abs(residual(y))))
-        if not np.all(np.isfinite(y)) or np.hypot(*(y - x)) > 1e-6 * (1.0 + np.hypot(*x)):
+        if not np.all(np.isfinite(y)) or np.linalg.norm(y - x) > 1e-6 * (1.0 + np.linalg.norm(x)):
             break
         if norm < best_norm:
             best, best_norm = y, norm

@@ -115,8 +115,8 @@ def simulation4_path(weights: str = "published", k_z: float = 2.0, k_rbf: float 
 
     φ₂(q) = −1 + Σₖ ωₖ f(‖q − q⁽ᵏ⁾‖) with f(r) = r² ln(r + 1), the distance measured in the plane (x, y),
     through :data:`SIMULATION4_POINTS`. ``weights="published"`` uses the paper's rounded ω (as the
-    authors' code does; the curve then passes within a few hundredths of the sample points), ``"exact"``
-    solves ω = G⁻¹1 (φ₂ = 0 at every sample point).
+    authors' code does; φ₂ is so flat that the rounding moves the curve by up to 0.39 from the sample
+    points: length 16.9 instead of 17.8), ``"exact"`` solves ω = G⁻¹1 (φ₂ = 0 at every sample point).
 
     Gains: the paper's text reads k₁ = 5 on φ₁ = z and k₂ = 2 on φ₂; the published code puts 5 on the
     RBF surface and 2 on z, which is the default here (``k_z``, ``k_rbf`` change them). The surfaces are
