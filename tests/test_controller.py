@@ -12,6 +12,7 @@ from gvfield import CompositeField, ParameterError, SingularPointError, Unicycle
 from gvfield.controller import Controller
 from gvfield.hybrid import COMPOSITE, SingleMode
 from gvfield.paper import simulation2_switching, simulation3
+from gvfield.robots import Dubins3D
 from gvfield.simulate import simulate
 
 
@@ -45,6 +46,16 @@ def test_errors():
         Controller(sim(), Unicycle())(0.0, (1.0, 1.0))
     with pytest.raises(ParameterError, match=r"^field: must be a CompositeField or a SwitchingField"):
         Controller("field")
+    with pytest.raises(ParameterError, match=r"^robot: must be a SingleIntegrator, a Unicycle or a Dubins3D"):
+        Controller(sim(), "car")
+    with pytest.raises(ParameterError, match=r"^robot: must be a 3D field for a Dubins3D"):
+        Controller(sim(), Dubins3D())
+
+
+def test_commands_have_the_documented_types():
+    point = Controller(sim())(0.0, (1.0, -1.0))
+    assert isinstance(point, np.ndarray) and point.shape == (2,)
+    assert isinstance(Controller(sim(), Unicycle())(0.0, (1.0, -1.0, 0.3)), float)
 
 
 def test_switching_controller_reproduces_the_automaton_between_ticks():

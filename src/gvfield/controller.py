@@ -2,10 +2,17 @@
 
 ``Controller(field, robot)(t, state)`` returns
 
-- for a :class:`~gvfield.robots.SingleIntegrator`: the velocity command χ_c(t, ξ), shape ``(n,)``;
+- for a :class:`~gvfield.robots.SingleIntegrator`: the velocity command χ_c(t, ξ), shape ``(n,)``, in
+  any dimension n;
 - for a :class:`~gvfield.robots.Unicycle`: the turn rate u_θ = θ̇_d + k_θ sin(θ_d − θ) (a float), from one
   compiled call that gives χ_c, its exact Jacobian and ∂χ_c/∂t, and a compiled heading law;
+- for a :class:`~gvfield.robots.Dubins3D` (3D field): the commands ``(u_θ, u_z)`` (a tuple of floats),
+  u_z = clip(s χ_z/‖(χ_x, χ_y)‖, ±u_max) first, then u_θ with χ̇ = J (s cos θ, s sin θ, u_z) + ∂χ/∂t;
 - for a switching field: the same commands for χ_σ, with the mode kept between ticks.
+
+The compiled point functions of an n-dimensional field are ``point_field(x0, …, x{n−1}, t, p) -> (r0, …,
+r{n−1}, flag)`` and ``point_derivatives(x0, …, x{n−1}, t, p) -> (r0, …, r{n−1}, J00, J01, …, J{n−1}{n−1}
+(row-major), d0, …, d{n−1} (∂χ/∂t), flag)``; the laws below take their outputs as they come.
 
 Each tick takes a few microseconds (``benchmarks/bench_simulate.py`` reports the medians); the kernels
 are compiled (or loaded from the cache) when the controller is built, not at the first tick.
@@ -14,6 +21,7 @@ are compiled (or loaded from the cache) when the controller is built, not at the
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numba
@@ -21,21 +29,59 @@ import numpy as np
 
 from .composite import CompositeField
 from .errors import ParameterError, SingularPointError
-from .robots import Robot, SingleIntegrator, Unicycle
+from .robots import Dubins3D, Robot, SingleIntegrator, Unicycle
 
 __all__ = ["Controller"]
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _turn_rate(r0, r1, a00, a01, a10, a11, d0, d1, theta, speed, k_theta, limit):  # pragma: no cover
-    """u_θ = θ̇_d + k_θ sin(θ_d − θ) with θ̇_d = (χ_x χ̇_y − χ_y χ̇_x)/‖χ‖², χ̇ = J s(cos θ, sin θ) + ∂χ/∂t."""
-    v0, v1 = speed * math.cos(theta), speed * math.sin(theta)
-    c0 = a00 * v0 + a01 * v1 + d0
-    c1 = a10 * v0 + a11 * v1 + d1
+def _heading_law(r0, r1, c0, c1, theta, k_theta, limit):  # pragma: no cover
+    """u_θ = θ̇_d + k_θ sin(θ_d − θ), θ_d = atan2(χ_y, χ_x), θ̇_d = (χ_x χ̇_y − χ_y χ̇_x)/(χ_x² + χ_y²) (0 where
+    χ_x = χ_y = 0), clipped to ±limit; (r0, r1) = (χ_x, χ_y), (c0, c1) = (χ̇_x, χ̇_y)."""
     norm2 = r0 * r0 + r1 * r1
     rate = (r0 * c1 - r1 * c0) / norm2 if norm2 > 0.0 else 0.0
     u = rate + k_theta * math.sin(math.atan2(r1, r0) - theta)
     return min(max(u, -limit), limit)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _turn_rate(r0, r1, a00, a01, a10, a11, d0, d1, theta, speed, k_theta, limit):  # pragma: no cover
+    """The 2D car: u_θ of :func:`_heading_law` with χ̇ = J s(cos θ, sin θ) + ∂χ/∂t."""
+    v0, v1 = speed * math.cos(theta), speed * math.sin(theta)
+    c0 = a00 * v0 + a01 * v1 + d0
+    c1 = a10 * v0 + a11 * v1 + d1
+    return _heading_law(r0, r1, c0, c1, theta, k_theta, limit)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _climb_law(r0, r1, r2, speed, limit):  # pragma: no cover
+    """u_z = clip(s χ_z/‖(χ_x, χ_y)‖, ±limit); where χ_x = χ_y = 0: ±limit with the sign of χ_z (±∞ for no
+    limit: undefined), 0 where χ = 0."""
+    horizontal = math.hypot(r0, r1)
+    if horizontal > 0.0:
+        u = speed * r2 / horizontal
+    elif r2 == 0.0:
+        return 0.0
+    else:
+        u = math.copysign(math.inf, r2)
+    return min(max(u, -limit), limit)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _dubins3d_commands(  # pragma: no cover
+    r0, r1, r2, a00, a01, a02, a10, a11, a12, a20, a21, a22, d0, d1, d2, theta, speed, k_theta, turn, climb
+):
+    """The 3D car: (u_θ, u_z), u_z of :func:`_climb_law` first, then u_θ of :func:`_heading_law` with
+    χ̇ = J (s cos θ, s sin θ, u_z) + ∂χ/∂t (only its x and y rows are needed)."""
+    u_z = _climb_law(r0, r1, r2, speed, climb)
+    v0, v1 = speed * math.cos(theta), speed * math.sin(theta)
+    c0 = a00 * v0 + a01 * v1 + a02 * u_z + d0
+    c1 = a10 * v0 + a11 * v1 + a12 * u_z + d1
+    return _heading_law(r0, r1, c0, c1, theta, k_theta, turn), u_z
+
+
+def _limit(value: float | None) -> float:
+    return math.inf if value is None else value
 
 
 class Controller:
@@ -44,12 +90,14 @@ class Controller:
     Parameters
     ----------
     field
-        A composite field (2D for a unicycle), or a switching field: the controller then keeps the mode σ
+        A composite field (2D for a unicycle, 3D for a Dubins3D), or a switching field (2D): the
+        controller then keeps the mode σ
         between ticks, switching when the state entered a band E^ε_i since the
         last tick (or jumped over it) and back when φᵢ ≥ 0 inside an ε_o ball — the automaton of
         eq. eqswitch, decided at the ticks. ``mode`` is −1 for σ = 1, else the active obstacle.
     robot
-        :class:`~gvfield.robots.SingleIntegrator` (default) or :class:`~gvfield.robots.Unicycle`.
+        :class:`~gvfield.robots.SingleIntegrator` (default), :class:`~gvfield.robots.Unicycle` or
+        :class:`~gvfield.robots.Dubins3D`.
 
     Examples
     --------
@@ -68,18 +116,34 @@ class Controller:
             raise ParameterError("field", "a CompositeField or a SwitchingField", type(field).__name__)
         self.field = composite
         self.robot = SingleIntegrator() if robot is None else robot
-        if not isinstance(self.robot, SingleIntegrator | Unicycle):
-            raise ParameterError("robot", "a SingleIntegrator or a Unicycle", type(self.robot).__name__)
-        self._dim = self.robot.state_dim(composite.dim)
+        self._command = self._law(self.robot)
+        self._dim, self._n = self.robot.state_dim(composite.dim), composite.dim
         compiled = composite.compiled
         self._params = compiled.params
         self._point_field = compiled.point_field
-        self._point_derivatives = compiled.module.point_derivatives
-        self._point_field(1.0, 1.0, 0.0, self._params)  # compile now, not at the first tick
-        self._point_derivatives(1.0, 1.0, 0.0, self._params)
-        _turn_rate(1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, math.inf)
+        self._point_derivatives = compiled.point_derivatives
+        origin = (1.0,) * self._n
+        self._point_field(*origin, 0.0, self._params)  # compile now, not at the first tick
+        self._point_derivatives(*origin, 0.0, self._params)
         if self.switching is not None:
             self._init_switching()
+
+    def _law(self, robot: Robot) -> Callable:
+        """The command of ``robot`` (a bound method); its compiled law is compiled (or loaded) now."""
+        if isinstance(robot, SingleIntegrator):
+            return self._velocity
+        if not isinstance(robot, Unicycle | Dubins3D):
+            raise ParameterError(
+                "robot", "a SingleIntegrator, a Unicycle or a Dubins3D", type(robot).__name__
+            )
+        self._heading = robot.heading_index
+        self._law_args = (robot.speed, robot.k_theta, _limit(robot.max_turn_rate))
+        if isinstance(robot, Unicycle):
+            _turn_rate(1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, *self._law_args)
+            return self._turn
+        self._law_args = (*self._law_args, _limit(robot.max_climb_rate))
+        _dubins3d_commands(1.0, 0.0, 0.0, *(0.0,) * 12, 0.0, *self._law_args)
+        return self._turn_and_climb
 
     def _init_switching(self) -> None:
         from .batch_switching import switching_arrays, switching_module
@@ -101,34 +165,49 @@ class Controller:
         self.mode, self._started = -1, False
 
     def __call__(self, t: float, state: Any) -> Any:
-        """The command for ``state`` at time ``t`` (velocity ``(n,)`` or turn rate)."""
+        """The command for ``state`` at time ``t``: velocity ``(n,)``, turn rate, or ``(u_θ, u_z)``."""
         if len(state) != self._dim:
             raise ParameterError("state", f"a state of {self._dim} numbers", state)
-        x, y, t = float(state[0]), float(state[1]), float(t)
+        point, t = tuple(map(float, state[: self._n])), float(t)
         if self.switching is not None:
-            self._update_mode(x, y, t)
+            self._update_mode(*point, t)
             if self.mode >= 0:
-                return self._perturbed_command(x, y, t, state)
-        if isinstance(self.robot, SingleIntegrator):
-            r0, r1, flag = self._point_field(x, y, t, self._params)
-            if flag:
-                self._raise(t, state)
-            return np.array((r0, r1))
-        *out, flag = self._point_derivatives(x, y, t, self._params)
+                return self._perturbed_command(*point, t, state)
+        return self._command(point, t, state)
+
+    def _velocity(self, point: tuple[float, ...], t: float, state: Any) -> np.ndarray:
+        """The single integrator's command χ_c(t, ξ), shape ``(n,)``."""
+        *values, flag = self._point_field(*point, t, self._params)
         if flag:
             self._raise(t, state)
-        robot = self.robot
-        limit = math.inf if robot.max_turn_rate is None else robot.max_turn_rate
-        return _turn_rate(*out, float(state[2]), robot.speed, robot.k_theta, limit)
+        return np.array(values)
+
+    def _turn(self, point: tuple[float, ...], t: float, state: Any) -> float:
+        """The 2D car's turn rate u_θ."""
+        *out, flag = self._point_derivatives(*point, t, self._params)
+        if flag:
+            self._raise(t, state)
+        return _turn_rate(*out, float(state[self._heading]), *self._law_args)
+
+    def _turn_and_climb(self, point: tuple[float, ...], t: float, state: Any) -> tuple[float, float]:
+        """The 3D car's commands (u_θ, u_z)."""
+        *out, flag = self._point_derivatives(*point, t, self._params)
+        if flag:
+            self._raise(t, state)
+        u_theta, u_z = _dubins3d_commands(*out, float(state[self._heading]), *self._law_args)
+        if not math.isfinite(u_z):
+            raise SingularPointError(
+                f"the field is vertical at {list(point)} (t = {t}): the 3D Dubins car's heading is undefined "
+                "and its climb rate s χ_z/‖(χ_x, χ_y)‖ unbounded; set max_climb_rate"
+            )
+        return u_theta, u_z
 
     def _perturbed_command(self, x: float, y: float, t: float, state: Any) -> Any:
         """The command in mode 2: χ_Rδ of the active obstacle, or the unicycle's turn rate along it."""
         if isinstance(self.robot, SingleIntegrator):
             return np.array(self._module.perturbed(self.mode, x, y, t, self._q, self._sw))
         out = self._module.perturbed_derivatives(self.mode, x, y, t, self._q, self._sw)
-        robot = self.robot
-        limit = math.inf if robot.max_turn_rate is None else robot.max_turn_rate
-        return _turn_rate(*out, 0.0, 0.0, float(state[2]), robot.speed, robot.k_theta, limit)
+        return _turn_rate(*out, 0.0, 0.0, float(state[self._heading]), *self._law_args)
 
     def _update_mode(self, x: float, y: float, t: float) -> None:
         """The automaton, decided between the last tick and this one."""

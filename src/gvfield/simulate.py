@@ -185,7 +185,8 @@ def simulate(
         A :class:`~gvfield.composite.CompositeField` or a switching field (a
         :class:`~gvfield.hybrid.HybridField` with a ``composite`` attribute).
     x0
-        The initial state: the position ``(n,)`` for a single integrator, ``(x, y, θ)`` for a unicycle.
+        The initial state: the position ``(n,)`` for a single integrator, ``(x, y, θ)`` for a unicycle,
+        ``(x, y, z, θ)`` for a :class:`~gvfield.robots.Dubins3D`.
     t_final
         The horizon, > 0.
     robot
@@ -251,7 +252,7 @@ def _integrate(run: _Run, state: np.ndarray, t_end: float, mode: Mode) -> tuple[
             continue
         kind, i = crossing.event.label
         if kind == "field_vanishes":
-            return _vanished(t, run.robot.position(state), _ZERO_FIELD)
+            return _vanished(run, t, run.robot.position(state), _ZERO_FIELD)
         return "entered_repulsive_area", (
             f"at t = {t:.6g} the trajectory entered the closed repulsive area of obstacle {i} at "
             f"{np.round(run.robot.position(state), 6).tolist()}; check the paper's conditions for this "
@@ -261,30 +262,47 @@ def _integrate(run: _Run, state: np.ndarray, t_end: float, mode: Mode) -> tuple[
 
 
 def _heading_events(run: _Run, mode: Mode) -> list[EventFunction]:
-    """For a constant-speed robot: the field's norm falling to ~0, where its heading is undefined."""
+    """For a constant-speed robot (a :class:`~gvfield.robots.Car`): the norm ‖(χ_x, χ_y)‖ of the part of
+    the field that sets its heading falling to ~0, where the desired heading is undefined (a zero of χ
+    for the 2D car, a vertical or zero χ for the 3D car)."""
     if not getattr(run.robot, "constant_speed", False):
         return []
 
     def g(t: float, y: np.ndarray) -> float:
-        return float(np.linalg.norm(run.system.vector(mode, t, run.robot.position(y)))) - _ZERO_FIELD
+        return _heading_norm(run, mode, t, run.robot.position(y)) - _ZERO_FIELD
 
     return [EventFunction(g, -1, True, ("field_vanishes", None))]
+
+
+def _heading_norm(run: _Run, mode: Mode, t: float, position: np.ndarray) -> float:
+    """‖(χ_x, χ_y)‖ for a car (the robot's ``heading_norm``), ‖χ‖ for a single integrator."""
+    chi = run.system.vector(mode, t, position)
+    if getattr(run.robot, "constant_speed", False):
+        return run.robot.heading_norm(chi)
+    return float(np.linalg.norm(chi))
 
 
 def _failed(run: _Run, segment: Segment, mode: Mode) -> tuple[str, str]:
     """The solver could not go on: at a zero of the field (a heading that is undefined) or otherwise."""
     t, state = segment.times[-1], segment.states[-1]
     position = run.robot.position(state)
-    speed = float(np.linalg.norm(run.system.vector(mode, t, position)))
+    speed = _heading_norm(run, mode, t, position)
     if speed <= _ZERO_FIELD:
-        return _vanished(t, position, speed)
+        return _vanished(run, t, position, speed)
     where = np.round(position, 6).tolist()
     return "max_steps", f"the solver failed at t = {t:.6g} at {where}: {segment.message}; try a larger rtol"
 
 
-def _vanished(t: float, position: np.ndarray, speed: float) -> tuple[str, str]:
+def _vanished(run: _Run, t: float, position: np.ndarray, speed: float) -> tuple[str, str]:
+    where = np.round(position, 6).tolist()
+    if getattr(run.robot, "constant_speed", False) and len(position) > 2:  # the 3D car: (χ_x, χ_y) vanishes
+        return "reached_singular_set", (
+            f"at t = {t:.6g} the horizontal part of the field vanishes at {where} (‖(χ_x, χ_y)‖ = "
+            f"{speed:.1e}: the field is vertical or zero), where a constant-speed car's desired heading "
+            "atan2(χ_y, χ_x) is undefined; a single integrator can follow a vertical field"
+        )
     return "reached_singular_set", (
-        f"at t = {t:.6g} the field vanishes at {np.round(position, 6).tolist()} (|χ| = {speed:.1e}), "
+        f"at t = {t:.6g} the field vanishes at {where} (|χ| = {speed:.1e}), "
         "where a constant-speed robot's desired heading is undefined; the unnormalized composite field "
         "has zeros in mixed areas — try normalized=True (as the paper's published runs), or a single "
         "integrator"
@@ -365,7 +383,7 @@ def _metrics(
     run: _Run, times: np.ndarray, positions: np.ndarray, sigma: np.ndarray, stalled: bool
 ) -> Metrics:
     composite = run.composite
-    path = composite.path.value(positions)
+    path = composite.path_error(positions)  # |φ| in ℝ², ‖(φ₁, …, φₙ₋₁)‖ in ℝⁿ
     columns = [_values_over_time(o.reactive, positions, times) for o in composite.obstacles]
     obstacle_values = np.stack(columns, axis=1) if columns else np.zeros((len(times), 0))
     levels = [o.c for o in composite.obstacles]
