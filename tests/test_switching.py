@@ -19,7 +19,6 @@ from numpy.testing import assert_allclose
 from scipy.integrate import solve_ivp
 
 from gvfield import CompositeField, Implicit, Obstacle, ParameterError, SingularPointError
-from gvfield.curve import CurvePath
 from gvfield.hybrid import COMPOSITE, HybridField, Mode
 from gvfield.paper import simulation1
 from gvfield.primitives import circle, ellipse
@@ -368,10 +367,6 @@ def test_validation_of_the_composite() -> None:
     moving = Obstacle(circle((0, 0), 1).moving((1, 0)), c=-0.5)
     with pytest.raises(ParameterError, match=message("composite: must be a field of static obstacles")):
         SwitchingField(CompositeField(circle((0, 0), 3), [moving]))
-    path = CurvePath(["z", "x**2 + y**2 - 1"])
-    space = CompositeField(path, [Obstacle("(x - 1)**2 + y**2 + z**2 - 0.25", c=-0.1, v=(1, 0, 0))])
-    with pytest.raises(ParameterError, match=message("composite: must be a planar field")):
-        SwitchingField(space)
 
 
 def test_delta_must_keep_clear_of_the_other_obstacles() -> None:

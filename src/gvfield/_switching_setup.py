@@ -14,6 +14,15 @@ from typing import Any
 import numpy as np
 
 from . import _validate
+from ._switching_nd import (
+    GeometryND,
+    ball_problem_nd,
+    equilibria_nd,
+    exits_nd,
+    first_radius_nd,
+    geometry_nd,
+    perturbed_nd,
+)
 from .composite import CompositeField
 from .errors import ParameterError
 from .hybrid import COMPOSITE, Guard, Mode
@@ -31,6 +40,7 @@ __all__ = [
     "ObstacleSwitching",
     "check_composite",
     "enter_guards",
+    "geometry",
     "leave_guards",
     "obstacle_setup",
     "per_obstacle",
@@ -47,8 +57,8 @@ _RINGS, _SPOKES = 8, 64  # the dense sample of an ε_o ball: rings × spokes, an
 class Equilibrium:
     """An equilibrium of the composite field on 𝓔ᵢ, its Jacobian's eigenvalues and its kind.
 
-    ``kind`` is ``"stable"`` (both real parts < 0), ``"unstable"`` (both > 0), ``"saddle"`` (real
-    eigenvalues of opposite signs) or ``"degenerate"``.
+    ``kind`` is ``"stable"`` (all real parts < 0), ``"unstable"`` (all > 0), ``"saddle"`` (non-zero real
+    parts of both signs; in the plane, real eigenvalues of opposite signs) or ``"degenerate"``.
     """
 
     point: np.ndarray
@@ -66,7 +76,7 @@ class Equilibrium:
             kind = "stable"
         elif np.all(eig.real > zero):
             kind = "unstable"
-        elif np.all(np.abs(eig.imag) <= zero) and np.prod(eig.real) < -(zero**2):
+        elif np.all(np.abs(eig.real) > zero) and np.any(eig.real > zero) and np.any(eig.real < -zero):
             kind = "saddle"
         else:
             kind = "degenerate"
@@ -125,8 +135,6 @@ def _freeze(obj: Any, *names: str) -> None:
 def check_composite(composite: Any) -> CompositeField:
     if not isinstance(composite, CompositeField):
         raise ParameterError("composite", "a CompositeField", type(composite).__name__)
-    if composite.dim != 2:
-        raise ParameterError("composite", "a planar field (the switching construction is 2D)", composite.dim)
     moving = [i for i, o in enumerate(composite.obstacles) if o.reactive.time_varying]
     if moving:
         raise ParameterError(
@@ -169,6 +177,13 @@ def _levels(phi: Any, level: float, box: tuple, name: str, what: str) -> tuple[L
         ) from None
 
 
+def geometry(composite: CompositeField, i: int) -> _Geometry | GeometryND:
+    """Obstacle i's geometry: traced curves in the plane, ray samples and path curves in ℝⁿ."""
+    if composite.dim == 2:
+        return reactive_geometry(i, composite.obstacles[i])
+    return geometry_nd(composite, i)
+
+
 def reactive_geometry(i: int, obstacle: Any) -> _Geometry:
     phi = obstacle.reactive
     try:
@@ -193,13 +208,21 @@ def obstacle_setup(
             f"|φ − {level:.6g}| ≤ ε lies inside its mixed area {obstacle.c:.6g} < φ < 0",
             eps,
         )
-    found = _equilibria(composite, i, geometry[i])
+    if composite.dim == 2:
+        found = _equilibria(composite, i, geometry[i])
+    else:
+        found = (
+            equilibria_nd(composite, i, geometry[i], Equilibrium.classify) if composite.normalized else None
+        )
     used, curve, crossings, exits, normals, stop = _choose_delta(composite, geometry, i, delta)
     common = dict(index=i, level=level, epsilon=eps, delta=used, delta_requested=delta, k_delta=gain)
     common.update(boundary=curve, intersections=crossings, exits=exits, normals=normals, equilibria=found)
-    if len(exits):
+    if len(exits) and composite.dim != 2:
+        radius = _eps_o_nd(composite, i, exits, normals, level + eps, radius)
+    if len(exits) and composite.dim == 2:
         others = [curve for j, g in enumerate(geometry) if j != i for curve in g.reactive]
         radius = _eps_o(composite, i, exits, normals, level, eps, geometry[i].box, radius, others)
+    if len(exits):
         raised = f" (raised from {delta:.6g})" if used != delta else ""
         reason = f"on: J_int^o has {len(exits)} point(s) at δ = {used:.6g}{raised}; {_summary(found)}"
         return ObstacleSwitching(**common, eps_o=radius, enabled=True, reason=reason)
@@ -235,7 +258,7 @@ def _choose_delta(composite: CompositeField, geometry: tuple, i: int, delta: flo
     curve, problem = _perturbed_boundary(composite, geometry, i, delta)
     if curve is None:
         raise ParameterError(f"delta[{i}]", f"a value for which φ = δ of obstacle {i} is {problem}", delta)
-    first = (delta, curve, *_exits(composite, i, curve))
+    first = (delta, curve, *_exits(composite, geometry, i, curve, delta))
     current, stop = first, f"δ reached {delta * _DELTA_GROWTH**_DELTA_STEPS:.6g}"
     for _ in range(_DELTA_STEPS):
         if len(current[3]):
@@ -245,12 +268,14 @@ def _choose_delta(composite: CompositeField, geometry: tuple, i: int, delta: flo
         if curve is None:
             stop = f"at δ = {larger:.6g} φ = δ is no longer {problem}"
             break
-        current = (larger, curve, *_exits(composite, i, curve))
+        current = (larger, curve, *_exits(composite, geometry, i, curve, larger))
     return (*current, "") if len(current[3]) else (*first, stop)
 
 
 def _perturbed_boundary(composite: CompositeField, geometry: tuple, i: int, delta: float) -> tuple:
     """(𝓡_δ, "") if φᵢ = δ is a closed curve around the reactive area clear of the others, or (None, why)."""
+    if composite.dim != 2:
+        return perturbed_nd(composite, geometry, i, delta)
     phi = composite.obstacles[i].reactive
     try:
         curves, _ = closed_levels(phi, delta, sublevel_box(phi, delta, start=geometry[i].lowest))
@@ -271,8 +296,10 @@ def _perturbed_boundary(composite: CompositeField, geometry: tuple, i: int, delt
     return curve, ""
 
 
-def _exits(composite: CompositeField, i: int, curve: LevelCurve) -> tuple:
+def _exits(composite: CompositeField, geometry: tuple, i: int, curve: Any, delta: float) -> tuple:
     """J_int = 𝓡_δ ∩ {φ = 0}, J_int^o = {q ∈ J_int : χ̂_P(q)·N_o(q) > 0} and N_o there."""
+    if composite.dim != 2:
+        return exits_nd(composite, i, geometry[i], delta)
     crossings = curve_intersections(curve, composite.path, 0.0)
     if not len(crossings):
         return crossings, crossings, crossings
@@ -303,6 +330,24 @@ def _eps_o(composite, i, exits, normals, level, eps, box, radius, others=()) -> 
     trial = 0.9 * min([min(c.distance(exits).min() for c in band), *(0.5 * g for g in gaps)])
     for _ in range(40):
         problem = _ball_problem(composite, exits, normals, band, trial)
+        if not problem:
+            return float(trial)
+        trial /= 2
+    raise ParameterError(
+        f"eps_o[{i}]", f"a radius that can be met; the smallest tried: {problem} (obstacle {i})", trial
+    )
+
+
+def _eps_o_nd(composite, i, exits, normals, above: float, radius) -> float:
+    """As :func:`_eps_o`, on sampled balls in ℝⁿ (see :mod:`gvfield._switching_nd`)."""
+    if radius is not None:
+        problem = ball_problem_nd(composite, i, exits, normals, above, radius)
+        if problem:
+            raise ParameterError(f"eps_o[{i}]", f"{problem} (obstacle {i})", radius)
+        return radius
+    trial = first_radius_nd(composite, i, exits, above)
+    for _ in range(40):
+        problem = ball_problem_nd(composite, i, exits, normals, above, trial)
         if not problem:
             return float(trial)
         trial /= 2

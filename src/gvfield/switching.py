@@ -34,8 +34,8 @@ from ._switching_setup import (
     leave_guards,
     obstacle_setup,
     per_obstacle,
-    reactive_geometry,
 )
+from ._switching_setup import geometry as obstacle_geometry
 from .composite import CompositeField
 from .errors import ParameterError, SingularPointError
 from .fields import guiding_jacobian, guiding_vector, normalize
@@ -91,7 +91,7 @@ class SwitchingField:
         }
         for name, value in values.items():
             object.__setattr__(self, name, value)
-        geometry = tuple(reactive_geometry(i, o) for i, o in enumerate(composite.obstacles))
+        geometry = tuple(obstacle_geometry(composite, i) for i in range(m))
         setups = tuple(
             obstacle_setup(composite, geometry, i, *(values[n][i] for n in values)) for i in range(m)
         )
@@ -158,9 +158,9 @@ class SwitchingField:
         p = _validate.points(points, self.dim)
         phi = obstacle.reactive
         value, grad = phi.value(p, t) - s.delta, phi.gradient(p, t)
-        vector = guiding_vector(value, grad, s.k_delta, obstacle.direction)
+        vector = guiding_vector(value, grad, s.k_delta, obstacle.direction, obstacle.v)
         jac = (
-            guiding_jacobian(value, grad, phi.hessian(p, t), s.k_delta, obstacle.direction)
+            guiding_jacobian(value, grad, phi.hessian(p, t), s.k_delta, obstacle.direction, obstacle.v)
             if jacobian
             else None
         )
@@ -168,7 +168,7 @@ class SwitchingField:
             return vector, jac
         unit, unit_jac, singular = normalize(vector, jac)
         if np.any(singular):
-            where = p.reshape(-1, 2)[np.flatnonzero(singular)[0]]
+            where = p.reshape(-1, p.shape[-1])[np.flatnonzero(singular)[0]]
             raise SingularPointError(
                 f"the normalized perturbed reactive field of obstacle {i} is undefined at "
                 f"{where.tolist()}, a critical point of φ"
