@@ -13,10 +13,11 @@ from .curve import CurvePath
 from .errors import ParameterError
 from .implicit import Implicit
 from .obstacle import Obstacle
-from .primitives import cassini, circle, ellipse, sinusoid, sphere
+from .primitives import cassini, circle, ellipse, ellipsoid, sinusoid, sphere
 from .switching import SwitchingField
 
 __all__ = [
+    "JOINT_SPACE_START",
     "SIMULATION1_STARTS",
     "SIMULATION2_STARTS",
     "SIMULATION3_SNAPSHOTS",
@@ -25,6 +26,7 @@ __all__ = [
     "SIMULATION4_POINTS",
     "SIMULATION4_ROUNDED_WEIGHTS",
     "SIMULATION4_START",
+    "joint_space",
     "simulation1",
     "simulation2",
     "simulation2_switching",
@@ -140,3 +142,26 @@ def simulation4(weights: str = "published", k_z: float = 2.0, k_rbf: float = 5.0
     """
     ball = Obstacle(sphere((-2.8, 0.0, 0.0), 1.0), c=-0.72, k=2.0, v=(1.0, 0.0, 0.0))
     return CompositeField(simulation4_path(weights, k_z, k_rbf), [ball], l1=0.1, l2=0.1)
+
+
+#: The start of the joint-space example (q₁, q₂, q₃, q₄).
+JOINT_SPACE_START = (1.2, -0.3, 0.2, 0.1)
+
+
+def joint_space(direction: int = 1) -> CompositeField:
+    """A 4-D example of the paper's contribution 4 (not one of its simulations): a path in joint space.
+
+    The joints q = (q₁, q₂, q₃, q₄) of an arm follow the closed curve q₁² + q₂² = 1, q₃ = q₁/2,
+    q₄ = 0.4 q₁q₂ (three hypersurfaces, gains 3), travelled counter-clockwise in the (q₁, q₂) plane. An
+    ellipsoidal obstacle in joint space (a configuration to avoid: centre (0, 1, 0, 0), semi-axes 0.35,
+    0.3, 0.3, 0.3, c = −0.5, k_r = 1) sits on it. The bypass vectors v₁ = (−0.5, 0, 1, 0) and
+    v₂ = (−0.4, 0, 0, 1) span the complement of the plane of the path's tangent (1, 0, 0.5, 0.4) at the
+    obstacle and the radial direction (0, 1, 0, 0), so χ_R = γ⊗(∇φ, v₁, v₂) − k_rφ∇φ goes around the
+    obstacle in that plane, as a planar reactive field would (γ = ``direction`` picks the side).
+    """
+    path = CurvePath(["x1**2 + x2**2 - 1", "x3 - 0.5*x1", "x4 - 0.4*x1*x2"], k=3.0)
+    bypass = [(-0.5, 0.0, 1.0, 0.0), (-0.4, 0.0, 0.0, 1.0)]
+    avoid = ellipsoid((0.0, 1.0, 0.0, 0.0), (0.35, 0.3, 0.3, 0.3))
+    return CompositeField(
+        path, [Obstacle(avoid, c=-0.5, k=1.0, v=bypass, direction=direction)], l1=0.1, l2=0.1
+    )
