@@ -29,7 +29,7 @@ import time
 import numba
 import numpy as np
 
-from gvfield.paper import simulation1
+from gvfield.paper import joint_space, simulation1, simulation4
 
 # ---------------------------------------------------------------------------------------------
 # The ceiling: Simulation I's normalized composite field written by hand, constants folded in.
@@ -209,6 +209,39 @@ def main() -> None:
         f"new structure: compile {field_s:.1f} s (field) + {jac_s:.1f} s (Jacobian); "
         f"warm cache {warm_s:.2f} s"
     )
+    higher_dimensions(n // 4)
+
+
+def higher_dimensions(n: int) -> None:
+    """The same ratios in ℝ³ (Simulation IV: an RBF path surface, a ball) and ℝ⁴ (the joint-space example)."""
+    rng = np.random.default_rng(2)
+    for name, field, box in (
+        ("Simulation IV (R^3)", simulation4(), 4.0),
+        ("joint space (R^4)", joint_space(), 1.5),
+    ):
+        points = rng.uniform(-box, box, (n, field.dim))
+        field(points, on_singular="zero")
+        field.jacobian(points[:1000], on_singular="zero")
+        compiled = best_rate(lambda f=field, p=points: f(p, on_singular="zero"), n)
+        reference = best_rate(
+            lambda f=field, p=points[: n // 10]: f(p, on_singular="zero", backend="numpy"), n // 10, 3
+        )
+        jac = best_rate(lambda f=field, p=points: f.jacobian(p, on_singular="zero"), n, 3)
+        jac_ref = best_rate(
+            lambda f=field, p=points[: n // 50]: f.jacobian(p, on_singular="zero", backend="numpy"),
+            n // 50,
+            3,
+        )
+        single = tuple(points[0])
+        field.at(single)
+        start = time.perf_counter_ns()
+        for _ in range(2000):
+            field.at(single)
+        at_us = (time.perf_counter_ns() - start) / 2000 / 1000
+        print(f"{name}, {n:,} points")
+        print(f"  field: compiled {compiled:12,.0f} points/s, compiled / NumPy {compiled / reference:6.1f}x")
+        print(f"  Jacobian: compiled {jac:12,.0f} points/s, compiled / NumPy {jac / jac_ref:6.1f}x")
+        print(f"  single-point field.at: mean {at_us:.2f} us")
 
 
 if __name__ == "__main__":
