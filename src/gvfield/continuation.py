@@ -19,7 +19,7 @@ from .cross import cross
 from .errors import ParameterError
 from .implicit import ImplicitFunction
 
-__all__ = ["Curve", "march", "project_onto"]
+__all__ = ["Curve", "march", "polyline_distance", "polyline_segments", "project_onto"]
 
 _MAX_POINTS = 200_000
 _NEWTON = 12
@@ -124,3 +124,23 @@ def _step(curve: Curve, x: np.ndarray, tau: np.ndarray, h: float, sign: float) -
         return None
     new_tau = sign * new_tau
     return (y, new_tau) if new_tau @ tau >= curve.cos_angle else None
+
+
+def polyline_segments(points: np.ndarray, closed: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Start and end points of a polyline's segments, each ``(k, n)`` (the closing one included)."""
+    end = np.roll(points, -1, axis=0) if closed else points[1:]
+    return (points if closed else points[:-1]), end
+
+
+def polyline_distance(points: np.ndarray, closed: bool, query: np.ndarray) -> np.ndarray:
+    """Distance ``(...)`` from the points ``query`` ``(..., n)`` to a polyline with vertices ``(m, n)``."""
+    flat = query.reshape(-1, query.shape[-1])
+    a, b = polyline_segments(points, closed)
+    d = b - a
+    dd = np.maximum(np.sum(d * d, axis=-1), np.finfo(float).tiny)
+    out = np.empty(len(flat))
+    for start in range(0, len(flat), 256):
+        q = flat[start : start + 256, None, :] - a
+        s = np.clip(np.sum(q * d, axis=-1) / dd, 0.0, 1.0)
+        out[start : start + 256] = np.min(np.linalg.norm(q - s[..., None] * d, axis=-1), axis=-1)
+    return out.reshape(query.shape[:-1])

@@ -35,7 +35,7 @@ import numpy as np
 from scipy.optimize import brentq, minimize, minimize_scalar
 
 from . import _validate
-from .continuation import Curve, march
+from .continuation import Curve, march, polyline_distance, polyline_segments
 from .errors import ParameterError
 from .implicit import ImplicitFunction
 
@@ -96,8 +96,7 @@ class LevelCurve:
     @property
     def segments(self) -> tuple[np.ndarray, np.ndarray]:
         """Start and end points of the segments, each ``(k, 2)`` (the closing one included)."""
-        end = np.roll(self.points, -1, axis=0) if self.closed else self.points[1:]
-        return (self.points if self.closed else self.points[:-1]), end
+        return polyline_segments(self.points, self.closed)
 
     @property
     def length(self) -> float:
@@ -125,17 +124,7 @@ class LevelCurve:
 
     def distance(self, points: Any) -> np.ndarray:
         """Distance ``(...)`` from points ``(..., 2)`` to the polyline."""
-        p = _validate.points(points, 2)
-        flat = p.reshape(-1, 2)
-        a, b = self.segments
-        d = b - a
-        dd = np.maximum(np.sum(d * d, axis=-1), np.finfo(float).tiny)
-        out = np.empty(len(flat))
-        for start in range(0, len(flat), 256):
-            q = flat[start : start + 256, None, :] - a
-            s = np.clip(np.sum(q * d, axis=-1) / dd, 0.0, 1.0)
-            out[start : start + 256] = np.min(np.hypot(*np.moveaxis(q - s[..., None] * d, -1, 0)), axis=-1)
-        return out.reshape(p.shape[:-1])
+        return polyline_distance(self.points, self.closed, _validate.points(points, 2))
 
     def project(self, points: Any) -> np.ndarray:
         """Points ``(..., 2)`` moved onto the level along ∇φ (Newton's method, to round-off)."""

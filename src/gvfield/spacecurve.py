@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from . import _validate
-from .continuation import Curve, march, project_onto
+from .continuation import Curve, march, polyline_distance, polyline_segments, project_onto
 from .curve import CurvePath
 from .errors import ParameterError
 
@@ -67,8 +67,7 @@ class SpaceCurve:
     @property
     def segments(self) -> tuple[np.ndarray, np.ndarray]:
         """Start and end points of the segments, each ``(k, n)`` (the closing one included)."""
-        end = np.roll(self.points, -1, axis=0) if self.closed else self.points[1:]
-        return (self.points if self.closed else self.points[:-1]), end
+        return polyline_segments(self.points, self.closed)
 
     @property
     def length(self) -> float:
@@ -78,17 +77,7 @@ class SpaceCurve:
 
     def distance(self, points: Any) -> np.ndarray:
         """Distance ``(...)`` from points ``(..., n)`` to the polyline."""
-        p = _validate.points(points, self.points.shape[-1])
-        flat = p.reshape(-1, p.shape[-1])
-        a, b = self.segments
-        d = b - a
-        dd = np.maximum(np.sum(d * d, axis=-1), np.finfo(float).tiny)
-        out = np.empty(len(flat))
-        for start in range(0, len(flat), 256):
-            q = flat[start : start + 256, None, :] - a
-            s = np.clip(np.sum(q * d, axis=-1) / dd, 0.0, 1.0)
-            out[start : start + 256] = np.min(np.linalg.norm(q - s[..., None] * d, axis=-1), axis=-1)
-        return out.reshape(p.shape[:-1])
+        return polyline_distance(self.points, self.closed, _validate.points(points, self.points.shape[-1]))
 
     def project(self, points: Any) -> np.ndarray:
         """Points ``(..., n)`` moved onto the curve by minimum-norm Gauss–Newton (unmoved if it fails)."""
