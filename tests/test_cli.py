@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 import json
+import math
+
+import pytest
 
 from gvfield.cli import main
+from gvfield.paper import simulation4
 
 
 def test_demo_writes_the_figures_and_the_metrics(tmp_path, capsys):
@@ -15,6 +19,8 @@ def test_demo_writes_the_figures_and_the_metrics(tmp_path, capsys):
         "simulation1_trajectories",
         "simulation2_composite",
         "simulation2_switching",
+        "simulation3_snapshots",
+        "simulation4_3d",
     ):
         figure = tmp_path / f"{name}.png"
         assert figure.stat().st_size > 10_000
@@ -29,6 +35,15 @@ def test_demo_writes_the_figures_and_the_metrics(tmp_path, capsys):
     assert escaped["status"] == "completed" and not escaped["entered_repulsive"]
     assert escaped["min_dwell_time"] > 0.1
     assert [run["status"] for run in metrics["simulation3"]] == ["completed", "completed"]
+    point, car = metrics["simulation4"]
+    assert point["start"] == [2.0, 1.0, 1.0] and car["start"] == [0.5, -1.0, 0.3, -math.pi / 2]
+    for run in (point, car):  # both bypass the ball and come back to the path
+        assert run["status"] == "completed" and not run["entered_repulsive"]
+        assert len(run["min_clearance"]) == 1 and 0.0 < run["min_clearance"][0] < 0.72  # φ − c
+        assert len(run["final_state"]) == len(run["start"])
+        path_error = simulation4().path_error(run["final_state"][:3])  # ‖(φ₁, φ₂)‖
+        assert run["final_path_error"] == pytest.approx(float(path_error), rel=1e-6, abs=1e-12)
+    assert point["final_path_error"] < 0.01 and car["final_path_error"] < 0.2
 
 
 def test_usage_errors_exit_with_2(capsys):

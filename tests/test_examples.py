@@ -11,7 +11,7 @@ import pytest
 EXAMPLES = Path(__file__).parent.parent / "examples"
 
 
-@pytest.mark.parametrize("name", ["simulation1", "simulation2", "simulation3"])
+@pytest.mark.parametrize("name", ["simulation1", "simulation2", "simulation3", "simulation4"])
 def test_example_runs(name, tmp_path):
     result = subprocess.run(
         [sys.executable, str(EXAMPLES / f"{name}.py")],

@@ -9,6 +9,9 @@
   equilibria on 𝓔 (crosses: saddles, circle: stable), 𝓡_δ and the ε_o balls;
 - ``simulation3_snapshots.png``: Simulation III at the paper's six times: the moving obstacle, the
   single integrator (unnormalized field, black) and the unicycle (normalized, as published; magenta);
+- ``simulation4_3d.png``: Simulation IV (the paper's Fig. "3dsim"), (a) the 3D view and (b) the X–Y
+  view: the RBF path (red), the ball, the repulsive (magenta) and reactive (orange) spheres, the single
+  integrator from (2, 1, 1) (blue) and the 3D Dubins car from (0.5, −1, 0.3, −π/2) (magenta), 30 s;
 - ``metrics.json``: per simulation and start, the status and the figures of the trajectory.
 """
 
@@ -25,16 +28,29 @@ from .paper import (
     SIMULATION2_STARTS,
     SIMULATION3_SNAPSHOTS,
     SIMULATION3_START,
+    SIMULATION4_CAR_START,
+    SIMULATION4_POINTS,
+    SIMULATION4_START,
     simulation1,
     simulation2,
     simulation2_switching,
     simulation3,
+    simulation4,
 )
-from .plotting import field_figure, plot_boundaries, plot_field, plot_trajectory
-from .robots import Unicycle
+from .plotting import (
+    field_figure,
+    plot_boundaries,
+    plot_field,
+    plot_path3d,
+    plot_surface,
+    plot_trajectory,
+    plot_trajectory3d,
+)
+from .robots import Dubins3D, Unicycle
 from .simulate import Trajectory, simulate
+from .spacecurve import SpaceCurve, trace_curve
 
-__all__ = ["run_demo", "snapshots_figure", "switching_figure"]
+__all__ = ["run_demo", "simulation4_figure", "snapshots_figure", "switching_figure"]
 
 
 def _summary(start: Any, trajectory: Trajectory) -> dict:
@@ -105,6 +121,65 @@ def snapshots_figure(field: Any, point: Trajectory, car: Trajectory) -> Any:
     return fig
 
 
+#: Simulation IV's figure: the box drawn, the level of φ drawn as the obstacle itself (a ball of radius 0.4
+#: inside the repulsive sphere of radius √0.28 ≈ 0.53; the paper does not give its size) and the times of
+#: the pose triangles.
+SIMULATION4_BOX = (-4.0, 2.8, -3.4, 3.4, -1.2, 1.2)
+SIMULATION4_BALL_LEVEL = -0.84
+SIMULATION4_POSES = (0.0, 3.0, 6.0, 9.0, 12.0, 18.0, 24.0)
+
+
+def _simulation4_panel(ax: Any, field: Any, path: SpaceCurve, point: Trajectory, car: Trajectory) -> None:
+    """The scene of Simulation IV on one 3D axes (drawn in this order: surfaces, path, trajectories)."""
+    obstacle = field.obstacles[0]
+    plot_surface(obstacle.reactive, SIMULATION4_BALL_LEVEL, ax, SIMULATION4_BOX, color="red", alpha=1.0)
+    plot_surface(obstacle.reactive, obstacle.c, ax, SIMULATION4_BOX, color="magenta", alpha=0.3)
+    plot_surface(obstacle.reactive, 0.0, ax, SIMULATION4_BOX, color="orange", alpha=0.18)
+    plot_path3d(path, ax, zorder=5)
+    plot_trajectory3d(car, ax, color="magenta", poses=SIMULATION4_POSES, lw=2.4)  # under the blue one
+    plot_trajectory3d(point, ax, color="tab:blue", poses=SIMULATION4_POSES)
+    low, high = SIMULATION4_BOX[::2], SIMULATION4_BOX[1::2]
+    ax.set(xlim=(low[0], high[0]), ylim=(low[1], high[1]), zlim=(low[2], high[2]))
+    ax.set(xlabel="x", ylabel="y", zlabel="z")
+    ax.set_aspect("equal")
+
+
+def _simulation4_legend() -> list[Any]:
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    return [
+        Line2D([], [], color="red", label="desired path φ₁ = φ₂ = 0"),
+        Patch(color="red", label="obstacle (ball)"),
+        Patch(color="magenta", alpha=0.3, label="repulsive surface φ = c"),
+        Patch(color="orange", alpha=0.3, label="reactive surface φ = 0"),
+        Line2D([], [], color="tab:blue", marker=">", label="single integrator from (2, 1, 1)"),
+        Line2D([], [], color="magenta", marker=">", label="3D Dubins car from (0.5, −1, 0.3, −π/2)"),
+    ]
+
+
+def simulation4_figure(field: Any, point: Trajectory, car: Trajectory) -> Any:
+    """The paper's Fig. "3dsim": (a) the 3D view, (b) the X–Y view (seen from +z, orthographic).
+
+    The obstacle (solid red ball), the repulsive surface φ = c (magenta) and the reactive surface
+    φ = 0 (orange, both translucent), the path (red), the single integrator (blue) and the 3D Dubins
+    car (magenta) with pose triangles at :data:`SIMULATION4_POSES`.
+    """
+    fig = plt.figure(figsize=(13, 6))
+    panels = [fig.add_subplot(1, 2, k, projection="3d", computed_zorder=False) for k in (1, 2)]
+    path = trace_curve(field.path_field, (*SIMULATION4_POINTS[0], 0.0))
+    for ax, title in zip(panels, ("(a) 3D view", "(b) X–Y view"), strict=True):
+        _simulation4_panel(ax, field, path, point, car)
+        ax.set_title(title, fontsize=10)
+    panels[0].view_init(elev=28, azim=-125)
+    panels[1].view_init(elev=90, azim=-90)
+    panels[1].set_proj_type("ortho")
+    panels[1].set(zticks=[], zlabel="")
+    fig.legend(handles=_simulation4_legend(), loc="lower center", ncol=3, fontsize=9, frameon=False)
+    fig.suptitle("Simulation IV: a ball on the path in ℝ³ (blue: single integrator, magenta: 3D Dubins car)")
+    return fig
+
+
 def run_demo(out: Path) -> list[Path]:
     """Run the built-in simulations and write their figures and metrics to ``out``; returns the files."""
     out.mkdir(parents=True, exist_ok=True)
@@ -115,6 +190,9 @@ def run_demo(out: Path) -> list[Path]:
     first = SIMULATION2_STARTS[0]
     point3 = simulate(simulation3(), SIMULATION3_START[:2], 50.0)
     car3 = simulate(simulation3(normalized=True), SIMULATION3_START, 50.0, robot=Unicycle(1.0, 3.0))
+    field4 = simulation4()
+    point4 = simulate(field4, SIMULATION4_START, 30.0)
+    car4 = simulate(field4, SIMULATION4_CAR_START, 30.0, robot=Dubins3D(1.0, 3.0))
     figures = {
         "simulation1_field": lambda: field_figure(
             field1, title=r"Simulation I: the composite vector field $\chi_c$"
@@ -127,6 +205,7 @@ def run_demo(out: Path) -> list[Path]:
         ),
         "simulation2_switching": lambda: switching_figure(switching, runs2[first], runs2s[first]),
         "simulation3_snapshots": lambda: snapshots_figure(simulation3(), point3, car3),
+        "simulation4_3d": lambda: simulation4_figure(field4, point4, car4),
     }
     written = [_save(make(), out / f"{name}.png") for name, make in figures.items()]
     metrics = {
@@ -134,6 +213,7 @@ def run_demo(out: Path) -> list[Path]:
         "simulation2_composite": [_summary(s, t) for s, t in runs2.items()],
         "simulation2_switching": [_summary(s, t) for s, t in runs2s.items()],
         "simulation3": [_summary(SIMULATION3_START[:2], point3), _summary(SIMULATION3_START, car3)],
+        "simulation4": [_summary(SIMULATION4_START, point4), _summary(SIMULATION4_CAR_START, car4)],
     }
     target = out / "metrics.json"
     target.write_text(json.dumps(metrics, indent=2))
