@@ -406,13 +406,6 @@ def test_a_curve_path_is_a_frozen_value() -> None:
         a.k = (1.0, 1.0)  # type: ignore[misc]
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=ParameterError,
-    reason="curve._gains tests isinstance(k, Sequence), which a NumPy array is not: k=np.array([2.0, 5.0]) "
-    "goes to positive_float and fails with 'k: must be a real number; got array([2., 5.])', although one "
-    "gain per surface is documented (a tuple or list of the same numbers is accepted)",
-)
 def test_gains_as_a_numpy_array() -> None:
     path = CurvePath(["z", "x**2 + y**2 - 1"], k=np.array([2.0, 5.0]))
     assert path.k == (2.0, 5.0)

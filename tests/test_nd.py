@@ -854,14 +854,6 @@ def test_the_origin_is_a_singular_point_of_the_normalized_path_field(backend: st
     assert field.singular(points).tolist() == [True, False, True, False]
 
 
-_HYPOT_BUG = (
-    "gvfield.fields.normalize (and normalize_time_derivative) use np.linalg.norm(vectors, axis=-1) for "
-    "n ≥ 3, i.e. sqrt(Σvᵢ²), which underflows/overflows (the 2D branch uses hypot for this reason, and the "
-    "compiled normalize_n scales): a tiny χ is taken for 0 (singular), a huge χ is normalized to 0"
-)
-
-
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=_HYPOT_BUG)
 @pytest.mark.parametrize("n", [3, 4])
 def test_normalize_tiny_vectors_in_rn(n: int) -> None:
     # as in the plane (tests/test_fields.py): ‖χ‖² underflows, ‖χ‖ does not; only an exact 0 is singular
@@ -873,7 +865,6 @@ def test_normalize_tiny_vectors_in_rn(n: int) -> None:
     assert_allclose(unit[:, :2], [[0.6, 0.8], [0.6, -0.8]], rtol=1e-3)  # got zeros
 
 
-@pytest.mark.xfail(strict=True, raises=(AssertionError, RuntimeWarning), reason=_HYPOT_BUG)
 @pytest.mark.parametrize("n", [3, 4])
 def test_normalize_huge_vectors_in_rn(n: int) -> None:
     v = np.zeros((1, n))
@@ -883,7 +874,6 @@ def test_normalize_huge_vectors_in_rn(n: int) -> None:
     assert_allclose(unit[0, :2], [0.6, -0.8], rtol=1e-12)  # got (0, 0)
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=_HYPOT_BUG)
 @pytest.mark.parametrize("point", [(1e-170, 0.0, 0.0), (1e67, 0.0, 0.0)], ids=["tiny field", "huge field"])
 def test_compiled_and_numpy_agree_where_the_path_field_is_tiny_or_huge(point: tuple) -> None:
     # near the singular origin of static_a χ_P ~ 1e-169 (‖χ_P‖² underflows), far away χ_P ~ 1e201
@@ -956,13 +946,6 @@ def test_a_curve_path_carries_its_gains_and_direction() -> None:
     assert_allclose(field([[0.0, 2.0, 0.0]], backend="numpy"), [[1.0, 0.0, 0.0]], atol=1e-15)  # γ = −1
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=ValueError,
-    reason="CompositeField._resolve_gains evaluates `given != own` before _same_gains: for a NumPy array "
-    "or NumPy scalar k that comparison is elementwise and its truth value raises 'The truth value of an "
-    "array with more than one element is ambiguous' instead of accepting equal gains",
-)
 @pytest.mark.parametrize("k", [np.array([1.0, 2.0]), np.float64(3.0)], ids=["array", "numpy scalar"])
 def test_numpy_gains_equal_to_the_curve_paths_are_accepted(k: object) -> None:
     path = path_a(k=(1.0, 2.0)) if np.ndim(k) else path_a(k=3.0)
@@ -970,11 +953,6 @@ def test_numpy_gains_equal_to_the_curve_paths_are_accepted(k: object) -> None:
     assert field.k == path.k
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="a NumPy array k different from the CurvePath's gains raises a bare ValueError ('truth value of "
-    "an array ... is ambiguous') from `given != own`, not the ParameterError naming k",
-)
 def test_numpy_gains_different_from_the_curve_paths_name_k() -> None:
     with pytest.raises(ParameterError, match=r"^k: must be None \(the CurvePath path carries its own k"):
         CompositeField(path_a(k=(1.0, 2.0)), static_a().field.obstacles, k=np.array([2.0, 1.0]))

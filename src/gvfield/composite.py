@@ -136,12 +136,12 @@ class CompositeField:
 
     def _resolve_gains(self, path: ImplicitFunction | CurvePath) -> None:
         if isinstance(path, CurvePath):
-            for name in ("k", "direction"):
-                given, own = getattr(self, name), getattr(path, name)
-                if given is not None and given != own and not (name == "k" and _same_gains(given, own)):
-                    raise ParameterError(
-                        name, f"None (the CurvePath path carries its own {name}: {own})", given
-                    )
+            own = {"k": path.k, "direction": (float(path.direction),)}
+            for name, numbers in own.items():
+                given = getattr(self, name)
+                if given is not None and not _same_gains(given, numbers):
+                    rule = f"None (the CurvePath path carries its own {name}: {getattr(path, name)})"
+                    raise ParameterError(name, rule, given)
             object.__setattr__(self, "k", path.k)
             object.__setattr__(self, "direction", path.direction)
             return
@@ -391,11 +391,12 @@ def _path(value: Any) -> ImplicitFunction | CurvePath:
 
 
 def _same_gains(given: Any, own: tuple[float, ...]) -> bool:
+    """Whether ``given`` (a number or a sequence, lists and arrays alike) equals the numbers ``own``."""
     try:
         gains = np.broadcast_to(np.asarray(given, dtype=float), (len(own),))
     except (TypeError, ValueError):
         return False
-    return bool(np.all(gains == np.asarray(own)))
+    return bool(np.all(gains == np.asarray(own, dtype=float)))
 
 
 def _finish(

@@ -138,8 +138,10 @@ def _surface(i: int, surface: Any, n: int) -> ImplicitFunction:
 
 
 def _gains(k: Any, m: int) -> tuple[float, ...]:
-    if isinstance(k, Sequence) and not isinstance(k, str):
-        if len(k) != m:
-            raise ParameterError("k", f"one number, or one gain per surface ({m})", k)
-        return tuple(_validate.positive_float(f"k[{i}]", g) for i, g in enumerate(k))
-    return (_validate.positive_float("k", k),) * m
+    """One gain per surface from a number or a sequence (a list, a tuple or an array) of m numbers."""
+    if isinstance(k, str) or np.ndim(k) == 0:
+        return (_validate.positive_float("k", k),) * m
+    gains = list(np.asarray(k, dtype=object).ravel()) if np.ndim(k) == 1 else None
+    if gains is None or len(gains) != m:
+        raise ParameterError("k", f"one number, or one gain per surface ({m})", k)
+    return tuple(_validate.positive_float(f"k[{i}]", g) for i, g in enumerate(gains))

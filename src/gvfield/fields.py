@@ -305,14 +305,22 @@ def moving_reactive(
     return vector, jac, dvec, singular
 
 
+def vector_norm(vectors: np.ndarray) -> np.ndarray:
+    """‖χ‖ over the last axis without spurious under- or overflow (Σχᵢ² would take a tiny χ for 0 and
+    a huge one for ∞): hypot in ℝ², else scaled by max |χᵢ|."""
+    if vectors.shape[-1] == 2:
+        return np.hypot(vectors[..., 0], vectors[..., 1])
+    big = np.max(np.abs(vectors), axis=-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        scaled = vectors / np.where((big > 0.0) & np.isfinite(big), big, 1.0)[..., None]
+        norm = big * np.sqrt(np.sum(scaled * scaled, axis=-1))
+    return np.where(np.isfinite(big), norm, np.where(np.isnan(big), np.nan, np.inf))
+
+
 def normalize_time_derivative(vectors: np.ndarray, derivatives: np.ndarray) -> np.ndarray:
     """∂χ̂/∂t = (I − χ̂χ̂ᵀ)(∂χ/∂t)/‖χ‖ from χ and ∂χ/∂t ``(..., n)``; 0 where χ = 0."""
     unit, _, singular = normalize(vectors)
-    if vectors.shape[-1] == 2:
-        norm = np.hypot(vectors[..., 0], vectors[..., 1])
-    else:
-        norm = np.linalg.norm(vectors, axis=-1)
-    safe = np.where(singular, 1.0, norm)
+    safe = np.where(singular, 1.0, vector_norm(vectors))
     dot = np.sum(unit * derivatives, axis=-1)
     result = (derivatives - unit * dot[..., None]) / safe[..., None]
     return np.where(singular[..., None], 0.0, result)
@@ -327,11 +335,7 @@ def normalize(
     what that means (see ``on_singular`` in :class:`~gvfield.composite.CompositeField`). A non-finite
     χ is not singular: it gives NaN, so that the caller sees it.
     """
-    # hypot: ‖χ‖² would underflow (a tiny χ taken for 0) or overflow (a huge χ normalized to 0)
-    if vectors.shape[-1] == 2:
-        norm = np.hypot(vectors[..., 0], vectors[..., 1])
-    else:
-        norm = np.linalg.norm(vectors, axis=-1)
+    norm = vector_norm(vectors)
     singular = norm == 0.0
     safe = np.where(singular, 1.0, norm)
     unit = np.where(singular[..., None], 0.0, vectors / safe[..., None])
