@@ -5,7 +5,8 @@
 field. The loops run on a random subset and are reported per trajectory; the ratios compare the time
 per trajectory at matching accuracy (the final states of the batch and of ``simulate`` agree to
 1e-6 on the subset; the agreement is printed). Target (issue 3): batch ≥ 30× the ``simulate`` loop.
-Also the median time of one deployment-controller tick (target ≤ 10 µs).
+Also Simulation IV in ℝ³ (the batch kernel generated for n = 3: ``--starts3d`` starts in a box around the
+path against a ``simulate`` loop), and the median time of one deployment-controller tick (target ≤ 10 µs).
 
 Run: ``.venv/bin/python benchmarks/bench_simulate.py [--starts N] [--subset K]``.
 """
@@ -20,7 +21,7 @@ from scipy.integrate import solve_ivp
 
 from gvfield.batch import simulate_batch
 from gvfield.controller import Controller
-from gvfield.paper import simulation1, simulation2_switching, simulation3
+from gvfield.paper import SIMULATION4_START, simulation1, simulation2_switching, simulation3, simulation4
 from gvfield.robots import Unicycle
 from gvfield.simulate import simulate
 
@@ -33,6 +34,32 @@ def random_starts(field, count: int, seed: int = 0) -> np.ndarray:
     points = rng.uniform(-4.0, 4.0, (3 * count, 2))
     outside = np.all([o.reactive.value(points) > o.c for o in field.obstacles], axis=0)
     return points[outside][:count]
+
+
+def random_starts_3d(field, count: int, seed: int = 0) -> np.ndarray:
+    """Simulation IV's start (2, 1, 1), then uniform starts in [−4.5, 3.5] × [−3.5, 3.5] × [−1.5, 1.5] outside
+    the closed repulsive area."""
+    rng = np.random.default_rng(seed)
+    points = rng.uniform((-4.5, -3.5, -1.5), (3.5, 3.5, 1.5), (2 * count, 3))
+    outside = np.all([o.reactive.value(points) > o.c for o in field.obstacles], axis=0)
+    return np.vstack([SIMULATION4_START, points[outside][: count - 1]])
+
+
+def batch_3d(count: int, subset: int, dt: float) -> dict[str, float]:
+    """Simulation IV: the 3D batch against a loop of ``simulate``, per trajectory over T_FINAL."""
+    field = simulation4()
+    starts = random_starts_3d(field, count)
+    simulate_batch(field, starts[:4], 0.1, dt=dt)  # compile (or load) the kernel first
+    batch, batch_s = timed(lambda: simulate_batch(field, starts, T_FINAL, dt=dt, progress=False))
+    loop, loop_s = timed(
+        lambda: [simulate(field, s, T_FINAL, rtol=1e-10, atol=1e-12) for s in starts[:subset]]
+    )
+    finals = np.array([t.final_state for t in loop])
+    return {
+        "starts": len(starts), "batch_s": batch_s, "per_batch": batch_s / len(starts),
+        "per_loop": loop_s / subset, "agree": float(np.max(np.abs(batch.final_states[:subset] - finals))),
+        "entered": int(batch.entered_repulsive.sum()),
+    }  # fmt: skip
 
 
 def timed(function):
@@ -69,6 +96,7 @@ def main() -> None:
     parser.add_argument("--starts", type=int, default=10_000)
     parser.add_argument("--subset", type=int, default=16)
     parser.add_argument("--dt", type=float, default=2e-3)
+    parser.add_argument("--starts3d", type=int, default=2_000)
     args = parser.parse_args()
     field = simulation1()
     starts = random_starts(field, args.starts)
@@ -98,11 +126,21 @@ def main() -> None:
         f"  max |final state difference|: batch vs simulate {agree:.1e}, "
         f"solve_ivp vs simulate {agree_plain:.1e}"
     )
+    three = batch_3d(args.starts3d, args.subset, args.dt)
+    print(f"Simulation IV (3D), {three['starts']:,} starts over {T_FINAL:g} s, batch dt = {args.dt:g}")
+    print(
+        f"  simulate_batch          {three['batch_s']:8.2f} s total   {three['per_batch'] * 1e3:9.3f} ms per "
+        f"trajectory; simulate loop {three['per_loop'] * 1e3:.1f} ms per trajectory ({args.subset})"
+    )
+    print(
+        f"  entered a repulsive area: {three['entered']}; max |final state difference| {three['agree']:.1e}"
+    )
     for name, microseconds in controller_timings().items():
         print(f"  controller tick, {name}: median {microseconds:.2f} us   (target <= 10 us)")
     print("ratios (time per trajectory)")
     print(f"  simulate loop / batch        {per_loop / per_batch:8.0f}x   (target >= 30x)")
     print(f"  solve_ivp loop / batch       {per_plain / per_batch:8.0f}x")
+    print(f"  3D: simulate loop / batch    {three['per_loop'] / three['per_batch']:8.0f}x")
 
 
 if __name__ == "__main__":

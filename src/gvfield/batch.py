@@ -1,11 +1,13 @@
 """Many trajectories at once: a compiled, parallel fixed-step RK4 kernel (``simulate_batch``).
 
-For a composite field, a second generated module sits beside the field's kernel module: it imports the
-field's ``point_field``, adds the scalar functions of φ and of every φᵢ, and runs one ``prange`` loop
-over the initial conditions, each integrated with the classical 4th-order Runge–Kutta method at a fixed
-step. After every step the obstacles' functions are evaluated; a step over which φᵢ − cᵢ changes sign
-downward entered the closed repulsive area of obstacle i, and the entry time is located by bisection
-inside the step (re-integrating the partial step). Per trajectory the kernel keeps the figures of
+For a composite field in ℝⁿ, a second generated module sits beside the field's kernel module: it
+imports the field's ``point_field(x0, …, x{n-1}, t, p)``, adds the scalar functions of the path error
+‖(φ₁, …, φₙ₋₁)‖ and of every φᵢ, and runs one ``prange`` loop over the initial conditions, each
+integrated with the classical 4th-order Runge–Kutta method at a fixed step. The loop is written for the
+dimension (functions of the scalars x0, …, x{n-1}, as the kernels of :mod:`gvfield.compile`). After
+every step the obstacles' functions are evaluated; a step over which φᵢ − cᵢ changes sign downward
+entered the closed repulsive area of obstacle i, and the entry time is located by bisection inside the
+step (re-integrating the partial step). Per trajectory the kernel keeps the figures of
 :class:`~gvfield.metrics.Metrics` that do not need the whole path.
 
 Statuses are those of :func:`~gvfield.simulate.simulate` — ``completed``, ``reached_singular_set``,
@@ -23,52 +25,50 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from . import _validate
-from .compile import _library_source, _load
+from .compile import _library_source, _load, _names, _tuple
 from .composite import CompositeField
 from .errors import ParameterError
-from .robots import SingleIntegrator, Unicycle
+from .robots import Dubins3D, SingleIntegrator, Unicycle
 
 __all__ = ["BATCH_STATUSES", "BatchResult", "simulate_batch"]
 
 BATCH_STATUSES = ("completed", "reached_singular_set", "entered_repulsive_area", "stalled", "diverged")
 
-_LOOP = '''
-@numba.njit(inline="always", cache=True, error_model="numpy")
-def _rk4(x0, x1, t, h, p):
-    a0, a1, f1 = point_field(x0, x1, t, p)
-    b0, b1, f2 = point_field(x0 + 0.5 * h * a0, x1 + 0.5 * h * a1, t + 0.5 * h, p)
-    c0, c1, f3 = point_field(x0 + 0.5 * h * b0, x1 + 0.5 * h * b1, t + 0.5 * h, p)
-    d0, d1, f4 = point_field(x0 + h * c0, x1 + h * c1, t + h, p)
-    y0 = x0 + h / 6.0 * (a0 + 2.0 * b0 + 2.0 * c0 + d0)
-    y1 = x1 + h / 6.0 * (a1 + 2.0 * b1 + 2.0 * c1 + d1)
-    return y0, y1, f1 | f2 | f3 | f4, math.sqrt(a0 * a0 + a1 * a1)
 
+_INLINE = '@numba.njit(inline="always", cache=True, error_model="numpy")'
+_STAGES = (
+    ("a", "", "t"),
+    ("b", "0.5 * h * ", "t + 0.5 * h"),
+    ("c", "0.5 * h * ", "t + 0.5 * h"),
+    ("d", "h * ", "t + h"),
+)
 
+_ENTRY = '''
 @numba.njit(cache=True, error_model="numpy")
-def _entry(x0, x1, t, h, p, q, j, c):
+def _entry({x}, t, h, p, q, j, c):
     """Bisection on τ in (0, h] for φ_j(RK4 step of length τ) = c_j: the entry time and state."""
     values = np.empty(NOBS)
     low, high = 0.0, h
-    y0, y1 = x0, x1
+    {y} = {x}
     for _ in range(60):
         mid = 0.5 * (low + high)
-        z0, z1, fl, sp = _rk4(x0, x1, t, mid, p)
-        obstacle_values(z0, z1, t + mid, q, values)
+        {z}, fl, sp = _rk4({x}, t, mid, p)
+        obstacle_values({z}, t + mid, q, values)
         if values[j] <= c[j]:
-            high, y0, y1 = mid, z0, z1
+            high, {y} = mid, {z}
         else:
             low = mid
-    return t + high, y0, y1
+    return t + high, {y}
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _begin(x0, x1, t, q, c, clearance, reactive, i, previous):
-    """φᵢ at the start into ``previous``, the row i of the figures initialized; returns |φ|."""
-    obstacle_values(x0, x1, t, q, previous)
+def _begin({x}, t, q, c, clearance, reactive, i, previous):
+    """φᵢ at the start into ``previous``, the row i of the figures initialized; returns the path error."""
+    obstacle_values({x}, t, q, previous)
     for j in range(c.shape[0]):
         clearance[i, j] = previous[j] - c[j]
         reactive[i, j] = 0.0
-    return abs(path_value(x0, x1, t, q))
+    return path_residual({x}, t, q)
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -82,7 +82,9 @@ def _bookkeep(previous, current, c, clearance, reactive, i, dt):
         if entered < 0 and previous[j] > c[j] and current[j] <= c[j]:
             entered = j
     return outside, entered
+'''
 
+_BATCH = """
 
 def _batch_loop(
     X0, t0, h, steps, p, q, c, stall_speed, stall_steps,
@@ -90,49 +92,115 @@ def _batch_loop(
 ):
     m = c.shape[0]
     for i in numba.prange(X0.shape[0]):
-        x0, x1, t = X0[i, 0], X0[i, 1], t0
+        {x}, t = {load}, t0
         previous = np.empty(m)
         current = np.empty(m)
-        error = _begin(x0, x1, t, q, c, clearance, reactive, i, previous)
+        error = _begin({x}, t, q, c, clearance, reactive, i, previous)
         code, still, monotone = 0, 0, True
         for _ in range(steps):
-            y0, y1, fl, speed = _rk4(x0, x1, t, h, p)
+            {y}, fl, speed = _rk4({x}, t, h, p)
             if fl != 0:
                 code = 1 if fl & 1 else 4  # singular point, or a non-finite state: diverged
                 break
-            obstacle_values(y0, y1, t + h, q, current)
+            obstacle_values({y}, t + h, q, current)
             outside, entered = _bookkeep(previous, current, c, clearance, reactive, i, h)
-            new_error = abs(path_value(y0, y1, t + h, q))
+            new_error = path_residual({y}, t + h, q)
             if outside and not (new_error < error or new_error <= 1e-9):
                 monotone = False
             if entered >= 0:
                 code = 2
-                t, x0, x1 = _entry(x0, x1, t, h, p, q, entered, c)
+                t, {x} = _entry({x}, t, h, p, q, entered, c)
                 break
             still = still + 1 if speed < stall_speed else 0
-            x0, x1, t, error = y0, y1, t + h, new_error
+            {x}, t, error = {y}, t + h, new_error
             previous[:] = current
             if still >= stall_steps:
                 code = 3
                 break
-        final[i, 0], final[i, 1] = x0, x1
+        {store}
         stop[i], status[i], path_error[i], decreasing[i] = t, code, error, monotone
 
 
 batch_parallel = numba.njit(parallel=True, cache=True, error_model="numpy")(_batch_loop)
-'''
+"""
+
+
+def _rk4_stages(state: list[str], call: str, outputs: str) -> list[str]:
+    """Lines of the four RK4 stages ``a0, …, <outputs> = call`` (then b, c, d) at the state's shifts.
+
+    ``call`` is a format string of ``{state}`` (the stage's arguments) and ``{t}``; the stage values are
+    named ``a0…``, ``b0…``, ``c0…``, ``d0…`` (one per entry of ``state``), followed by ``outputs`` (a
+    format string of the stage number ``{k}`` = 1…4, e.g. ``"f{k}"``).
+    """
+    lines, previous = [], ""
+    for k, (name, scale, at) in enumerate(_STAGES, start=1):
+        args = [f"{s} + {scale}{previous}{i}" if previous else s for i, s in enumerate(state)]
+        lhs = _tuple([*_names(name, len(state)), outputs.format(k=k)])
+        lines.append(f"    {lhs} = {call.format(state=_tuple(args), t=at)}")
+        previous = name
+    return lines
+
+
+def _rk4_combine(state: list[str]) -> list[str]:
+    """Lines ``y_i = state_i + h / 6 (a_i + 2 b_i + 2 c_i + d_i)`` of the RK4 step."""
+    return [
+        f"    y{i} = {s} + h / 6.0 * (a{i} + 2.0 * b{i} + 2.0 * c{i} + d{i})" for i, s in enumerate(state)
+    ]
+
+
+def _norm(names: list[str]) -> str:
+    """``math.sqrt(a * a + b * b + …)``."""
+    return "math.sqrt(" + " + ".join(f"{v} * {v}" for v in names) + ")"
+
+
+def _row_store(array: str, names: list[str]) -> str:
+    """``array[i, 0], array[i, 1], … = names``: a row written from scalars."""
+    return f"{_tuple([f'{array}[i, {a}]' for a in range(len(names))])} = {_tuple(names)}"
+
+
+def _row_load(array: str, n: int) -> str:
+    """``array[i, 0], array[i, 1], …``: a row read into scalars."""
+    return _tuple([f"{array}[i, {a}]" for a in range(n)])
+
+
+def _rk4_source(n: int) -> str:
+    """``_rk4(x0, …, x{n-1}, t, h, p) -> (y0, …, flags, |χ(x)|)``: one RK4 step of the single integrator."""
+    x = _names("x", n)
+    lines = [_INLINE, f"def _rk4({_tuple(x)}, t, h, p):"]
+    lines += _rk4_stages(x, "point_field({state}, {t}, p)", "f{k}")
+    lines += _rk4_combine(x)
+    lines.append(f"    return {_tuple(_names('y', n))}, f1 | f2 | f3 | f4, {_norm(_names('a', n))}")
+    return "\n".join(lines) + "\n"
+
+
+def _loop_source(n: int) -> str:
+    """The single integrator's batch loop in ℝⁿ: ``_rk4``, ``_entry``, ``_begin``, ``_bookkeep`` and
+    ``batch_parallel`` (the car and switching loops reuse the first four)."""
+    x = _names("x", n)
+    names = {
+        "x": _tuple(x), "y": _tuple(_names("y", n)), "z": _tuple(_names("z", n)),
+        "load": _row_load("X0", n), "store": _row_store("final", x),
+    }  # fmt: skip
+    return "\n\n" + _rk4_source(n) + "\n" + _ENTRY.format(**names) + _BATCH.format(**names)
 
 
 def _value_functions(field: CompositeField) -> tuple[str, np.ndarray]:
-    """Generated ``path_value(x0, x1, t, q)`` and ``obstacle_values(x0, x1, t, q, out)``, and q."""
-    parts = [field.path.kernel_part()] + [o.reactive.kernel_part() for o in field.obstacles]
+    """Generated ``path_residual(x0, …, t, q)`` → ‖(φ₁, …, φₙ₋₁)‖ (|φ| in ℝ²) and
+    ``obstacle_values(x0, …, t, q, out)`` → φᵢ, and their parameter vector q."""
+    surfaces = [s.kernel_part() for s in field.path_field.surfaces]
+    parts = surfaces + [o.reactive.kernel_part() for o in field.obstacles]
     offsets = np.cumsum([0] + [len(part.params) for part in parts])
     sources = {part.name: part.source for part in parts}
-    lines = ["@_jit", "def path_value(x0, x1, t, q):", f"    return {parts[0].name}_v(x0, x1, t, q, 0)", ""]
-    lines += ["@_jit", "def obstacle_values(x0, x1, t, q, out):"]
-    lines += [
-        f"    out[{j}] = {part.name}_v(x0, x1, t, q, {offsets[j + 1]})" for j, part in enumerate(parts[1:])
-    ]
+    x, m = _tuple(_names("x", field.dim)), len(surfaces)
+    calls = [f"{part.name}_v({x}, t, q, {offsets[k]})" for k, part in enumerate(parts)]
+    lines = ["@_jit", f"def path_residual({x}, t, q):"]
+    if m == 1:
+        lines.append(f"    return abs({calls[0]})")
+    else:
+        lines += [f"    e{k} = {call}" for k, call in enumerate(calls[:m])]
+        lines.append(f"    return {_norm(_names('e', m))}")
+    lines += ["", "", "@_jit", f"def obstacle_values({x}, t, q, out):"]
+    lines += [f"    out[{j}] = {call}" for j, call in enumerate(calls[m:])]
     lines += ["    return 0"]
     q = np.concatenate([part.params for part in parts]) if parts else np.zeros(0)
     return "\n\n".join(sources.values()) + "\n\n" + "\n".join(lines) + "\n", q.astype(float)
@@ -146,7 +214,7 @@ def _batch_module(field: CompositeField) -> tuple[Any, np.ndarray]:
         f"from {compiled.module.__name__} import point_field\n"
         f"NOBS = {len(field.obstacles)}\n"
     )
-    return _load(header + _library_source() + "\n\n" + values + _LOOP), q
+    return _load(header + _library_source() + "\n\n" + values + _loop_source(field.dim)), q
 
 
 @dataclass(frozen=True)
@@ -156,7 +224,8 @@ class BatchResult:
     Attributes
     ----------
     initial, final_states
-        ``(N, 2)``, or ``(N, 3)`` for unicycles.
+        ``(N, n)`` positions for a field in ℝⁿ (single integrator), ``(N, n + 1)`` for cars: (x, y, θ)
+        for a unicycle (n = 2), (x, y, z, θ) for a 3D Dubins car (n = 3).
     t_stop
         When each trajectory ended (t_final unless it stopped), ``(N,)``.
     status
@@ -166,7 +235,9 @@ class BatchResult:
     entered_repulsive
         ``(N,)``: the trajectory crossed into a closed repulsive area from outside it.
     final_path_error, path_error_decreasing, stalled
-        ``(N,)``.
+        ``(N,)``: the path error ‖(φ₁, …, φₙ₋₁)‖ at the end (|φ| in ℝ², as
+        :meth:`~gvfield.composite.CompositeField.path_error`), whether it strictly decreased on every step
+        outside all closed reactive areas (up to 1e-9), and the status ``stalled``.
     switches, min_dwell_time, time_in_mode2
         ``(N,)``: mode switches of a switching field, the shortest time between two (∞ with fewer than
         two), and the time with σ = 2 (0, ∞, 0 for a composite field).
@@ -197,14 +268,25 @@ def _check(field: Any, X0: Any, t_final: Any, dt: Any, robot: Any) -> tuple[np.n
 
     if not isinstance(field, CompositeField | SwitchingField):
         raise ParameterError("system", "a CompositeField or a SwitchingField", type(field).__name__)
-    if not isinstance(robot, SingleIntegrator | Unicycle):
-        raise ParameterError("robot", "a SingleIntegrator or a Unicycle", type(robot).__name__)
-    starts = _validate.points(X0, robot.state_dim(field.dim), name="X0")
+    if isinstance(field, SwitchingField):
+        from .batch_switching import check_planar
+
+        check_planar(field)
+    _check_robot(robot)
+    dim = robot.state_dim(field.dim)
+    starts = _validate.points(X0, dim, name="X0")
     if starts.ndim != 2:
-        raise ParameterError("X0", "an array of shape (N, 2)", f"shape {starts.shape}")
+        raise ParameterError("X0", f"an array of shape (N, {dim})", f"shape {starts.shape}")
     horizon = _validate.positive_float("t_final", t_final)
     steps = max(1, math.ceil(horizon / _validate.positive_float("dt", dt) - 1e-9))
     return np.ascontiguousarray(starts), steps, horizon / steps
+
+
+def _check_robot(robot: Any) -> None:
+    """Raise unless the batch kernels know the robot."""
+    if not isinstance(robot, SingleIntegrator | Unicycle | Dubins3D):
+        rule = "a SingleIntegrator or a Unicycle (2D) or a Dubins3D (3D)"
+        raise ParameterError("robot", rule, type(robot).__name__)
 
 
 def simulate_batch(
@@ -219,22 +301,24 @@ def simulate_batch(
     chunk: int = 4096,
     progress: bool | None = None,
 ) -> BatchResult:
-    """Integrate many single-integrator trajectories at once (compiled, parallel).
+    """Integrate many trajectories at once (compiled, parallel fixed-step RK4).
 
     Parameters
     ----------
     system
-        A composite field, or a switching field (:mod:`gvfield.batch_switching`: the same automaton as
-        :func:`~gvfield.simulate.simulate`, switches located by bisection inside the step).
+        A composite field in ℝⁿ (n ≥ 2), or a switching field (2D; :mod:`gvfield.batch_switching`: the
+        same automaton as :func:`~gvfield.simulate.simulate`, switches located by bisection in the step).
     X0
-        Initial states, ``(N, 2)`` positions (single integrator) or ``(N, 3)`` poses (x, y, θ) (unicycle).
+        Initial states: ``(N, n)`` positions (single integrator), ``(N, 3)`` poses (x, y, θ) (unicycle,
+        n = 2), ``(N, 4)`` states (x, y, z, θ) (3D Dubins car, n = 3).
     t_final, dt
         The horizon and the fixed RK4 step (``dt`` is shrunk so that it divides ``t_final``).
     stall_speed, stall_time
         A trajectory whose speed stays below ``stall_speed`` for ``stall_time`` has stalled (and stops).
     robot
-        :class:`~gvfield.robots.SingleIntegrator` (default) or :class:`~gvfield.robots.Unicycle`
-        (:mod:`gvfield.batch_unicycle`; composite fields).
+        :class:`~gvfield.robots.SingleIntegrator` (default), :class:`~gvfield.robots.Unicycle` (planar
+        composite and switching fields) or :class:`~gvfield.robots.Dubins3D` (composite fields in ℝ³);
+        the cars: :mod:`gvfield.batch_unicycle`.
     chunk, progress
         Trajectories per kernel call, and whether to show a progress bar (default: for > 4 chunks).
     """
@@ -265,10 +349,10 @@ def _kernel(
     """``run(starts, outputs)`` for a composite or a switching field, and the robot."""
     if isinstance(robot, Unicycle) and not isinstance(system, CompositeField):
         return _switching_car_kernel(system, robot, h, steps, c)
-    if isinstance(robot, Unicycle):
-        from .batch_unicycle import unicycle_module
+    if isinstance(robot, Unicycle | Dubins3D):
+        from .batch_unicycle import car_module
 
-        module, q = unicycle_module(system)
+        module, q = car_module(system)
         params, law = system.compiled.params, _turn_law(robot)
 
         def run_car(starts: np.ndarray, outputs: list) -> None:
@@ -297,10 +381,10 @@ def _kernel(
     return run_switching
 
 
-def _turn_law(robot: Unicycle) -> np.ndarray:
-    """[s, k_θ, ω_max] for the compiled heading law."""
-    limit = math.inf if robot.max_turn_rate is None else robot.max_turn_rate
-    return np.array([robot.speed, robot.k_theta, limit])
+def _turn_law(robot: Unicycle | Dubins3D) -> np.ndarray:
+    """[s, k_θ, ω_max] for the compiled heading law (and u_max for the 3D car's climb law); ∞: no limit."""
+    limits = [robot.max_turn_rate] + ([robot.max_climb_rate] if isinstance(robot, Dubins3D) else [])
+    return np.array([robot.speed, robot.k_theta, *(math.inf if u is None else u for u in limits)])
 
 
 def _switching_car_kernel(system: Any, robot: Unicycle, h: float, steps: int, c: np.ndarray) -> Any:

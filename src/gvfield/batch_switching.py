@@ -18,10 +18,11 @@ from typing import Any
 
 import numpy as np
 
-from .batch import _LOOP, _value_functions
+from .batch import _loop_source, _value_functions
 from .compile import _library_source, _load
+from .errors import ParameterError
 
-__all__ = ["switching_module"]
+__all__ = ["check_planar", "switching_module"]
 
 _SWITCHING_LOOP = '''
 @numba.njit(inline="always", cache=True, error_model="numpy")
@@ -130,7 +131,7 @@ def _switching_loop(
                 t_next, y0, y1 = _event_point(
                     x0, x1, t, t_next - t, p, q, sw, mode, band, exits, previous, 1, entered, c
                 )
-            new_error = abs(path_value(y0, y1, t_next, q))
+            new_error = path_residual(y0, y1, t_next, q)
             if outside and not (new_error < error or new_error <= 1e-9):
                 monotone = False
             x0, x1, t, error = y0, y1, t_next, new_error
@@ -157,7 +158,8 @@ switching_parallel = numba.njit(parallel=True, cache=True, error_model="numpy")(
 def _perturbed_function(system: Any) -> tuple[str, np.ndarray]:
     """Generated ``perturbed(j, x0, x1, t, q, sw)`` → χ_Rδ of obstacle j, and ``sw`` = [γ, k_δ, δ] rows."""
     composite = system.composite
-    parts = [composite.path.kernel_part()] + [o.reactive.kernel_part() for o in composite.obstacles]
+    parts = [surface.kernel_part() for surface in composite.path_field.surfaces]
+    parts += [o.reactive.kernel_part() for o in composite.obstacles]
     offsets = np.cumsum([0] + [len(part.params) for part in parts])
     lines = ["@_jit", "def perturbed(j, x0, x1, t, q, sw):"]
     for j, part in enumerate(parts[1:]):
@@ -205,8 +207,16 @@ def switching_arrays(system: Any) -> tuple[np.ndarray, np.ndarray]:
     return band.reshape(-1, 3), np.array(exits, dtype=float).reshape(-1, 4)
 
 
+def check_planar(system: Any) -> None:
+    """Raise unless the switching field is planar: these kernels are written for ℝ²."""
+    if system.dim != 2:
+        rule = "a planar SwitchingField (the compiled switching kernels are 2D; simulate() runs it in ℝⁿ)"
+        raise ParameterError("system", rule, f"a switching field in dimension {system.dim}")
+
+
 def switching_module(system: Any) -> tuple[Any, np.ndarray, np.ndarray]:
     """The compiled module of a switching field's batch kernel, its ``q`` and ``sw`` parameters."""
+    check_planar(system)
     composite = system.composite
     values, q = _value_functions(composite)
     perturbed, sw = _perturbed_function(system)
@@ -215,5 +225,7 @@ def switching_module(system: Any) -> tuple[Any, np.ndarray, np.ndarray]:
         f"from {composite.compiled.module.__name__} import point_field, gvf_jac_2_1, normalize_jac_2\n"
         f"NOBS = {len(composite.obstacles)}\n"
     )
-    source = header + _library_source() + "\n\n" + values + "\n" + perturbed + _LOOP + _SWITCHING_LOOP
+    source = (
+        header + _library_source() + "\n\n" + values + "\n" + perturbed + _loop_source(2) + _SWITCHING_LOOP
+    )
     return _load(source), q, sw
