@@ -62,6 +62,14 @@ def sample_points() -> np.ndarray:
     return points[keep]
 
 
+def assert_jacobians_agree(a: np.ndarray, b: np.ndarray, tol: float = 1e-12) -> None:
+    """|a − b| ≤ tol · max(1, max |b|) per point: the entries of a Jacobian mix its largest ones, so an
+    entry far smaller than the others carries their round-off (near a critical point J grows like 1/r)."""
+    assert a.shape == b.shape
+    scale = np.maximum(1.0, np.max(np.abs(b), axis=(-2, -1), initial=0.0))[..., None, None]
+    assert np.all(np.abs(a - b) <= tol * scale), np.max(np.abs(a - b) / scale)
+
+
 def assert_agree(a: np.ndarray, b: np.ndarray, tol: float = 1e-12) -> None:
     """|a − b| ≤ tol · max(1, |b|), elementwise."""
     assert a.shape == b.shape
@@ -121,7 +129,7 @@ def test_compiled_agrees_with_numpy_on_random_points(normalized: bool, xs: list)
     # the Jacobian of χ̂ grows like 1/distance near a critical point: stay 1e-6 away from them
     near = np.min(np.linalg.norm(points[:, None] - SINGULAR[None], axis=-1), axis=-1) < 1e-6
     ok = ~singular & ~near
-    assert_agree(field.jacobian(points[ok]), field.jacobian(points[ok], backend="numpy"))
+    assert_jacobians_agree(field.jacobian(points[ok]), field.jacobian(points[ok], backend="numpy"))
 
 
 def test_parallel_and_serial_loops_are_distinct_compilations() -> None:
