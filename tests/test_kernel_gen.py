@@ -19,10 +19,8 @@ from gvfield.fields import (
     curve_vector,
     normalize,
     normalize_time_derivative,
-    varpi,
-    varpi_jacobian,
-    varpi_time_derivative,
 )
+from gvfield.moving import varpi, varpi_jacobian, varpi_time_derivative
 
 SHAPES = [(2, 1), (3, 1), (3, 2), (4, 1), (4, 3)]  # (n, m): m surfaces, n − 1 − m constant vectors
 

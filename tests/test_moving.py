@@ -34,7 +34,8 @@ from gvfield import (
 )
 from gvfield.codegen import KernelPart
 from gvfield.compile import PARALLEL_THRESHOLD, kernel_source
-from gvfield.fields import GuidingField, MovingReactiveField, moving_reactive
+from gvfield.fields import GuidingField
+from gvfield.moving import MovingReactiveField, moving_reactive
 from gvfield.primitives import cassini, circle, ellipse, sinusoid
 
 BACKENDS = ("numpy", "compiled")

@@ -34,7 +34,8 @@ from gvfield import CompositeField, Obstacle, ParameterError, Region, SingularPo
 from gvfield.blending import zero_in, zero_out
 from gvfield.cross import cross
 from gvfield.curve import CurvePath
-from gvfield.fields import GuidingField, MovingReactiveField, normalize
+from gvfield.fields import GuidingField, normalize
+from gvfield.moving import MovingReactiveField
 from gvfield.paper import simulation4
 from gvfield.primitives import circle, ellipsoid, plane, rotation_matrix, sphere
 

@@ -25,7 +25,6 @@ from .errors import ParameterError as ParameterError
 from .errors import SingularPointError as SingularPointError
 from .expr import parse as parse
 from .fields import GuidingField as GuidingField
-from .fields import MovingReactiveField as MovingReactiveField
 from .hybrid import Guard as Guard
 from .hybrid import HybridField as HybridField
 from .hybrid import Mode as Mode
@@ -35,6 +34,7 @@ from .levelset import LevelCurve as LevelCurve
 from .levelset import curve_intersections as curve_intersections
 from .levelset import trace_level as trace_level
 from .metrics import Metrics as Metrics
+from .moving import MovingReactiveField as MovingReactiveField
 from .obstacle import Obstacle as Obstacle
 from .primitives import cassini as cassini
 from .primitives import circle as circle

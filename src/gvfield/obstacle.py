@@ -21,8 +21,9 @@ from scipy.optimize import minimize
 
 from . import _validate
 from .errors import ParameterError
-from .fields import GuidingField, MovingReactiveField, bypass_vectors
+from .fields import GuidingField, bypass_vectors
 from .implicit import Implicit, ImplicitFunction
+from .moving import MovingReactiveField
 
 __all__ = ["Obstacle"]
 
