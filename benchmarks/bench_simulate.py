@@ -6,7 +6,9 @@ field. The loops run on a random subset and are reported per trajectory; the rat
 per trajectory at matching accuracy (the final states of the batch and of ``simulate`` agree to
 1e-6 on the subset; the agreement is printed). Target (issue 3): batch ≥ 30× the ``simulate`` loop.
 Also Simulation IV in ℝ³ (the batch kernel generated for n = 3: ``--starts3d`` starts in a box around the
-path against a ``simulate`` loop), and the median time of one deployment-controller tick (target ≤ 10 µs).
+path against a ``simulate`` loop), the switching field of Simulation II in the batch (``--starts-switching``
+starts, single integrator and unicycle) and Simulation II lifted to ℝ³ (its three starts, single integrator
+and 3D Dubins car), and the median time of one deployment-controller tick (target ≤ 10 µs).
 
 Run: ``.venv/bin/python benchmarks/bench_simulate.py [--starts N] [--subset K]``.
 """
@@ -20,10 +22,22 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from gvfield.batch import simulate_batch
+from gvfield.composite import CompositeField
 from gvfield.controller import Controller
-from gvfield.paper import SIMULATION4_START, simulation1, simulation2_switching, simulation3, simulation4
-from gvfield.robots import Unicycle
+from gvfield.curve import CurvePath
+from gvfield.implicit import Implicit
+from gvfield.obstacle import Obstacle
+from gvfield.paper import (
+    SIMULATION2_STARTS,
+    SIMULATION4_START,
+    simulation1,
+    simulation2_switching,
+    simulation3,
+    simulation4,
+)
+from gvfield.robots import Dubins3D, Unicycle
 from gvfield.simulate import simulate
+from gvfield.switching import SwitchingField
 
 T_FINAL = 20.0
 
@@ -62,6 +76,36 @@ def batch_3d(count: int, subset: int, dt: float) -> dict[str, float]:
     }  # fmt: skip
 
 
+def lifted_switching() -> SwitchingField:
+    """Simulation II lifted to ℝ³ (path z = 0, x²/9 + y² = 1; the curved square + z², v = e_z), switching."""
+    square = Implicit("2*x**4 + 2*(y+1)**4 - 3*x**2*(y+1)**2 - 2 + z**2")
+    obstacle = Obstacle(square, c=-1.5, k=0.4, v=(0, 0, 1), direction=-1)
+    composite = CompositeField(CurvePath(["z", "x**2/9 + y**2 - 1"], k=1.0), [obstacle], l1=0.1, l2=0.1)
+    return SwitchingField(composite, epsilon=0.1, delta=0.5, k_delta=0.4)
+
+
+def batch_switching(count: int, dt: float, lifted: SwitchingField) -> dict[str, float]:
+    """Seconds of the switching batch over T_FINAL: Simulation II (``count`` random starts, single integrator
+    and unicycle) and the lifted field (its three starts (x, y, 0), single integrator and 3D car)."""
+    field = simulation2_switching()
+    starts = random_starts(field.composite, count)
+    poses = np.column_stack([starts, np.random.default_rng(0).uniform(-np.pi, np.pi, len(starts))])
+    starts3 = np.array([(*start, 0.0) for start in SIMULATION2_STARTS])
+    runs = {
+        "2D, single integrator": (field, starts, None),
+        "2D, unicycle": (field, poses, Unicycle(speed=1.0, k_theta=3.0)),
+        "3D lifted, single integrator": (lifted, starts3, None),
+        "3D lifted, Dubins3D": (lifted, np.column_stack([starts3, np.zeros(3)]), Dubins3D(1.0, 3.0)),
+    }
+    seconds = {}
+    for name, (system, x0, robot) in runs.items():
+        simulate_batch(system, x0[:2], 0.1, dt=dt, robot=robot)  # compile (or load) the kernel first
+        start = time.perf_counter()
+        simulate_batch(system, x0, T_FINAL, dt=dt, robot=robot, progress=False)
+        seconds[name] = time.perf_counter() - start
+    return seconds
+
+
 def timed(function):
     start = time.perf_counter()
     result = function()
@@ -79,15 +123,22 @@ def median_call_us(function, *args, rounds: int = 200, calls: int = 100) -> floa
     return float(np.median(samples))
 
 
-def controller_timings() -> dict[str, float]:
-    """Median time per control tick: single integrator on Simulation I, unicycle on Simulation III."""
+def controller_timings(lifted: SwitchingField) -> dict[str, float]:
+    """Median time per control tick: single integrator on Simulation I, unicycle on Simulation III, the
+    switching fields of Simulation II and of its lift to ℝ³ (mode 1 at (2, 0, 0), mode 2 at (−1, −1.6, 0))."""
     point = Controller(simulation1())
     car = Controller(simulation3(normalized=True), Unicycle(speed=1.0, k_theta=3.0))
     switching = Controller(simulation2_switching())
+    lifted_point, lifted_car = Controller(lifted), Controller(lifted, Dubins3D(1.0, 3.0))
+    in_band = Controller(lifted)
+    in_band(0.0, (-1.0, -1.6, 0.0))  # inside the band: mode 2 from now on (no exit ball nearby)
     return {
         "single integrator, Simulation I": median_call_us(point, 0.0, (1.0, -1.0)),
         "unicycle, Simulation III (moving)": median_call_us(car, 5.0, (-2.0, -0.9, 3.0)),
         "switching field, Simulation II": median_call_us(switching, 0.0, (2.0, 0.0)),
+        "switching field, lifted to 3D": median_call_us(lifted_point, 0.0, (2.0, 0.0, 0.0)),
+        "switching field, lifted to 3D, mode 2": median_call_us(in_band, 0.0, (-1.0, -1.6, 0.0)),
+        "switching field, lifted to 3D, Dubins3D": median_call_us(lifted_car, 0.0, (2.0, 0.0, 0.0, 1.0)),
     }
 
 
@@ -97,6 +148,7 @@ def main() -> None:
     parser.add_argument("--subset", type=int, default=16)
     parser.add_argument("--dt", type=float, default=2e-3)
     parser.add_argument("--starts3d", type=int, default=2_000)
+    parser.add_argument("--starts-switching", type=int, default=2_000)
     args = parser.parse_args()
     field = simulation1()
     starts = random_starts(field, args.starts)
@@ -135,7 +187,12 @@ def main() -> None:
     print(
         f"  entered a repulsive area: {three['entered']}; max |final state difference| {three['agree']:.1e}"
     )
-    for name, microseconds in controller_timings().items():
+    lifted = lifted_switching()
+    count = f"{args.starts_switching:,} starts in 2D, 3 in 3D"
+    print(f"switching fields over {T_FINAL:g} s, batch dt = {args.dt:g} ({count})")
+    for name, seconds in batch_switching(args.starts_switching, args.dt, lifted).items():
+        print(f"  simulate_batch, {name:30s} {seconds:8.2f} s total")
+    for name, microseconds in controller_timings(lifted).items():
         print(f"  controller tick, {name}: median {microseconds:.2f} us   (target <= 10 us)")
     print("ratios (time per trajectory)")
     print(f"  simulate loop / batch        {per_loop / per_batch:8.0f}x   (target >= 30x)")

@@ -125,17 +125,17 @@ batch_parallel = numba.njit(parallel=True, cache=True, error_model="numpy")(_bat
 """
 
 
-def _rk4_stages(state: list[str], call: str, outputs: str) -> list[str]:
+def _rk4_stages(state: list[str], call: str, outputs: str = "") -> list[str]:
     """Lines of the four RK4 stages ``a0, …, <outputs> = call`` (then b, c, d) at the state's shifts.
 
     ``call`` is a format string of ``{state}`` (the stage's arguments) and ``{t}``; the stage values are
     named ``a0…``, ``b0…``, ``c0…``, ``d0…`` (one per entry of ``state``), followed by ``outputs`` (a
-    format string of the stage number ``{k}`` = 1…4, e.g. ``"f{k}"``).
+    format string of the stage number ``{k}`` = 1…4, e.g. ``"f{k}"``; empty: none).
     """
     lines, previous = [], ""
     for k, (name, scale, at) in enumerate(_STAGES, start=1):
         args = [f"{s} + {scale}{previous}{i}" if previous else s for i, s in enumerate(state)]
-        lhs = _tuple([*_names(name, len(state)), outputs.format(k=k)])
+        lhs = _tuple([*_names(name, len(state)), *([outputs.format(k=k)] if outputs else [])])
         lines.append(f"    {lhs} = {call.format(state=_tuple(args), t=at)}")
         previous = name
     return lines
@@ -268,10 +268,6 @@ def _check(field: Any, X0: Any, t_final: Any, dt: Any, robot: Any) -> tuple[np.n
 
     if not isinstance(field, CompositeField | SwitchingField):
         raise ParameterError("system", "a CompositeField or a SwitchingField", type(field).__name__)
-    if isinstance(field, SwitchingField):
-        from .batch_switching import check_planar
-
-        check_planar(field)
     _check_robot(robot)
     dim = robot.state_dim(field.dim)
     starts = _validate.points(X0, dim, name="X0")
@@ -306,7 +302,7 @@ def simulate_batch(
     Parameters
     ----------
     system
-        A composite field in ℝⁿ (n ≥ 2), or a switching field (2D; :mod:`gvfield.batch_switching`: the
+        A composite field in ℝⁿ (n ≥ 2), or a switching field in ℝⁿ (:mod:`gvfield.batch_switching`: the
         same automaton as :func:`~gvfield.simulate.simulate`, switches located by bisection in the step).
     X0
         Initial states: ``(N, n)`` positions (single integrator), ``(N, 3)`` poses (x, y, θ) (unicycle,
@@ -317,8 +313,8 @@ def simulate_batch(
         A trajectory whose speed stays below ``stall_speed`` for ``stall_time`` has stalled (and stops).
     robot
         :class:`~gvfield.robots.SingleIntegrator` (default), :class:`~gvfield.robots.Unicycle` (planar
-        composite and switching fields) or :class:`~gvfield.robots.Dubins3D` (composite fields in ℝ³);
-        the cars: :mod:`gvfield.batch_unicycle`.
+        composite and switching fields) or :class:`~gvfield.robots.Dubins3D` (composite and switching
+        fields in ℝ³); the cars: :mod:`gvfield.batch_unicycle`.
     chunk, progress
         Trajectories per kernel call, and whether to show a progress bar (default: for > 4 chunks).
     """
@@ -347,7 +343,7 @@ def _kernel(
     system: Any, robot: Any, h: float, steps: int, c: np.ndarray, stall_speed: float, stall_steps: int
 ) -> Any:
     """``run(starts, outputs)`` for a composite or a switching field, and the robot."""
-    if isinstance(robot, Unicycle) and not isinstance(system, CompositeField):
+    if isinstance(robot, Unicycle | Dubins3D) and not isinstance(system, CompositeField):
         return _switching_car_kernel(system, robot, h, steps, c)
     if isinstance(robot, Unicycle | Dubins3D):
         from .batch_unicycle import car_module
@@ -387,11 +383,14 @@ def _turn_law(robot: Unicycle | Dubins3D) -> np.ndarray:
     return np.array([robot.speed, robot.k_theta, *(math.inf if u is None else u for u in limits)])
 
 
-def _switching_car_kernel(system: Any, robot: Unicycle, h: float, steps: int, c: np.ndarray) -> Any:
+def _switching_car_kernel(
+    system: Any, robot: Unicycle | Dubins3D, h: float, steps: int, c: np.ndarray
+) -> Any:
+    """``run(starts, outputs)`` for cars on a switching field (the unicycle in ℝ², the 3D car in ℝ³)."""
     from .batch_switching import switching_arrays
-    from .batch_unicycle import switching_unicycle_module
+    from .batch_unicycle import switching_car_module
 
-    module, q, sw = switching_unicycle_module(system)
+    module, q, sw = switching_car_module(system)
     band, exits = switching_arrays(system)
     params, law = system.composite.compiled.params, _turn_law(robot)
 

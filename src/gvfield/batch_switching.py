@@ -1,6 +1,8 @@
-"""The batch kernel of a switching field (eq. ``eqswitch``): RK4 per start, switches located in the step.
+"""The batch kernel of a switching field (eq. ``eqswitch``) in ℝⁿ: RK4 per start, switches located in
+the step.
 
-Same scheme as :mod:`gvfield.batch`, with the automaton of :class:`~gvfield.switching.SwitchingField`:
+Same scheme as :mod:`gvfield.batch` (the loop generated for the dimension, functions of the scalars
+x0, …, x{n-1}), with the automaton of :class:`~gvfield.switching.SwitchingField`:
 
 - σ = 1 → 2 (obstacle i) when the state enters the band E^ε_i = {|φᵢ − l₂cᵢ/(l₁+l₂)| ≤ εᵢ}; a step over
   which φᵢ − l₂cᵢ/(l₁+l₂) changes sign jumped over the band and counts as entering it;
@@ -8,7 +10,8 @@ Same scheme as :mod:`gvfield.batch`, with the automaton of :class:`~gvfield.swit
 
 The time of a switch is located by bisection inside the step (re-integrating the partial step), and
 the integration goes on from the located state in the new mode. In mode 2 the field is the perturbed
-reactive field χ_Rδ = γᵢE∇φᵢ − k_δ(φᵢ − δᵢ)∇φᵢ of the active obstacle (normalized if the switching
+reactive field χ_Rδ = γᵢ⊗(∇φᵢ, vᵢ…) − k_δ(φᵢ − δᵢ)∇φᵢ of the active obstacle (γᵢE∇φᵢ in ℝ²; vᵢ its
+n − 2 bypass vectors), through the composite kernel module's ``gvf_{n}_1`` (normalized if the switching
 field is).
 """
 
@@ -18,27 +21,22 @@ from typing import Any
 
 import numpy as np
 
-from .batch import _loop_source, _value_functions
-from .compile import _library_source, _load
-from .errors import ParameterError
+from ._kernel_gen import upper
+from .batch import (
+    _INLINE,
+    _loop_source,
+    _norm,
+    _rk4_combine,
+    _rk4_stages,
+    _row_load,
+    _row_store,
+    _value_functions,
+)
+from .compile import _library_source, _load, _matrix, _names, _tuple
 
-__all__ = ["check_planar", "switching_module"]
+__all__ = ["switching_arrays", "switching_module", "switching_source"]
 
-_SWITCHING_LOOP = '''
-@numba.njit(inline="always", cache=True, error_model="numpy")
-def _rk4_mode(x0, x1, t, h, p, q, sw, mode):
-    if mode < 0:
-        return _rk4(x0, x1, t, h, p)
-    a0, a1 = perturbed(mode, x0, x1, t, q, sw)
-    b0, b1 = perturbed(mode, x0 + 0.5 * h * a0, x1 + 0.5 * h * a1, t + 0.5 * h, q, sw)
-    c0, c1 = perturbed(mode, x0 + 0.5 * h * b0, x1 + 0.5 * h * b1, t + 0.5 * h, q, sw)
-    d0, d1 = perturbed(mode, x0 + h * c0, x1 + h * c1, t + h, q, sw)
-    y0 = x0 + h / 6.0 * (a0 + 2.0 * b0 + 2.0 * c0 + d0)
-    y1 = x1 + h / 6.0 * (a1 + 2.0 * b1 + 2.0 * c1 + d1)
-    bad = 0 if (y0 - y0) + (y1 - y1) == 0.0 else 2  # FLAG_NONFINITE
-    return y0, y1, bad, math.sqrt(a0 * a0 + a1 * a1)
-
-
+_AUTOMATON = '''
 @numba.njit(cache=True, error_model="numpy")
 def _in_band(values, band):
     """The first enabled obstacle whose band holds the point, or -1."""
@@ -60,38 +58,40 @@ def _entered(previous, current, band):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _in_exit(x0, x1, value, j, exits):
+def _in_exit({x}, value, j, exits):
     """φ_j ≥ 0 and the point lies in one of obstacle j's ε_o balls."""
     if value < 0.0:
         return False
     for k in range(exits.shape[0]):
-        if exits[k, 0] == j and (x0 - exits[k, 1]) ** 2 + (x1 - exits[k, 2]) ** 2 <= exits[k, 3] ** 2:
+        if exits[k, 0] == j and {distance} <= exits[k, {radius}] ** 2:
             return True
     return False
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _event_point(x0, x1, t, h, p, q, sw, mode, band, exits, start_values, kind, j, c):
+def _event_point({x}, t, h, p, q, sw, mode, band, exits, start_values, kind, j, c):
     """Bisection for the first τ in (0, h]: kind 0 the guard of ``mode`` holds, kind 1 φ_j ≤ c_j."""
     values = np.empty(NOBS)
     low, high = 0.0, h
-    y0, y1 = x0, x1
+    {y} = {x}
     for _ in range(60):
         mid = 0.5 * (low + high)
-        z0, z1, bad, speed = _rk4_mode(x0, x1, t, mid, p, q, sw, mode)
-        obstacle_values(z0, z1, t + mid, q, values)
+        {z}, bad, speed = _rk4_mode({x}, t, mid, p, q, sw, mode)
+        obstacle_values({z}, t + mid, q, values)
         if kind == 1:
             hit = values[j] <= c[j]
         elif mode < 0:
             hit = _entered(start_values, values, band) >= 0
         else:
-            hit = _in_exit(z0, z1, values[mode], mode, exits)
+            hit = _in_exit({z}, values[mode], mode, exits)
         if hit:
-            high, y0, y1 = mid, z0, z1
+            high, {y} = mid, {z}
         else:
             low = mid
-    return t + high, y0, y1
+    return t + high, {y}
+'''
 
+_SWITCHING_LOOP = """
 
 def _switching_loop(
     X0, t0, h, steps, p, q, sw, band, exits, c, stall_speed, stall_steps,
@@ -99,42 +99,42 @@ def _switching_loop(
 ):
     m = c.shape[0]
     for i in numba.prange(X0.shape[0]):
-        x0, x1, t = X0[i, 0], X0[i, 1], t0
+        {x}, t = {load}, t0
         previous = np.empty(m)
         current = np.empty(m)
-        error = _begin(x0, x1, t, q, c, clearance, reactive, i, previous)
+        error = _begin({x}, t, q, c, clearance, reactive, i, previous)
         mode = _in_band(previous, band)
         code, still, monotone = 0, 0, True
         count, last, shortest, two = 0, -1.0, np.inf, 0.0
         t_end = t0 + steps * h
         while t < t_end - 1e-12 * max(1.0, t_end):
             step = min(h, t_end - t)  # the last step ends at t_end (a switch shortens its step)
-            y0, y1, fl, speed = _rk4_mode(x0, x1, t, step, p, q, sw, mode)
+            {y}, fl, speed = _rk4_mode({x}, t, step, p, q, sw, mode)
             if fl != 0:
                 code = 1 if fl & 1 else 4  # singular point, or a non-finite state: diverged
                 break
-            obstacle_values(y0, y1, t + step, q, current)
+            obstacle_values({y}, t + step, q, current)
             if mode < 0:
                 target = _entered(previous, current, band)
                 target = target if target >= 0 else -2
             else:
-                target = -1 if _in_exit(y0, y1, current[mode], mode, exits) else -2
+                target = -1 if _in_exit({y}, current[mode], mode, exits) else -2
             t_next = t + step
             if target != -2:
-                t_next, y0, y1 = _event_point(x0, x1, t, step, p, q, sw, mode, band, exits, previous, 0, 0, c)
-                obstacle_values(y0, y1, t_next, q, current)
+                t_next, {y} = _event_point({x}, t, step, p, q, sw, mode, band, exits, previous, 0, 0, c)
+                obstacle_values({y}, t_next, q, current)
             if mode >= 0:
                 two += t_next - t
             outside, entered = _bookkeep(previous, current, c, clearance, reactive, i, t_next - t)
             if entered >= 0:
                 code = 2
-                t_next, y0, y1 = _event_point(
-                    x0, x1, t, t_next - t, p, q, sw, mode, band, exits, previous, 1, entered, c
+                t_next, {y} = _event_point(
+                    {x}, t, t_next - t, p, q, sw, mode, band, exits, previous, 1, entered, c
                 )
-            new_error = path_residual(y0, y1, t_next, q)
+            new_error = path_residual({y}, t_next, q)
             if outside and not (new_error < error or new_error <= 1e-9):
                 monotone = False
-            x0, x1, t, error = y0, y1, t_next, new_error
+            {x}, t, error = {y}, t_next, new_error
             previous[:] = current
             if code == 2:
                 break
@@ -146,86 +146,127 @@ def _switching_loop(
             if still >= stall_steps:
                 code = 3
                 break
-        final[i, 0], final[i, 1] = x0, x1
+        {store}
         stop[i], status[i], path_error[i], decreasing[i] = t, code, error, monotone
         switches[i], dwell[i], in_mode2[i] = count, shortest, two
 
 
 switching_parallel = numba.njit(parallel=True, cache=True, error_model="numpy")(_switching_loop)
-'''
+"""
+
+
+def _rk4_mode_source(n: int) -> str:
+    """``_rk4_mode(x0, …, x{n-1}, t, h, p, q, sw, mode) -> (y0, …, flags, |χ_σ(x)|)``: one RK4 step in
+    ``mode`` (−1: the composite field, ``_rk4``; j ≥ 0: χ_Rδ of obstacle j, flagged only if non-finite)."""
+    x, y = _names("x", n), _names("y", n)
+    lines = [_INLINE, f"def _rk4_mode({_tuple(x)}, t, h, p, q, sw, mode):", "    if mode < 0:"]
+    lines.append(f"        return _rk4({_tuple(x)}, t, h, p)")
+    lines += _rk4_stages(x, "perturbed(mode, {state}, {t}, q, sw)")
+    lines += _rk4_combine(x)
+    finite = " + ".join(f"({v} - {v})" for v in y)
+    lines.append(f"    bad = 0 if {finite} == 0.0 else 2  # FLAG_NONFINITE")
+    lines.append(f"    return {_tuple(y)}, bad, {_norm(_names('a', n))}")
+    return "\n".join(lines) + "\n"
+
+
+def switching_source(n: int) -> str:
+    """The automaton and the single integrator's switching loop in ℝⁿ: ``_rk4_mode``, ``_in_band``,
+    ``_entered``, ``_in_exit``, ``_event_point`` and ``switching_parallel`` (after :func:`_loop_source`)."""
+    x = _names("x", n)
+    names = {
+        "x": _tuple(x), "y": _tuple(_names("y", n)), "z": _tuple(_names("z", n)),
+        "load": _row_load("X0", n), "store": _row_store("final", x),
+        "distance": " + ".join(f"({v} - exits[k, {a + 1}]) ** 2" for a, v in enumerate(x)),
+        "radius": n + 1,
+    }  # fmt: skip
+    return "\n\n" + _rk4_mode_source(n) + "\n" + _AUTOMATON.format(**names) + _SWITCHING_LOOP.format(**names)
+
+
+def _obstacle_parts(system: Any) -> tuple[list, np.ndarray]:
+    """The obstacles' kernel parts and the offsets of their numbers in ``q`` (after the path's)."""
+    composite = system.composite
+    surfaces = [surface.kernel_part() for surface in composite.path_field.surfaces]
+    parts = surfaces + [o.reactive.kernel_part() for o in composite.obstacles]
+    offsets = np.cumsum([0] + [len(part.params) for part in parts])
+    return parts[len(surfaces) :], offsets[len(surfaces) : len(parts)]
+
+
+def _dispatch(parts: list, offsets: np.ndarray, suffix: str, outputs: list[str], x: str) -> list[str]:
+    """Lines ``if j == 0: outputs = part0_{suffix}(…) elif …`` (zeros for another j)."""
+    lines = []
+    for j, (part, offset) in enumerate(zip(parts, offsets, strict=True)):
+        lines.append(f"    {'if' if j == 0 else 'elif'} j == {j}:")
+        lines.append(f"        {_tuple(outputs)} = {part.name}_{suffix}({x}, t, q, {offset})")
+    return [*lines, "    else:", f"        {_tuple(outputs)} = {_tuple(['0.0'] * len(outputs))}"]
+
+
+def _constants(n: int) -> str:
+    """``, sw[j, 3], …``: the n − 2 bypass vectors of obstacle j (row-major after γ, k_δ, δ)."""
+    return "".join(f", sw[j, {3 + a}]" for a in range((n - 2) * n))
 
 
 def _perturbed_function(system: Any) -> tuple[str, np.ndarray]:
-    """Generated ``perturbed(j, x0, x1, t, q, sw)`` → χ_Rδ of obstacle j, and ``sw`` = [γ, k_δ, δ] rows."""
-    composite = system.composite
-    parts = [surface.kernel_part() for surface in composite.path_field.surfaces]
-    parts += [o.reactive.kernel_part() for o in composite.obstacles]
-    offsets = np.cumsum([0] + [len(part.params) for part in parts])
-    lines = ["@_jit", "def perturbed(j, x0, x1, t, q, sw):"]
-    for j, part in enumerate(parts[1:]):
-        lines.append(f"    {'if' if j == 0 else 'elif'} j == {j}:")
-        lines.append(f"        f, g0, g1 = {part.name}_g(x0, x1, t, q, {offsets[j + 1]})")
-    lines += ["    else:", "        f, g0, g1 = 0.0, 0.0, 0.0"]
-    lines += [
-        "    u = sw[j, 1] * (f - sw[j, 2])",
-        "    v0, v1 = -sw[j, 0] * g1 - u * g0, sw[j, 0] * g0 - u * g1",
-    ]
+    """Generated ``perturbed(j, x0, …, x{n-1}, t, q, sw)`` → χ_Rδ of obstacle j, and ``sw`` rows
+    [γ, k_δ, δ, v₁…] (the bypass vectors row-major; none in ℝ²), ``(m, 3 + (n − 2) n)``."""
+    n, composite = system.dim, system.composite
+    parts, offsets = _obstacle_parts(system)
+    x, g, v = _tuple(_names("x", n)), _names("g", n), _names("v", n)
+    lines = ["@_jit", f"def perturbed(j, {x}, t, q, sw):"]
+    lines += _dispatch(parts, offsets, "g", ["f", *g], x)
+    lines.append(f"    {_tuple(v)} = gvf_{n}_1(f - sw[j, 2], {_tuple(g)}, sw[j, 1], sw[j, 0]{_constants(n)})")
     if system.normalized:
-        lines += ["    n = math.sqrt(v0 * v0 + v1 * v1)", "    return v0 / n, v1 / n"]
+        lines += [f"    nrm = {_norm(v)}", f"    return {_tuple([f'{a} / nrm' for a in v])}"]
     else:
-        lines.append("    return v0, v1")
-    lines += ["", *_perturbed_derivatives(parts, offsets, system.normalized)]
+        lines.append(f"    return {_tuple(v)}")
+    lines += ["", "", *_perturbed_derivatives(parts, offsets, system.normalized, n)]
     rows = [
-        (o.direction, s.k_delta, s.delta) for o, s in zip(composite.obstacles, system.switching, strict=True)
+        (o.direction, s.k_delta, s.delta, *np.asarray(o.v, dtype=float).ravel())
+        for o, s in zip(composite.obstacles, system.switching, strict=True)
     ]
-    return "\n".join(lines) + "\n", np.array(rows, dtype=float).reshape(-1, 3)
+    return "\n".join(lines) + "\n", np.array(rows, dtype=float).reshape(-1, 3 + (n - 2) * n)
 
 
-def _perturbed_derivatives(parts: list, offsets: np.ndarray, normalized: bool) -> list[str]:
-    """``perturbed_derivatives(j, x0, x1, t, q, sw)`` → (χ_Rδ, ∂χ_Rδ/∂ξ row-major) of obstacle j.
+def _perturbed_derivatives(parts: list, offsets: np.ndarray, normalized: bool, n: int) -> list[str]:
+    """``perturbed_derivatives(j, x0, …, t, q, sw)`` → (χ_Rδ, ∂χ_Rδ/∂ξ row-major) of obstacle j.
 
-    ∂χ_Rδ/∂ξ = γ E H − k_δ (∇φ∇φᵀ + (φ − δ) H), through the kernel module's ``gvf_jac_2_1`` (and
-    ``normalize_jac_2`` for a normalized field): the obstacles are static, so ∂χ_Rδ/∂t = 0.
+    ∂χ_Rδ/∂ξ = γ ∂(⊗)/∂∇φ H − k_δ (∇φ∇φᵀ + (φ − δ) H), through the kernel module's ``gvf_jac_{n}_1`` (and
+    ``normalize_jac_{n}`` for a normalized field): the obstacles are static, so ∂χ_Rδ/∂t = 0.
     """
-    lines = ["@_jit", "def perturbed_derivatives(j, x0, x1, t, q, sw):"]
-    for j, part in enumerate(parts[1:]):
-        lines.append(f"    {'if' if j == 0 else 'elif'} j == {j}:")
-        lines.append(f"        f, g0, g1, h00, h01, h11 = {part.name}_h(x0, x1, t, q, {offsets[j + 1]})")
-    lines += ["    else:", "        f, g0, g1, h00, h01, h11 = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0"]
+    x, g, h = _tuple(_names("x", n)), _names("g", n), upper(n, "h")
+    out = _tuple(_names("v", n) + _matrix("j", n))
+    lines = ["@_jit", f"def perturbed_derivatives(j, {x}, t, q, sw):"]
+    lines += _dispatch(parts, offsets, "h", ["f", *g, *h], x)
     lines.append("    k, gam = sw[j, 1], sw[j, 0]")
-    lines.append("    v0, v1, j00, j01, j10, j11 = gvf_jac_2_1(f - sw[j, 2], g0, g1, h00, h01, h11, k, gam)")
+    args = f"f - sw[j, 2], {_tuple(g + h)}, k, gam{_constants(n)}"
+    lines.append(f"    {out} = gvf_jac_{n}_1({args})")
     if normalized:
-        lines.append("    v0, v1, j00, j01, j10, j11, n = normalize_jac_2(v0, v1, j00, j01, j10, j11)")
-    lines.append("    return v0, v1, j00, j01, j10, j11")
+        lines.append(f"    {out}, nrm = normalize_jac_{n}({out})")
+    lines.append(f"    return {out}")
     return lines
 
 
 def switching_arrays(system: Any) -> tuple[np.ndarray, np.ndarray]:
-    """``band`` rows [level, ε, enabled] per obstacle and ``exits`` rows [obstacle, qx, qy, ε_o]."""
+    """``band`` rows [level, ε, enabled] per obstacle ``(m, 3)`` and ``exits`` rows [obstacle, q0, …,
+    q{n-1}, ε_o] per point of J_int^o ``(k, n + 2)``."""
     band = np.array([(s.level, s.epsilon, float(s.enabled)) for s in system.switching], dtype=float)
     exits = [(s.index, *q, s.eps_o) for s in system.switching if s.enabled for q in s.exits]
-    return band.reshape(-1, 3), np.array(exits, dtype=float).reshape(-1, 4)
+    return band.reshape(-1, 3), np.array(exits, dtype=float).reshape(-1, system.dim + 2)
 
 
-def check_planar(system: Any) -> None:
-    """Raise unless the switching field is planar: these kernels are written for ℝ²."""
-    if system.dim != 2:
-        rule = "a planar SwitchingField (the compiled switching kernels are 2D; simulate() runs it in ℝⁿ)"
-        raise ParameterError("system", rule, f"a switching field in dimension {system.dim}")
+def _perturbed_imports(n: int) -> str:
+    """The kernel module's functions ``perturbed`` and ``perturbed_derivatives`` call."""
+    return f"gvf_{n}_1, gvf_jac_{n}_1, normalize_jac_{n}"
 
 
 def switching_module(system: Any) -> tuple[Any, np.ndarray, np.ndarray]:
-    """The compiled module of a switching field's batch kernel, its ``q`` and ``sw`` parameters."""
-    check_planar(system)
-    composite = system.composite
+    """The compiled module of a switching field's batch kernel in ℝⁿ, its ``q`` and ``sw`` parameters."""
+    composite, n = system.composite, system.dim
     values, q = _value_functions(composite)
     perturbed, sw = _perturbed_function(system)
     header = (
         "# Generated by gvfield.batch_switching: do not edit.\nimport numpy as np\n"
-        f"from {composite.compiled.module.__name__} import point_field, gvf_jac_2_1, normalize_jac_2\n"
+        f"from {composite.compiled.module.__name__} import point_field, {_perturbed_imports(n)}\n"
         f"NOBS = {len(composite.obstacles)}\n"
     )
-    source = (
-        header + _library_source() + "\n\n" + values + "\n" + perturbed + _loop_source(2) + _SWITCHING_LOOP
-    )
-    return _load(source), q, sw
+    body = values + "\n" + perturbed + _loop_source(n) + switching_source(n)
+    return _load(header + _library_source() + "\n\n" + body), q, sw

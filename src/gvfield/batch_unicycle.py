@@ -9,8 +9,9 @@ the single integrator's (:mod:`gvfield.batch`). Classical RK4 at a fixed step; a
 repulsive area is located by bisection inside it. A constant-speed car cannot follow the field where
 its horizontal part (χ_x, χ_y) vanishes (its desired heading is undefined there, and θ̇_d grows like
 1/‖(χ_x, χ_y)‖): a trajectory where ‖(χ_x, χ_y)‖ falls to 1e-6, or whose turn rate exceeds 0.5 rad per
-step, ends with ``reached_singular_set``, as in :func:`~gvfield.simulate.simulate`. Unicycles on a
-(planar) switching field: ``switching_unicycle_module``.
+step, ends with ``reached_singular_set``, as in :func:`~gvfield.simulate.simulate`. Cars on a switching
+field (the unicycle in ℝ², the 3D car in ℝ³; the automaton of :mod:`gvfield.batch_switching`, the laws
+on χ_Rδ in mode 2): ``switching_car_module``.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ from .batch import _INLINE, _loop_source, _rk4_combine, _rk4_stages, _row_load, 
 from .codegen import structure_hash
 from .compile import _library_source, _load, _matrix, _names, _tuple
 
-__all__ = ["car_module", "switching_unicycle_module"]
+__all__ = ["car_module", "switching_car_module"]
 
 _CAR_LOOP = '''
 
@@ -99,16 +100,19 @@ def _rate_source(n: int) -> str:
     )
 
 
-def _rk4_car_source(n: int) -> str:
-    """``_rk4_car(x0, …, th, t, h, p, robot) -> (y…, flags, min ‖(χ_x, χ_y)‖, max |θ̇|)``: one RK4 step."""
+def _rk4_car_source(
+    n: int, name: str = "_rk4_car", call: str = "_rate({state}, {t}, p, robot)", args: str = ", robot"
+) -> str:
+    """``_rk4_car(x0, …, th, t, h, p, robot) -> (y…, flags, min ‖(χ_x, χ_y)‖, max |θ̇|)``: one RK4 step
+    (``name``, the stage ``call`` and the arguments after ``p``: the same step of another rate function)."""
     state = [*_names("x", n), "th"]
     lines = [
         "",
         "",
         '@numba.njit(cache=True, error_model="numpy")',
-        f"def _rk4_car({_tuple(state)}, t, h, p, robot):",
+        f"def {name}({_tuple(state)}, t, h, p{args}):",
     ]
-    lines += _rk4_stages(state, "_rate({state}, {t}, p, robot)", "f{k}, n{k}")
+    lines += _rk4_stages(state, call, "f{k}, n{k}")
     lines += _rk4_combine(state)
     lines.append(f"    turn = max(abs(a{n}), abs(b{n}), abs(c{n}), abs(d{n}))")
     lines.append(f"    return {_tuple(_names('y', n + 1))}, f1 | f2 | f3 | f4, min(n1, n2, n3, n4), turn")
@@ -127,53 +131,27 @@ def _car_source(n: int) -> str:
 
 
 _SWITCHING_CAR_LOOP = '''
-@numba.njit(inline="always", cache=True, error_model="numpy")
-def _rate_mode(x0, x1, th, t, p, q, sw, robot, mode):
-    if mode < 0:
-        return _rate(x0, x1, th, t, p, robot)
-    r0, r1, a00, a01, a10, a11 = perturbed_derivatives(mode, x0, x1, t, q, sw)
-    u = _turn_rate(r0, r1, a00, a01, a10, a11, 0.0, 0.0, th, robot[0], robot[1], robot[2])
-    return robot[0] * math.cos(th), robot[0] * math.sin(th), u, 0, math.sqrt(r0 * r0 + r1 * r1)
-
-
 @numba.njit(cache=True, error_model="numpy")
-def _rk4_car_mode(x0, x1, th, t, h, p, q, sw, robot, mode):
-    a0, a1, a2, f1, n1 = _rate_mode(x0, x1, th, t, p, q, sw, robot, mode)
-    b0, b1, b2, f2, n2 = _rate_mode(
-        x0 + 0.5 * h * a0, x1 + 0.5 * h * a1, th + 0.5 * h * a2, t + 0.5 * h, p, q, sw, robot, mode
-    )
-    c0, c1, c2, f3, n3 = _rate_mode(
-        x0 + 0.5 * h * b0, x1 + 0.5 * h * b1, th + 0.5 * h * b2, t + 0.5 * h, p, q, sw, robot, mode
-    )
-    d0, d1, d2, f4, n4 = _rate_mode(x0 + h * c0, x1 + h * c1, th + h * c2, t + h, p, q, sw, robot, mode)
-    y0 = x0 + h / 6.0 * (a0 + 2.0 * b0 + 2.0 * c0 + d0)
-    y1 = x1 + h / 6.0 * (a1 + 2.0 * b1 + 2.0 * c1 + d1)
-    y2 = th + h / 6.0 * (a2 + 2.0 * b2 + 2.0 * c2 + d2)
-    turn = max(abs(a2), abs(b2), abs(c2), abs(d2))
-    return y0, y1, y2, f1 | f2 | f3 | f4, min(n1, n2, n3, n4), turn
-
-
-@numba.njit(cache=True, error_model="numpy")
-def _car_event(x0, x1, th, t, h, p, q, sw, robot, mode, band, exits, start, kind, j, c):
+def _car_event({s}, t, h, p, q, sw, robot, mode, band, exits, start, kind, j, c):
     """Bisection for the first τ in (0, h]: kind 0 the mode's guard holds, kind 1 φ_j ≤ c_j."""
     values = np.empty(NOBS)
     low, high = 0.0, h
-    y0, y1, y2 = x0, x1, th
+    {ys} = {s}
     for _ in range(60):
         mid = 0.5 * (low + high)
-        z0, z1, z2, fl, nm, turn = _rk4_car_mode(x0, x1, th, t, mid, p, q, sw, robot, mode)
-        obstacle_values(z0, z1, t + mid, q, values)
+        {zs}, fl, nm, turn = _rk4_car_mode({s}, t, mid, p, q, sw, robot, mode)
+        obstacle_values({zx}, t + mid, q, values)
         if kind == 1:
             hit = values[j] <= c[j]
         elif mode < 0:
             hit = _entered(start, values, band) >= 0
         else:
-            hit = _in_exit(z0, z1, values[mode], mode, exits)
+            hit = _in_exit({zx}, values[mode], mode, exits)
         if hit:
-            high, y0, y1, y2 = mid, z0, z1, z2
+            high, {ys} = mid, {zs}
         else:
             low = mid
-    return t + high, y0, y1, y2
+    return t + high, {ys}
 
 
 def _car_switching_loop(
@@ -182,44 +160,44 @@ def _car_switching_loop(
 ):
     m = c.shape[0]
     for i in numba.prange(X0.shape[0]):
-        x0, x1, th, t = X0[i, 0], X0[i, 1], X0[i, 2], t0
+        {s}, t = {load}, t0
         previous = np.empty(m)
         current = np.empty(m)
-        error = _begin(x0, x1, t, q, c, clearance, reactive, i, previous)
+        error = _begin({x}, t, q, c, clearance, reactive, i, previous)
         mode = _in_band(previous, band)
         code, monotone = 0, True
         count, last, shortest, two = 0, -1.0, np.inf, 0.0
         t_end = t0 + steps * h
         while t < t_end - 1e-12 * max(1.0, t_end):
             step = min(h, t_end - t)
-            y0, y1, y2, fl, norm, turn = _rk4_car_mode(x0, x1, th, t, step, p, q, sw, robot, mode)
+            {ys}, fl, norm, turn = _rk4_car_mode({s}, t, step, p, q, sw, robot, mode)
             if fl != 0 or norm <= 1e-6 or turn * step > 0.5:
                 code = 4 if fl & 6 and not fl & 1 else 1
                 break
-            obstacle_values(y0, y1, t + step, q, current)
+            obstacle_values({yx}, t + step, q, current)
             if mode < 0:
                 target = _entered(previous, current, band)
                 target = target if target >= 0 else -2
             else:
-                target = -1 if _in_exit(y0, y1, current[mode], mode, exits) else -2
+                target = -1 if _in_exit({yx}, current[mode], mode, exits) else -2
             t_next = t + step
             if target != -2:
-                t_next, y0, y1, y2 = _car_event(
-                    x0, x1, th, t, step, p, q, sw, robot, mode, band, exits, previous, 0, 0, c
+                t_next, {ys} = _car_event(
+                    {s}, t, step, p, q, sw, robot, mode, band, exits, previous, 0, 0, c
                 )
-                obstacle_values(y0, y1, t_next, q, current)
+                obstacle_values({yx}, t_next, q, current)
             if mode >= 0:
                 two += t_next - t
             outside, entered = _bookkeep(previous, current, c, clearance, reactive, i, t_next - t)
             if entered >= 0:
                 code = 2
-                t_next, y0, y1, y2 = _car_event(
-                    x0, x1, th, t, t_next - t, p, q, sw, robot, mode, band, exits, previous, 1, entered, c
+                t_next, {ys} = _car_event(
+                    {s}, t, t_next - t, p, q, sw, robot, mode, band, exits, previous, 1, entered, c
                 )
-            new_error = path_residual(y0, y1, t_next, q)
+            new_error = path_residual({yx}, t_next, q)
             if outside and not (new_error < error or new_error <= 1e-9):
                 monotone = False
-            x0, x1, th, t, error = y0, y1, y2, t_next, new_error
+            {s}, t, error = {ys}, t_next, new_error
             previous[:] = current
             if code == 2:
                 break
@@ -227,13 +205,46 @@ def _car_switching_loop(
                 if last >= 0.0:
                     shortest = min(shortest, t - last)
                 count, last, mode = count + 1, t, target
-        final[i, 0], final[i, 1], final[i, 2] = x0, x1, th
+        {store}
         stop[i], status[i], path_error[i], decreasing[i] = t, code, error, monotone
         switches[i], dwell[i], in_mode2[i] = count, shortest, two
 
 
 car_switching_parallel = numba.njit(parallel=True, cache=True, error_model="numpy")(_car_switching_loop)
 '''
+
+
+def _rate_mode_source(n: int) -> str:
+    """``_rate_mode(x0, …, th, t, p, q, sw, robot, mode)``: the car's derivative in ``mode`` (−1: ``_rate``
+    on χ_c; j ≥ 0: the law on χ_Rδ of obstacle j and its Jacobian, ∂χ_Rδ/∂t = 0)."""
+    law, commands, rates, count = _LAWS[n]
+    state, x = _tuple([*_names("x", n), "th"]), _tuple(_names("x", n))
+    outputs = _tuple(_names("r", n) + _matrix("a", n))
+    robot = _tuple([f"robot[{k}]" for k in range(count)])
+    zeros = _tuple(["0.0"] * n)
+    velocity = "robot[0] * math.cos(th), robot[0] * math.sin(th)"
+    return (
+        f"\n\n{_INLINE}\ndef _rate_mode({state}, t, p, q, sw, robot, mode):\n"
+        "    if mode < 0:\n"
+        f"        return _rate({state}, t, p, robot)\n"
+        f"    {outputs} = perturbed_derivatives(mode, {x}, t, q, sw)\n"
+        f"    {commands} = {law}({outputs}, {zeros}, th, {robot})\n"
+        f"    return {velocity}, {rates}, 0, math.sqrt(r0 * r0 + r1 * r1)\n"
+    )
+
+
+def _switching_car_source(n: int) -> str:
+    """The batch loop of the car on a switching field in ℝⁿ: ``car_switching_parallel``."""
+    state = [*_names("x", n), "th"]
+    names = {
+        "s": _tuple(state), "x": _tuple(state[:n]), "ys": _tuple(_names("y", n + 1)),
+        "yx": _tuple(_names("y", n)), "zs": _tuple(_names("z", n + 1)), "zx": _tuple(_names("z", n)),
+        "load": _row_load("X0", n + 1), "store": _row_store("final", state),
+    }  # fmt: skip
+    mode = _rk4_car_source(
+        n, "_rk4_car_mode", "_rate_mode({state}, {t}, p, q, sw, robot, mode)", ", q, sw, robot, mode"
+    )
+    return _rate_mode_source(n) + mode + "\n" + _SWITCHING_CAR_LOOP.format(**names)
 
 
 def _laws_hash() -> str:
@@ -255,19 +266,17 @@ def _car_header(composite: Any, imports: str = "") -> str:
     )
 
 
-def switching_unicycle_module(system: Any) -> tuple[Any, np.ndarray, np.ndarray]:
-    """The compiled batch module of unicycles on a switching field, its ``q`` and ``sw`` parameters."""
-    from .batch_switching import _SWITCHING_LOOP, _perturbed_function, check_planar
+def switching_car_module(system: Any) -> tuple[Any, np.ndarray, np.ndarray]:
+    """The compiled batch module of cars on a switching field (``car_switching_parallel``: the unicycle in
+    ℝ², the 3D Dubins car in ℝ³), its ``q`` and ``sw`` parameters."""
+    from .batch_switching import _perturbed_function, _perturbed_imports, switching_source
 
-    check_planar(system)
-    composite = system.composite
+    composite, n = system.composite, system.dim
     values, q = _value_functions(composite)
     perturbed, sw = _perturbed_function(system)
-    body = (
-        values + "\n" + perturbed + _loop_source(2) + _SWITCHING_LOOP + _car_source(2) + _SWITCHING_CAR_LOOP
-    )
-    header = _car_header(composite, ", gvf_jac_2_1, normalize_jac_2")
-    return _load(header + _library_source() + "\n\n" + body), q, sw
+    loops = _loop_source(n) + switching_source(n) + _car_source(n) + _switching_car_source(n)
+    header = _car_header(composite, ", " + _perturbed_imports(n))
+    return _load(header + _library_source() + "\n\n" + values + "\n" + perturbed + loops), q, sw
 
 
 def car_module(field: Any) -> tuple[Any, np.ndarray]:

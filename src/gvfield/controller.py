@@ -8,7 +8,9 @@
   compiled call that gives χ_c, its exact Jacobian and ∂χ_c/∂t, and a compiled heading law;
 - for a :class:`~gvfield.robots.Dubins3D` (3D field): the commands ``(u_θ, u_z)`` (a tuple of floats),
   u_z = clip(s χ_z/‖(χ_x, χ_y)‖, ±u_max) first, then u_θ with χ̇ = J (s cos θ, s sin θ, u_z) + ∂χ/∂t;
-- for a switching field: the same commands for χ_σ, with the mode kept between ticks.
+- for a switching field (in any dimension n, as the batch kernels of :mod:`gvfield.batch_switching`): the
+  same commands for χ_σ, with the mode kept between ticks (in mode 2 the laws take χ_Rδ, its Jacobian
+  and ∂χ_Rδ/∂t = 0).
 
 The compiled point functions of an n-dimensional field are ``point_field(x0, …, x{n−1}, t, p) -> (r0, …,
 r{n−1}, flag)`` and ``point_derivatives(x0, …, x{n−1}, t, p) -> (r0, …, r{n−1}, J00, J01, …, J{n−1}{n−1}
@@ -90,11 +92,10 @@ class Controller:
     Parameters
     ----------
     field
-        A composite field (2D for a unicycle, 3D for a Dubins3D), or a switching field (2D): the
-        controller then keeps the mode σ
-        between ticks, switching when the state entered a band E^ε_i since the
-        last tick (or jumped over it) and back when φᵢ ≥ 0 inside an ε_o ball — the automaton of
-        eq. eqswitch, decided at the ticks. ``mode`` is −1 for σ = 1, else the active obstacle.
+        A composite field (2D for a unicycle, 3D for a Dubins3D), or a switching field (in ℝⁿ): the
+        controller then keeps the mode σ between ticks, switching when the state entered a band E^ε_i
+        since the last tick (or jumped over it) and back when φᵢ ≥ 0 inside an ε_o ball — the automaton
+        of eq. eqswitch, decided at the ticks. ``mode`` is −1 for σ = 1, else the active obstacle.
     robot
         :class:`~gvfield.robots.SingleIntegrator` (default), :class:`~gvfield.robots.Unicycle` or
         :class:`~gvfield.robots.Dubins3D`.
@@ -152,13 +153,15 @@ class Controller:
         self._band, self._exits = switching_arrays(self.switching)
         self._values = np.empty(len(self.field.obstacles))
         self._previous = np.empty(len(self.field.obstacles))
+        self._zeros = (0.0,) * self._n  # ∂χ_Rδ/∂t: the obstacles are static
         self.reset()
-        self._module.obstacle_values(1.0, 1.0, 0.0, self._q, self._values)  # compile now
+        origin = (1.0,) * self._n
+        self._module.obstacle_values(*origin, 0.0, self._q, self._values)  # compile now
         self._module._entered(self._values, self._values, self._band)
-        self._module._in_exit(1.0, 1.0, 0.0, 0, self._exits)
+        self._module._in_exit(*origin, 0.0, 0, self._exits)
         if len(self._values):
-            self._module.perturbed(0, 1.0, 1.0, 0.0, self._q, self._sw)
-            self._module.perturbed_derivatives(0, 1.0, 1.0, 0.0, self._q, self._sw)
+            self._module.perturbed(0, *origin, 0.0, self._q, self._sw)
+            self._module.perturbed_derivatives(0, *origin, 0.0, self._q, self._sw)
 
     def reset(self) -> None:
         """Forget the mode: the next tick starts the automaton afresh (σ = 1 unless inside a band)."""
@@ -170,9 +173,9 @@ class Controller:
             raise ParameterError("state", f"a state of {self._dim} numbers", state)
         point, t = tuple(map(float, state[: self._n])), float(t)
         if self.switching is not None:
-            self._update_mode(*point, t)
+            self._update_mode(point, t)
             if self.mode >= 0:
-                return self._perturbed_command(*point, t, state)
+                return self._perturbed_command(point, t, state)
         return self._command(point, t, state)
 
     def _velocity(self, point: tuple[float, ...], t: float, state: Any) -> np.ndarray:
@@ -187,6 +190,10 @@ class Controller:
         *out, flag = self._point_derivatives(*point, t, self._params)
         if flag:
             self._raise(t, state)
+        return self._turn_law(out, point, t, state)
+
+    def _turn_law(self, out: list, point: tuple[float, ...], t: float, state: Any) -> float:
+        """u_θ from (χ, J row-major, ∂χ/∂t) ``out``, ``(n + n² + n,)``."""
         return _turn_rate(*out, float(state[self._heading]), *self._law_args)
 
     def _turn_and_climb(self, point: tuple[float, ...], t: float, state: Any) -> tuple[float, float]:
@@ -194,6 +201,10 @@ class Controller:
         *out, flag = self._point_derivatives(*point, t, self._params)
         if flag:
             self._raise(t, state)
+        return self._climb_law(out, point, t, state)
+
+    def _climb_law(self, out: list, point: tuple[float, ...], t: float, state: Any) -> tuple[float, float]:
+        """(u_θ, u_z) from (χ, J row-major, ∂χ/∂t) ``out``, ``(n + n² + n,)``; raises where χ is vertical."""
         u_theta, u_z = _dubins3d_commands(*out, float(state[self._heading]), *self._law_args)
         if not math.isfinite(u_z):
             raise SingularPointError(
@@ -202,23 +213,24 @@ class Controller:
             )
         return u_theta, u_z
 
-    def _perturbed_command(self, x: float, y: float, t: float, state: Any) -> Any:
-        """The command in mode 2: χ_Rδ of the active obstacle, or the unicycle's turn rate along it."""
+    def _perturbed_command(self, point: tuple[float, ...], t: float, state: Any) -> Any:
+        """The command in mode 2: χ_Rδ of the active obstacle ``(n,)``, or a car's law along it."""
         if isinstance(self.robot, SingleIntegrator):
-            return np.array(self._module.perturbed(self.mode, x, y, t, self._q, self._sw))
-        out = self._module.perturbed_derivatives(self.mode, x, y, t, self._q, self._sw)
-        return _turn_rate(*out, 0.0, 0.0, float(state[self._heading]), *self._law_args)
+            return np.array(self._module.perturbed(self.mode, *point, t, self._q, self._sw))
+        out = self._module.perturbed_derivatives(self.mode, *point, t, self._q, self._sw)
+        law = self._turn_law if isinstance(self.robot, Unicycle) else self._climb_law
+        return law((*out, *self._zeros), point, t, state)
 
-    def _update_mode(self, x: float, y: float, t: float) -> None:
+    def _update_mode(self, point: tuple[float, ...], t: float) -> None:
         """The automaton, decided between the last tick and this one."""
         module, values = self._module, self._values
-        module.obstacle_values(x, y, t, self._q, values)
+        module.obstacle_values(*point, t, self._q, values)
         if not self._started:
             self.mode = int(module._in_band(values, self._band))
             self._started = True
         elif self.mode < 0:
             self.mode = int(module._entered(self._previous, values, self._band))
-        elif module._in_exit(x, y, values[self.mode], self.mode, self._exits):
+        elif module._in_exit(*point, values[self.mode], self.mode, self._exits):
             self.mode = -1
         self._previous[:] = values
 
