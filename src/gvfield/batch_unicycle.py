@@ -119,15 +119,20 @@ def _rk4_car_source(
     return "\n".join(lines) + "\n"
 
 
-def _car_source(n: int) -> str:
-    """The batch loop of the car on a field in ℝⁿ (state (x0, …, x{n-1}, θ)): ``car_parallel``."""
+def _car_names(n: int) -> dict[str, str]:
+    """The names the car loops are formatted with: the state (x0, …, x{n-1}, th) ``s``, its position ``x``,
+    the step's ``ys``/``yx`` and the bisection's ``zs``/``zx``, the row load and store."""
     state = [*_names("x", n), "th"]
-    names = {
+    return {
         "s": _tuple(state), "x": _tuple(state[:n]), "ys": _tuple(_names("y", n + 1)),
         "yx": _tuple(_names("y", n)), "zs": _tuple(_names("z", n + 1)), "zx": _tuple(_names("z", n)),
         "load": _row_load("X0", n + 1), "store": _row_store("final", state),
     }  # fmt: skip
-    return _rate_source(n) + _rk4_car_source(n) + _CAR_LOOP.format(**names)
+
+
+def _car_source(n: int) -> str:
+    """The batch loop of the car on a field in ℝⁿ (state (x0, …, x{n-1}, θ)): ``car_parallel``."""
+    return _rate_source(n) + _rk4_car_source(n) + _CAR_LOOP.format(**_car_names(n))
 
 
 _SWITCHING_CAR_LOOP = '''
@@ -235,16 +240,10 @@ def _rate_mode_source(n: int) -> str:
 
 def _switching_car_source(n: int) -> str:
     """The batch loop of the car on a switching field in ℝⁿ: ``car_switching_parallel``."""
-    state = [*_names("x", n), "th"]
-    names = {
-        "s": _tuple(state), "x": _tuple(state[:n]), "ys": _tuple(_names("y", n + 1)),
-        "yx": _tuple(_names("y", n)), "zs": _tuple(_names("z", n + 1)), "zx": _tuple(_names("z", n)),
-        "load": _row_load("X0", n + 1), "store": _row_store("final", state),
-    }  # fmt: skip
     mode = _rk4_car_source(
         n, "_rk4_car_mode", "_rate_mode({state}, {t}, p, q, sw, robot, mode)", ", q, sw, robot, mode"
     )
-    return _rate_mode_source(n) + mode + "\n" + _SWITCHING_CAR_LOOP.format(**names)
+    return _rate_mode_source(n) + mode + "\n" + _SWITCHING_CAR_LOOP.format(**_car_names(n))
 
 
 def _laws_hash() -> str:
