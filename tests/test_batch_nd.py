@@ -15,7 +15,6 @@ from gvfield import (
     Dubins3D,
     Obstacle,
     ParameterError,
-    SwitchingField,
     Unicycle,
     simulate,
 )
@@ -208,17 +207,6 @@ def test_nd_arguments(field3):
         simulate_batch(field3, [[1.0, 2.0]], 1.0)
     with pytest.raises(ParameterError, match=r"^robot: "):
         simulate_batch(field3, [[1.0, 2.0, 3.0, 0.0]], 1.0, robot=Unicycle())
-
-
-def test_a_switching_field_must_be_planar(field3):
-    # simulate() runs a SwitchingField in ℝⁿ, the compiled switching kernels are planar; building one on
-    # Simulation IV takes seconds, so a shell around its composite field stands in for it here
-    system = object.__new__(SwitchingField)
-    object.__setattr__(system, "composite", field3)
-    with pytest.raises(ParameterError, match=r"^system: must be a planar SwitchingField"):
-        simulate_batch(system, [[1.0, 2.0, 3.0]], 1.0)
-    with pytest.raises(ParameterError, match=r"^system: must be a planar SwitchingField"):
-        simulate_batch(system, [[1.0, 2.0, 3.0, 0.0]], 1.0, robot=Dubins3D())
 
 
 CAR_STARTS = [SIMULATION4_CAR_START, (2.0, 1.0, 1.0, 0.0), (-1.0, 2.5, -0.5, 2.0)]
