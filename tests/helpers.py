@@ -7,8 +7,8 @@ from functools import cache
 
 import numpy as np
 
-from gvfield import CompositeField, Implicit
-from gvfield.paper import simulation1
+from gvfield import CompositeField, CurvePath, Implicit, Obstacle, SwitchingField
+from gvfield.paper import simulation1, simulation4
 
 
 @cache
@@ -27,10 +27,33 @@ def newton_to_level(phi: Implicit, starts: np.ndarray, target: float, iterations
 
 
 def central_jacobian(function: Callable, points: np.ndarray, h: float = 1e-6) -> np.ndarray:
-    """(∂f/∂ξ) by central differences, shape (..., m, 2)."""
+    """(∂f/∂ξ) by central differences in ℝⁿ (n = points.shape[-1]), shape (..., m, n)."""
+    n = np.shape(points)[-1]
     columns = []
-    for j in range(2):
-        step = np.zeros(2)
+    for j in range(n):
+        step = np.zeros(n)
         step[j] = h
         columns.append((function(points + step) - function(points - step)) / (2 * h))
     return np.stack(columns, axis=-1)
+
+
+@cache
+def lifted_simulation2() -> CompositeField:
+    """Simulation II lifted to ℝ³: the plane z = 0 is invariant and carries the planar field (∇z × ∇φ = E∇φ,
+    and −∇φᵢ × e_z = E∇φᵢ on it), so the composite field deadlocks there as in the plane."""
+    square = Obstacle(
+        Implicit("2*x**4 + 2*(y+1)**4 - 3*x**2*(y+1)**2 - 2 + z**2"), c=-1.5, k=0.4, v=(0, 0, 1), direction=-1
+    )
+    return CompositeField(CurvePath(["z", "x**2/9 + y**2 - 1"], k=1.0), [square], l1=0.1, l2=0.1)
+
+
+@cache
+def lifted_switching() -> SwitchingField:
+    """The switching field of :func:`lifted_simulation2` (ε = 0.1, δ = 0.5, k_δ = 0.4), built once."""
+    return SwitchingField(lifted_simulation2(), epsilon=0.1, delta=0.5, k_delta=0.4)
+
+
+@cache
+def simulation4_switching() -> SwitchingField:
+    """Simulation IV's switching field (the defaults), built once."""
+    return SwitchingField(simulation4())

@@ -10,14 +10,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from test_switching_nd import LIFTED
+from helpers import lifted_simulation2, lifted_switching, simulation4_switching
 
 from gvfield import Dubins3D, SingleIntegrator, SwitchingField, simulate
 from gvfield.batch import simulate_batch
 from gvfield.batch_switching import switching_arrays, switching_module
 from gvfield.controller import Controller
 from gvfield.hybrid import COMPOSITE, Mode
-from gvfield.paper import SIMULATION2_STARTS, SIMULATION4_CAR_START, SIMULATION4_START, simulation4
+from gvfield.paper import SIMULATION2_STARTS, SIMULATION4_CAR_START, SIMULATION4_START
 
 T_LIFTED, T_SIM4, DT = 50.0, 30.0, 1e-3
 REFERENCE = {"rtol": 1e-11, "atol": 1e-13}
@@ -26,14 +26,17 @@ SIM4_STARTS = np.array([SIMULATION4_START, (-1.0, 2.5, -0.5), (-4.0, 0.3, 0.2)])
 CAR = Dubins3D(speed=1.0, k_theta=3.0)
 
 
+LIFTED = lifted_simulation2()
+
+
 @pytest.fixture(scope="module")
 def lifted() -> SwitchingField:
-    return SwitchingField(LIFTED, epsilon=0.1, delta=0.5, k_delta=0.4)
+    return lifted_switching()
 
 
 @pytest.fixture(scope="module")
 def sim4() -> SwitchingField:
-    return SwitchingField(simulation4())
+    return simulation4_switching()
 
 
 @pytest.fixture(scope="module")

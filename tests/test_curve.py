@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
+from helpers import central_jacobian
 from hypothesis import assume, given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
@@ -27,17 +28,6 @@ from gvfield.curve import CurvePath
 from gvfield.errors import ExpressionError
 from gvfield.fields import GuidingField
 from gvfield.primitives import circle, cylinder, ellipse, ellipsoid, lift, plane, sphere
-
-
-def nd_central_jacobian(function: Callable, points: np.ndarray, h: float = 1e-5) -> np.ndarray:
-    """∂f/∂ξ by central differences in ℝⁿ, shape (..., m, n)."""
-    n = points.shape[-1]
-    columns = []
-    for j in range(n):
-        step = np.zeros(n)
-        step[j] = h
-        columns.append((function(points + step) - function(points - step)) / (2 * h))
-    return np.stack(columns, axis=-1)
 
 
 @dataclass(frozen=True)
@@ -292,7 +282,7 @@ def test_jacobian_matches_finite_differences(curve: Curve, data: st.DataObject) 
     exact = path.jacobian(points)
     n = path.dim
     assert exact.shape == (len(points), n, n)
-    numeric = nd_central_jacobian(path, points)
+    numeric = central_jacobian(path, points)
     scale = np.maximum(1.0, np.max(np.abs(exact), axis=(-2, -1), keepdims=True))
     assert np.all(np.abs(exact - numeric) <= 1e-7 * scale)
     vector, jac, dt, singular = path.evaluate(points, 0.0, jacobian=True, time=True)

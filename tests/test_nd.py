@@ -25,6 +25,7 @@ from functools import cache
 
 import numpy as np
 import pytest
+from helpers import central_jacobian
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
@@ -43,17 +44,6 @@ BACKENDS = ("numpy", "compiled")
 
 
 # -- helpers ------------------------------------------------------------------------------------------
-
-
-def nd_central_jacobian(function: Callable, points: np.ndarray, h: float = 1e-6) -> np.ndarray:
-    """∂f/∂ξ by central differences in ℝⁿ, shape (..., m, n)."""
-    n = points.shape[-1]
-    columns = []
-    for j in range(n):
-        step = np.zeros(n)
-        step[j] = h
-        columns.append((function(points + step) - function(points - step)) / (2 * h))
-    return np.stack(columns, axis=-1)
 
 
 def newton_to_level(
@@ -426,7 +416,7 @@ def test_reactive_field_jacobian_matches_finite_differences(
     exact = field.jacobian(points)
     n = len(centre)
     assert exact.shape == (len(points), n, n)
-    numeric = nd_central_jacobian(field, points, h=1e-5)
+    numeric = central_jacobian(field, points, h=1e-5)
     scale = np.maximum(1.0, np.max(np.abs(exact), axis=(-2, -1), keepdims=True))
     assert np.all(np.abs(exact - numeric) <= 1e-7 * scale)
     assert_array_equal(field.time_derivative(points), 0.0)
@@ -521,7 +511,7 @@ def test_moving_reactive_field_derivatives_match_finite_differences(data: st.Dat
     field = obstacle.field
     points = _moving_points(obstacle, centre(t), t, data)
     exact = field.jacobian(points, t)
-    numeric = nd_central_jacobian(lambda p: field(p, t), points)
+    numeric = central_jacobian(lambda p: field(p, t), points)
     scale = np.maximum(1.0, np.max(np.abs(exact), axis=(-2, -1), keepdims=True))
     assert np.all(np.abs(exact - numeric) <= 2e-6 * scale)
     h = 1e-6
@@ -685,7 +675,7 @@ def test_derivatives_match_finite_differences(name: str, backend: str) -> None:
         kind, _ = region_of(field, points, t)
         assert np.sum(kind == Region.MIXED) > 10 and np.sum(kind == Region.REPULSIVE) > 10
         exact = field.jacobian(points, t, backend=backend)
-        numeric = nd_central_jacobian(lambda p, t=t: field(p, t, backend=backend), points)
+        numeric = central_jacobian(lambda p, t=t: field(p, t, backend=backend), points)
         scale = np.maximum(1.0, np.max(np.abs(exact), axis=(-2, -1), keepdims=True))
         error = np.abs(exact - numeric) / scale
         assert np.all(error <= 2e-6), (name, t, points[np.argmax(error.max(axis=(-2, -1)))], error.max())

@@ -4,28 +4,24 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from helpers import lifted_simulation2, lifted_switching, simulation4_switching
 
-from gvfield import CompositeField, Implicit, Obstacle, SwitchingField, simulate
+from gvfield import Implicit, SwitchingField, simulate
 from gvfield._switching_nd import ball_sample, sample_level
-from gvfield.curve import CurvePath
 from gvfield.paper import SIMULATION2_STARTS, simulation2, simulation4
 
-# Simulation II lifted to ℝ³: the plane z = 0 is invariant and carries the planar field
-# (∇z × ∇φ = E∇φ, and −∇φᵢ × e_z = E∇φᵢ on it), so the composite field deadlocks there as in the plane.
-SQUARE = Obstacle(
-    Implicit("2*x**4 + 2*(y+1)**4 - 3*x**2*(y+1)**2 - 2 + z**2"), c=-1.5, k=0.4, v=(0, 0, 1), direction=-1
-)
-LIFTED = CompositeField(CurvePath(["z", "x**2/9 + y**2 - 1"], k=1.0), [SQUARE], l1=0.1, l2=0.1)
+LIFTED = lifted_simulation2()
+SQUARE = LIFTED.obstacles[0]
 
 
 @pytest.fixture(scope="module")
 def lifted() -> SwitchingField:
-    return SwitchingField(LIFTED, epsilon=0.1, delta=0.5, k_delta=0.4)
+    return lifted_switching()
 
 
 @pytest.fixture(scope="module")
 def sim4() -> SwitchingField:
-    return SwitchingField(simulation4())
+    return simulation4_switching()
 
 
 def test_the_lifted_field_is_the_planar_field_on_the_plane() -> None:
