@@ -150,7 +150,7 @@ def test_eps_o_must_keep_the_path_field_pointing_out() -> None:
 def test_simulation2_has_two_saddles_and_a_stable_equilibrium_on_E() -> None:
     s = sim2().switching[0]
     kinds = sorted(e.kind for e in s.equilibria)
-    assert kinds == ["saddle", "saddle", "stable"]
+    assert kinds == ["saddle", "saddle", "stable node"]
     for e in s.equilibria:
         assert_allclose(square(e.point)[0], s.level, atol=1e-8)
         assert np.max(np.abs(composite2()(e.point, backend="numpy"))) < 1e-10
@@ -162,7 +162,7 @@ def test_simulation2_has_two_saddles_and_a_stable_equilibrium_on_E() -> None:
 
 
 def test_the_composite_field_gets_stuck_at_the_stable_equilibrium() -> None:
-    (stable,) = [e for e in sim2().switching[0].equilibria if e.kind == "stable"]
+    (stable,) = [e for e in sim2().switching[0].equilibria if e.stable]
     field = composite2()
     solution = solve_ivp(lambda t, x: field.at(x), (0, 60), [2.0, 0.0], rtol=1e-9, atol=1e-11)
     assert_allclose(solution.y[:, -1], stable.point, atol=1e-4)
@@ -301,7 +301,7 @@ def test_a_switched_trajectory_is_not_trapped() -> None:
     """From (2, 0) the composite field stops at the stable equilibrium; the switching field does not."""
     from gvfield.simulate import simulate
 
-    (stable,) = [e for e in sim2().switching[0].equilibria if e.kind == "stable"]
+    (stable,) = [e for e in sim2().switching[0].equilibria if e.stable]
     trajectory = simulate(sim2(), (2.0, 0.0), 25.0)
     assert trajectory.status == "completed"
     kinds = [e.kind for e in trajectory.events]

@@ -34,8 +34,8 @@ def test_the_lifted_field_is_the_planar_field_on_the_plane() -> None:
 
 def test_the_planar_stable_equilibrium_is_found_in_space(lifted: SwitchingField) -> None:
     (setup,) = lifted.switching
-    planar = next(e for e in SwitchingField(simulation2()).switching[0].equilibria if e.kind == "stable")
-    stable = [e for e in setup.equilibria if e.kind == "stable"]
+    planar = next(e for e in SwitchingField(simulation2()).switching[0].equilibria if e.stable)
+    stable = [e for e in setup.equilibria if e.stable]
     assert len(stable) == 1
     assert np.allclose(stable[0].point, [*planar.point, 0.0], atol=1e-8)
     for e in setup.equilibria:

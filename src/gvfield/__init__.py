@@ -5,6 +5,9 @@ Occluded Paths", IEEE Transactions on Automatic Control, 2022.
 """
 
 from . import primitives as primitives
+from .analysis import Equilibrium as Equilibrium
+from .analysis import find_equilibria as find_equilibria
+from .analysis import poincare_index as poincare_index
 from .batch import BatchResult as BatchResult
 from .batch import simulate_batch as simulate_batch
 from .blending import Blending as Blending
@@ -59,7 +62,6 @@ from .spacecurve import SpaceCurve as SpaceCurve
 from .spacecurve import trace_curve as trace_curve
 from .surfaces import TangentZeros as TangentZeros
 from .surfaces import tangent_zeros as tangent_zeros
-from .switching import Equilibrium as Equilibrium
 from .switching import ObstacleSwitching as ObstacleSwitching
 from .switching import SwitchingField as SwitchingField
 

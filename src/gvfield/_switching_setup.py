@@ -23,6 +23,7 @@ from ._switching_nd import (
     geometry_nd,
     perturbed_nd,
 )
+from .analysis import Equilibrium
 from .composite import CompositeField
 from .errors import ParameterError
 from .hybrid import COMPOSITE, Guard, Mode
@@ -51,36 +52,6 @@ _EXIT_MARGIN = 1e-9  # χ̂_P·N_o must exceed this at a point of J_int^o (tange
 _DELTA_GROWTH = 1.25
 _DELTA_STEPS = 24
 _RINGS, _SPOKES = 8, 64  # the dense sample of an ε_o ball: rings × spokes, and the centre
-
-
-@dataclass(frozen=True, eq=False)
-class Equilibrium:
-    """An equilibrium of the composite field on 𝓔ᵢ, its Jacobian's eigenvalues and its kind.
-
-    ``kind`` is ``"stable"`` (all real parts < 0), ``"unstable"`` (all > 0), ``"saddle"`` (non-zero real
-    parts of both signs; in the plane, real eigenvalues of opposite signs) or ``"degenerate"``.
-    """
-
-    point: np.ndarray
-    eigenvalues: np.ndarray
-    kind: str
-
-    def __post_init__(self) -> None:
-        _freeze(self, "point", "eigenvalues")
-
-    @classmethod
-    def classify(cls, point: np.ndarray, jacobian: np.ndarray) -> Equilibrium:
-        eig = np.linalg.eigvals(jacobian)
-        zero = 1e-9 * max(1.0, float(np.max(np.abs(eig))))
-        if np.all(eig.real < -zero):
-            kind = "stable"
-        elif np.all(eig.real > zero):
-            kind = "unstable"
-        elif np.all(np.abs(eig.real) > zero) and np.any(eig.real > zero) and np.any(eig.real < -zero):
-            kind = "saddle"
-        else:
-            kind = "degenerate"
-        return cls(np.array(point, dtype=float), eig, kind)
 
 
 @dataclass(frozen=True, eq=False)
@@ -211,9 +182,7 @@ def obstacle_setup(
     if composite.dim == 2:
         found = _equilibria(composite, i, geometry[i])
     else:
-        found = (
-            equilibria_nd(composite, i, geometry[i], Equilibrium.classify) if composite.normalized else None
-        )
+        found = equilibria_nd(composite, i, geometry[i], _classifier(i)) if composite.normalized else None
     used, curve, crossings, exits, normals, stop = _choose_delta(composite, geometry, i, delta)
     common = dict(index=i, level=level, epsilon=eps, delta=used, delta_requested=delta, k_delta=gain)
     common.update(boundary=curve, intersections=crossings, exits=exits, normals=normals, equilibria=found)
@@ -226,7 +195,7 @@ def obstacle_setup(
         raised = f" (raised from {delta:.6g})" if used != delta else ""
         reason = f"on: J_int^o has {len(exits)} point(s) at δ = {used:.6g}{raised}; {_summary(found)}"
         return ObstacleSwitching(**common, eps_o=radius, enabled=True, reason=reason)
-    stable = [e for e in found or () if e.kind == "stable"]
+    stable = [e for e in found or () if e.stable]
     if found is None or stable:
         why = (
             f"obstacle {i} has a stable equilibrium at {np.round(stable[0].point, 6).tolist()}"
@@ -403,10 +372,15 @@ def _equilibria(composite: CompositeField, i: int, geometry: _Geometry) -> tuple
         return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
 
     zeros = [z for c in curves for z in zeros_along(c, cross) if path(z) @ reactive(z) < 0.0]
-    return tuple(_refine(composite, z) for z in zeros)
+    return tuple(_refine(composite, i, z) for z in zeros)
 
 
-def _refine(composite: CompositeField, start: np.ndarray) -> Equilibrium:
+def _classifier(i: int) -> Any:
+    """Equilibrium.classify for the mixed area of obstacle i."""
+    return lambda point, jac: Equilibrium.classify(point, jac, obstacle=i, region="mixed")
+
+
+def _refine(composite: CompositeField, i: int, start: np.ndarray) -> Equilibrium:
     """Newton's method on χ_c = 0 with the exact Jacobian (kept at ``start`` if it wanders off)."""
     x = start
     for _ in range(20):
@@ -420,7 +394,7 @@ def _refine(composite: CompositeField, start: np.ndarray) -> Equilibrium:
         if np.hypot(*(x - step - start)) > 1e-6:
             break
         x = x - step
-    return Equilibrium.classify(x, composite.jacobian(x, backend="numpy"))
+    return _classifier(i)(x, composite.jacobian(x, backend="numpy"))
 
 
 # -- guards (callable objects, so that a SwitchingField pickles) --------------------------------------

@@ -92,7 +92,7 @@ def switching_figure(switching: Any, stuck: Trajectory, escape: Trajectory) -> A
     plot_trajectory(stuck, ax=ax, color="magenta", label="composite field (deadlock)")
     plot_trajectory(escape, ax=ax)
     for equilibrium in info.equilibria:
-        marker = "o" if equilibrium.kind == "stable" else "x"
+        marker = "o" if equilibrium.stable else "x"
         ax.plot(*equilibrium.point, marker, color="red", ms=8, mfc="none", mew=2)
     ax.set_title("Simulation II: the switching field escapes (purple σ = 1, orange σ = 2)")
     ax.legend(loc="lower right", fontsize=8)

@@ -26,7 +26,6 @@ from typing import Any
 import numpy as np
 
 from . import _validate
-from ._switching_setup import Equilibrium as Equilibrium
 from ._switching_setup import ObstacleSwitching as ObstacleSwitching
 from ._switching_setup import (
     check_composite,
@@ -36,6 +35,7 @@ from ._switching_setup import (
     per_obstacle,
 )
 from ._switching_setup import geometry as obstacle_geometry
+from .analysis import Equilibrium as Equilibrium
 from .composite import CompositeField
 from .errors import ParameterError, SingularPointError
 from .fields import guiding_jacobian, guiding_vector, normalize
