@@ -140,3 +140,17 @@ def test_search_arguments_are_validated() -> None:
         find_equilibria(simulation2(), resolution=2)
     path_only = find_equilibria(CompositeField(Implicit("x**2 + y**2 - 1")), bounds=[(-2, 2), (-2, 2)])
     assert len(path_only) == 1 and path_only[0].singular and path_only[0].obstacle is None
+
+
+def test_a_reactive_area_holding_the_paths_singular_point_has_no_saddle() -> None:
+    # the paper's Fig. "no_saddle": the reactive area is enlarged until it holds the path's critical point
+    # (0, 0); the mixed area then has no equilibrium, and the indices around both boundaries are 1
+    obstacle = Obstacle(circle((0, -1), 1.8), c=-2.5)
+    field = CompositeField(circle((0, 0), 2), [obstacle])
+    found = find_equilibria(field)
+    assert not [e for e in found if not e.singular]
+    (centre,) = [e for e in found if e.singular and e.obstacle is None]
+    assert centre.region == "mixed" and np.allclose(centre.point, 0.0)
+    (repulsive,) = trace_level(obstacle.reactive, obstacle.c, (-5, 5, -5, 5))
+    (reactive,) = trace_level(obstacle.reactive, 0.0, (-5, 5, -5, 5))
+    assert poincare_index(field, repulsive) == 1 and poincare_index(field, reactive) == 1
