@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from helpers import lifted_simulation2, lifted_switching
 
 from gvfield import CompositeField, Implicit, Obstacle, ParameterError, find_equilibria, poincare_index
 from gvfield.analysis import KINDS, Equilibrium, classify
@@ -154,3 +155,19 @@ def test_a_reactive_area_holding_the_paths_singular_point_has_no_saddle() -> Non
     (repulsive,) = trace_level(obstacle.reactive, obstacle.c, (-5, 5, -5, 5))
     (reactive,) = trace_level(obstacle.reactive, 0.0, (-5, 5, -5, 5))
     assert poincare_index(field, repulsive) == 1 and poincare_index(field, reactive) == 1
+
+
+def test_in_space_the_lifted_simulation2_equilibria() -> None:
+    # the plane z = 0 carries Simulation II's field: its three equilibria are found again (with z = 0), and
+    # the search agrees with the switching construction's sampled search on 𝓔
+    field = lifted_simulation2()
+    mixed = [e for e in find_equilibria(field) if not e.singular]
+    planar = sorted(tuple(np.round(e.point, 6)) for e in find_equilibria(simulation2()) if not e.singular)
+    in_plane = sorted(tuple(np.round(e.point[:2], 6)) for e in mixed if abs(e.point[2]) < 1e-9)
+    assert in_plane == planar
+    assert [e.kind for e in mixed].count("stable node") == 1
+    switching = lifted_switching().switching[0].equilibria
+    assert len(mixed) == len(switching)
+    for e in mixed:
+        assert min(np.linalg.norm(e.point - s.point) for s in switching) < 1e-8
+        assert np.max(np.abs(field(e.point, backend="numpy"))) <= 1e-10
