@@ -7,7 +7,7 @@ import json
 import pytest
 
 from gvfield import CompositeField, Obstacle, ParameterError
-from gvfield.conditions import Check, check_assumptions
+from gvfield.conditions import Check, check, check_assumptions, check_theorem1
 from gvfield.paper import simulation1, simulation2, simulation4
 from gvfield.primitives import cassini, circle, ellipse
 
@@ -60,3 +60,33 @@ def test_only_planar_fields() -> None:
         check_assumptions(simulation4())
     with pytest.raises(ValueError, match=r"^verdict: must be one of"):
         Check("x", "maybe")
+
+
+def test_simulation1_the_composite_field_suffices() -> None:
+    report = check(simulation1())
+    assert report.verdict == "composite field suffices"
+    names = [c.name for c in report.checks]
+    assert all(f"theorem 1 C.{k}, obstacle {i}" in names for k in (1, 2, 3) for i in range(5))
+    text = str(report)
+    assert "verdict: composite field suffices" in text and "theorem 1 C.3, obstacle 4" in text
+    json.dumps(report.as_dict())
+
+
+def test_simulation2_switching_is_needed_where_the_stable_node_is() -> None:
+    report = check(simulation2())
+    assert report.verdict == "switching needed" and "[-1.0144, -1.608]" in report.explanation
+    c2 = next(c for c in report.checks if c.name == "theorem 1 C.2, obstacle 0")
+    assert c2.verdict == "fails" and len(c2.figures["equilibria"]) == 3
+
+
+def test_a_path_singular_point_in_the_reactive_area_fails_c2() -> None:
+    # the no-saddle case: the reactive area holds the path's critical point (0, 0)
+    field = CompositeField(circle((0, 0), 2), [Obstacle(circle((0, -1), 1.8), c=-2.5)])
+    c2 = next(c for c in check_theorem1(field) if c.name == "theorem 1 C.2, obstacle 0")
+    assert c2.verdict == "fails" and c2.figures["path singular points inside"] == [[0.0, 0.0]]
+    assert check(field).verdict == "conditions not met"
+
+
+def test_starting_at_the_paths_singular_point_fails_c1() -> None:
+    c1 = check_theorem1(simulation1(), x0=(0.0, 0.0))[0]
+    assert c1.verdict == "fails" and "ξ(0)" in c1.explanation

@@ -18,6 +18,8 @@ from .blending import zero_out as zero_out
 from .composite import CompositeField as CompositeField
 from .composite import Region as Region
 from .composite import Regions as Regions
+from .conditions import Report as Report
+from .conditions import check as check
 from .controller import Controller as Controller
 from .cross import cross as cross
 from .curve import CurvePath as CurvePath

@@ -10,7 +10,8 @@ behind it and one sentence of explanation. :func:`check_assumptions` runs, per o
 - **Assumption 3**: the reactive areas are pairwise disjoint, dist(𝓡ᵢ, 𝓡ⱼ) > 0 with neither inside the other;
 - **regular values**: no critical point of φ on the path, of φᵢ on 𝓡ᵢ or 𝒬ᵢ (min ‖∇‖ along the curves).
 
-The theorem conditions and the report that combines them are built on these (issue 5).
+:func:`check_theorem1` adds Theorem 1's C.1–C.3 and :func:`check` combines all into a :class:`Report`
+with a verdict (Theorem 2 / Corollary 4 for switching fields and moving obstacles come next).
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from .composite import CompositeField
 from .errors import ParameterError
 from .levelset import LevelCurve, closed_levels, lowest_point, sublevel_box, trace_level
 
-__all__ = ["VERDICTS", "Check", "check_assumptions"]
+__all__ = ["VERDICTS", "Check", "Report", "check", "check_assumptions", "check_theorem1"]
 
 VERDICTS = ("holds", "fails", "undecided")
 _REGULAR = 1e-8  # ‖∇φ‖ below this (relative to its largest value on the curve) is a critical point
@@ -194,3 +195,194 @@ def _regular(name: str, curve: Any, phi: Any, t: float) -> Check:
     return Check(
         name, "fails", figures, "a critical point lies on the curve (the level is not a regular value)"
     )
+
+
+# -- Theorem 1 and the report -------------------------------------------------------------------
+def check_theorem1(composite: CompositeField, *, x0: Any = None, t_final: float = 50.0) -> tuple[Check, ...]:
+    """Theorem 1's conditions C.1–C.3 per obstacle (Assumption 3 lets each be considered alone).
+
+    - C.1: where φ(q)H_φ(q) has all negative eigenvalues (Corollary 3) the local inset is the singular
+      point itself; at a saddle of χ_Rᵢ the inset (its stable manifold) is traced backwards from the saddle
+      and must not reach 𝒬ᵢ; a degenerate singular point leaves the condition undecided. Path singular
+      points need at least one negative eigenvalue of φH (their insets then have measure zero, Lemma
+      lemma_inset), and ξ(0) (if given) must not be one. 𝒞_P is bounded within the search box.
+    - C.2: no singular point of the path in the reactive area, and exactly one equilibrium of χ_c in the
+      mixed area (:func:`gvfield.analysis.find_equilibria`).
+    - C.3: a trajectory of χ_c from the repulsive boundary reaches the reactive boundary (simulated from
+      points of 𝒬ᵢ for ``t_final``; undecided if none does).
+    """
+    from .analysis import find_equilibria
+
+    if not isinstance(composite, CompositeField) or composite.dim != 2 or composite.moving:
+        raise ParameterError("composite", "a planar CompositeField of static obstacles", composite)
+    found = find_equilibria(composite)
+    path_points = [e.point for e in found if e.singular and e.obstacle is None]
+    checks = [_condition1(composite, i, found, path_points, x0) for i in range(len(composite.obstacles))]
+    checks += [_condition2(composite, i, found, path_points) for i in range(len(composite.obstacles))]
+    checks += [_condition3(composite, i, t_final) for i in range(len(composite.obstacles))]
+    return tuple(checks)
+
+
+def _negative_definite(phi: Any, point: np.ndarray) -> list[float]:
+    """The eigenvalues of φ(q)H_φ(q) (Corollary 3)."""
+    matrix = float(phi.value(point)) * phi.hessian(point)
+    return sorted(float(v) for v in np.linalg.eigvalsh(matrix))
+
+
+def _condition1(composite: CompositeField, i: int, found: list, path_points: list, x0: Any) -> Check:
+    obstacle = composite.obstacles[i]
+    own = [e for e in found if e.singular and e.obstacle == i]
+    spectra = {tuple(e.point.tolist()): _negative_definite(obstacle.reactive, e.point) for e in own}
+    path_spectra = [_negative_definite(composite.path, p) for p in path_points]
+    figures = {"eigenvalues of φH": {str(k): v for k, v in spectra.items()}, "path": path_spectra}
+    name = f"theorem 1 C.1, obstacle {i}"
+    if x0 is not None and any(np.allclose(x0, p) for p in path_points):
+        return Check(name, "fails", figures, "ξ(0) is a singular point of the path")
+    if any(min(s) >= 0.0 for s in path_spectra):
+        return Check(
+            name, "undecided", figures, "φ(p)H(p) has no negative eigenvalue at a path singular point"
+        )
+    crossing = [
+        e.point.tolist()
+        for e in own
+        if max(spectra[tuple(e.point.tolist())]) >= 0.0 and _inset_meets(obstacle, e)
+    ]
+    undecided = [e for e in own if max(spectra[tuple(e.point.tolist())]) >= 0.0 and e.kind != "saddle"]
+    if crossing:
+        figures["inset meets the repulsive boundary from"] = crossing
+        return Check(
+            name, "fails", figures, "the inset of a singular point of χ_R reaches the repulsive boundary"
+        )
+    if undecided:
+        return Check(name, "undecided", figures, "a degenerate singular point: its inset is not computed")
+    return Check(
+        name,
+        "holds",
+        figures,
+        "Corollary 3 at the nodes and foci; the saddles' insets, traced, stay off the repulsive boundary",
+    )
+
+
+def _inset_meets(obstacle: Any, equilibrium: Any) -> bool:
+    """Whether the stable manifold of a saddle of χ_R (traced backwards from it) reaches φ = c."""
+    from scipy.integrate import solve_ivp
+
+    field = obstacle.field
+    point = equilibrium.point
+    jac = field.jacobian(point)
+    values, vectors = np.linalg.eig(jac)
+    stable = np.real(vectors[:, int(np.argmin(values.real))])
+    side = float(obstacle.reactive.value(point)) - obstacle.c
+
+    def reaches(t: float, x: np.ndarray) -> float:
+        return float(obstacle.reactive.value(x)) - obstacle.c
+
+    reaches.terminal = True
+    for sign in (1.0, -1.0):
+        start = point + sign * 1e-6 * stable
+        run = solve_ivp(lambda t, x: -field(x), (0.0, 50.0), start, events=reaches, rtol=1e-9, atol=1e-12)
+        values_along = obstacle.reactive.value(run.y.T) - obstacle.c
+        if len(run.t_events[0]) or np.any(np.sign(values_along) != np.sign(side)):
+            return True
+    return False
+
+
+def _condition2(composite: CompositeField, i: int, found: list, path_points: list) -> Check:
+    obstacle = composite.obstacles[i]
+    inside = [p.tolist() for p in path_points if float(obstacle.reactive.value(p)) < 0.0]
+    mixed = [e for e in found if not e.singular and e.obstacle == i]
+    figures = {
+        "path singular points inside": inside,
+        "equilibria": [(e.kind, e.point.tolist()) for e in mixed],
+    }
+    if not inside and len(mixed) == 1:
+        return Check(f"theorem 1 C.2, obstacle {i}", "holds", figures, "one equilibrium in the mixed area")
+    why = (
+        "a singular point of the path lies in the reactive area"
+        if inside
+        else f"the mixed area holds {len(mixed)} equilibria, not one (change c, l₁, l₂, the gains or φᵢ)"
+    )
+    return Check(f"theorem 1 C.2, obstacle {i}", "fails", figures, why)
+
+
+def _condition3(composite: CompositeField, i: int, t_final: float) -> Check:
+    from .levelset import project
+    from .simulate import simulate
+
+    obstacle = composite.obstacles[i]
+    alone = CompositeField(
+        composite.path, [obstacle], l1=composite.l1, l2=composite.l2, **_path_gains(composite)
+    )
+    (_, repulsive) = _boundaries(i, obstacle, 0.0)
+    if not repulsive:
+        return Check(f"theorem 1 C.3, obstacle {i}", "undecided", {}, "the repulsive boundary is not traced")
+    ring = repulsive[0].points
+    starts = project(obstacle.reactive, ring[:: max(1, len(ring) // 8)], 0.5 * obstacle.c)
+    for start in starts:
+        run = simulate(alone, start, t_final)
+        if float(np.max(obstacle.reactive.value(run.states))) >= 0.0:
+            figures = {
+                "start": start.tolist(),
+                "reached at t": float(run.t[np.argmax(obstacle.reactive.value(run.states) >= 0.0)]),
+            }
+            return Check(
+                f"theorem 1 C.3, obstacle {i}",
+                "holds",
+                figures,
+                "a trajectory goes from the repulsive to the reactive boundary",
+            )
+    return Check(
+        f"theorem 1 C.3, obstacle {i}",
+        "undecided",
+        {"t_final": t_final},
+        "no simulated trajectory left the mixed area",
+    )
+
+
+def _path_gains(composite: CompositeField) -> dict:
+    return {} if not isinstance(composite.k, float) else {"k": composite.k, "direction": composite.direction}
+
+
+@dataclass(frozen=True)
+class Report:
+    """The checks of a scenario and the verdict they give.
+
+    ``verdict`` is ``"composite field suffices"``, ``"switching needed"`` (a stable equilibrium in a
+    mixed area: ``explanation`` says where) or ``"conditions not met"`` (``explanation`` says which).
+    """
+
+    checks: tuple[Check, ...]
+    verdict: str
+    explanation: str
+
+    def as_dict(self) -> dict:
+        """JSON-ready."""
+        return {
+            "verdict": self.verdict,
+            "explanation": self.explanation,
+            "checks": [c.as_dict() for c in self.checks],
+        }
+
+    def __str__(self) -> str:
+        width = max(len(c.name) for c in self.checks)
+        lines = [f"{c.name:<{width}}  {c.verdict:<9}  {c.explanation}" for c in self.checks]
+        return "\n".join([*lines, f"verdict: {self.verdict} — {self.explanation}"])
+
+
+def check(composite: CompositeField, *, x0: Any = None) -> Report:
+    """The assumptions and Theorem 1's conditions of a planar composite field, and the verdict."""
+    from .analysis import find_equilibria
+
+    checks = check_assumptions(composite) + check_theorem1(composite, x0=x0)
+    stable = [e for e in find_equilibria(composite) if not e.singular and e.stable]
+    if stable:
+        where = ", ".join(f"{np.round(e.point, 4).tolist()} (obstacle {e.obstacle})" for e in stable)
+        return Report(
+            checks,
+            "switching needed",
+            f"a stable equilibrium in a mixed area at {where}: use a SwitchingField",
+        )
+    failed = [c.name for c in checks if c.verdict != "holds"]
+    if failed:
+        return Report(checks, "conditions not met", "not shown to hold: " + "; ".join(failed))
+    return Report(checks, "composite field suffices", "every assumption and condition of Theorem 1 holds")
