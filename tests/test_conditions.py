@@ -7,8 +7,8 @@ import json
 import pytest
 
 from gvfield import CompositeField, Obstacle, ParameterError
-from gvfield.conditions import Check, check, check_assumptions, check_theorem1
-from gvfield.paper import simulation1, simulation2, simulation4
+from gvfield.conditions import Check, check, check_assumptions, check_theorem1, check_theorem2
+from gvfield.paper import SIMULATION2_STARTS, simulation1, simulation2, simulation2_switching, simulation4
 from gvfield.primitives import cassini, circle, ellipse
 
 
@@ -90,3 +90,16 @@ def test_a_path_singular_point_in_the_reactive_area_fails_c2() -> None:
 def test_starting_at_the_paths_singular_point_fails_c1() -> None:
     c1 = check_theorem1(simulation1(), x0=(0.0, 0.0))[0]
     assert c1.verdict == "fails" and "ξ(0)" in c1.explanation
+
+
+def test_theorem2_holds_for_the_simulation2_switching_field() -> None:
+    system = simulation2_switching()
+    report = check(system, x0=SIMULATION2_STARTS[2])
+    assert report.verdict == "switching field suffices"
+    names = {c.name: c for c in report.checks}
+    assert names["theorem 2 E is one closed curve, obstacle 0"].figures["components"] == 1
+    assert names["theorem 2 ε_o balls, obstacle 0"].figures["eps_o"] > 0.0
+    # the curved square's only critical point (0, −1) is a quartic minimum: degenerate, yet it repels
+    assert names["theorem 2 C.2, obstacle 0"].verdict == "holds"
+    inside = check_theorem2(system, x0=(0.0, -1.2))[-1]  # a start in the reactive area breaks C.3
+    assert inside.name == "theorem 2 C.3" and inside.verdict == "fails"

@@ -26,7 +26,7 @@ from .composite import CompositeField
 from .errors import ParameterError
 from .levelset import LevelCurve, closed_levels, lowest_point, sublevel_box, trace_level
 
-__all__ = ["VERDICTS", "Check", "Report", "check", "check_assumptions", "check_theorem1"]
+__all__ = ["VERDICTS", "Check", "Report", "check", "check_assumptions", "check_theorem1", "check_theorem2"]
 
 VERDICTS = ("holds", "fails", "undecided")
 _REGULAR = 1e-8  # ‖∇φ‖ below this (relative to its largest value on the curve) is a critical point
@@ -242,12 +242,11 @@ def _condition1(composite: CompositeField, i: int, found: list, path_points: lis
         return Check(
             name, "undecided", figures, "φ(p)H(p) has no negative eigenvalue at a path singular point"
         )
-    crossing = [
-        e.point.tolist()
-        for e in own
-        if max(spectra[tuple(e.point.tolist())]) >= 0.0 and _inset_meets(obstacle, e)
+    open_points = [e for e in own if max(spectra[tuple(e.point.tolist())]) >= 0.0]
+    undecided = [
+        e for e in open_points if e.kind != "saddle" and not _repels(obstacle.reactive, e.point, 0.0)
     ]
-    undecided = [e for e in own if max(spectra[tuple(e.point.tolist())]) >= 0.0 and e.kind != "saddle"]
+    crossing = [e.point.tolist() for e in open_points if e.kind == "saddle" and _inset_meets(obstacle, e)]
     if crossing:
         figures["inset meets the repulsive boundary from"] = crossing
         return Check(
@@ -259,30 +258,42 @@ def _condition1(composite: CompositeField, i: int, found: list, path_points: lis
         name,
         "holds",
         figures,
-        "Corollary 3 at the nodes and foci; the saddles' insets, traced, stay off the repulsive boundary",
+        "the insets of the singular points stay off the repulsive boundary (Corollary 3, repelling extrema, "
+        "traced saddle insets)",
     )
+
+
+def _repels(phi: Any, point: np.ndarray, level: float) -> bool:
+    """Whether a critical point q of φ repels the guiding field γE∇φ − k(φ − level)∇φ: along it
+    dφ/dt = −k(φ − level)‖∇φ‖², so φ increases near a strict local minimum below ``level`` (and decreases
+    near a strict local maximum above it) and no trajectory converges to q — its inset is {q}. Strictness
+    is checked on rings of radii 1e-3 … 5e-2 around q (a quartic minimum rises by only r⁴)."""
+    value = float(phi.value(point))
+    angles = np.linspace(0.0, 2 * np.pi, 32, endpoint=False)
+    ring = np.stack([np.cos(angles), np.sin(angles)], axis=-1)
+    around = np.concatenate([phi.value(point + r * ring) for r in (1e-3, 1e-2, 5e-2)])
+    return bool((value < level and np.all(around > value)) or (value > level and np.all(around < value)))
 
 
 def _inset_meets(obstacle: Any, equilibrium: Any) -> bool:
     """Whether the stable manifold of a saddle of χ_R (traced backwards from it) reaches φ = c."""
+    side = float(obstacle.reactive.value(equilibrium.point)) - obstacle.c
+    return _inset_reaches(
+        obstacle.field, equilibrium.point, lambda x: (obstacle.reactive.value(x) - obstacle.c) * side <= 0.0
+    )
+
+
+def _inset_reaches(field: Any, point: np.ndarray, bad: Any, t_final: float = 50.0) -> bool:
+    """Whether the stable manifold of the saddle ``point`` of ``field`` (integrated backwards from it along
+    the stable eigenvector, both ways) meets the set where ``bad(points)`` is true."""
     from scipy.integrate import solve_ivp
 
-    field = obstacle.field
-    point = equilibrium.point
-    jac = field.jacobian(point)
-    values, vectors = np.linalg.eig(jac)
+    values, vectors = np.linalg.eig(field.jacobian(point))
     stable = np.real(vectors[:, int(np.argmin(values.real))])
-    side = float(obstacle.reactive.value(point)) - obstacle.c
-
-    def reaches(t: float, x: np.ndarray) -> float:
-        return float(obstacle.reactive.value(x)) - obstacle.c
-
-    reaches.terminal = True
     for sign in (1.0, -1.0):
         start = point + sign * 1e-6 * stable
-        run = solve_ivp(lambda t, x: -field(x), (0.0, 50.0), start, events=reaches, rtol=1e-9, atol=1e-12)
-        values_along = obstacle.reactive.value(run.y.T) - obstacle.c
-        if len(run.t_events[0]) or np.any(np.sign(values_along) != np.sign(side)):
+        run = solve_ivp(lambda t, x: -field(x), (0.0, t_final), start, rtol=1e-9, atol=1e-12, max_step=0.05)
+        if np.any(bad(run.y.T)):
             return True
     return False
 
@@ -369,10 +380,19 @@ class Report:
         return "\n".join([*lines, f"verdict: {self.verdict} — {self.explanation}"])
 
 
-def check(composite: CompositeField, *, x0: Any = None) -> Report:
-    """The assumptions and Theorem 1's conditions of a planar composite field, and the verdict."""
+def check(system: Any, *, x0: Any = None) -> Report:
+    """The assumptions and Theorem 1's conditions of a planar composite field (or, for a planar
+    :class:`~gvfield.switching.SwitchingField`, Theorem 2's), and the verdict."""
     from .analysis import find_equilibria
+    from .switching import SwitchingField
 
+    if isinstance(system, SwitchingField):
+        checks = check_assumptions(system.composite) + check_theorem2(system, x0=x0)
+        failed = [c.name for c in checks if c.verdict != "holds"]
+        if failed:
+            return Report(checks, "conditions not met", "not shown to hold: " + "; ".join(failed))
+        return Report(checks, "switching field suffices", "every assumption and condition of Theorem 2 holds")
+    composite = system
     checks = check_assumptions(composite) + check_theorem1(composite, x0=x0)
     stable = [e for e in find_equilibria(composite) if not e.singular and e.stable]
     if stable:
@@ -386,3 +406,99 @@ def check(composite: CompositeField, *, x0: Any = None) -> Report:
     if failed:
         return Report(checks, "conditions not met", "not shown to hold: " + "; ".join(failed))
     return Report(checks, "composite field suffices", "every assumption and condition of Theorem 1 holds")
+
+
+def check_theorem2(system: Any, *, x0: Any = None) -> tuple[Check, ...]:
+    """Theorem 2's conditions for a planar switching field, per obstacle with switching on.
+
+    - 𝓔ᵢ is one closed curve; C.1 as Theorem 1's;
+    - C.2: 𝒲(𝒞_Rδ) ∩ E^ε = ∅ — at a node or focus q of χ_Rδ (a critical point of φᵢ) with (φᵢ(q) − δ)H(q)
+      negative definite the inset is q, which must lie outside the band; a saddle's inset is traced
+      backwards and must not enter the band;
+    - C.3: ξ(0) (if given) outside the reactive areas and σ(0) = 1;
+    - the ε_o balls: radius and the points of J_int^o of the construction (which checked them).
+    """
+    from .analysis import find_equilibria
+    from .hybrid import COMPOSITE
+    from .levelset import closed_levels, sublevel_box
+
+    composite = system.composite
+    if composite.dim != 2:
+        raise ParameterError("system", "a planar SwitchingField (Theorem 2 is planar)", composite.dim)
+    found = find_equilibria(composite)
+    path_points = [e.point for e in found if e.singular and e.obstacle is None]
+    checks = []
+    for s in system.switching:
+        i, obstacle = s.index, composite.obstacles[s.index]
+        curves, _ = closed_levels(obstacle.reactive, s.level, sublevel_box(obstacle.reactive, s.level))
+        ok = len(curves) == 1
+        checks.append(
+            Check(
+                f"theorem 2 E is one closed curve, obstacle {i}",
+                "holds" if ok else "fails",
+                {"components": len(curves)},
+                "𝓔 is a simple closed curve" if ok else "𝓔 has several components",
+            )
+        )
+        checks.append(_condition1(composite, i, found, path_points, x0))
+        checks.append(_perturbed_insets(system, s, [e for e in found if e.singular and e.obstacle == i]))
+        balls = {"eps_o": s.eps_o, "exits": s.exits.tolist()}
+        checks.append(
+            Check(f"theorem 2 ε_o balls, obstacle {i}", "holds" if s.enabled else "fails", balls, s.reason)
+        )
+    if x0 is not None:
+        point = np.asarray(x0, dtype=float)
+        outside = all(float(o.reactive.value(point)) >= 0.0 for o in composite.obstacles)
+        first = system.initial_mode(0.0, point) == COMPOSITE
+        verdict = "holds" if outside and first else "fails"
+        why = (
+            "ξ(0) lies outside every reactive area and σ(0) = 1"
+            if verdict == "holds"
+            else "ξ(0) starts in a reactive area"
+        )
+        checks.append(Check("theorem 2 C.3", verdict, {"x0": point.tolist()}, why))
+    return tuple(checks)
+
+
+def _perturbed_insets(system: Any, s: Any, singular: list) -> Check:
+    composite = system.composite
+    obstacle = composite.obstacles[s.index]
+    phi = obstacle.reactive
+
+    def in_band(points: np.ndarray) -> np.ndarray:
+        return np.abs(phi.value(points) - s.level) <= s.epsilon
+
+    figures = {"singular points": [e.point.tolist() for e in singular]}
+    name = f"theorem 2 C.2, obstacle {s.index}"
+    perturbed = _Perturbed(system, s.index)
+    for e in singular:
+        spectrum = np.linalg.eigvalsh((float(phi.value(e.point)) - s.delta) * phi.hessian(e.point))
+        if np.all(spectrum < 0.0):
+            if in_band(e.point[None])[0]:
+                return Check(name, "fails", figures, "a singular point of χ_Rδ lies in the band E^ε")
+            continue
+        if e.kind != "saddle":
+            if _repels(phi, e.point, s.delta):  # a repelling extremum: its inset is the point itself
+                if in_band(e.point[None])[0]:
+                    return Check(name, "fails", figures, "a singular point of χ_Rδ lies in the band E^ε")
+                continue
+            return Check(
+                name, "undecided", figures, "a degenerate singular point of χ_Rδ: its inset is not computed"
+            )
+        if _inset_reaches(perturbed, e.point, in_band):
+            return Check(name, "fails", figures, "the inset of a saddle of χ_Rδ enters the band E^ε")
+    return Check(name, "holds", figures, "no inset of a singular point of χ_Rδ meets the band E^ε")
+
+
+@dataclass(frozen=True)
+class _Perturbed:
+    """χ_Rδ of one obstacle as a field of points (for tracing insets)."""
+
+    system: Any
+    index: int
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        return self.system.perturbed(self.index, x)
+
+    def jacobian(self, x: np.ndarray) -> np.ndarray:
+        return self.system.perturbed_jacobian(self.index, x)
