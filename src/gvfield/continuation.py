@@ -12,14 +12,16 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from . import _validate
 from .cross import cross
 from .errors import ParameterError
 from .implicit import ImplicitFunction
 
-__all__ = ["Curve", "march", "polyline_distance", "polyline_segments", "project_onto"]
+__all__ = ["Curve", "Polyline", "march", "polyline_distance", "polyline_segments", "project_onto"]
 
 _MAX_POINTS = 200_000
 _NEWTON = 12
@@ -144,3 +146,28 @@ def polyline_distance(points: np.ndarray, closed: bool, query: np.ndarray) -> np
         s = np.clip(np.sum(q * d, axis=-1) / dd, 0.0, 1.0)
         out[start : start + 256] = np.min(np.linalg.norm(q - s[..., None] * d, axis=-1), axis=-1)
     return out.reshape(query.shape[:-1])
+
+
+class Polyline:
+    """What a traced curve with ``points`` ``(m, n)`` and ``closed`` offers: segments, length, distance.
+
+    A mixin of :class:`~gvfield.levelset.LevelCurve` and :class:`~gvfield.spacecurve.SpaceCurve`.
+    """
+
+    points: np.ndarray
+    closed: bool
+
+    @property
+    def segments(self) -> tuple[np.ndarray, np.ndarray]:
+        """Start and end points of the segments, each ``(k, n)`` (the closing one included)."""
+        return polyline_segments(self.points, self.closed)
+
+    @property
+    def length(self) -> float:
+        """The length of the polyline."""
+        a, b = self.segments
+        return float(np.sum(np.linalg.norm(b - a, axis=-1)))
+
+    def distance(self, points: Any) -> np.ndarray:
+        """Distance ``(...)`` from points ``(..., n)`` to the polyline."""
+        return polyline_distance(self.points, self.closed, _validate.points(points, self.points.shape[-1]))

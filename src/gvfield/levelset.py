@@ -35,7 +35,7 @@ import numpy as np
 from scipy.optimize import brentq, minimize, minimize_scalar
 
 from . import _validate
-from .continuation import Curve, march, polyline_distance, polyline_segments
+from .continuation import Curve, Polyline, march
 from .errors import ParameterError
 from .implicit import ImplicitFunction
 
@@ -54,7 +54,7 @@ _NEWTON = 12
 
 
 @dataclass(frozen=True, eq=False)
-class LevelCurve:
+class LevelCurve(Polyline):
     """One component of a level set {φ = level}: a polyline whose vertices lie on the level.
 
     Attributes
@@ -94,17 +94,6 @@ class LevelCurve:
         return np.array([self.level])
 
     @property
-    def segments(self) -> tuple[np.ndarray, np.ndarray]:
-        """Start and end points of the segments, each ``(k, 2)`` (the closing one included)."""
-        return polyline_segments(self.points, self.closed)
-
-    @property
-    def length(self) -> float:
-        """The length of the polyline."""
-        a, b = self.segments
-        return float(np.sum(np.hypot(*(b - a).T)))
-
-    @property
     def area(self) -> float:
         """The signed area enclosed (shoelace formula; > 0 counter-clockwise). 0 for an open curve."""
         if not self.closed:
@@ -121,10 +110,6 @@ class LevelCurve:
         with np.errstate(divide="ignore", invalid="ignore"):
             cross_x = a[:, 0] + (py - a[:, 1]) * (b[:, 0] - a[:, 0]) / (b[:, 1] - a[:, 1])
         return np.sum(straddles & (px < cross_x), axis=-1) % 2 == 1
-
-    def distance(self, points: Any) -> np.ndarray:
-        """Distance ``(...)`` from points ``(..., 2)`` to the polyline."""
-        return polyline_distance(self.points, self.closed, _validate.points(points, 2))
 
     def project(self, points: Any) -> np.ndarray:
         """Points ``(..., 2)`` moved onto the level along ∇φ (Newton's method, to round-off)."""

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from . import _validate
-from .continuation import Curve, march, polyline_distance, polyline_segments, project_onto
+from .continuation import Curve, Polyline, march, project_onto
 from .curve import CurvePath
 from .errors import ParameterError
 
@@ -30,7 +30,7 @@ __all__ = ["SpaceCurve", "trace_curve"]
 
 
 @dataclass(frozen=True, eq=False)
-class SpaceCurve:
+class SpaceCurve(Polyline):
     """One component of a path curve in ℝⁿ: a polyline whose vertices lie on the curve.
 
     Attributes
@@ -63,21 +63,6 @@ class SpaceCurve:
     def levels(self) -> np.ndarray:
         """Their levels (zeros)."""
         return np.zeros(len(self.path.surfaces))
-
-    @property
-    def segments(self) -> tuple[np.ndarray, np.ndarray]:
-        """Start and end points of the segments, each ``(k, n)`` (the closing one included)."""
-        return polyline_segments(self.points, self.closed)
-
-    @property
-    def length(self) -> float:
-        """The length of the polyline."""
-        a, b = self.segments
-        return float(np.sum(np.linalg.norm(b - a, axis=-1)))
-
-    def distance(self, points: Any) -> np.ndarray:
-        """Distance ``(...)`` from points ``(..., n)`` to the polyline."""
-        return polyline_distance(self.points, self.closed, _validate.points(points, self.points.shape[-1]))
 
     def project(self, points: Any) -> np.ndarray:
         """Points ``(..., n)`` moved onto the curve by minimum-norm Gauss–Newton (unmoved if it fails)."""
