@@ -10,13 +10,14 @@ behind it and one sentence of explanation. :func:`check_assumptions` runs, per o
 - **Assumption 3**: the reactive areas are pairwise disjoint, dist(𝓡ᵢ, 𝓡ⱼ) > 0 with neither inside the other;
 - **regular values**: no critical point of φ on the path, of φᵢ on 𝓡ᵢ or 𝒬ᵢ (min ‖∇‖ along the curves).
 
-:func:`check_theorem1` adds Theorem 1's C.1–C.3 and :func:`check` combines all into a :class:`Report`
-with a verdict (Theorem 2 / Corollary 4 for switching fields and moving obstacles come next).
+:func:`check_theorem1` adds Theorem 1's C.1–C.3, :func:`check_theorem2` Theorem 2's conditions for a
+switching field, and :func:`check` combines them into a :class:`Report` with a verdict (planar, static
+obstacles; moving obstacles on a time grid come next).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -198,7 +199,9 @@ def _regular(name: str, curve: Any, phi: Any, t: float) -> Check:
 
 
 # -- Theorem 1 and the report -------------------------------------------------------------------
-def check_theorem1(composite: CompositeField, *, x0: Any = None, t_final: float = 50.0) -> tuple[Check, ...]:
+def check_theorem1(
+    composite: CompositeField, *, x0: Any = None, t_final: float = 50.0, found: list | None = None
+) -> tuple[Check, ...]:
     """Theorem 1's conditions C.1–C.3 per obstacle (Assumption 3 lets each be considered alone).
 
     - C.1: where φ(q)H_φ(q) has all negative eigenvalues (Corollary 3) the local inset is the singular
@@ -206,6 +209,8 @@ def check_theorem1(composite: CompositeField, *, x0: Any = None, t_final: float 
       and must not reach 𝒬ᵢ; a degenerate singular point leaves the condition undecided. Path singular
       points need at least one negative eigenvalue of φH (their insets then have measure zero, Lemma
       lemma_inset), and ξ(0) (if given) must not be one. 𝒞_P is bounded within the search box.
+
+    ``found`` is the result of :func:`gvfield.analysis.find_equilibria` on the field, if already computed.
     - C.2: no singular point of the path in the reactive area, and exactly one equilibrium of χ_c in the
       mixed area (:func:`gvfield.analysis.find_equilibria`).
     - C.3: a trajectory of χ_c from the repulsive boundary reaches the reactive boundary (simulated from
@@ -215,7 +220,7 @@ def check_theorem1(composite: CompositeField, *, x0: Any = None, t_final: float 
 
     if not isinstance(composite, CompositeField) or composite.dim != 2 or composite.moving:
         raise ParameterError("composite", "a planar CompositeField of static obstacles", composite)
-    found = find_equilibria(composite)
+    found = find_equilibria(composite) if found is None else found
     path_points = [e.point for e in found if e.singular and e.obstacle is None]
     checks = [_condition1(composite, i, found, path_points, x0) for i in range(len(composite.obstacles))]
     checks += [_condition2(composite, i, found, path_points) for i in range(len(composite.obstacles))]
@@ -321,9 +326,7 @@ def _condition3(composite: CompositeField, i: int, t_final: float) -> Check:
     from .simulate import simulate
 
     obstacle = composite.obstacles[i]
-    alone = CompositeField(
-        composite.path, [obstacle], l1=composite.l1, l2=composite.l2, **_path_gains(composite)
-    )
+    alone = replace(composite, obstacles=(obstacle,))
     (_, repulsive) = _boundaries(i, obstacle, 0.0)
     if not repulsive:
         return Check(f"theorem 1 C.3, obstacle {i}", "undecided", {}, "the repulsive boundary is not traced")
@@ -348,10 +351,6 @@ def _condition3(composite: CompositeField, i: int, t_final: float) -> Check:
         {"t_final": t_final},
         "no simulated trajectory left the mixed area",
     )
-
-
-def _path_gains(composite: CompositeField) -> dict:
-    return {} if not isinstance(composite.k, float) else {"k": composite.k, "direction": composite.direction}
 
 
 @dataclass(frozen=True)
@@ -393,8 +392,9 @@ def check(system: Any, *, x0: Any = None) -> Report:
             return Report(checks, "conditions not met", "not shown to hold: " + "; ".join(failed))
         return Report(checks, "switching field suffices", "every assumption and condition of Theorem 2 holds")
     composite = system
-    checks = check_assumptions(composite) + check_theorem1(composite, x0=x0)
-    stable = [e for e in find_equilibria(composite) if not e.singular and e.stable]
+    found = find_equilibria(composite)
+    checks = check_assumptions(composite) + check_theorem1(composite, x0=x0, found=found)
+    stable = [e for e in found if not e.singular and e.stable]
     if stable:
         where = ", ".join(f"{np.round(e.point, 4).tolist()} (obstacle {e.obstacle})" for e in stable)
         return Report(
