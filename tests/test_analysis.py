@@ -11,7 +11,7 @@ from helpers import lifted_simulation2, lifted_switching
 from gvfield import CompositeField, Implicit, Obstacle, ParameterError, find_equilibria, poincare_index
 from gvfield.analysis import KINDS, Equilibrium, classify
 from gvfield.levelset import trace_level
-from gvfield.paper import simulation1, simulation2
+from gvfield.paper import simulation1, simulation2, simulation3
 from gvfield.primitives import circle, superellipse
 
 
@@ -171,3 +171,12 @@ def test_in_space_the_lifted_simulation2_equilibria() -> None:
     for e in mixed:
         assert min(np.linalg.norm(e.point - s.point) for s in switching) < 1e-8
         assert np.max(np.abs(field(e.point, backend="numpy"))) <= 1e-10
+
+
+def test_a_moving_obstacle_is_searched_where_it_is_at_time_t() -> None:
+    field = simulation3(normalized=True)  # the ellipse's centre is (−5 + 0.5t, 0)
+    for t in (0.0, 10.0):
+        (saddle,) = [e for e in find_equilibria(field, t=t) if not e.singular]
+        assert saddle.kind == "saddle" and abs(saddle.point[0] - (-5 + 0.5 * t)) < 2.0
+        value = float(field.obstacles[0].reactive.value(saddle.point, t))
+        assert value == pytest.approx(field.equal_levels[0], abs=1e-9)

@@ -158,9 +158,8 @@ def _bounds(field: CompositeField, bounds: Any, t: float) -> np.ndarray:
 
     boxes = []
     for obstacle in field.obstacles:
-        phi = obstacle.reactive
-        start = lowest_point_nd(phi) if not phi.time_varying else np.zeros(n)
-        points = sample_level(_AtTime(phi, t), 0.0, start, 200).points
+        phi = _AtTime(obstacle.reactive, t)
+        points = sample_level(phi, 0.0, lowest_point_nd(phi), 200).points
         low, high = points.min(axis=0), points.max(axis=0)
         pad = 0.5 * (high - low)
         boxes.append(np.stack([low - pad, high + pad], axis=-1))
@@ -181,6 +180,9 @@ class _AtTime:
 
     def value(self, points: Any) -> np.ndarray:
         return self.phi.value(points, self.t)
+
+    def gradient(self, points: Any) -> np.ndarray:
+        return self.phi.gradient(points, self.t)
 
 
 def _grid(box: np.ndarray, count: int) -> np.ndarray:

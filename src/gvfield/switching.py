@@ -51,7 +51,8 @@ class SwitchingField:
     Parameters
     ----------
     composite
-        The composite field χ_c (planar, static obstacles).
+        The composite field χ_c (static obstacles; planar, or in ℝⁿ with the sampled construction of
+        :mod:`gvfield._switching_nd`).
     epsilon
         ε > 0, the half-width of the band E^ε = {|φᵢ − l₂cᵢ/(l₁+l₂)| ≤ ε}; below
         min(|l₂cᵢ/(l₁+l₂)|, |cᵢ − l₂cᵢ/(l₁+l₂)|) so that the band lies inside the mixed area.
@@ -103,7 +104,7 @@ class SwitchingField:
     # -- the HybridField protocol -----------------------------------------------------------
     @property
     def dim(self) -> int:
-        """The dimension of the space (2)."""
+        """The dimension of the space."""
         return self.composite.dim
 
     def initial_mode(self, t: float, x: np.ndarray) -> Mode:
@@ -144,12 +145,12 @@ class SwitchingField:
 
     # -- the perturbed reactive field --------------------------------------------------------
     def perturbed(self, i: int, points: Any, t: float = 0.0) -> np.ndarray:
-        """χ_Rδ = γᵢ E∇φᵢ − k_δ (φᵢ − δᵢ) ∇φᵢ of obstacle i (normalized if asked) at ``(..., 2)``."""
+        """χ_Rδ = γᵢ⊗(∇φᵢ, vᵢ…) − k_δ (φᵢ − δᵢ) ∇φᵢ of obstacle i (normalized if asked) at ``(..., n)``."""
         vector, _ = self._perturbed(i, points, t, jacobian=False)
         return vector
 
     def perturbed_jacobian(self, i: int, points: Any, t: float = 0.0) -> np.ndarray:
-        """∂χ_Rδ/∂ξ = γᵢ E H − k_δ (∇φᵢ∇φᵢᵀ + (φᵢ − δᵢ) H), or (I − χ̂χ̂ᵀ) J/‖χ‖ normalized."""
+        """∂χ_Rδ/∂ξ = γᵢ C H − k_δ (∇φᵢ∇φᵢᵀ + (φᵢ − δᵢ) H) (C = E in ℝ²), or (I − χ̂χ̂ᵀ) J/‖χ‖ normalized."""
         _, jac = self._perturbed(i, points, t, jacobian=True)
         return jac
 
