@@ -95,6 +95,19 @@ class Equilibrium:
         eig = np.linalg.eigvals(np.asarray(jacobian, dtype=float))
         return cls(np.array(point, dtype=float), eig, classify(eig), **where)
 
+    def as_dict(self) -> dict:
+        """JSON-ready: kind, point, eigenvalues (``[re, im]`` pairs), obstacle, region, singular."""
+        return {
+            "kind": self.kind,
+            "point": self.point.tolist(),
+            "eigenvalues": [
+                [float(v.real), float(v.imag)] for v in np.asarray(self.eigenvalues, dtype=complex)
+            ],
+            "obstacle": self.obstacle,
+            "region": self.region,
+            "singular": self.singular,
+        }
+
     @property
     def stable(self) -> bool:
         """Whether every eigenvalue has a negative real part (a stable node or focus)."""
