@@ -11,6 +11,7 @@ __all__ = [
     "ExpressionError",
     "GvfieldError",
     "ParameterError",
+    "ScenarioError",
     "SingularPointError",
 ]
 
@@ -27,6 +28,21 @@ class ParameterError(GvfieldError):
         self.rule = rule
         self.value = value
         super().__init__(f"{name}: must be {rule}; got {value!r}")
+
+
+class ScenarioError(ParameterError):
+    """A scenario (a file, YAML text or a mapping; :mod:`gvfield.scenario`) breaks a rule.
+
+    The message is one line that starts with the key path, e.g. ``"obstacles[0].c: must be negative
+    (the repulsive boundary lies inside the reactive one); got 0.5"``; ``path`` is that key path
+    (``"line 3, column 7"`` for malformed YAML) and ``rule`` the rest of the line.
+    """
+
+    def __init__(self, path: str, message: str) -> None:
+        self.name = self.path = path
+        self.rule = message
+        self.value = None
+        GvfieldError.__init__(self, f"{path}: {message}")
 
 
 class ExpressionError(GvfieldError):
