@@ -29,8 +29,7 @@ format: $(STAMP)
 	$(BIN)/ruff check --fix .
 
 bench: $(STAMP)
-	$(BIN)/python benchmarks/bench_field.py
-	$(BIN)/python benchmarks/bench_simulate.py
+	$(BIN)/gvfield bench
 
 clean:
 	rm -rf $(VENV) out .pytest_cache

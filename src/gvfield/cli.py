@@ -1,41 +1,191 @@
 """The ``gvfield`` command line.
 
-``gvfield demo [--out DIR]`` runs the paper's built-in simulations and writes their figures and metrics
-to ``DIR`` (default ``out``); see :mod:`gvfield.demo`.
-Exit codes: 0 success, 1 a run or check found a failure, 2 bad input or usage.
+Commands (``gvfield COMMAND --help`` for each):
+
+- ``gvfield demo [--out DIR]`` — the paper's built-in Simulations I–IV: figures, a GIF and metrics.
+- ``gvfield run SCENARIO [--out DIR] [--animate] [--json] [--format npz|csv] [--batch]`` — simulate every
+  initial state (or the batch grid) of a scenario file or built-in; ``metrics.json``, trajectories,
+  figures.
+- ``gvfield check SCENARIO [--json] [--out DIR]`` — the verification report and the equilibria.
+- ``gvfield show SCENARIO`` — the scenario as YAML (start your own from a built-in).
+- ``gvfield bench [field|simulate] [OPTIONS]`` — the benchmarks, printing the ratios.
+
+SCENARIO is a YAML file or a built-in name (``simulation1`` … ``simulation4``). Exit codes: 0 success,
+1 the run or check found a failure (a trajectory entered a repulsive area or did not complete; a
+condition does not hold), 2 bad input or usage (one line on stderr naming the key, the rule and the value).
+``--quiet`` turns progress bars off.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
+import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
-from .errors import GvfieldError
+from .errors import GvfieldError, ParameterError
 
-__all__ = ["main"]
+__all__ = ["EXIT_FAILURE", "EXIT_OK", "EXIT_USAGE", "main"]
+
+EXIT_OK, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
+#: The verdicts of ``gvfield check`` that exit with 0.
+PASSING = ("composite field suffices", "switching field suffices")
 
 
-def _demo(args: argparse.Namespace) -> int:
+def _use_agg() -> None:
     import matplotlib
 
     matplotlib.use("Agg")
+
+
+def load(name: str) -> Any:
+    """A scenario from a file or a built-in name."""
+    from .scenario import BUILTIN_SCENARIOS, builtin_scenario, load_scenario
+
+    if Path(name).is_file():
+        return load_scenario(Path(name))
+    if name in BUILTIN_SCENARIOS:
+        return builtin_scenario(name)
+    rule = f"a scenario file or a built-in ({', '.join(BUILTIN_SCENARIOS)})"
+    raise ParameterError("SCENARIO", rule, name)
+
+
+# -- commands -------------------------------------------------------------------------------------
+def _demo(args: argparse.Namespace) -> int:
+    _use_agg()
     from .demo import run_demo
 
     for path in run_demo(Path(args.out)):
         print(f"wrote {path}")
-    return 0
+    return EXIT_OK
 
 
+def _run(args: argparse.Namespace) -> int:
+    _use_agg()
+    from .experiment import failure_lines, run_scenario, write_run
+
+    scenario = load(args.scenario)
+    result = run_scenario(scenario, batch=args.batch, progress=False if args.quiet else None)
+    files = write_run(result, args.out, fmt=args.format, figures=not args.no_figures, animate=args.animate)
+    if args.json:
+        print(json.dumps(result.as_dict(), indent=2, ensure_ascii=False))
+    else:
+        print(_run_table(result))
+        for path in files:
+            print(f"wrote {path}")
+    for line in failure_lines(result):
+        print(f"gvfield: failure: {line}", file=sys.stderr)
+    return EXIT_FAILURE if result.failed else EXIT_OK
+
+
+def _run_table(result: Any) -> str:
+    lines = [f"{result.scenario.name}: {len(result.records)} trajectories over {result.scenario.t_final:g} s"]
+    lines.append(
+        f"{'#':>4}  {'status':<22} {'clearance':>10} {'entered':>7} {'path error':>11} {'switches':>8}"
+    )
+    for r in result.records[:50]:
+        clearance = min(r["min_clearance"]) if r["min_clearance"] else float("nan")
+        entered = "yes" if r["entered_repulsive"] else "no"
+        lines.append(
+            f"{r['index']:>4}  {r['status']:<22} {clearance:>10.4f} {entered:>7} "
+            f"{r['final_path_error']:>11.3e} {r['switches']:>8}"
+        )
+    if len(result.records) > 50:
+        lines.append(f"… {len(result.records) - 50} more in metrics.json")
+    summary = result.summary()
+    lines.append(f"statuses: {summary['statuses']}; failed: {summary['failed']}")
+    return "\n".join(lines)
+
+
+def _check(args: argparse.Namespace) -> int:
+    from .conditions import check
+
+    scenario = load(args.scenario)
+    x0 = scenario.initial if len(scenario.initial) else None
+    moving = scenario.composite.moving
+    report = check(scenario.system, x0=x0, t=scenario.t_final if moving else None, t_final=scenario.t_final)
+    if args.out:
+        folder = Path(args.out)
+        folder.mkdir(parents=True, exist_ok=True)
+        (folder / "report.json").write_text(report.to_json() + "\n", encoding="utf-8")
+    print(report.to_json() if args.json else str(report))
+    return EXIT_OK if report.verdict in PASSING else EXIT_FAILURE
+
+
+def _show(args: argparse.Namespace) -> int:
+    from .scenario import dump_scenario
+
+    print(dump_scenario(load(args.scenario)), end="")
+    return EXIT_OK
+
+
+def _bench(args: argparse.Namespace) -> int:
+    from .bench import BENCHMARKS
+
+    names = BENCHMARKS if args.which == "all" else (args.which,)
+    if args.which == "all" and args.options:
+        raise ParameterError("bench", "given a benchmark name (field or simulate) with options", args.options)
+    for name in names:
+        module = importlib.import_module(f"gvfield.bench.{name}")
+        try:
+            code = module.main(args.options)
+        except SystemExit as exit_:  # --help or a usage error of the benchmark's own options
+            return int(exit_.code or 0)
+        if code:
+            return code
+    return EXIT_OK
+
+
+# -- parser ---------------------------------------------------------------------------------------
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="gvfield", description="Guiding vector fields for following occluded paths."
+        prog="gvfield",
+        description="Guiding vector fields for following occluded paths (Yao, Lin, Anderson, Cao, TAC 2022).",
+        epilog="Exit codes: 0 success, 1 a failure found, 2 bad input or usage.",
     )
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     demo = commands.add_parser("demo", help="draw the paper's built-in simulations to a folder")
     demo.add_argument("--out", default="out", help="output folder (default: out)")
+    demo.add_argument("--quiet", action="store_true", help="no progress output")
     demo.set_defaults(run=_demo)
+
+    run = commands.add_parser("run", help="simulate a scenario: metrics.json, trajectories, figures")
+    run.add_argument("scenario", metavar="SCENARIO", help="a YAML scenario file or a built-in name")
+    run.add_argument("--out", default="out", help="output folder (default: out)")
+    run.add_argument("--animate", action="store_true", help="also write animation.gif (planar scenarios)")
+    run.add_argument("--json", action="store_true", help="print metrics.json instead of the table")
+    run.add_argument(
+        "--format", choices=("npz", "csv"), default="npz", help="trajectory files (default: npz)"
+    )
+    mode = run.add_mutually_exclusive_group()
+    mode.add_argument("--batch", dest="batch", action="store_true", default=None, help="run the batch grid")
+    mode.add_argument("--no-batch", dest="batch", action="store_false", help="run the initial states")
+    run.add_argument("--no-figures", action="store_true", help="write no figures")
+    run.add_argument("--quiet", action="store_true", help="no progress bars")
+    run.set_defaults(run=_run)
+
+    check = commands.add_parser("check", help="the paper's assumptions and conditions for a scenario")
+    check.add_argument("scenario", metavar="SCENARIO", help="a YAML scenario file or a built-in name")
+    check.add_argument("--json", action="store_true", help="print the report as JSON")
+    check.add_argument("--out", help="also write report.json to this folder")
+    check.add_argument("--quiet", action="store_true", help="no progress output")
+    check.set_defaults(run=_check)
+
+    show = commands.add_parser("show", help="print a scenario (a built-in or a file) as YAML")
+    show.add_argument("scenario", metavar="SCENARIO", help="a YAML scenario file or a built-in name")
+    show.set_defaults(run=_show)
+
+    bench = commands.add_parser(
+        "bench",
+        help="the field and simulation benchmarks (ratios measured in one run)",
+        description="Run the benchmarks; options after the name go to it (gvfield bench field --help).",
+    )
+    bench.add_argument("which", nargs="?", default="all", choices=("all", "field", "simulate"))
+    bench.add_argument("options", nargs=argparse.REMAINDER, help="options of the benchmark")
+    bench.set_defaults(run=_bench)
     return parser
 
 
@@ -50,7 +200,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return args.run(args)
     except GvfieldError as error:
         print(f"gvfield: error: {error}", file=sys.stderr)
-        return 2
+        return EXIT_USAGE
 
 
 if __name__ == "__main__":

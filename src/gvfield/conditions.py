@@ -50,7 +50,8 @@ def check(system: Any, *, x0: Any = None, t: Any = None, t_final: float = 50.0) 
         A :class:`~gvfield.composite.CompositeField` (any dimension) or a planar
         :class:`~gvfield.switching.SwitchingField`.
     x0
-        The initial state, if any (checked against the path's singular points and the reactive areas).
+        The initial state ``(n_state,)`` or states ``(k, n_state)``, if any (checked against the path's
+        singular points and, for a switching field, the reactive areas; a car's heading is ignored).
     t
         For moving obstacles: the horizon T (the assumptions are checked at 11 times of [0, T], Theorem 1
         at 0, T/2, T) or the sequence of times to check; ignored for static obstacles.

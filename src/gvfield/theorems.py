@@ -48,6 +48,18 @@ def _advised(check: Check) -> Check:
     return replace(check, advice=ADVICE[key]) if key else check
 
 
+def starts(x0: Any, dim: int = 2) -> list[np.ndarray]:
+    """The initial positions of ``x0``: None (none), one state ``(n_state,)`` or several ``(k, n_state)``;
+    a car's heading (after the ``dim`` coordinates) is dropped."""
+    if x0 is None:
+        return []
+    array = np.asarray(x0, dtype=float)
+    rows = array.reshape(1, -1) if array.ndim == 1 else array
+    if rows.ndim != 2 or rows.shape[1] < dim or not np.all(np.isfinite(rows)):
+        raise ParameterError("x0", f"one state or a (k, n_state) array of finite states in ℝ^{dim}", x0)
+    return list(rows[:, :dim])
+
+
 def _planar(composite: Any) -> CompositeField:
     if not isinstance(composite, CompositeField) or composite.dim != 2:
         raise ParameterError("composite", "a planar CompositeField (the theorems are planar)", composite)
@@ -143,8 +155,9 @@ def _condition1(
     path_spectra = [_negative_definite(composite.path, p) for p in path_points]
     figures = {"eigenvalues of φH": {str(k): v for k, v in spectra.items()}, "path": path_spectra}
     name = f"theorem 1 C.1, obstacle {i}"
-    if x0 is not None and any(np.allclose(np.asarray(x0, dtype=float)[:2], p) for p in path_points):
-        return Check(name, "fails", figures, "ξ(0) is a singular point of the path")
+    on = [x.tolist() for x in starts(x0) if any(np.allclose(x, p) for p in path_points)]
+    if on:
+        return Check(name, "fails", {**figures, "starts": on}, "ξ(0) is a singular point of the path")
     if any(min(s) >= 0.0 for s in path_spectra):
         return Check(
             name, "undecided", figures, "φ(p)H(p) has no negative eigenvalue at a path singular point"
@@ -361,8 +374,8 @@ def check_theorem2(system: Any, *, x0: Any = None, found: list | None = None) ->
         checks.append(
             Check(f"theorem 2 ε_o balls, obstacle {i}", "holds" if s.enabled else "fails", balls, s.reason)
         )
-    if x0 is not None:
-        point = np.asarray(x0, dtype=float)[:2]
+    points = starts(x0)
+    for k, point in enumerate(points):
         outside = all(float(o.reactive.value(point)) >= 0.0 for o in composite.obstacles)
         first = system.initial_mode(0.0, point) == COMPOSITE
         verdict = "holds" if outside and first else "fails"
@@ -371,7 +384,8 @@ def check_theorem2(system: Any, *, x0: Any = None, found: list | None = None) ->
             if verdict == "holds"
             else "ξ(0) starts in a reactive area"
         )
-        checks.append(Check("theorem 2 C.3", verdict, {"x0": point.tolist()}, why))
+        name = "theorem 2 C.3" if len(points) == 1 else f"theorem 2 C.3, start {k}"
+        checks.append(Check(name, verdict, {"x0": point.tolist()}, why))
     return tuple(_advised(c) for c in checks)
 
 

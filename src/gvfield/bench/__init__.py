@@ -1,0 +1,11 @@
+"""Benchmarks shipped with the package (``gvfield bench``): rates and ratios measured in one run.
+
+- :mod:`gvfield.bench.field` — field evaluation: the compiled kernels against the NumPy reference, a
+  naive loop and a hand-written ceiling; the single-point call; compile and cache-load times; ℝ³ and ℝ⁴.
+- :mod:`gvfield.bench.simulate` — batch simulation against loops of ``simulate`` and ``solve_ivp``; 3D,
+  switching fields and unicycles in the batch; the deployment controller's tick.
+
+They are measurements, not tests: nothing here asserts a time.
+"""
+
+BENCHMARKS = ("field", "simulate")
