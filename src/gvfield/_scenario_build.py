@@ -83,6 +83,9 @@ def library(
         raise Fail(keys, f"{error.name} must be {error.rule}; got {show(error.value)}") from None
     except GvfieldError as error:
         raise Fail(keys, str(error)) from None
+    except ArithmeticError as error:  # e.g. 1/a² of a tiny semi-axis: the library divides by zero
+        rule = "built from numbers of a usable size (one is so large or so small that"
+        raise Fail(keys, f"must be {rule} the construction failed: {error})") from None
 
 
 def _split(name: str) -> tuple[str, tuple]:

@@ -2,9 +2,10 @@
 
 Every problem becomes one :class:`Fail` (a key path and a one-line message), turned into a
 :class:`~gvfield.errors.ScenarioError` by :mod:`gvfield.scenario`. The schema's messages are written
-from the failing keyword and the schema's own words: ``x-rule`` (the rule of a value, e.g. "negative
-(the repulsive boundary lies inside the reactive one)") and ``x-type`` (what a value of the wrong type
-should have been), two annotation keywords of ``scenario.schema.json`` that validators ignore.
+from the failing keyword and the schema's own words, two annotation keywords of
+``scenario.schema.json`` that validators ignore: ``x-rule``, the rule of a value (e.g. "negative (the
+repulsive boundary lies inside the reactive one)"), or a mapping from keywords to rules; and
+``x-type``, what a value of the wrong type should have been.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import difflib
 import functools
 import json
 import math
+import re
 from collections.abc import Mapping
 from importlib import resources
 from typing import Any
@@ -171,7 +173,10 @@ def _translate(error: jsonschema.ValidationError) -> Fail:
     if error.validator == "type":
         got = "null" if value is None else f"{show(value)} ({kind(value)})"
         return Fail(keys, f"must be {_expected_type(sub)}; got {got}")
-    return Fail(keys, f"must be {sub.get('x-rule') or _rule(error)}; got {show(value)}")
+    rule = sub.get("x-rule")
+    if isinstance(rule, dict):  # one rule per keyword
+        rule = rule.get(error.validator)
+    return Fail(keys, f"must be {rule or _rule(error)}; got {show(value)}")
 
 
 def _summary(sub: dict) -> str:
@@ -179,8 +184,8 @@ def _summary(sub: dict) -> str:
     text = sub.get("description")
     if text is None and "$ref" in sub:
         text = schema()["$defs"][sub["$ref"].rsplit("/", 1)[-1]].get("description", "")
-    first = (text or "").split(". ")[0].rstrip(".")
-    return first[0].lower() + first[1:] if first[:1].isupper() and not first[1:2].isupper() else first
+    first = re.split(r"\.\s+(?=[A-Z])", text or "")[0].rstrip(".")
+    return first[0].lower() + first[1:] if re.match(r"[A-Z][a-z]+\b", first) else first
 
 
 def _expected_type(sub: dict) -> str:

@@ -30,6 +30,8 @@ MAX_VALUES = 1_000_000
 #: Mappings of scalars up to this width (as JSON) are written on one line.
 _FLOW_WIDTH = 76
 
+#: Characters YAML reads as line breaks (besides \n) or drops: written escaped.
+_OTHER_BREAKS = "\r\x85\u2028\u2029\ufeff"
 _FLOAT_12 = re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$")
 
 
@@ -131,7 +133,12 @@ def load(text: str) -> tuple[Any, dict[tuple, int]]:
     Raises :class:`YamlProblem` for malformed YAML (with its line and column), more than one document,
     duplicate keys and oversized documents.
     """
-    loader = _Loader(text)
+    try:
+        loader = _Loader(text)
+    except yaml.reader.ReaderError as error:
+        raise YamlProblem(
+            _position(text, error.position), f"malformed YAML: {_reader_problem(error)}"
+        ) from None
     try:
         root = loader.get_single_node()
         if root is None:
@@ -142,10 +149,25 @@ def load(text: str) -> tuple[Any, dict[tuple, int]]:
         mark = error.problem_mark or error.context_mark
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "scenario"
         raise YamlProblem(where, f"malformed YAML: {_problem(error)}") from None
+    except yaml.reader.ReaderError as error:  # raised while reading further into the text
+        raise YamlProblem(
+            _position(text, error.position), f"malformed YAML: {_reader_problem(error)}"
+        ) from None
     except yaml.YAMLError as error:
         raise YamlProblem("scenario", f"malformed YAML: {' '.join(str(error).split())}") from None
     finally:
         loader.dispose()
+
+
+def _position(text: str, index: int) -> str:
+    """``line L, column C`` of a character index of ``text``."""
+    line = text.count("\n", 0, index) + 1
+    return f"line {line}, column {index - (text.rfind(chr(10), 0, index) + 1) + 1}"
+
+
+def _reader_problem(error: yaml.reader.ReaderError) -> str:
+    character = error.character if isinstance(error.character, int) else ord(error.character)
+    return f"the character #x{character:04x} is not allowed ({error.reason})"
 
 
 def _problem(error: yaml.MarkedYAMLError) -> str:
@@ -190,8 +212,15 @@ def _represent_list(dumper: yaml.SafeDumper, data: list) -> yaml.Node:
 
 
 def _represent_str(dumper: yaml.SafeDumper, data: str) -> yaml.Node:
-    """Long text folded (``>``), text with line breaks literal (``|``), else PyYAML's choice."""
-    style = "|" if "\n" in data.rstrip("\n") else ">" if len(data) > _FLOW_WIDTH else None
+    """Long text folded (``>``), text with line breaks literal (``|``), else PyYAML's choice.
+
+    Text with a line break other than ``\\n`` (which YAML would normalize or fold) is double-quoted, where
+    it is escaped.
+    """
+    if any(c in data for c in _OTHER_BREAKS):
+        style = '"'
+    else:
+        style = "|" if "\n" in data.rstrip("\n") else ">" if len(data) > _FLOW_WIDTH else None
     return dumper.represent_scalar("tag:yaml.org,2002:str", data, style=style)
 
 
