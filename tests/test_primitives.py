@@ -325,6 +325,8 @@ def test_primitives_are_static_two_dimensional_implicits() -> None:
         "lift",
         "line",
         "plane",
+        "polynomial",
+        "polynomial_coefficients",
         "rotation_matrix",
         "sinusoid",
         "sphere",
@@ -814,3 +816,40 @@ def test_nd_validation_errors_name_the_parameter_rule_and_value(make, message: s
     assert str(info.value) == message
     assert info.value.name == message.split(":")[0]
     assert info.value.rule == message.split(": must be ")[1].rsplit("; got ", 1)[0]
+
+
+# -- polynomial ----------------------------------------------------------------------------------------
+def test_polynomials_of_one_degree_share_one_structure() -> None:
+    from gvfield.primitives import polynomial, polynomial_coefficients
+
+    shapes = [
+        circle((0.5, -1.0), 2.0),
+        ellipse((0.3, -2.0), (1.0, 0.5), angle=0.4),
+        cassini((0.9, 2.0), (-0.9, 2.0), 0.9),
+        superellipse((1.0, 1.0), (1.5, 0.7), exponent=4, angle=0.3),
+        Implicit("2*x**4 + 2*(y+1)**4 - 3*x**2*(y+1)**2 - 2"),
+    ]
+    pts = np.random.default_rng(3).normal(size=(20, 2)) * 2
+    quartics = [polynomial(polynomial_coefficients(phi, 4)) for phi in shapes]
+    for phi, quartic in zip(shapes, quartics, strict=True):
+        assert np.allclose(quartic.value(pts), phi.value(pts), rtol=1e-12, atol=1e-12)
+        assert np.allclose(quartic.gradient(pts), phi.gradient(pts), rtol=1e-12, atol=1e-11)
+        assert np.allclose(quartic.hessian(pts), phi.hessian(pts), rtol=1e-12, atol=1e-10)
+    assert len({q.template for q in quartics}) == 1
+    a = polynomial_coefficients(Implicit("2*x**4 + 2*(y+1)**4 - 3*x**2*(y+1)**2 - 2"))
+    assert a[4, 0] == 2.0 and a[0, 4] == 2.0 and a[2, 2] == -3.0 and a[0, 0] == 0.0
+
+
+def test_polynomial_errors() -> None:
+    from gvfield.primitives import polynomial, polynomial_coefficients
+
+    with pytest.raises(ParameterError, match=r"^coefficients: must be zero where i \+ j > 2"):
+        polynomial([[0, 0, 1], [0, 0, 0], [0, 0, 1]])
+    with pytest.raises(ParameterError, match=r"^coefficients: must be a square"):
+        polynomial([[1, 2, 3]])
+    with pytest.raises(ParameterError, match=r"^coefficients: must be finite"):
+        polynomial([[np.nan, 0], [1, 0]])
+    with pytest.raises(ParameterError, match=r"^phi: must be a polynomial in x and y; got 'y - sin\(x\)'"):
+        polynomial_coefficients(Implicit("y - sin(x)"))
+    with pytest.raises(ParameterError, match=r"^degree: must be at least the total degree 4"):
+        polynomial_coefficients(cassini((1, 0), (-1, 0), 2), 2)

@@ -6,9 +6,12 @@ convention: φ < 0 inside closed curves and surfaces, φ = 0 on them, so a primi
 boundary directly.
 
 In the plane: :func:`line`, :func:`circle`, :func:`ellipse`, :func:`cassini`, :func:`superellipse`,
-:func:`sinusoid`. In ℝⁿ (n = the length of the centre or point): :func:`sphere`, :func:`ellipsoid`,
-:func:`plane`; in ℝ³: :func:`cylinder` (and :func:`rotation_matrix` for ellipsoid axes). :func:`lift`
-extends a function of the first k coordinates to ℝⁿ (a 2D curve becomes a vertical cylinder in ℝ³).
+:func:`sinusoid`, and :func:`polynomial` (every coefficient a parameter: all polynomials of one degree
+share one structure — a circle, a rotated ellipse, a Cassini oval and a quartic superellipse as quartics
+compile once; :func:`polynomial_coefficients` expands any polynomial primitive). In ℝⁿ (n = the length
+of the centre or point): :func:`sphere`, :func:`ellipsoid`, :func:`plane`; in ℝ³: :func:`cylinder` (and
+:func:`rotation_matrix` for ellipsoid axes). :func:`lift` extends a function of the first k coordinates
+to ℝⁿ (a 2D curve becomes a vertical cylinder in ℝ³).
 
 >>> circle((0, 0), 2).value([2.0, 0.0])
 array(0.)
@@ -41,6 +44,8 @@ __all__ = [
     "lift",
     "line",
     "plane",
+    "polynomial",
+    "polynomial_coefficients",
     "rotation_matrix",
     "sinusoid",
     "sphere",
@@ -152,6 +157,54 @@ def sinusoid(
     off = _validate.finite_float("offset", offset)
     a, w, p, o = param_symbols(4)
     return _make(_Y - a * sp.sin(w * _X + p) + o, (amp, omega, ph, off))
+
+
+def polynomial(coefficients: Any) -> Implicit:
+    """The bivariate polynomial φ = Σᵢ₊ⱼ≤d aᵢⱼ xⁱ yʲ, every coefficient a parameter (zeros included).
+
+    ``coefficients`` is a ``(d + 1, d + 1)`` array with ``a[i, j]`` the coefficient of xⁱyʲ (entries
+    with i + j > d must be zero); d ≥ 1 is its size minus one. All polynomials of one degree share one
+    structure, hence one compiled kernel, whatever their coefficients.
+    """
+    try:
+        a = np.array(coefficients, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError("coefficients", "a square array of real numbers", coefficients) from None
+    if a.ndim != 2 or a.shape[0] != a.shape[1] or a.shape[0] < 2:
+        raise ParameterError("coefficients", "a square (d + 1, d + 1) array with d ≥ 1", a.shape)
+    if not np.all(np.isfinite(a)):
+        raise ParameterError("coefficients", "finite", coefficients)
+    d = a.shape[0] - 1
+    i, j = np.indices(a.shape)
+    if np.any(a[i + j > d] != 0.0):
+        raise ParameterError(
+            "coefficients", f"zero where i + j > {d} (a polynomial of degree {d})", a.tolist()
+        )
+    terms = [(int(p), int(q)) for p, q in zip(i.ravel(), j.ravel(), strict=True) if p + q <= d]
+    symbols = param_symbols(len(terms))
+    template = sp.Add(*(c * _X**p * _Y**q for c, (p, q) in zip(symbols, terms, strict=True)))
+    return _make(template, [a[p, q] for p, q in terms])
+
+
+def polynomial_coefficients(phi: Implicit, degree: int | None = None) -> np.ndarray:
+    """The ``(d + 1, d + 1)`` coefficients of a planar static polynomial φ (for :func:`polynomial`).
+
+    ``degree`` pads to a larger d (default: φ's total degree). Raises for a function that is not a
+    polynomial in x, y.
+    """
+    if not isinstance(phi, Implicit) or phi.dim != 2 or phi.time_varying:
+        raise ParameterError("phi", "a planar static Implicit", phi)
+    try:
+        poly = sp.Poly(sp.expand(phi.expr), _X, _Y)
+    except sp.PolynomialError:
+        raise ParameterError("phi", "a polynomial in x and y", str(phi.expr)) from None
+    d = poly.total_degree() if degree is None else int(degree)
+    if d < max(1, poly.total_degree()):
+        raise ParameterError("degree", f"at least the total degree {poly.total_degree()} (and ≥ 1)", degree)
+    a = np.zeros((d + 1, d + 1))
+    for (p, q), c in poly.as_dict().items():
+        a[p, q] = float(c)
+    return a
 
 
 # -- ℝ³ and ℝⁿ -----------------------------------------------------------------------------------------
