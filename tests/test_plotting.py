@@ -1,29 +1,57 @@
-"""Plotted data (not pixels): arrow positions and colours per region, boundary contours; in ℝ³ the path
-curve, the level-surface meshes and the trajectories of Simulation IV."""
+"""Plotted data (not pixels): arrow tails, vectors and colours per region, the field's terms (panels (a)–(e)),
+streamlines, boundary level sets, equilibrium markers, trajectories (poses, σ colours), the GIF (frame count,
+moving boundaries); in ℝ³ the path curve, the level-surface meshes and the trajectories of Simulation IV."""
 
 from __future__ import annotations
+
+import io
 
 import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 from matplotlib.colors import to_rgba
+from matplotlib.lines import Line2D
+from PIL import Image
 
-from gvfield import ParameterError, Region
+from gvfield import CompositeField, Obstacle, ParameterError, Region
+from gvfield.analysis import Equilibrium, find_equilibria
+from gvfield.animation import animate
+from gvfield.blending import zero_in, zero_out
 from gvfield.demo import simulation4_figure
-from gvfield.paper import SIMULATION4_CAR_START, SIMULATION4_START, simulation1, simulation4
+from gvfield.levelset import LevelCurve, trace_level
+from gvfield.paper import (
+    SIMULATION4_CAR_START,
+    SIMULATION4_START,
+    simulation1,
+    simulation2,
+    simulation2_switching,
+    simulation3,
+    simulation4,
+)
 from gvfield.plotting import (
+    BOUNDARY_STYLES,
+    COMPONENT_COLORS,
+    CONSTRUCTION_PANELS,
+    EQUILIBRIUM_MARKERS,
+    MODE_COLORS,
     PATH_COLOR,
     REGION_COLORS,
+    composite_construction_figure,
+    field_component,
     field_figure,
+    level_lines,
     plot_boundaries,
+    plot_equilibria,
     plot_field,
     plot_path3d,
     plot_surface,
+    plot_trajectory,
     plot_trajectory3d,
     surface_mesh,
+    trajectory_until,
 )
-from gvfield.primitives import ellipsoid, rotation_matrix, sphere
-from gvfield.robots import Dubins3D
+from gvfield.primitives import circle, ellipse, ellipsoid, rotation_matrix, sphere
+from gvfield.robots import Dubins3D, Unicycle
 from gvfield.simulate import simulate
 from gvfield.spacecurve import trace_curve
 
@@ -55,20 +83,6 @@ def test_arrows_are_coloured_by_region_and_are_unit_field_directions(field):
     singular = field.singular(np.stack([xs, ys], axis=-1).reshape(-1, 2))
     assert singular.sum() == 4
     assert total == 21 * 21 - 4
-    plt.close(fig)
-
-
-def test_boundaries_are_the_level_sets(field):
-    fig, ax = plt.subplots()
-    artists = plot_boundaries(field, resolution=300, ax=ax)
-    assert set(artists) == {"path"} | {f"{kind}[{i}]" for kind in ("reactive", "repulsive") for i in range(5)}
-    path_vertices = np.vstack(artists["path"].allsegs[0])
-    np.testing.assert_allclose(np.linalg.norm(path_vertices, axis=-1), 2.0, atol=1e-3)
-    for i, obstacle in enumerate(field.obstacles):
-        for kind, level in (("reactive", 0.0), ("repulsive", obstacle.c)):
-            vertices = np.vstack(artists[f"{kind}[{i}]"].allsegs[0])
-            np.testing.assert_allclose(obstacle.reactive.value(vertices), level, atol=2e-2)
-        assert artists[f"repulsive[{i}]"].get_linestyle()[0] != artists[f"reactive[{i}]"].get_linestyle()[0]
     plt.close(fig)
 
 
@@ -216,3 +230,380 @@ def test_simulation4_figure_has_the_3d_and_the_top_views(field4, runs4):
     assert top.elev == 90 and top.azim == -90
     assert len(fig.legends[0].get_texts()) == 6
     plt.close(fig)
+
+
+# -- the plane: the field's terms, streamlines, boundaries, equilibria, trajectories ------------------
+
+
+def _unit(vectors):
+    norm = np.linalg.norm(vectors, axis=-1, keepdims=True)
+    return np.divide(vectors, norm, out=np.zeros_like(vectors), where=norm > 0)
+
+
+def _grid_points(count=21, bounds=(-4, 4, -4, 4)):
+    xs, ys = np.meshgrid(np.linspace(*bounds[:2], count), np.linspace(*bounds[2:], count))
+    return np.stack([xs, ys], axis=-1).reshape(-1, 2)
+
+
+def test_field_components_are_the_terms_of_the_composite_field(field):
+    points = _grid_points(41)
+    points = points[~field.singular(points)]
+    path = _unit(field.path_field(points))
+    weights_s = np.prod([zero_in(o.reactive.value(points), o.c, 0.1, 0.1) for o in field.obstacles], axis=0)
+    reactive = [_unit(o.field(points)) for o in field.obstacles]
+    weights_z = [zero_out(o.reactive.value(points), o.c, 0.1, 0.1) for o in field.obstacles]
+    np.testing.assert_allclose(field_component(field, points, "path"), path, atol=1e-12)
+    np.testing.assert_allclose(
+        field_component(field, points, "reactive", obstacle=3), reactive[3], atol=1e-12
+    )
+    s_path = field_component(field, points, "S_path")
+    z_reactive = field_component(field, points, "Z_reactive")
+    np.testing.assert_allclose(s_path, weights_s[:, None] * path, atol=1e-12)
+    np.testing.assert_allclose(
+        z_reactive, sum(z[:, None] * r for z, r in zip(weights_z, reactive, strict=True)), atol=1e-12
+    )
+    np.testing.assert_allclose(s_path + z_reactive, field(points), atol=1e-12)  # panel (e) = (c) + (d)
+    kinds = field.regions(points).kind
+    assert np.all(s_path[kinds == Region.REPULSIVE] == 0.0)  # S = 0 on the closed repulsive areas
+    assert np.all(z_reactive[kinds == Region.OUTSIDE] == 0.0)  # Z = 0 outside the reactive areas
+    with pytest.raises(ParameterError, match="component"):
+        field_component(field, points, "chi")
+    with pytest.raises(ParameterError, match="obstacle"):
+        field_component(field, points, "reactive", obstacle=5)
+
+
+def test_components_of_an_unnormalized_and_a_moving_field():
+    moving = simulation3()  # unnormalized (the moving obstacle's default), χ′_R = χ_R + ϖ
+    points, t = _grid_points(15, (-8, 2, -1.6, 1.6)), 3.0
+    obstacle = moving.obstacles[0]
+    np.testing.assert_allclose(field_component(moving, points, "path", t), moving.path_field(points))
+    np.testing.assert_allclose(field_component(moving, points, "reactive", t), obstacle.field(points, t))
+    total = field_component(moving, points, "S_path", t) + field_component(moving, points, "Z_reactive", t)
+    np.testing.assert_allclose(total, moving(points, t), atol=1e-12)
+
+
+@pytest.mark.parametrize("component", ["S_path", "Z_reactive"])
+def test_arrows_of_a_weighted_term_are_its_vectors_at_their_tails(field, component):
+    fig, ax = plt.subplots()
+    artists = plot_field(
+        field, (-4, 4, -4, 4), 21, ax=ax, component=component, color_by=None, normalize=False
+    )
+    (quiver,) = artists.values()
+    assert set(artists) == {"all"}
+    tails = quiver.get_offsets()
+    np.testing.assert_allclose(
+        np.stack([quiver.U, quiver.V], axis=-1), field_component(field, tails, component)
+    )
+    assert to_rgba(quiver.get_facecolor()[0]) == to_rgba(COMPONENT_COLORS[component])
+    assert quiver.pivot == "tail" and quiver.scale == pytest.approx(
+        1 / (0.7 * 0.4)
+    )  # a unit vector: 0.7 cells
+    kinds = field.regions(
+        tails
+    ).kind  # zero vectors are left out: S χ̂_P in the repulsive areas, Z χ̂_R outside
+    assert not np.any(kinds == (Region.REPULSIVE if component == "S_path" else Region.OUTSIDE))
+    plt.close(fig)
+
+
+def test_arrows_on_a_wide_box_keep_an_equal_spacing(field):
+    artists = plot_field(field, (-4, 4, -1, 1), 17, component="path", color_by=None)
+    tails = artists["all"].get_offsets()
+    assert len(np.unique(tails[:, 0])) == 17 and len(np.unique(tails[:, 1])) == 5  # spacing 0.5 both ways
+    plt.close("all")
+
+
+@pytest.fixture(scope="module")
+def single():
+    """One obstacle on the circle (the paper's eq. eqcompvf_single): Simulation I's first obstacle alone."""
+    return CompositeField(circle((0, 0), 2), [Obstacle(ellipse((0, -2), (1, 0.5)), c=-0.72)])
+
+
+def test_streamlines_are_coloured_by_the_region_of_each_segment_and_follow_the_field(single):
+    artists = plot_field(single, (-3, 3, -4, 1), 101, kind="streamlines")
+    segments = np.array(artists["lines"].get_segments())
+    assert segments.shape[1:] == (2, 2) and len(segments) > 500
+    middles = segments.mean(axis=1)
+    colors = artists["lines"].get_colors()
+    expected = [to_rgba(REGION_COLORS[Region(k)]) for k in single.regions(middles).kind]
+    np.testing.assert_allclose(colors, expected)
+    assert {tuple(c) for c in colors} == {to_rgba(c) for c in REGION_COLORS.values()}
+    # each segment goes along χ_c (away from the path's singular point (0, 0), where they jitter)
+    steps = segments[:, 1] - segments[:, 0]
+    keep = (np.linalg.norm(steps, axis=-1) > 0) & (np.linalg.norm(middles, axis=-1) > 0.15)
+    alignment = np.sum(_unit(steps[keep]) * _unit(single(middles[keep])), axis=-1)
+    assert np.all(alignment > 0.4) and np.mean(alignment > 0.95) > 0.99
+    heads = np.array([a.get_path().vertices.mean(axis=0) for a in artists["arrows"]])
+    assert len(heads) > 20
+    for arrow, region in zip(artists["arrows"], single.regions(heads).kind, strict=True):
+        assert to_rgba(arrow.get_edgecolor()) == to_rgba(REGION_COLORS[Region(region)])
+    plain = plot_field(single, (-3, 3, -4, 1), 41, kind="streamlines", color_by=None, component="path")
+    assert {to_rgba(c) for c in plain["lines"].get_colors()} == {to_rgba(COMPONENT_COLORS["path"])}
+    plt.close("all")
+
+
+def test_plot_field_rejects_bad_options(field):
+    with pytest.raises(ParameterError, match="kind"):
+        plot_field(field, kind="quiver")
+    with pytest.raises(ParameterError, match="color_by"):
+        plot_field(field, color_by="speed")
+    with pytest.raises(ParameterError, match="field"):
+        plot_field(simulation4())
+    plt.close("all")
+
+
+def _components(line):
+    """The polylines of a NaN-separated Line2D."""
+    data = np.column_stack(line.get_data())
+    return [piece[np.isfinite(piece[:, 0])] for piece in np.split(data, np.flatnonzero(np.isnan(data[:, 0])))]
+
+
+def test_boundaries_are_the_level_sets(field):
+    fig, ax = plt.subplots()
+    artists = plot_boundaries(field, ax=ax, equal_level=True, delta_level=0.3, fill=True)
+    kinds = ("reactive", "repulsive", "equal", "delta", "obstacle")
+    assert set(artists) == {"path"} | {f"{kind}[{i}]" for kind in kinds for i in range(5)}
+    np.testing.assert_allclose(np.linalg.norm(_components(artists["path"])[0], axis=-1), 2.0, atol=1e-12)
+    for i, obstacle in enumerate(field.obstacles):
+        levels = {"reactive": 0.0, "repulsive": obstacle.c, "equal": field.equal_levels[i], "delta": 0.3}
+        for kind, level in levels.items():
+            line = artists[f"{kind}[{i}]"]
+            for piece in _components(line):
+                np.testing.assert_allclose(obstacle.reactive.value(piece), level, atol=1e-12)
+                np.testing.assert_array_equal(piece[0], piece[-1])  # closed, drawn closed
+            assert (to_rgba(line.get_color()), line.get_linestyle()) == (
+                to_rgba(BOUNDARY_STYLES[kind]["color"]),
+                Line2D([], [], ls=BOUNDARY_STYLES[kind]["ls"]).get_linestyle(),
+            )
+        vertices = artists[f"obstacle[{i}]"].get_path().vertices
+        np.testing.assert_allclose(obstacle.reactive.value(vertices), obstacle.c, atol=1e-12)
+    assert artists["reactive[0]"].get_linestyle() == "-" and artists["repulsive[0]"].get_linestyle() == "--"
+    assert len(_components(artists["repulsive[4]"])) == 1 and len(_components(artists["equal[4]"])) == 1
+    plt.close(fig)
+
+
+def _same_curve(lines, traced, tol=2e-3):
+    """Both polylines lie on the same curve: every vertex of each within ``tol`` of the other polyline
+    (their chords cut the curve's bends by about (segment length)²/(8 × radius of curvature))."""
+    points = lines[np.isfinite(lines[:, 0])]
+    np.testing.assert_allclose(traced.phi.value(points, traced.t), traced.level, atol=1e-12)
+    assert traced.distance(points).max() < tol
+    drawn = LevelCurve(points[:-1], traced.level, True, traced.phi, traced.t)
+    assert drawn.distance(traced.points).max() < tol
+
+
+def test_level_lines_agree_with_the_traced_level_set(field):
+    cassini = field.obstacles[4].reactive
+    lines = level_lines(cassini, -0.23, (-4, 4, -4, 4))
+    (traced,) = trace_level(cassini, -0.23, (-4, 4, -4, 4))
+    _same_curve(lines, traced)
+    assert level_lines(cassini, -5.0, (-4, 4, -4, 4)).shape == (0, 2)  # below its minimum: empty
+    two = level_lines(cassini, -0.53, (-4, 4, -4, 4))  # the published obstacle level: two ovals
+    assert np.isnan(two[:, 0]).sum() == 1
+
+
+def test_switching_boundaries_draw_the_delta_level_and_the_exit_balls():
+    switching = simulation2_switching()
+    artists = plot_boundaries(switching, (-3.4, 3.4, -2.6, 1.3), delta_level=True)
+    (s,) = switching.switching
+    phi = switching.composite.obstacles[0].reactive
+    np.testing.assert_allclose(
+        phi.value(np.column_stack(artists["delta[0]"].get_data())), s.delta, atol=1e-12
+    )
+    balls = artists["exits[0]"]
+    assert len(balls) == len(s.exits) > 0
+    for ball, exit_point in zip(balls, s.exits, strict=True):
+        np.testing.assert_array_equal(ball.center, exit_point)
+        assert ball.radius == s.eps_o
+    with pytest.raises(ParameterError, match="delta_level"):
+        plot_boundaries(switching.composite, delta_level=True)
+    with pytest.raises(ParameterError, match="fill"):
+        plot_boundaries(switching, fill=[-1.0, -1.0])
+    plt.close("all")
+
+
+def test_equilibria_have_a_marker_per_type_and_a_legend():
+    field2 = simulation2()
+    equilibria = find_equilibria(field2)
+    fig, ax = plt.subplots()
+    artists = plot_equilibria(equilibria, ax)
+    regular = [e for e in equilibria if not e.singular]
+    assert sorted(e.kind for e in regular) == ["saddle", "saddle", "stable node"]
+    for e in equilibria:
+        label = e.kind + (" (singular point)" if e.singular else "")
+        line = artists[label]
+        marker, filled = EQUILIBRIUM_MARKERS[e.kind]
+        assert line.get_marker() == marker and line.get_linestyle() == "None"
+        assert any(np.allclose(p, e.point) for p in np.column_stack(line.get_data()))
+        color = "gray" if e.singular else "red"
+        assert to_rgba(line.get_markeredgecolor()) == to_rgba(color)
+        assert to_rgba(line.get_markerfacecolor()) == to_rgba(color if filled else "white")
+    assert len(np.column_stack(artists["saddle"].get_data())) == 2
+    assert artists["stable node"].get_marker() == "o" and artists["saddle"].get_marker() == "x"
+    assert {t.get_text() for t in ax.get_legend().get_texts()} == set(artists)
+    plt.close(fig)
+
+
+def test_every_equilibrium_type_has_its_own_marker():
+    kinds = list(EQUILIBRIUM_MARKERS)
+    fake = [Equilibrium(np.array([float(k), 0.0]), np.zeros(2), kind) for k, kind in enumerate(kinds)]
+    artists = plot_equilibria(fake, legend=False)
+    assert list(artists) == kinds
+    assert len({EQUILIBRIUM_MARKERS[k] for k in kinds}) == len(kinds)
+    with pytest.raises(ParameterError, match="equilibria"):
+        plot_equilibria([Equilibrium(np.zeros(2), np.zeros(2), "spiral")])
+    plt.close("all")
+
+
+@pytest.fixture(scope="module")
+def escape():
+    """The switching trajectory of Simulation II from (2, 0): σ = 1, 2, 1."""
+    return simulate(simulation2_switching(), (2.0, 0.0), 30.0)
+
+
+def test_switching_trajectory_is_coloured_by_its_mode(escape):
+    fig, ax = plt.subplots()
+    artists = plot_trajectory(escape, ax)
+    runs = np.split(np.arange(len(escape.sigma)), np.flatnonzero(np.diff(escape.sigma)) + 1)
+    assert len(runs) >= 3 and [int(escape.sigma[r[0]]) for r in runs[:3]] == [1, 2, 1]
+    lines, start = artists[: len(runs)], artists[len(runs)]
+    for n, (line, run) in enumerate(zip(lines, runs, strict=True)):
+        assert to_rgba(line.get_color()) == to_rgba(MODE_COLORS[int(escape.sigma[run[0]])])
+        drawn = np.column_stack(line.get_data())
+        joined = np.r_[run[0] - 1, run] if n else run  # each run starts at the previous run's last sample
+        np.testing.assert_array_equal(drawn, escape.states[joined])
+    np.testing.assert_array_equal(np.ravel(start.get_data()), escape.states[0])
+    assert len(artists) == len(runs) + 1
+    plt.close(fig)
+
+
+@pytest.fixture(scope="module")
+def car3():
+    return simulate(simulation3(normalized=True), (0.8, -0.6, 0.0), 8.0, robot=Unicycle(1.0, 3.0))
+
+
+def test_unicycle_poses_are_triangles_along_its_heading(car3):
+    fig, ax = plt.subplots()
+    times = (0.0, 2.5, 5.67)
+    line, _, *poses = plot_trajectory(car3, ax, color="magenta", poses=times)
+    np.testing.assert_array_equal(np.column_stack(line.get_data()), car3.states[:, :2])
+    assert len(poses) == 3
+    for pose, time in zip(poses, times, strict=True):
+        k = np.flatnonzero(car3.t <= time + 1e-9)[-1]
+        np.testing.assert_array_equal(np.ravel(pose.get_data()), car3.states[k, :2])
+        assert pose.get_marker() == (3, 0, np.degrees(car3.states[k, 2]) - 90)  # a triangle along θ
+        assert to_rgba(pose.get_color()) == to_rgba("magenta")
+    spread = plot_trajectory(car3, ax, poses=5)[2:]  # a count: spread evenly in time
+    expected = [np.flatnonzero(car3.t <= time + 1e-9)[-1] for time in np.linspace(0, 8, 5)]
+    np.testing.assert_array_equal([np.ravel(p.get_data()) for p in spread], car3.states[expected, :2])
+    plt.close(fig)
+
+
+def test_trajectory_until_a_time_ends_at_the_interpolated_state(car3):
+    times, states, sigma = trajectory_until(car3, 4.47)
+    assert times[-1] == 4.47 and np.all(times[:-1] <= 4.47) and len(times) == len(sigma) == len(states)
+    k = np.flatnonzero(car3.t <= 4.47)[-1]
+    w = (4.47 - car3.t[k]) / (car3.t[k + 1] - car3.t[k])
+    np.testing.assert_allclose(states[-1], (1 - w) * car3.states[k] + w * car3.states[k + 1])
+    line, _, pose = plot_trajectory(car3, color="k", poses=[4.47], until=4.47)
+    np.testing.assert_array_equal(np.column_stack(line.get_data()), states[:, :2])
+    np.testing.assert_array_equal(np.ravel(pose.get_data()), states[-1, :2])
+    assert trajectory_until(car3, None)[0] is car3.t and len(trajectory_until(car3, -1.0)[0]) == 1
+    plt.close("all")
+
+
+def test_construction_figure_has_the_five_panels_of_the_paper(single):
+    fig = composite_construction_figure(single, (-1.6, 1.6, -2.8, -1.2), density=17)
+    assert len(fig.axes) == 5
+    assert [ax.get_title()[:3] for ax in fig.axes] == ["(a)", "(b)", "(c)", "(d)", "(e)"]
+    for ax, (component, _, by_region, unit) in zip(fig.axes, CONSTRUCTION_PANELS, strict=True):
+        quivers = [c for c in ax.collections if hasattr(c, "U")]
+        for quiver in quivers:
+            tails = quiver.get_offsets()
+            vectors = field_component(single, tails, component)
+            expected = _unit(vectors) if unit else vectors
+            np.testing.assert_allclose(np.stack([quiver.U, quiver.V], axis=-1), expected, atol=1e-12)
+            color = to_rgba(quiver.get_facecolor()[0])
+            regions = single.regions(tails).kind
+            if by_region:  # (e): green in the repulsive area, blue in the mixed area, red outside
+                assert all(color == to_rgba(REGION_COLORS[Region(k)]) for k in regions)
+            else:
+                assert color == to_rgba(COMPONENT_COLORS[component])
+        assert len(quivers) == (3 if by_region else 1)
+        path_line = [line for line in ax.lines if to_rgba(line.get_color()) == to_rgba(PATH_COLOR)]
+        assert len(path_line) == 1
+    plt.close(fig)
+
+
+# -- animations ---------------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def runs3(car3):
+    point = simulate(simulation3(), (0.8, -0.6), 8.0)
+    return point, car3
+
+
+def test_animation_writes_a_gif_with_one_frame_per_time(tmp_path, runs3):
+    target = tmp_path / "sim3.gif"
+    movie = animate(simulation3(), list(runs3), target, t=np.linspace(0, 8, 12), bounds=(-8, 2, -1.6, 1.6))
+    assert movie.path == target and movie.frames == 12
+    with Image.open(target) as gif:
+        assert gif.n_frames == 12
+        assert gif.size == tuple(round(v) for v in movie.figure.get_size_inches() * 80)
+    buffer = io.BytesIO()
+    again = animate(simulation3(), runs3[0], buffer, frames=5)  # to a file object; default times
+    assert again.path is None
+    np.testing.assert_allclose(again.times, np.linspace(0, 8, 5))
+    with Image.open(io.BytesIO(buffer.getvalue())) as gif:
+        assert gif.n_frames == 5
+    plt.close("all")
+
+
+def test_animation_moves_the_obstacle_and_the_robots(runs3):
+    field3 = simulation3()
+    bounds = (-8, 2, -1.6, 1.6)
+    times = np.array([0.0, 2.0, 5.67])
+    movie = animate(field3, list(runs3), None, t=times, bounds=bounds)
+    phi = field3.obstacles[0].reactive
+    path_before = np.column_stack(movie.artists["path"].get_data()).copy()
+    centres = []
+    for k, time in enumerate(times):
+        movie.update(k)
+        for key, level in (("reactive[0]", 0.0), ("repulsive[0]", -0.72)):
+            drawn = np.column_stack(movie.artists[key].get_data())
+            np.testing.assert_array_equal(drawn, level_lines(phi, level, bounds, t=time, resolution=200))
+            (traced,) = trace_level(phi, level, bounds, t=time)
+            _same_curve(drawn, traced)  # the level set traced at t_k
+        fill = movie.artists["obstacle[0]"].get_path().vertices
+        np.testing.assert_allclose(phi.value(fill, time), -0.72, atol=1e-12)
+        xs = movie.artists["reactive[0]"].get_xdata()
+        centres.append((np.nanmin(xs) + np.nanmax(xs)) / 2)  # the ellipse (x + 5 − 0.5t)²/4 + y² = 1
+        for j, run in enumerate(runs3):
+            _, states, _ = trajectory_until(run, time)
+            np.testing.assert_array_equal(
+                np.column_stack(movie.artists[f"trail[{j}]"].get_data()), states[:, :2]
+            )
+            np.testing.assert_array_equal(np.ravel(movie.artists[f"robot[{j}]"].get_data()), states[-1, :2])
+        car_marker = movie.artists["robot[1]"].get_marker()
+        assert car_marker == (3, 0, np.degrees(trajectory_until(runs3[1], time)[1][-1, 2]) - 90)
+        assert movie.artists["robot[0]"].get_marker() == "o"  # the single integrator: a dot
+        assert movie.artists["clock"].get_text() == f"t = {time:.2f} s"
+    np.testing.assert_allclose(centres, -5 + 0.5 * times, atol=5e-3)  # vertices near y = 0, not at it
+    np.testing.assert_array_equal(np.column_stack(movie.artists["path"].get_data()), path_before)  # static
+    plt.close(movie.figure)
+
+
+def test_animation_trail_and_bad_arguments(runs3):
+    movie = animate(simulation3(), runs3[1], t=[6.0], bounds=(-8, 2, -1.6, 1.6), trail=1.0)
+    movie.update(0)
+    times, states, _ = trajectory_until(runs3[1], 6.0)
+    np.testing.assert_array_equal(
+        np.column_stack(movie.artists["trail[0]"].get_data()), states[times >= 5.0, :2]
+    )
+    with pytest.raises(ParameterError, match="trajectories"):
+        animate(simulation3(), [])
+    with pytest.raises(ParameterError, match="t"):
+        animate(simulation3(), runs3[0], t=[1.0, 0.0])
+    with pytest.raises(ParameterError, match="frames"):
+        animate(simulation3(), runs3[0], frames=0)
+    plt.close("all")

@@ -1,17 +1,25 @@
 """The built-in demonstration: the paper's simulations, their figures and their metrics.
 
-``run_demo(out)`` writes to the folder ``out``:
+``run_demo(out)`` writes to the folder ``out`` (:data:`OUTPUTS`):
 
 - ``simulation1_field.png``: the composite field of Simulation I, arrows coloured by region;
-- ``simulation1_trajectories.png``: the eight trajectories of Simulation I over 100 s;
-- ``simulation2_composite.png``: Simulation II's composite field deadlocking at a stable equilibrium;
-- ``simulation2_switching.png``: the switching field from (2, 0) escaping it (coloured by σ), with the
-  equilibria on 𝓔 (crosses: saddles, circle: stable), 𝓡_δ and the ε_o balls;
-- ``simulation3_snapshots.png``: Simulation III at the paper's six times: the moving obstacle, the
-  single integrator (unnormalized field, black) and the unicycle (normalized, as published; magenta);
+- ``simulation1_trajectories.png``: the paper's Fig. "Simulation I": the eight trajectories (100 s,
+  magenta) from their starts (dots), the obstacles (red, the published figure's levels), reactive and
+  repulsive boundaries;
+- ``simulation2_composite.png``: Simulation II's composite field: the three trajectories deadlock at the
+  stable equilibrium, marked with the two saddles on 𝓔 (:func:`~gvfield.analysis.find_equilibria`);
+- ``simulation2_switching.png``: the paper's Fig. "Simulation II": the composite-field trajectory from
+  (2, 0) stuck at the stable node (magenta), the switching trajectory from there coloured by σ, the
+  equilibria by type (two saddles ×, the stable node ●), 𝓔, 𝓡_δ and the ε_o balls;
+- ``simulation3_snapshots.png``: the paper's Fig. "Simulation III" at t = 0, 4.47, 5.67, 6.57, 7.82 and
+  10.32 s: the moving obstacle, the single integrator (unnormalized field, black) and the unicycle
+  (normalized, as published; magenta, its pose a triangle);
+- ``simulation3.gif``: Simulation III animated, 0–12.5 s (:func:`~gvfield.animation.animate`);
 - ``simulation4_3d.png``: Simulation IV (the paper's Fig. "3dsim"), (a) the 3D view and (b) the X–Y
   view: the RBF path (red), the ball, the repulsive (magenta) and reactive (orange) spheres, the single
   integrator from (2, 1, 1) (blue) and the 3D Dubins car from (0.5, −1, 0.3, −π/2) (magenta), 30 s;
+- ``construction.png``: the paper's Fig. "Construction of the composite vector field", panels (a)–(e),
+  for :func:`construction_scenario`;
 - ``metrics.json``: per simulation and start, the status and the figures of the trajectory.
 """
 
@@ -22,7 +30,12 @@ from pathlib import Path
 from typing import Any
 
 import matplotlib.pyplot as plt
+import numpy as np
 
+from .analysis import find_equilibria
+from .animation import animate
+from .composite import CompositeField
+from .obstacle import Obstacle
 from .paper import (
     SIMULATION1_STARTS,
     SIMULATION2_STARTS,
@@ -38,19 +51,70 @@ from .paper import (
     simulation4,
 )
 from .plotting import (
+    MODE_COLORS,
+    composite_construction_figure,
     field_figure,
+    legend_handles,
     plot_boundaries,
+    plot_equilibria,
     plot_field,
-    plot_path3d,
-    plot_surface,
     plot_trajectory,
-    plot_trajectory3d,
+    trajectory_until,
 )
+from .plotting3d import plot_path3d, plot_surface, plot_trajectory3d
+from .primitives import circle, ellipse
 from .robots import Dubins3D, Unicycle
 from .simulate import Trajectory, simulate
 from .spacecurve import SpaceCurve, trace_curve
 
-__all__ = ["run_demo", "simulation4_figure", "snapshots_figure", "switching_figure"]
+__all__ = [
+    "OUTPUTS",
+    "construction_scenario",
+    "run_demo",
+    "simulation1_figure",
+    "simulation2_figure",
+    "simulation4_figure",
+    "snapshots_figure",
+    "switching_figure",
+]
+
+#: The files ``run_demo`` writes, in order.
+OUTPUTS = (
+    "simulation1_field.png",
+    "simulation1_trajectories.png",
+    "simulation2_composite.png",
+    "simulation2_switching.png",
+    "simulation3_snapshots.png",
+    "simulation3.gif",
+    "simulation4_3d.png",
+    "construction.png",
+    "metrics.json",
+)
+#: Simulation I's obstacles as the published figure draws them: the regions φᵢ ≤ cᵢ − 0.2, − 0.1, − 0.2,
+#: − 0.2, − 0.3 (inside the repulsive areas).
+SIMULATION1_OBSTACLE_LEVELS = (-0.92, -0.82, -0.4, -0.4, -0.53)
+SIMULATION1_BOUNDS = (-3.6, 3.6, -3.0, 3.0)
+SIMULATION2_BOUNDS = (-3.4, 3.4, -4.3, 1.5)
+SWITCHING_BOUNDS = (-3.3, 3.3, -2.6, 1.3)
+SIMULATION3_BOUNDS = (-8.0, 2.0, -1.6, 1.6)
+#: The frame times of ``simulation3.gif`` (0–12.5 s, 6 frames a second: the obstacle passes, the robots
+#: return to the path and reach the left of the view).
+SIMULATION3_FRAMES = np.linspace(0.0, 12.5, 76)
+#: The view of ``construction.png``: the obstacle and the arc of the path through it.
+CONSTRUCTION_BOUNDS = (-1.6, 1.6, -2.8, -1.2)
+TRAJECTORY_COLOR = "magenta"
+
+
+def construction_scenario() -> CompositeField:
+    """The scenario of ``construction.png``: one obstacle on the path (the paper's eq. eqcompvf_single).
+
+    The paper does not give that figure's parameters, nor does the published code draw it; this is
+    Simulation I's circle path x² + y² − 4 (k_p = 1) with its first obstacle alone: the ellipse
+    x² + (y + 2)²/0.25 − 1 (semi-axes 1 and 0.5 at (0, −2), on the path), c = −0.72, k_r = 1,
+    l₁ = l₂ = 0.1, normalized fields.
+    """
+    obstacle = Obstacle(ellipse((0.0, -2.0), (1.0, 0.5)), c=-0.72, k=1.0)
+    return CompositeField(circle((0.0, 0.0), 2.0), [obstacle], k=1.0, l1=0.1, l2=0.1)
 
 
 def _summary(start: Any, trajectory: Trajectory) -> dict:
@@ -69,55 +133,89 @@ def _save(fig: Any, path: Path) -> Path:
     return path
 
 
-def _trajectories_figure(field: Any, runs: dict, bounds: tuple, title: str) -> Any:
-    fig, ax = plt.subplots(figsize=(7, 7))
-    plot_field(field, bounds, density=25, ax=ax)
-    for artists in ax.collections:
-        artists.set_alpha(0.25)
-    plot_boundaries(field, bounds, ax=ax)
+def _faint_field(field: Any, bounds: tuple, ax: Any, density: int = 25, t: float = 0.0) -> None:
+    """The field's arrows coloured by region, faint (a background for trajectories)."""
+    for quiver in plot_field(field, bounds, density, t, ax).values():
+        quiver.set_alpha(0.22)
+
+
+def simulation1_figure(field: Any, runs: dict, bounds: tuple = SIMULATION1_BOUNDS) -> Any:
+    """The paper's Fig. "Simulation I": trajectories (magenta) from their starts, obstacles and boundaries."""
+    fig, ax = plt.subplots(figsize=(7.5, 6.4))
+    _faint_field(field, bounds, ax)
+    plot_boundaries(field, bounds, ax=ax, fill=SIMULATION1_OBSTACLE_LEVELS)
     for trajectory in runs.values():
-        plot_trajectory(trajectory, ax=ax, color="tab:purple")
-    ax.set_title(title)
+        plot_trajectory(trajectory, ax, color=TRAJECTORY_COLOR)
+    handles = legend_handles(regions=False)
+    ax.legend(handles=[*handles, _line(TRAJECTORY_COLOR, "trajectories (100 s) from ●")], fontsize=8)
+    ax.set(xlabel="x", ylabel="y", title="Simulation I: eight starts, the composite field")
+    return fig
+
+
+def _line(color: str, label: str, **style: Any) -> Any:
+    from matplotlib.lines import Line2D
+
+    return Line2D([], [], color=color, label=label, **style)
+
+
+def _mixed_equilibria(field: CompositeField) -> list:
+    """The equilibria of χ_c in its mixed areas (not the singular points of χ_P and χ_R)."""
+    return [e for e in find_equilibria(field) if not e.singular]
+
+
+def simulation2_figure(field: Any, runs: dict, bounds: tuple = SIMULATION2_BOUNDS) -> Any:
+    """Simulation II with the composite field only: every trajectory ends at the stable equilibrium."""
+    fig, ax = plt.subplots(figsize=(7.5, 6.6))
+    _faint_field(field, bounds, ax)
+    plot_boundaries(field, bounds, ax=ax, equal_level=True, fill=True)
+    for trajectory in runs.values():
+        plot_trajectory(trajectory, ax, color=TRAJECTORY_COLOR)
+    marks = plot_equilibria(_mixed_equilibria(field), ax, legend=False)
+    handles = [*legend_handles(regions=False, equal_level=True), *marks.values()]
+    ax.legend(handles=[*handles, _line(TRAJECTORY_COLOR, "trajectories of χ_c (50 s)")], fontsize=8)
+    ax.set(xlabel="x", ylabel="y", title="Simulation II: the composite field deadlocks at a stable node")
     return fig
 
 
 def switching_figure(switching: Any, stuck: Trajectory, escape: Trajectory) -> Any:
-    bounds = (-4, 4, -4.5, 2)
-    fig, ax = plt.subplots(figsize=(8, 6))
-    plot_boundaries(switching.composite, bounds, ax=ax)
-    info = switching.switching[0]
-    ax.plot(*info.boundary.points.T, color="green", ls="dashdot", lw=1, label=r"$\mathcal{R}_\delta$")
-    for q in info.exits:
-        ax.add_patch(plt.Circle(q, info.eps_o, color="gray", alpha=0.35))
-    plot_trajectory(stuck, ax=ax, color="magenta", label="composite field (deadlock)")
-    plot_trajectory(escape, ax=ax)
-    for equilibrium in info.equilibria:
-        marker = "o" if equilibrium.stable else "x"
-        ax.plot(*equilibrium.point, marker, color="red", ms=8, mfc="none", mew=2)
-    ax.set_title("Simulation II: the switching field escapes (purple σ = 1, orange σ = 2)")
-    ax.legend(loc="lower right", fontsize=8)
-    ax.set_xlim(bounds[0], bounds[1])
-    ax.set_ylim(bounds[2], bounds[3])
+    """The paper's Fig. "Simulation II": deadlock of χ_c, escape of the switching field (coloured by σ)."""
+    bounds = SWITCHING_BOUNDS
+    fig, ax = plt.subplots(figsize=(10, 5.4), layout="constrained")
+    plot_boundaries(switching, bounds, ax=ax, equal_level=True, delta_level=True, fill=True)
+    plot_trajectory(stuck, ax, color=TRAJECTORY_COLOR, lw=2.0)
+    plot_trajectory(escape, ax)
+    marks = plot_equilibria(_mixed_equilibria(switching.composite), ax, legend=False)
+    handles = [
+        *legend_handles(regions=False, equal_level=True, delta_level=True),
+        *marks.values(),
+        _line(TRAJECTORY_COLOR, "χ_c from (2, 0): stuck", lw=2.0),
+        _line(MODE_COLORS[1], "switching field, σ = 1 (χ_c)"),
+        _line(MODE_COLORS[2], "switching field, σ = 2 (χ_Rδ)"),
+        _line("gray", "ε_o balls around J_int^o", marker="o", ls="", alpha=0.5, ms=9),
+    ]
+    fig.legend(handles=handles, loc="outside right center", fontsize=8)
+    ax.set(xlabel="x", ylabel="y", title="Simulation II: the switching field escapes the deadlock")
     return fig
 
 
-def _until(trajectory: Trajectory, t: float) -> Any:
-    """The trajectory's samples up to time t (a light stand-in with the attributes plotting uses)."""
-    keep = trajectory.t <= t + 1e-9
-    return type("Partial", (), {"states": trajectory.states[keep], "sigma": trajectory.sigma[keep]})
-
-
 def snapshots_figure(field: Any, point: Trajectory, car: Trajectory) -> Any:
-    bounds = (-8, 4, -3, 3)
-    fig, axes = plt.subplots(3, 2, figsize=(11, 9), sharex=True, sharey=True)
+    """The paper's Fig. "Simulation III": six snapshots of the moving obstacle and the two robots."""
+    bounds = SIMULATION3_BOUNDS
+    fig, axes = plt.subplots(3, 2, figsize=(12, 6.6), sharex=True, sharey=True, layout="constrained")
     for ax, t in zip(axes.flat, SIMULATION3_SNAPSHOTS, strict=True):
-        plot_boundaries(field, bounds, resolution=250, t=t, ax=ax)
-        plot_trajectory(_until(point, t), ax=ax, color="black")
-        plot_trajectory(_until(car, t), ax=ax, color="magenta", poses=4)
-        ax.set_title(f"t = {t:g} s", fontsize=9)
-        ax.set_xlim(bounds[0], bounds[1])
-        ax.set_ylim(bounds[2], bounds[3])
-    fig.suptitle("Simulation III: a moving obstacle (black: single integrator, magenta: unicycle)")
+        _faint_field(field, bounds, ax, density=34, t=t)
+        plot_boundaries(field, bounds, t=t, ax=ax, fill=True)
+        plot_trajectory(point, ax, color="black", until=t, lw=1.6)
+        ax.plot(*trajectory_until(point, t)[1][-1], "o", color="black", ms=5)
+        plot_trajectory(car, ax, color="magenta", poses=[t], until=t, lw=1.6, ms=11)
+        ax.set_title(f"t = {t:g} s", fontsize=10)
+    handles = [
+        *legend_handles(regions=False),
+        _line("black", "single integrator from (0.8, −0.6)", marker="o", ms=5),
+        _line("magenta", "unicycle from (0.8, −0.6, 0)", marker=(3, 0, -90), ms=9),
+    ]
+    fig.legend(handles=handles, loc="outside lower center", ncol=5, fontsize=8, frameon=False)
+    fig.suptitle("Simulation III: a moving obstacle (ellipse moving along +x at 0.5)")
     return fig
 
 
@@ -145,16 +243,15 @@ def _simulation4_panel(ax: Any, field: Any, path: SpaceCurve, point: Trajectory,
 
 
 def _simulation4_legend() -> list[Any]:
-    from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
     return [
-        Line2D([], [], color="red", label="desired path φ₁ = φ₂ = 0"),
+        _line("red", "desired path φ₁ = φ₂ = 0"),
         Patch(color="red", label="obstacle (ball)"),
         Patch(color="magenta", alpha=0.3, label="repulsive surface φ = c"),
         Patch(color="orange", alpha=0.3, label="reactive surface φ = 0"),
-        Line2D([], [], color="tab:blue", marker=">", label="single integrator from (2, 1, 1)"),
-        Line2D([], [], color="magenta", marker=">", label="3D Dubins car from (0.5, −1, 0.3, −π/2)"),
+        _line("tab:blue", "single integrator from (2, 1, 1)", marker=">"),
+        _line("magenta", "3D Dubins car from (0.5, −1, 0.3, −π/2)", marker=">"),
     ]
 
 
@@ -180,6 +277,14 @@ def simulation4_figure(field: Any, point: Trajectory, car: Trajectory) -> Any:
     return fig
 
 
+def _simulation3_gif(field: Any, point: Trajectory, car: Trajectory, path: Path) -> Path:
+    labels = ["single integrator", "unicycle"]
+    movie = animate(field, [point, car], path, t=SIMULATION3_FRAMES, bounds=SIMULATION3_BOUNDS, fps=12,
+                    labels=labels, title="Simulation III")  # fmt: skip
+    plt.close(movie.figure)
+    return path
+
+
 def run_demo(out: Path) -> list[Path]:
     """Run the built-in simulations and write their figures and metrics to ``out``; returns the files."""
     out.mkdir(parents=True, exist_ok=True)
@@ -188,7 +293,8 @@ def run_demo(out: Path) -> list[Path]:
     runs2 = {start: simulate(field2, start, 50.0) for start in SIMULATION2_STARTS}
     runs2s = {start: simulate(switching, start, 50.0) for start in SIMULATION2_STARTS}
     first = SIMULATION2_STARTS[0]
-    point3 = simulate(simulation3(), SIMULATION3_START[:2], 50.0)
+    field3 = simulation3()
+    point3 = simulate(field3, SIMULATION3_START[:2], 50.0)
     car3 = simulate(simulation3(normalized=True), SIMULATION3_START, 50.0, robot=Unicycle(1.0, 3.0))
     field4 = simulation4()
     point4 = simulate(field4, SIMULATION4_START, 30.0)
@@ -197,17 +303,17 @@ def run_demo(out: Path) -> list[Path]:
         "simulation1_field": lambda: field_figure(
             field1, title=r"Simulation I: the composite vector field $\chi_c$"
         ),
-        "simulation1_trajectories": lambda: _trajectories_figure(
-            field1, runs1, (-4, 4, -4, 4), "Simulation I: eight starts, 100 s (composite field)"
-        ),
-        "simulation2_composite": lambda: _trajectories_figure(
-            field2, runs2, (-4, 4, -4.5, 2), "Simulation II: the composite field deadlocks in the mixed area"
-        ),
+        "simulation1_trajectories": lambda: simulation1_figure(field1, runs1),
+        "simulation2_composite": lambda: simulation2_figure(field2, runs2),
         "simulation2_switching": lambda: switching_figure(switching, runs2[first], runs2s[first]),
-        "simulation3_snapshots": lambda: snapshots_figure(simulation3(), point3, car3),
+        "simulation3_snapshots": lambda: snapshots_figure(field3, point3, car3),
         "simulation4_3d": lambda: simulation4_figure(field4, point4, car4),
+        "construction": lambda: composite_construction_figure(
+            construction_scenario(), CONSTRUCTION_BOUNDS, density=23
+        ),
     }
-    written = [_save(make(), out / f"{name}.png") for name, make in figures.items()]
+    written = {f"{name}.png": _save(make(), out / f"{name}.png") for name, make in figures.items()}
+    written["simulation3.gif"] = _simulation3_gif(field3, point3, car3, out / "simulation3.gif")
     metrics = {
         "simulation1": [_summary(s, t) for s, t in runs1.items()],
         "simulation2_composite": [_summary(s, t) for s, t in runs2.items()],
@@ -215,6 +321,6 @@ def run_demo(out: Path) -> list[Path]:
         "simulation3": [_summary(SIMULATION3_START[:2], point3), _summary(SIMULATION3_START, car3)],
         "simulation4": [_summary(SIMULATION4_START, point4), _summary(SIMULATION4_CAR_START, car4)],
     }
-    target = out / "metrics.json"
-    target.write_text(json.dumps(metrics, indent=2))
-    return [*written, target]
+    written["metrics.json"] = out / "metrics.json"
+    written["metrics.json"].write_text(json.dumps(metrics, indent=2))
+    return [written[name] for name in OUTPUTS]

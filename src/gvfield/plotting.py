@@ -1,15 +1,15 @@
-"""Figures: fields coloured by region and the boundaries (the only module that imports matplotlib).
+"""Figures in the plane: fields coloured by region, boundaries, equilibria and trajectories.
 
-Conventions of the paper's figures: the desired path in red, reactive boundaries solid green, repulsive
-boundaries dashed black; arrows of the composite field green in the closed repulsive areas (χ̂_R),
-blue in the mixed areas (S χ̂_P + Z χ̂_R) and red outside every reactive area (χ̂_P) — the paper's
-Fig. "Construction of the composite vector field", panel (e). Functions take ``ax=None`` (a new
-figure) and return the artists they drew, so that tests can check the plotted data.
+The plotting modules are the only ones that import matplotlib: this one (the plane), :mod:`gvfield.plotting3d`
+(ℝ³, re-exported here) and :mod:`gvfield.animation` (GIFs). Functions take ``ax=None`` (a new figure)
+and return the artists they drew, so that tests can check the plotted data.
 
-In ℝ³ (Simulation IV, the paper's Fig. "3dsim"): :func:`plot_surface` draws a level surface of an
-implicit function as a mesh (:func:`surface_mesh`, by bisection along rays from an interior point),
-:func:`plot_path3d` the path curve φ₁ = φ₂ = 0 (red) and :func:`plot_trajectory3d` a trajectory with
-pose triangles; ``ax=None`` creates a 3D axes.
+Conventions of the paper's figures: the desired path red, reactive boundaries solid green, repulsive
+boundaries dashed black, obstacles red and translucent; arrows of the composite field green in the closed
+repulsive areas (χ̂_R), blue in the mixed areas (S χ̂_P + Z χ̂_R) and red outside every reactive area
+(χ̂_P) — the paper's Fig. "Construction of the composite vector field", panel (e), which
+:func:`composite_construction_figure` reproduces with its panels (a)–(d). Level sets are drawn as
+polylines whose vertices lie on the level to round-off (:func:`level_lines`).
 """
 
 from __future__ import annotations
@@ -19,390 +19,667 @@ from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
+from contourpy import contour_generator
+from matplotlib.colors import BoundaryNorm, ListedColormap
+from matplotlib.lines import Line2D
+from matplotlib.patches import Circle, PathPatch
+from matplotlib.path import Path
 
+from .blending import zero_in, zero_out
 from .composite import CompositeField, Region
-from .curve import CurvePath
 from .errors import ParameterError
-from .spacecurve import SpaceCurve, trace_curve
+from .fields import normalize
+from .levelset import project
+from .plotting3d import (
+    BOX3D,
+    PATH_COLOR,
+    headings,
+    plot_path3d,
+    plot_surface,
+    plot_trajectory3d,
+    surface_mesh,
+)
+from .switching import SwitchingField
 
 __all__ = [
+    "BOUNDARY_STYLES",
+    "BOX3D",
+    "COMPONENTS",
+    "EQUILIBRIUM_MARKERS",
+    "MODE_COLORS",
+    "PATH_COLOR",
     "REGION_COLORS",
+    "boundary_levels",
+    "composite_construction_figure",
+    "field_component",
+    "field_figure",
+    "headings",
+    "legend_handles",
+    "level_lines",
     "plot_boundaries",
+    "plot_equilibria",
     "plot_field",
     "plot_path3d",
     "plot_surface",
+    "plot_trajectory",
     "plot_trajectory3d",
     "surface_mesh",
+    "trajectory_until",
+    "update_boundaries",
 ]
 
 #: Arrow colour per region.
 REGION_COLORS = {Region.REPULSIVE: "tab:green", Region.MIXED: "tab:blue", Region.OUTSIDE: "tab:red"}
-PATH_COLOR = "red"
-REACTIVE_STYLE = {"colors": "green", "linestyles": "solid", "linewidths": 1.5}
-REPULSIVE_STYLE = {"colors": "black", "linestyles": "dashed", "linewidths": 1.2}
+#: Line styles of the level sets drawn by :func:`plot_boundaries` (keyword arguments of ``ax.plot``).
+BOUNDARY_STYLES = {
+    "path": {"color": PATH_COLOR, "ls": "-", "lw": 1.6},
+    "reactive": {"color": "green", "ls": "-", "lw": 1.5},
+    "repulsive": {"color": "black", "ls": "--", "lw": 1.2},
+    "equal": {"color": "tab:blue", "ls": "-.", "lw": 1.0},
+    "delta": {"color": "green", "ls": (0, (5, 3)), "lw": 1.0},
+}
+OBSTACLE_STYLE = {"facecolor": "red", "edgecolor": "none", "alpha": 0.3}
+#: The field each ``component`` of :func:`plot_field` draws (the paper's panels (a)–(e)).
+COMPONENTS = {
+    "path": "χ̂_P",
+    "reactive": "χ̂_R",
+    "S_path": "(∏ᵢSᵢ) χ̂_P",
+    "Z_reactive": "Σᵢ Zᵢ χ̂_Rᵢ",
+    "composite": "χ_c",
+}
+#: Arrow colour of each component when ``color_by=None``.
+COMPONENT_COLORS = {
+    "path": "tab:red",
+    "reactive": "tab:green",
+    "S_path": "tab:red",
+    "Z_reactive": "tab:green",
+    "composite": "tab:blue",
+}
+#: Trajectory colour per mode σ (switching fields): σ = 1 the composite field, σ = 2 χ_Rδ.
+MODE_COLORS = {1: "darkorange", 2: "tab:cyan"}
+#: Marker and filling per equilibrium type (:data:`gvfield.analysis.KINDS`): filled = stable.
+EQUILIBRIUM_MARKERS = {
+    "saddle": ("x", True),
+    "stable node": ("o", True),
+    "unstable node": ("o", False),
+    "stable focus": ("D", True),
+    "unstable focus": ("D", False),
+    "center": ("*", True),
+    "degenerate": ("s", False),
+}
 
 Bounds = Sequence[float]
 
 
-def _axes(ax: Any) -> Any:
+def _axes(ax: Any, figsize: tuple[float, float] = (6, 6)) -> Any:
     if ax is None:
-        _, ax = plt.subplots(figsize=(6, 6))
+        _, ax = plt.subplots(figsize=figsize)
     return ax
 
 
 def _grid(bounds: Bounds, count: int) -> tuple[np.ndarray, np.ndarray]:
+    """A grid of ``count`` points along x and as many along y as keep the spacing (about) equal."""
     xmin, xmax, ymin, ymax = bounds
-    return np.meshgrid(np.linspace(xmin, xmax, count), np.linspace(ymin, ymax, count))
+    rows = max(2, round((count - 1) * (ymax - ymin) / (xmax - xmin)) + 1)
+    return np.meshgrid(np.linspace(xmin, xmax, count), np.linspace(ymin, ymax, rows))
 
 
-def plot_field(
-    field: CompositeField, bounds: Bounds = (-4, 4, -4, 4), density: int = 31, t: float = 0.0, ax: Any = None
-) -> dict[Region, Any]:
-    """Arrows of χ_c on a ``density × density`` grid, coloured by region.
-
-    Arrows are drawn with unit length (for an unnormalized field too); singular points are left out.
-
-    Returns
-    -------
-    dict
-        The quiver artist of each region that has points.
-    """
-    ax = _axes(ax)
-    xs, ys = _grid(bounds, density)
-    points = np.stack([xs, ys], axis=-1).reshape(-1, 2)
-    values = field(points, t, on_singular="zero")
-    norm = np.linalg.norm(values, axis=-1)
-    keep = norm > 0.0
-    unit = values[keep] / norm[keep, None]
-    kinds = field.regions(points, t).kind[keep]
-    spacing = (bounds[1] - bounds[0]) / (density - 1)
-    artists = {}
-    for region, color in REGION_COLORS.items():
-        mask = kinds == region
-        if np.any(mask):
-            p, u = points[keep][mask], unit[mask]
-            artists[region] = ax.quiver(
-                p[:, 0], p[:, 1], u[:, 0], u[:, 1], color=color, angles="xy",
-                scale_units="xy", scale=1.4 / spacing, width=0.0025, headwidth=4,
-            )  # fmt: skip
+def _frame(ax: Any, bounds: Bounds) -> None:
     ax.set_aspect("equal")
     ax.set_xlim(bounds[0], bounds[1])
     ax.set_ylim(bounds[2], bounds[3])
-    return artists
 
 
-def plot_boundaries(
-    field: CompositeField,
+def _composite(field: Any) -> CompositeField:
+    """The composite field of a :class:`CompositeField` or a :class:`SwitchingField`."""
+    composite = field.composite if isinstance(field, SwitchingField) else field
+    if not isinstance(composite, CompositeField) or composite.dim != 2:
+        raise ParameterError("field", "a planar CompositeField or SwitchingField", field)
+    return composite
+
+
+# -- the field and its components ------------------------------------------------------------------
+def _unit(composite: CompositeField, guiding: Any, p: np.ndarray, t: float) -> np.ndarray:
+    """χ̂ of a guiding field (χ if the composite field is unnormalized); 0 where undefined."""
+    vector, _, _, bad = guiding.evaluate(p, t)
+    vector = np.where(bad[..., None], 0.0, vector)
+    return normalize(vector)[0] if composite.normalized else vector
+
+
+def field_component(
+    field: Any, points: Any, component: str = "composite", t: float = 0.0, obstacle: int = 0
+) -> np.ndarray:
+    """One term of the composite field (paper eq. eqcompvf) at points ``(..., 2)``; returns ``(..., 2)``.
+
+    ``component`` is one of :data:`COMPONENTS`:
+
+    - ``"path"``: χ̂_P = χ_P/‖χ_P‖, χ_P = γ₀E∇φ − k_pφ∇φ (panel (a));
+    - ``"reactive"``: χ̂_R of obstacle ``obstacle`` (panel (b); χ′_R = χ_R + ϖ if it moves);
+    - ``"S_path"``: (∏ᵢ Sᵢ) χ̂_P, the path term, zero in the closed repulsive areas (panel (c));
+    - ``"Z_reactive"``: Σᵢ Zᵢ χ̂_Rᵢ, the reactive terms, zero outside the reactive areas (panel (d));
+    - ``"composite"``: χ_c = (∏ᵢ Sᵢ) χ̂_P + Σᵢ Zᵢ χ̂_Rᵢ (panel (e)), the sum of the previous two.
+
+    For an unnormalized field (``normalized=False``) the raw fields replace the unit ones. At a singular
+    point (a unit field undefined) the vector is 0. ``field`` may be a :class:`SwitchingField` (its χ_c).
+    """
+    composite = _composite(field)
+    if component not in COMPONENTS:
+        raise ParameterError("component", f"one of {sorted(COMPONENTS)}", component)
+    p = np.asarray(points, dtype=float)
+    if component == "composite":
+        return composite(p, t, on_singular="zero")
+    if component == "reactive":
+        if not 0 <= obstacle < len(composite.obstacles):
+            raise ParameterError(
+                "obstacle", f"an obstacle index in [0, {len(composite.obstacles)})", obstacle
+            )
+        return _unit(composite, composite.obstacles[obstacle].field, p, t)
+    l1, l2 = composite.l1, composite.l2
+    if component == "path" or component == "S_path":
+        weight = np.ones(p.shape[:-1])
+        if component == "S_path":
+            for o in composite.obstacles:
+                weight = weight * zero_in(o.reactive.value(p, t), o.c, l1, l2)
+        return weight[..., None] * _unit(composite, composite.path_field, p, t)
+    total = np.zeros(p.shape)
+    for o in composite.obstacles:
+        weight = zero_out(o.reactive.value(p, t), o.c, l1, l2)
+        total += weight[..., None] * _unit(composite, o.field, p, t)
+    return total
+
+
+def plot_field(
+    field: Any,
     bounds: Bounds = (-4, 4, -4, 4),
-    resolution: int = 400,
+    density: int | None = None,
     t: float = 0.0,
     ax: Any = None,
-) -> dict[str, Any]:
-    """The path φ = 0 (red), reactive boundaries φᵢ = 0 (solid) and repulsive boundaries φᵢ = cᵢ (dashed).
+    *,
+    kind: str = "arrows",
+    color_by: str | None = "region",
+    component: str = "composite",
+    obstacle: int = 0,
+    normalize: bool = True,
+    color: str | None = None,
+    scale: float | None = None,
+    streamline_density: float = 1.2,
+    **style: Any,
+) -> dict[Any, Any]:
+    """Arrows or streamlines of χ_c (or of one of its terms) on a grid, coloured by region.
+
+    Parameters
+    ----------
+    field
+        A planar :class:`CompositeField` (or a :class:`SwitchingField`: its χ_c).
+    bounds
+        (x_min, x_max, y_min, y_max).
+    density
+        Grid points along x (along y as many as keep the spacing equal): one arrow per point (default
+        31), or the grid the streamlines are integrated on (default 101).
+    t
+        The time (of moving obstacles).
+    kind
+        ``"arrows"`` (one arrow per grid point, its *tail* at the point, as in the paper) or
+        ``"streamlines"``.
+    color_by
+        ``"region"``: green in the closed repulsive areas, blue in the mixed areas, red outside
+        (:data:`REGION_COLORS`, by :meth:`CompositeField.regions` of each arrow's tail or each streamline
+        segment's midpoint); None: one colour, ``color`` or the component's (:data:`COMPONENT_COLORS`).
+    component
+        Which term of eq. eqcompvf to draw (:func:`field_component`): ``"composite"`` (χ_c), ``"path"``
+        (χ̂_P), ``"reactive"`` (χ̂_R of ``obstacle``), ``"S_path"`` (S χ̂_P) or ``"Z_reactive"`` (Z χ̂_R).
+    normalize
+        True: unit arrows v/‖v‖ (directions only); False: the vectors v themselves, a unit vector drawn
+        ``scale`` long (default 0.7 grid spacings), so that S χ̂_P fades out towards the repulsive area.
+    streamline_density
+        ``density`` of :meth:`~matplotlib.axes.Axes.streamplot`.
+    style
+        More keyword arguments of ``ax.quiver`` or ``ax.streamplot``.
 
     Returns
     -------
     dict
-        ``"path"``, and ``"reactive[i]"`` / ``"repulsive[i]"`` for each obstacle: contour sets.
+        Arrows: one quiver per region that has arrows (keys :class:`Region`), or ``{"all": quiver}``
+        for ``color_by=None``; ``quiver.get_offsets()`` are the tails ``(k, 2)`` and ``quiver.U``,
+        ``quiver.V`` the drawn vectors. Zero vectors (singular points, a vanishing weight) are left out.
+        Streamlines: ``{"lines": LineCollection, "arrows": [FancyArrowPatch, ...]}``.
     """
+    if kind not in ("arrows", "streamlines"):
+        raise ParameterError("kind", "'arrows' or 'streamlines'", kind)
+    if color_by not in ("region", None):
+        raise ParameterError("color_by", "'region' or None", color_by)
     ax = _axes(ax)
-    xs, ys = _grid(bounds, resolution)
-    points = np.stack([xs, ys], axis=-1)
-    artists = {"path": ax.contour(xs, ys, field.path.value(points), levels=[0.0], colors=PATH_COLOR)}
-    for i, obstacle in enumerate(field.obstacles):
-        values = obstacle.reactive.value(points, t)
-        artists[f"reactive[{i}]"] = ax.contour(xs, ys, values, levels=[0.0], **REACTIVE_STYLE)
-        artists[f"repulsive[{i}]"] = ax.contour(xs, ys, values, levels=[obstacle.c], **REPULSIVE_STYLE)
-    ax.set_aspect("equal")
+    count = density or (31 if kind == "arrows" else 101)
+    xs, ys = _grid(bounds, count)
+    values = field_component(field, np.stack([xs, ys], axis=-1), component, t, obstacle)
+    color = color or COMPONENT_COLORS[component]
+    if kind == "arrows":
+        spacing = (bounds[1] - bounds[0]) / (count - 1)
+        length = 0.7 * spacing if scale is None else scale
+        artists = _arrows(ax, field, xs, ys, values, t, color_by, color, normalize, length, style)
+    else:
+        artists = _streamlines(ax, field, xs, ys, values, t, color_by, color, streamline_density, style)
+    _frame(ax, bounds)
     return artists
 
 
-def _legend_handles() -> list[Any]:
-    from matplotlib.lines import Line2D
+def _arrows(ax, field, xs, ys, values, t, color_by, color, unit, length, style) -> dict[Any, Any]:
+    """One quiver per colour: tails at the grid points, vectors v or v/‖v‖ (a unit one ``length`` long)."""
+    points, vectors = np.stack([xs, ys], axis=-1).reshape(-1, 2), values.reshape(-1, 2)
+    norm = np.linalg.norm(vectors, axis=-1)
+    keep = norm > 0.0
+    points, vectors = points[keep], vectors[keep]
+    if unit:
+        vectors = vectors / norm[keep, None]
+    groups = {"all": (np.ones(len(points), dtype=bool), color)}
+    if color_by == "region":
+        kinds = _composite(field).regions(points, t).kind
+        groups = {region: (kinds == region, c) for region, c in REGION_COLORS.items()}
+    style = {"width": 0.0025, "headwidth": 4, **style}
+    artists = {}
+    for key, (mask, c) in groups.items():
+        if np.any(mask):
+            p, v = points[mask], vectors[mask]
+            artists[key] = ax.quiver(
+                p[:, 0], p[:, 1], v[:, 0], v[:, 1], color=c, angles="xy", scale_units="xy",
+                scale=1.0 / length, pivot="tail", **style,
+            )  # fmt: skip
+    return artists
 
-    return [
-        Line2D([], [], color=PATH_COLOR, label="desired path φ = 0"),
-        Line2D([], [], color="green", label="reactive boundary φᵢ = 0"),
-        Line2D([], [], color="black", linestyle="dashed", label="repulsive boundary φᵢ = cᵢ"),
-        Line2D([], [], color=REGION_COLORS[Region.OUTSIDE], marker=">", ls="", label="χ̂_P (outside)"),
-        Line2D([], [], color=REGION_COLORS[Region.MIXED], marker=">", ls="", label="S χ̂_P + Z χ̂_R (mixed)"),
-        Line2D([], [], color=REGION_COLORS[Region.REPULSIVE], marker=">", ls="", label="χ̂_R (repulsive)"),
+
+_REGION_CMAP = ListedColormap([REGION_COLORS[r] for r in Region])
+_REGION_NORM = BoundaryNorm([-0.5, 0.5, 1.5, 2.5], len(Region))
+
+
+def _streamlines(ax, field, xs, ys, values, t, color_by, color, density, style) -> dict[str, Any]:
+    """Streamlines, as two-point segments (a colour array makes streamplot split them), then recoloured:
+    each segment by its midpoint's region (or all ``color``); zero vectors are masked out."""
+    speed = np.linalg.norm(values, axis=-1)
+    u, v = (np.ma.masked_where(speed == 0.0, values[..., j]) for j in (0, 1))
+    composite = _composite(field)
+    codes = composite.regions(np.stack([xs, ys], axis=-1), t).kind.astype(float)
+    options = {"density": density, "linewidth": 0.8, "arrowsize": 0.8, **style}
+    before = len(ax.patches)
+    stream = ax.streamplot(xs, ys, u, v, color=codes, cmap=_REGION_CMAP, norm=_REGION_NORM, **options)
+    arrows = list(ax.patches[before:])
+    middles = np.array([s.mean(axis=0) for s in stream.lines.get_segments()]).reshape(-1, 2)
+    heads = np.array([a.get_path().vertices.mean(axis=0) for a in arrows]).reshape(-1, 2)
+    stream.lines.set_array(None)
+    stream.lines.set_color(_colors(composite, middles, t, color_by, color))
+    for arrow, c in zip(arrows, _colors(composite, heads, t, color_by, color), strict=True):
+        arrow.set_color(c)
+    return {"lines": stream.lines, "arrows": arrows}
+
+
+def _colors(
+    composite: CompositeField, points: np.ndarray, t: float, color_by: str | None, color: str
+) -> list:
+    """The colour of each point ``(k, 2)``: its region's (``color_by="region"``) or ``color``."""
+    if color_by != "region":
+        return [color] * len(points)
+    return [REGION_COLORS[Region(k)] for k in composite.regions(points, t).kind]
+
+
+# -- level sets and boundaries ------------------------------------------------------------------------
+def level_lines(
+    phi: Any, level: float, bounds: Bounds, *, t: float = 0.0, resolution: int = 300
+) -> np.ndarray:
+    """The level set {ξ : φ(ξ, t) = level} in ``bounds`` as polylines.
+
+    Marching squares (contourpy) on a ``resolution × resolution`` grid, then every vertex moved onto the
+    level by Newton's method along the gradient, ξ ← ξ − (φ(ξ) − L)∇φ/‖∇φ‖²
+    (:func:`gvfield.levelset.project`), so that |φ − L| is at round-off; a vertex whose projection fails
+    or moves by more than a grid cell (next to a critical point) keeps its marching-squares position.
+
+    Returns
+    -------
+    numpy.ndarray
+        The vertices ``(m, 2)``: the components one after another, separated by a row of NaN; a closed
+        component repeats its first vertex at its end. ``(0, 2)`` if the level is not met.
+    """
+    xs, ys = _grid(bounds, resolution)
+    values = phi.value(np.stack([xs, ys], axis=-1), t)
+    cell = max(bounds[1] - bounds[0], bounds[3] - bounds[2]) / (resolution - 1)
+    pieces = []
+    for line in contour_generator(xs, ys, values, line_type="Separate").lines(level):
+        moved = project(phi, line, level, t)
+        far = ~np.all(np.isfinite(moved), axis=-1) | (np.linalg.norm(moved - line, axis=-1) > cell)
+        moved[far] = line[far]
+        pieces += [moved, np.full((1, 2), np.nan)]
+    return np.vstack(pieces[:-1]) if pieces else np.empty((0, 2))
+
+
+def _region_path(lines: np.ndarray) -> Path:
+    """A compound path of the components of :func:`level_lines` (each closed by a straight segment)."""
+    vertices, codes = [], []
+    breaks = np.flatnonzero(np.isnan(lines[:, 0]))
+    for piece in np.split(lines, breaks):
+        piece = piece[np.isfinite(piece[:, 0])]
+        if len(piece) >= 3:
+            vertices += [piece, piece[:1]]
+            codes += [Path.MOVETO, *[Path.LINETO] * (len(piece) - 1), Path.CLOSEPOLY]
+    if not vertices:
+        return Path(np.zeros((1, 2)), [Path.MOVETO])
+    return Path(np.vstack(vertices), codes)
+
+
+def boundary_levels(
+    field: Any,
+    *,
+    equal_level: bool = False,
+    delta_level: bool | float | None = None,
+    fill: bool | Sequence[float | None] = False,
+) -> dict[str, tuple[Any, float]]:
+    """The level sets :func:`plot_boundaries` draws, as ``{key: (φ, level)}``.
+
+    Keys: ``"path"`` (φ = 0); per obstacle i ``"reactive[i]"`` (φᵢ = 0), ``"repulsive[i]"`` (φᵢ = cᵢ),
+    with ``equal_level`` ``"equal[i]"`` (the set 𝓔ᵢ: φᵢ = l₂cᵢ/(l₁ + l₂), where Sᵢ = Zᵢ), with
+    ``delta_level`` ``"delta[i]"`` (𝓡_δ: φᵢ = δᵢ; True: the δᵢ a :class:`SwitchingField` uses, a
+    number: that δ for every obstacle), and with ``fill`` ``"obstacle[i]"`` (the obstacle drawn as the
+    region φᵢ ≤ level; True: the closed repulsive area, level cᵢ; a sequence: one level per obstacle,
+    None for none).
+    """
+    composite = _composite(field)
+    levels = {"path": (composite.path_field.surfaces[0], 0.0)}
+    fills = _fill_levels(composite, fill)
+    deltas = _delta_levels(field, composite, delta_level)
+    for i, (obstacle, equal) in enumerate(zip(composite.obstacles, composite.equal_levels, strict=True)):
+        phi = obstacle.reactive
+        levels[f"reactive[{i}]"] = (phi, 0.0)
+        levels[f"repulsive[{i}]"] = (phi, obstacle.c)
+        if equal_level:
+            levels[f"equal[{i}]"] = (phi, equal)
+        if deltas[i] is not None:
+            levels[f"delta[{i}]"] = (phi, deltas[i])
+        if fills[i] is not None:
+            levels[f"obstacle[{i}]"] = (phi, fills[i])
+    return levels
+
+
+def _fill_levels(composite: CompositeField, fill: Any) -> list[float | None]:
+    m = len(composite.obstacles)
+    if fill is True or fill is False:
+        return [o.c if fill else None for o in composite.obstacles]
+    levels = list(fill)
+    if len(levels) != m:
+        raise ParameterError("fill", f"True, False or one level (or None) per obstacle ({m})", fill)
+    return [None if level is None else float(level) for level in levels]
+
+
+def _delta_levels(field: Any, composite: CompositeField, delta: Any) -> list[float | None]:
+    m = len(composite.obstacles)
+    if delta is None or delta is False:
+        return [None] * m
+    if delta is True:
+        if not isinstance(field, SwitchingField):
+            raise ParameterError("delta_level", "a number δ > 0 (True needs a SwitchingField)", delta)
+        return [s.delta for s in field.switching]
+    return [float(delta)] * m
+
+
+def plot_boundaries(
+    field: Any,
+    bounds: Bounds = (-4, 4, -4, 4),
+    resolution: int = 300,
+    t: float = 0.0,
+    ax: Any = None,
+    *,
+    equal_level: bool = False,
+    delta_level: bool | float | None = None,
+    fill: bool | Sequence[float | None] = False,
+) -> dict[str, Any]:
+    """The path φ = 0 (red), reactive boundaries φᵢ = 0 (solid green), repulsive boundaries φᵢ = cᵢ (dashed).
+
+    Optionally 𝓔ᵢ = φᵢ⁻¹(l₂cᵢ/(l₁ + l₂)) (``equal_level``, blue dash-dot), the perturbed reactive
+    boundaries 𝓡_δ = φᵢ⁻¹(δᵢ) (``delta_level``, green dashed; with ``True`` and a
+    :class:`SwitchingField` also its closed ε_o balls around the exit points J_int^o, grey) and the
+    obstacles as red translucent regions (``fill``); see :func:`boundary_levels` for the levels. Each
+    level set is :func:`level_lines` on a ``resolution``-point grid at time ``t``.
+
+    Returns
+    -------
+    dict
+        One ``Line2D`` per level set (components separated by NaN), keyed as in
+        :func:`boundary_levels`; ``"obstacle[i]"`` is a ``PathPatch``; ``"exits[i]"`` a list of
+        ``Circle`` patches.
+    """
+    ax = _axes(ax)
+    artists: dict[str, Any] = {}
+    for key, (phi, level) in boundary_levels(
+        field, equal_level=equal_level, delta_level=delta_level, fill=fill
+    ).items():
+        lines = level_lines(phi, level, bounds, t=t, resolution=resolution)
+        if key.startswith("obstacle"):
+            artists[key] = ax.add_patch(PathPatch(_region_path(lines), **OBSTACLE_STYLE, zorder=0.5))
+        else:
+            artists[key] = ax.plot(*lines.T, **BOUNDARY_STYLES[key.split("[")[0]])[0]
+    if delta_level is True:
+        for s in field.switching:
+            if s.enabled:
+                balls = [Circle(q, s.eps_o, color="gray", alpha=0.4, lw=0) for q in s.exits]
+                artists[f"exits[{s.index}]"] = [ax.add_patch(ball) for ball in balls]
+    _frame(ax, bounds)
+    return artists
+
+
+def update_boundaries(
+    artists: dict[str, Any], field: Any, bounds: Bounds, t: float, resolution: int = 300, **levels: Any
+) -> list[Any]:
+    """Redraw the time-varying level sets of :func:`plot_boundaries`' ``artists`` at time ``t``.
+
+    ``levels`` are the options given to :func:`plot_boundaries` (``equal_level``, ``delta_level``,
+    ``fill``). Only the level sets of moving obstacles change; returns the artists updated.
+    """
+    changed = []
+    for key, (phi, level) in boundary_levels(field, **levels).items():
+        if key not in artists or not phi.time_varying:
+            continue
+        lines = level_lines(phi, level, bounds, t=t, resolution=resolution)
+        if key.startswith("obstacle"):
+            artists[key].set_path(_region_path(lines))
+        else:
+            artists[key].set_data(*lines.T)
+        changed.append(artists[key])
+    return changed
+
+
+# -- equilibria ---------------------------------------------------------------------------------------
+def plot_equilibria(
+    equilibria: Sequence[Any], ax: Any = None, *, color: str = "red", ms: float = 8, legend: bool = True
+) -> dict[str, Any]:
+    """The equilibria (:class:`~gvfield.analysis.Equilibrium`), one marker per type.
+
+    Markers (:data:`EQUILIBRIUM_MARKERS`): saddle ×, node ○, focus ◇, center ★, degenerate □; filled when
+    stable, hollow when unstable — so the paper's Simulation II shows two red crosses and a red disc.
+    Singular points (``singular=True``: zeros of a raw field χ_P or χ_Rᵢ, where χ_c is undefined) are
+    drawn grey and labelled "… (singular point)". ``legend`` adds (or renews) the axes' legend.
+
+    Returns
+    -------
+    dict
+        One ``Line2D`` (markers only) per label, e.g. ``{"saddle": …, "stable node": …}``; its data are
+        the points of that type.
+    """
+    ax = _axes(ax)
+    groups: dict[str, list] = {}
+    for e in equilibria:
+        if e.kind not in EQUILIBRIUM_MARKERS:
+            raise ParameterError("equilibria", f"equilibria of the types {list(EQUILIBRIUM_MARKERS)}", e.kind)
+        groups.setdefault(e.kind + (" (singular point)" if e.singular else ""), []).append(e)
+    artists = {}
+    for label, members in groups.items():
+        marker, filled = EQUILIBRIUM_MARKERS[members[0].kind]
+        c = "gray" if members[0].singular else color
+        points = np.array([e.point[:2] for e in members])
+        artists[label] = ax.plot(
+            points[:, 0], points[:, 1], ls="", marker=marker, ms=ms, color=c, mec=c,
+            mfc=c if filled else "white", mew=2 if marker == "x" else 1.5, label=label, zorder=5,
+        )[0]  # fmt: skip
+    if legend and artists:
+        ax.legend(fontsize=8)
+    return artists
+
+
+# -- trajectories -------------------------------------------------------------------------------------
+def trajectory_until(trajectory: Any, until: float | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(t, states, σ) of the samples at times ≤ ``until``, ending with the state at ``until`` itself.
+
+    The end state is interpolated linearly between the two samples around ``until`` (σ of the earlier);
+    ``until=None`` (or past the end) gives every sample.
+    """
+    times, states, sigma = trajectory.t, trajectory.states, trajectory.sigma
+    if until is None or until >= times[-1]:
+        return times, states, sigma
+    keep = int(np.searchsorted(times, until, side="right"))
+    if keep == 0:
+        return times[:1], states[:1], sigma[:1]
+    end = np.array([np.interp(until, times, states[:, j]) for j in range(states.shape[1])])
+    return np.r_[times[:keep], until], np.vstack([states[:keep], end]), np.r_[sigma[:keep], sigma[keep - 1]]
+
+
+def _pose_indices(times: np.ndarray, poses: int | Sequence[float]) -> np.ndarray:
+    """The sample at or before each pose time (``poses`` times, or that many spread evenly in time)."""
+    if isinstance(poses, (int, np.integer)):
+        poses = np.linspace(times[0], times[-1], int(poses)) if poses > 0 else []
+    return np.clip(np.searchsorted(times, np.asarray(poses, dtype=float) + 1e-9, side="right") - 1, 0, None)
+
+
+def plot_trajectory(
+    trajectory: Any,
+    ax: Any = None,
+    color: str | None = None,
+    poses: int | Sequence[float] = 0,
+    label: str | None = None,
+    *,
+    until: float | None = None,
+    lw: float = 1.4,
+    ms: float = 9,
+) -> list[Any]:
+    """A trajectory in the plane: its path, a dot at the start and robot poses as triangles.
+
+    Without ``color``, a switching trajectory is coloured by its mode σ (:data:`MODE_COLORS`: σ = 1 the
+    composite field, σ = 2 the perturbed reactive field χ_Rδ), one line per run of equal σ (each joined
+    to the previous run's last sample); a single-mode trajectory is drawn in its mode's colour.
+
+    Parameters
+    ----------
+    trajectory
+        A :class:`~gvfield.simulate.Trajectory` (``t``, ``states`` ``(N, n_state)``, ``sigma``).
+    poses
+        Times (or a count, spread evenly over the time drawn) of pose triangles: at the last sample at
+        or before each time, a triangle points along the heading θ (of a unicycle's state (x, y, θ)) or
+        the direction of motion (a single integrator); coloured as the line there.
+    until
+        Draw only up to this time (the last point interpolated: :func:`trajectory_until`).
+
+    Returns
+    -------
+    list
+        The artists: the line(s), then the start marker, then one marker per pose.
+    """
+    ax = _axes(ax)
+    times, states, sigma = trajectory_until(trajectory, until)
+    positions = states[:, :2]
+    colors = _sample_colors(sigma, color)
+    artists = []
+    breaks = np.flatnonzero(np.diff(sigma)) + 1 if color is None else np.array([], dtype=int)
+    for n, (start, stop) in enumerate(zip(np.r_[0, breaks], np.r_[breaks, len(sigma)], strict=True)):
+        piece = positions[max(start - 1, 0) : stop]
+        artists += ax.plot(*piece.T, color=colors[start], lw=lw, label=label if n == 0 else None)
+    artists += ax.plot(*positions[0], "o", color=colors[0], ms=4)
+    theta = headings(states, 2)
+    for k in _pose_indices(times, poses):
+        marker = (3, 0, np.degrees(theta[k]) - 90)
+        artists += ax.plot(*positions[k], marker=marker, ms=ms, color=colors[k], ls="")
+    return artists
+
+
+def _sample_colors(sigma: np.ndarray, color: str | None) -> list[str]:
+    if color is not None:
+        return [color] * len(sigma)
+    return [MODE_COLORS.get(int(s), "tab:purple") for s in sigma]
+
+
+# -- figures ------------------------------------------------------------------------------------------
+def legend_handles(
+    *, regions: bool = True, equal_level: bool = False, delta_level: bool = False
+) -> list[Any]:
+    """Legend entries of the boundaries (path, reactive, repulsive; 𝓔 and 𝓡_δ if asked) and of the
+    arrow colours per region (``regions``)."""
+    styles = BOUNDARY_STYLES
+    handles = [
+        Line2D([], [], **styles["path"], label="desired path φ = 0"),
+        Line2D([], [], **styles["reactive"], label="reactive boundary φᵢ = 0"),
+        Line2D([], [], **styles["repulsive"], label="repulsive boundary φᵢ = cᵢ"),
     ]
+    if equal_level:
+        handles.append(Line2D([], [], **styles["equal"], label=r"$\mathcal{E}$: φᵢ = l₂cᵢ/(l₁+l₂), S = Z"))
+    if delta_level:
+        handles.append(Line2D([], [], **styles["delta"], label=r"$\mathcal{R}_\delta$: φᵢ = δ"))
+    if regions:
+        labels = {
+            Region.OUTSIDE: r"$\hat\chi_P$ (outside the reactive areas)",
+            Region.MIXED: r"$S\hat\chi_P + Z\hat\chi_R$ (mixed areas)",
+            Region.REPULSIVE: r"$\hat\chi_R$ (closed repulsive areas)",
+        }
+        handles += [
+            Line2D([], [], color=REGION_COLORS[r], marker=">", ls="", label=labels[r]) for r in labels
+        ]
+    return handles
 
 
 def field_figure(
-    field: CompositeField, bounds: Bounds = (-4, 4, -4, 4), density: int = 31, title: str | None = None
+    field: Any, bounds: Bounds = (-4, 4, -4, 4), density: int = 31, title: str | None = None
 ) -> Any:
-    """A figure with the field arrows and the boundaries; returns the matplotlib figure."""
+    """A figure of the field's arrows coloured by region, the boundaries and a legend; returns the figure."""
     fig, ax = plt.subplots(figsize=(7, 7))
     plot_field(field, bounds, density, ax=ax)
     plot_boundaries(field, bounds, ax=ax)
     ax.set_xlabel("x")
     ax.set_ylabel("y")
-    ax.legend(handles=_legend_handles(), loc="upper right", fontsize=8, framealpha=0.9)
+    ax.legend(handles=legend_handles(), loc="upper right", fontsize=8, framealpha=0.9)
     if title:
         ax.set_title(title)
     return fig
 
 
-#: Trajectory colour per mode σ (switching fields).
-MODE_COLORS = {1: "tab:purple", 2: "orange"}
+#: The panels of the paper's Fig. "Construction of the composite vector field": (component, title,
+#: colour by region, unit arrows).
+CONSTRUCTION_PANELS = (
+    ("path", r"(a) $\hat\chi_P$", False, True),
+    ("reactive", r"(b) $\hat\chi_R$", False, True),
+    ("S_path", r"(c) $S(\xi)\,\hat\chi_P(\xi)$", False, False),
+    ("Z_reactive", r"(d) $Z(\xi)\,\hat\chi_R(\xi)$", False, False),
+    ("composite", r"(e) $\chi_c$", True, False),
+)
 
 
-def plot_trajectory(
-    trajectory: Any, ax: Any = None, color: str | None = None, poses: int = 0, label: str | None = None
-) -> list[Any]:
-    """The trajectory's positions; coloured by mode σ unless ``color`` is given.
-
-    ``poses`` > 0 draws that many robot poses as triangles (for states with a heading θ). The start
-    is a dot. Returns the artists (lines, then the start marker, then the pose markers).
-    """
-    ax = _axes(ax)
-    positions, sigma = trajectory.states[:, :2], trajectory.sigma
-    artists = []
-    if color is not None or np.all(sigma == sigma[0]):
-        chosen = color or MODE_COLORS.get(int(sigma[0]), "tab:purple")
-        artists += ax.plot(positions[:, 0], positions[:, 1], color=chosen, lw=1.4, label=label)
-    else:
-        breaks = np.flatnonzero(np.diff(sigma)) + 1
-        for start, stop in zip(np.r_[0, breaks], np.r_[breaks, len(sigma)], strict=True):
-            piece = positions[max(start - 1, 0) : stop]
-            artists += ax.plot(piece[:, 0], piece[:, 1], color=MODE_COLORS[int(sigma[start])], lw=1.4)
-    artists += ax.plot(*positions[0], "o", color=artists[0].get_color(), ms=4)
-    if poses and trajectory.states.shape[1] >= 3:
-        for k in np.linspace(0, len(positions) - 1, poses).astype(int):
-            marker = (3, 0, np.degrees(trajectory.states[k, 2]) - 90)
-            artists += ax.plot(*positions[k], marker=marker, ms=9, color=artists[0].get_color(), ls="")
-    return artists
-
-
-# -- ℝ³ ------------------------------------------------------------------------------------------
-
-#: The default box (xmin, xmax, ymin, ymax, zmin, zmax) of the 3D functions.
-BOX3D = (-4.0, 4.0, -4.0, 4.0, -4.0, 4.0)
-TRAJECTORY3D_COLOR = "tab:blue"
-
-
-def _axes3d(ax: Any) -> Any:
-    if ax is None:
-        fig = plt.figure(figsize=(7, 6))
-        ax = fig.add_subplot(projection="3d")
-    return ax
-
-
-def _box(box: Any) -> np.ndarray:
-    """The box as ``(3, 2)`` rows (low, high) from (xmin, xmax, ymin, ymax, zmin, zmax)."""
-    rows = np.asarray(box, dtype=float).reshape(-1)
-    if rows.shape != (6,) or not np.all(np.isfinite(rows)) or np.any(rows[1::2] <= rows[::2]):
-        raise ParameterError("box", "(xmin, xmax, ymin, ymax, zmin, zmax) with each min < max", box)
-    return rows.reshape(3, 2)
-
-
-def _interior_point(phi: Any, box: np.ndarray, t: float) -> np.ndarray:
-    """The point of a 21³ grid of the box where φ is smallest (an interior point of a convex surface)."""
-    axes = [np.linspace(low, high, 21) for low, high in box]
-    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-    return grid[int(np.argmin(phi.value(grid, t)))]
-
-
-def _ray_lengths(center: np.ndarray, directions: np.ndarray, box: np.ndarray) -> np.ndarray:
-    """Distance from ``center`` along each unit direction ``(k, 3)`` to the box's boundary."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ends = np.where(directions > 0, box[:, 1], box[:, 0])
-        lengths = np.where(directions != 0, (ends - center) / directions, np.inf)
-    return np.min(lengths, axis=-1)
-
-
-def _first_crossing(
-    phi: Any,
-    level: float,
-    center: np.ndarray,
-    directions: np.ndarray,
-    r_max: np.ndarray,
-    t: float,
-    samples: int = 64,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Per ray, the bracket [r₀, r₁] of the first sample step where φ − level changes from < 0 to ≥ 0.
-
-    Rays without such a step get NaN brackets.
-    """
-    r = r_max[:, None] * np.linspace(0.0, 1.0, samples + 1)
-    points = center + r[..., None] * directions[:, None, :]
-    above = phi.value(points, t) >= level
-    first = np.argmax(above, axis=-1)
-    found = above[np.arange(len(r)), first] & (first > 0)
-    low = np.where(found, r[np.arange(len(r)), np.maximum(first - 1, 0)], np.nan)
-    high = np.where(found, r[np.arange(len(r)), first], np.nan)
-    return low, high
-
-
-def _bisect(
-    phi: Any,
-    level: float,
-    center: np.ndarray,
-    directions: np.ndarray,
-    low: np.ndarray,
-    high: np.ndarray,
-    t: float,
-) -> np.ndarray:
-    """The points where φ = level on the rays, by bisection of the brackets to round-off (NaN: none)."""
-    found = np.isfinite(low)
-    for _ in range(60):  # the brackets shrink below the spacing of doubles
-        middle = 0.5 * (low + high)
-        above = np.zeros(len(directions), dtype=bool)
-        above[found] = phi.value(center + middle[found, None] * directions[found], t) >= level
-        low, high = np.where(above, low, middle), np.where(above, middle, high)
-    ends = np.stack([low, high], axis=-1)
-    candidates = center + ends[..., None] * directions[:, None, :]
-    errors = np.full(ends.shape, np.inf)
-    errors[found] = np.abs(phi.value(candidates[found], t) - level)
-    return candidates[np.arange(len(directions)), np.argmin(errors, axis=-1)]
-
-
-def surface_mesh(
-    phi: Any,
-    level: float = 0.0,
-    *,
-    center: Any = None,
-    box: Any = BOX3D,
-    resolution: tuple[int, int] = (25, 49),
-    t: float = 0.0,
-) -> np.ndarray:
-    """Points on the level surface φ = ``level`` in ℝ³, on a (polar angle × azimuth) grid of rays.
-
-    From an interior point ``center`` (φ(center) < level), the rays ``center + r d`` with directions
-    d on a latitude–longitude grid are sampled (64 steps to the box's boundary); the first step where
-    φ reaches ``level`` is refined by bisection to round-off, so every vertex satisfies φ = level to
-    about ‖∇φ‖ times the machine precision. This draws any surface that is star-shaped about
-    ``center`` (spheres, ellipsoids, convex surfaces) exactly; of another surface only the first
-    crossing of each ray is found. Rays that leave the box without reaching ``level`` give NaN points.
-
-    Parameters
-    ----------
-    phi
-        An implicit function of ℝ³ (``phi.value(points, t)``), e.g. an obstacle's ``reactive``.
-    level
-        The level of the surface.
-    center
-        The interior point; default: the point of a 21³ grid of the box where φ is smallest.
-    box
-        (xmin, xmax, ymin, ymax, zmin, zmax): the rays end at its boundary.
-    resolution
-        Number of polar angles in [0, π] and of azimuths in [0, 2π] (the last repeats the first, so
-        the mesh is closed).
-    t
-        The time (of a moving surface).
-
-    Returns
-    -------
-    numpy.ndarray
-        The vertices, ``resolution + (3,)``.
-
-    Raises
-    ------
-    ParameterError
-        For a bad box or resolution, or a ``center`` where φ is not below ``level``.
-    """
-    bounds = _box(box)
-    polar, azimuth = (int(n) for n in resolution)
-    if polar < 2 or azimuth < 3:
-        raise ParameterError("resolution", "(polar ≥ 2, azimuth ≥ 3)", resolution)
-    c = _interior_point(phi, bounds, t) if center is None else np.asarray(center, dtype=float)
-    inside = c.shape == (3,) and bool(np.all((bounds[:, 0] < c) & (c < bounds[:, 1])))
-    if not inside or not float(phi.value(c, t)) < level:
-        raise ParameterError("center", f"a point inside the box where φ < level = {level:g}", c.tolist())
-    theta, psi = np.meshgrid(
-        np.linspace(0.0, np.pi, polar), np.linspace(0.0, 2 * np.pi, azimuth), indexing="ij"
-    )
-    directions = np.stack([np.sin(theta) * np.cos(psi), np.sin(theta) * np.sin(psi), np.cos(theta)], axis=-1)
-    flat = directions.reshape(-1, 3)
-    low, high = _first_crossing(phi, level, c, flat, _ray_lengths(c, flat, bounds), t)
-    best = _bisect(phi, level, c, flat, low, high, t)
-    return best.reshape(polar, azimuth, 3)
-
-
-def plot_surface(
-    phi: Any,
-    level: float = 0.0,
-    ax: Any = None,
-    box: Any = BOX3D,
-    *,
-    center: Any = None,
-    resolution: tuple[int, int] = (25, 49),
-    t: float = 0.0,
-    color: str = "orange",
-    alpha: float = 0.25,
-    **style: Any,
+def composite_construction_figure(
+    field: Any, bounds: Bounds, *, density: int = 21, obstacle: int = 0, t: float = 0.0
 ) -> Any:
-    """The level surface φ = ``level`` as a mesh (:func:`surface_mesh`), one face per grid cell.
+    """The paper's Fig. "Construction of the composite vector field" (eq. eqcompvf_single), five panels.
 
-    ``style`` goes to :meth:`~mpl_toolkits.mplot3d.axes3d.Axes3D.plot_surface` (e.g. ``shade``,
-    ``zorder``). Returns the :class:`~mpl_toolkits.mplot3d.art3d.Poly3DCollection`.
+    (a) χ̂_P, (b) χ̂_R (of ``obstacle``), (c) S χ̂_P, (d) Z χ̂_R and (e) χ_c = S χ̂_P + Z χ̂_R, each with
+    the boundaries; arrows have their tails at the grid points (``density`` per side). (a), (b) are unit
+    fields; (c)–(e) are drawn at their true lengths (a unit vector 0.7 grid spacings long), so that the
+    weights S and Z show: S χ̂_P fades out from the reactive to the repulsive boundary and Z χ̂_R the other
+    way, and (e) is their sum. In (a)–(d) the path field is red and the reactive field green; in (e) the
+    arrows are coloured by region: green in the closed repulsive area, blue in the mixed area, red outside
+    the reactive area. Returns the figure (panels ``fig.axes[0:5]``, each with the artists of
+    :func:`plot_field` and :func:`plot_boundaries`).
     """
-    ax = _axes3d(ax)
-    mesh = surface_mesh(phi, level, center=center, box=box, resolution=resolution, t=t)
-    style = {"linewidth": 0.0, "edgecolor": "none", "antialiased": True, **style}
-    return ax.plot_surface(*np.moveaxis(mesh, -1, 0), rstride=1, cstride=1, color=color, alpha=alpha, **style)
-
-
-def plot_path3d(path: Any, ax: Any = None, *, seed: Any = None, box: Any = None, **style: Any) -> list[Any]:
-    """The path curve φ₁ = φ₂ = 0 through (a point near) ``seed``, in red (:func:`trace_curve`).
-
-    ``path`` is a :class:`~gvfield.curve.CurvePath` in ℝ³ or a composite field with one (then ``seed``
-    is required; ``box`` is the search box ``(3, 2)`` of :func:`~gvfield.spacecurve.trace_curve`), or
-    a curve it traced already (a :class:`~gvfield.spacecurve.SpaceCurve`, to draw it on several axes).
-    A closed curve is drawn closed; ``style`` goes to ``ax.plot``. Returns the artists (one line).
-    """
-    ax = _axes3d(ax)
-    curve = path if isinstance(path, SpaceCurve) else trace_curve(_curve_path3d(path, seed), seed, box=box)
-    points = np.vstack([curve.points, curve.points[:1]]) if curve.closed else curve.points
-    return ax.plot(*points.T, **{"color": PATH_COLOR, "lw": 1.6, **style})
-
-
-def _curve_path3d(path: Any, seed: Any) -> CurvePath:
-    """The :class:`~gvfield.curve.CurvePath` in ℝ³ of ``path`` (itself or a composite field's)."""
-    curve_path = path.path_field if isinstance(path, CompositeField) else path
-    if not isinstance(curve_path, CurvePath) or curve_path.dim != 3:
-        raise ParameterError("path", "a CurvePath in ℝ³, a composite field with one, or a SpaceCurve", path)
-    if seed is None:
-        raise ParameterError("seed", "a point near the path curve (to trace it from)", seed)
-    return curve_path
-
-
-def _headings(trajectory: Any) -> np.ndarray:
-    """θ per sample: the state's heading (x, y, z, θ), else the direction of motion in the plane (x, y)."""
-    states = trajectory.states
-    if states.shape[1] >= 4:
-        return states[:, 3]
-    if len(states) < 2:
-        return np.zeros(len(states))
-    velocity = np.gradient(states[:, :2], axis=0)
-    return np.arctan2(velocity[:, 1], velocity[:, 0])
-
-
-def plot_trajectory3d(
-    trajectory: Any,
-    ax: Any = None,
-    color: str = TRAJECTORY3D_COLOR,
-    poses: Sequence[float] = (),
-    label: str | None = None,
-    lw: float = 1.4,
-) -> list[Any]:
-    """The trajectory's positions (x, y, z) in ℝ³ (line width ``lw``), a dot at the start and pose triangles.
-
-    ``poses`` are times: at the last sample at or before each, a triangle points along the heading θ
-    (the state's θ of a 3D Dubins car, the direction of motion of a single integrator) as seen from
-    above: exact in the X–Y view, the screen direction of θ otherwise. Returns the artists (the line,
-    the start marker, then one marker per pose).
-    """
-    ax = _axes3d(ax)
-    positions = trajectory.states[:, :3]
-    artists = ax.plot(*positions.T, color=color, lw=lw, label=label)
-    artists += ax.plot(*positions[:1].T, "o", color=color, ms=4)
-    if len(poses):
-        headings = _headings(trajectory)
-        indices = np.clip(np.searchsorted(trajectory.t, np.asarray(poses) + 1e-9, side="right") - 1, 0, None)
-        for k in indices:
-            marker = (3, 0, np.degrees(headings[k]) - 90)
-            artists += ax.plot(*positions[k : k + 1].T, marker=marker, ms=9, color=color, ls="")
-    return artists
+    fig = plt.figure(figsize=(12, 6.4), layout="constrained")
+    grid = fig.add_gridspec(2, 6, height_ratios=(2.0, 3.0))
+    slots = [grid[0, 0:2], grid[0, 2:4], grid[0, 4:6], grid[1, 0:3], grid[1, 3:6]]
+    panels = zip(slots, CONSTRUCTION_PANELS, strict=True)
+    for n, (slot, (component, title, by_region, unit)) in enumerate(panels):
+        ax = fig.add_subplot(slot)
+        plot_boundaries(field, bounds, t=t, ax=ax)
+        plot_field(
+            field, bounds, density, t, ax, component=component, obstacle=obstacle,
+            color_by="region" if by_region else None, normalize=unit, width=0.004 if n < 3 else 0.003,
+        )  # fmt: skip
+        ax.set_title(title, fontsize=11)
+        ax.tick_params(labelsize=8)
+    fig.legend(handles=legend_handles(), loc="outside lower center", ncol=3, fontsize=9, frameon=False)
+    return fig
