@@ -546,9 +546,44 @@ def test_schema_describes_every_key() -> None:
 def test_docs_list_every_key() -> None:
     docs = (ROOT / "docs" / "scenarios.md").read_text()
     for where, key, _ in _properties(scenario_schema()):
-        assert f"`{key}`" in docs, where
+        assert re.search(rf"`(?:[a-z_0-9]+\.)*{key}(?:\.[a-z_0-9]+)*`", docs), where
     for name in BUILTIN_SCENARIOS:
         assert f"examples/scenarios/{name}.yaml" in docs
+
+
+def _doc_scenarios() -> list[str]:
+    """The complete scenarios of docs/scenarios.md: its code blocks fenced as plain ``yaml``."""
+    return re.findall(r"```yaml\n(.*?)```", (ROOT / "docs" / "scenarios.md").read_text(), flags=re.S)
+
+
+def test_docs_scenarios_load_and_match_the_builtins() -> None:
+    blocks = _doc_scenarios()
+    assert len(blocks) >= 6
+    builtins = {builtin_scenario(n).name: builtin_scenario(n) for n in BUILTIN_SCENARIOS}
+    matched = set()
+    for block in blocks:
+        scenario = loads_scenario(block)
+        if scenario.name in builtins:  # the docs leave out the description and spelled-out defaults
+            want = builtins[scenario.name]
+            assert (scenario.system, scenario.robot, scenario.t_final) == (
+                want.system,
+                want.robot,
+                want.t_final,
+            )
+            assert_array_equal(scenario.initial, want.initial)
+            matched.add(scenario.name)
+    assert matched == set(builtins)
+
+
+def test_docs_error_examples_are_real() -> None:
+    """Every message quoted in the docs' error section is one the tests produce."""
+    docs = (ROOT / "docs" / "scenarios.md").read_text()
+    section = " ".join(docs.split("## Errors")[1].split("## Python API")[0].split())
+    quoted = re.findall(r"`([a-z_]+(?:\[\d\]|\.[a-z_0-9]+)*: [^`]+)`", section)
+    produced = [" ".join(m.split()) for _, _, m in (*_ERRORS, *_SWITCHING_ERRORS)]
+    assert len(quoted) >= 10
+    for message in quoted:
+        assert any(message.rstrip("…; ") in p or message.split(", …")[0] in p for p in produced), message
 
 
 # -- errors: one line naming the key path, the rule and the value -----------------------------------------
@@ -903,39 +938,39 @@ def test_error_messages(old: str, new: str, message: str) -> None:
     assert _error(_edit(BASE, old, new)) == message
 
 
-@pytest.mark.parametrize(
-    ("old", "new", "message"),
-    [
-        (
-            "epsilon: 0.1",
-            "epsilon: 3",
-            "switching.epsilon: must be below min(|l₂c/(l₁+l₂)|, |c − l₂c/(l₁+l₂)|) = 0.75 for obstacle "
-            "0, so "
-            "that the band |φ − -0.75| ≤ ε lies inside its mixed area -1.5 < φ < 0; got 3.0 (line 11)",
-        ),
-        (
-            "epsilon: 0.1",
-            "epsilon: [0.1, 0.2]",
-            "switching.epsilon: must be a number or a sequence of 1 numbers (one per obstacle); got "
-            "[0.1, 0.2] (line 11)",
-        ),
-        ("delta: 0.5", "delta: [-0.5]", "switching.delta[0]: must be positive; got -0.5 (line 11)"),
-        (
-            "k: 0.4}",
-            "kdelta: 0.4}",
-            "switching.kdelta: unknown key (valid keys here: epsilon, delta, k, eps_o, normalized); did "
-            "you mean "
-            "'delta'? (line 11)",
-        ),
-        (
-            "    direction: 1\n",
-            "    direction: 1\n    velocity: [1, 0]\n",
-            "switching: must be a field of static obstacles (J_int and the ε_o balls are fixed); got "
-            "'obstacle 0 "
-            "moves' (line 12)",
-        ),
-    ],
-)
+_SWITCHING_ERRORS = [
+    (
+        "epsilon: 0.1",
+        "epsilon: 3",
+        "switching.epsilon: must be below min(|l₂c/(l₁+l₂)|, |c − l₂c/(l₁+l₂)|) = 0.75 for obstacle "
+        "0, so "
+        "that the band |φ − -0.75| ≤ ε lies inside its mixed area -1.5 < φ < 0; got 3.0 (line 11)",
+    ),
+    (
+        "epsilon: 0.1",
+        "epsilon: [0.1, 0.2]",
+        "switching.epsilon: must be a number or a sequence of 1 numbers (one per obstacle); got "
+        "[0.1, 0.2] (line 11)",
+    ),
+    ("delta: 0.5", "delta: [-0.5]", "switching.delta[0]: must be positive; got -0.5 (line 11)"),
+    (
+        "k: 0.4}",
+        "kdelta: 0.4}",
+        "switching.kdelta: unknown key (valid keys here: epsilon, delta, k, eps_o, normalized); did "
+        "you mean "
+        "'delta'? (line 11)",
+    ),
+    (
+        "    direction: 1\n",
+        "    direction: 1\n    velocity: [1, 0]\n",
+        "switching: must be a field of static obstacles (J_int and the ε_o balls are fixed); got "
+        "'obstacle 0 "
+        "moves' (line 12)",
+    ),
+]
+
+
+@pytest.mark.parametrize(("old", "new", "message"), _SWITCHING_ERRORS)
 def test_switching_error_messages(old: str, new: str, message: str) -> None:
     assert _error(_edit(ISSUE_EXAMPLE, old, new)) == message
 
