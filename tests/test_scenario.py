@@ -200,7 +200,18 @@ _PLANAR_OBSTACLES = [
         primitives.superellipse((0, 1), (0.3, 0.2), 3.5, 0.2),
     ),
     ({"lift": {"phi": "x**2 + (y-1)**2 - 0.25"}}, gv.Implicit("x**2 + (y-1)**2 - 0.25")),
+    (
+        {"polynomial": {"coefficients": [[-0.25, 0, 1], [0, 0, 0], [1, 0, 0]]}},
+        primitives.polynomial([[-0.25, 0, 1], [0, 0, 0], [1, 0, 0]]),
+    ),
 ]
+
+
+def test_every_primitive_is_a_kind() -> None:
+    """Every function of gvfield.primitives that builds an implicit function has a key in the format."""
+    helpers = {"rotation_matrix", "polynomial_coefficients"}
+    kinds = set(scenario_schema()["$defs"]["function"]["properties"])
+    assert set(primitives.__all__) - helpers | {"rbf"} == kinds
 
 
 @pytest.mark.parametrize(
@@ -661,7 +672,8 @@ _ERRORS = [
         SQUARE,
         "{elipse: {center: [0, 0], axes: [1, 1]}}",
         "obstacles[0].reactive.elipse: unknown key (valid keys here: circle, ellipse, cassini, superellipse, "
-        "line, sinusoid, sphere, ellipsoid, plane, cylinder, lift, rbf); did you mean 'ellipse'? (line 5)",
+        "line, sinusoid, polynomial, sphere, ellipsoid, plane, cylinder, lift, rbf); did you mean "
+        "'ellipse'? (line 5)",
     ),
     (
         "{model: single_integrator}",
@@ -712,7 +724,8 @@ _ERRORS = [
         "{circle: {center: [0, 0], radius: 1}, sphere: {center: [0, 0], radius: 1}}",
         "obstacles[0].reactive: must be one kind of function: a mapping with exactly one key (circle, "
         "ellipse, "
-        "cassini, superellipse, line, sinusoid, sphere, ellipsoid, plane, cylinder, lift or rbf); got "
+        "cassini, superellipse, line, sinusoid, polynomial, sphere, ellipsoid, plane, cylinder, lift or "
+        "rbf); got "
         "{circle: {center: [0, 0], radius: 1}, sphere: {center: [0, … (line 5)",
     ),
     (

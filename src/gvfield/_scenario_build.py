@@ -40,6 +40,7 @@ PRIMITIVES = {
         "superellipse",
         "line",
         "sinusoid",
+        "polynomial",
         "sphere",
         "ellipsoid",
         "plane",
@@ -48,7 +49,7 @@ PRIMITIVES = {
 }
 #: Every kind of function a mapping can name.
 KINDS = (*PRIMITIVES, "lift", "rbf")
-_PLANAR = ("circle", "ellipse", "cassini", "superellipse", "line", "sinusoid")
+_PLANAR = ("circle", "ellipse", "cassini", "superellipse", "line", "sinusoid", "polynomial")
 #: The parameter that fixes the dimension of an n-D primitive.
 _SIZED = {"sphere": "center", "ellipsoid": "center", "plane": "point"}
 #: The robot models: their class, the keys they accept and the names of their state.
