@@ -1007,6 +1007,33 @@ def test_errors_of_the_source() -> None:
         builtin_scenario("simulation5")
 
 
+def test_recursive_aliases_and_huge_integers_are_refused() -> None:
+    assert _error("a: &x [*x]\n") == "a[0]: must not contain itself (a recursive YAML alias) (line 1)"
+    assert _error(_edit(BASE, "t_final: 50", "t_final: " + "9" * 400)) == (
+        "t_final: must be a finite number; got an integer of 400 digits (line 13)"
+    )
+
+
+def test_one_line_yaml_is_text_not_a_file_name() -> None:
+    assert _error("name: mine.yaml") == (
+        "dimension: required key missing (n, the dimension of the space (2: the plane, coordinates x, y; "
+        "3: x, y, z; n ≥ 4: x1 … xn))"
+    )
+
+
+def test_scenario_checks_its_states() -> None:
+    field = paper.simulation1()
+    scenario = Scenario("direct", field, gv.SingleIntegrator(), [1, 2], 5)
+    assert scenario.initial.shape == (1, 2) and not scenario.initial.flags.writeable
+    assert Scenario("none", field, gv.SingleIntegrator(), [], 5).initial.shape == (0, 2)
+    with pytest.raises(ParameterError, match=r"initial: must be finite states of 3 numbers, shape \(k, 3\)"):
+        Scenario("car", field, gv.Unicycle(), [[1, 2]], 5)
+    with pytest.raises(ParameterError, match="t_final: must be positive"):
+        Scenario("late", field, gv.SingleIntegrator(), [1, 2], -1)
+    with pytest.raises(ParameterError, match="system: must be a CompositeField or a SwitchingField"):
+        Scenario("bad", "field", gv.SingleIntegrator(), [1, 2], 5)
+
+
 def test_billion_laughs_is_refused() -> None:
     lines = ["a0: &a0 [x, x, x, x, x, x, x, x, x, x]"]
     lines += [f"a{i}: &a{i} [{', '.join([f'*a{i - 1}'] * 10)}]" for i in range(1, 8)]

@@ -356,13 +356,16 @@ def build_robot(spec: dict) -> SingleIntegrator | Unicycle | Dubins3D:
 
 
 def build_initial(spec: dict, robot: Any) -> tuple[np.ndarray, list | None]:
-    """The initial states ``(k, state_dim)`` and their normalized list (None if ``initial`` is absent)."""
+    """The initial states ``(k, state_dim)`` and their normalized lists (None if ``initial`` is absent).
+
+    One state (a list of numbers) becomes a list of one state.
+    """
     n = int(spec["dimension"])
     size = robot.state_dim(n)
     if "initial" not in spec:
         if "batch" not in spec:
             raise Fail(("initial",), "required key missing (the initial states, unless batch is given)")
-        return np.empty((0, size)), None
+        return np.empty((0, size)), None  # Scenario makes its arrays read-only
     states = spec["initial"]
     flat = [isinstance(s, int | float) for s in states]
     if all(flat):
@@ -376,9 +379,7 @@ def build_initial(spec: dict, robot: Any) -> tuple[np.ndarray, list | None]:
         if len(state) != size:
             keys = ("initial",) if all(flat) else ("initial", i)
             raise Fail(keys, f"must have {size} numbers {layout}; got {len(state)}: {show(state)}")
-    array = np.array(states, dtype=float)
-    array.setflags(write=False)
-    return array, [list(s) for s in states]
+    return np.array(states, dtype=float), [list(s) for s in states]
 
 
 def _layout(robot: Any, n: int, spec: dict) -> str:

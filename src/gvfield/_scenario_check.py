@@ -24,6 +24,8 @@ import numpy as np
 
 __all__ = ["Fail", "check_schema", "dotted", "kind", "plain", "schema", "show"]
 
+#: The largest integer accepted (the largest finite float).
+_LARGEST = int(np.finfo(float).max)
 #: How many characters of a value an error message shows.
 _SHOWN = 60
 _TYPES = {
@@ -96,23 +98,29 @@ def kind(value: Any) -> str:
     )
 
 
-def plain(value: Any, keys: tuple = ()) -> Any:
+def plain(value: Any, keys: tuple = (), inside: frozenset[int] = frozenset()) -> Any:
     """``value`` as plain data: mappings with string keys, lists (from tuples and arrays), finite numbers.
 
     NumPy scalars become Python numbers; anything else is kept for the schema to refuse by its type.
-    Raises :class:`Fail` for a key that is not a string and for NaN or an infinity (YAML ``.nan``,
-    ``.inf``), which no key of a scenario accepts.
+    Raises :class:`Fail` for a key that is not a string, for NaN, an infinity (YAML ``.nan``, ``.inf``)
+    or an integer beyond the range of a float, which no key of a scenario accepts, and for a value that
+    contains itself (a recursive YAML alias); ``inside`` holds the containers being converted.
     """
+    if isinstance(value, Mapping | list | tuple) and id(value) in inside:
+        raise Fail(keys, "must not contain itself (a recursive YAML alias)")
+    within = inside | {id(value)}
     if isinstance(value, Mapping):
         for key in value:
             if not isinstance(key, str):
                 raise Fail(keys, f"keys must be strings; got the key {show(key)} ({kind(key)})")
-        return {key: plain(item, (*keys, key)) for key, item in value.items()}
+        return {key: plain(item, (*keys, key), within) for key, item in value.items()}
     if isinstance(value, list | tuple | np.ndarray):
-        return [plain(item, (*keys, i)) for i, item in enumerate(value)]
+        return [plain(item, (*keys, i), within) for i, item in enumerate(value)]
     if isinstance(value, bool | np.bool_):
         return bool(value)
     if isinstance(value, int | np.integer):
+        if abs(int(value)) > _LARGEST:
+            raise Fail(keys, f"must be a finite number; got an integer of {len(str(abs(int(value))))} digits")
         return int(value)
     if isinstance(value, float | np.floating):
         if not math.isfinite(value):

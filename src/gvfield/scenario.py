@@ -30,6 +30,7 @@ first problem as one :class:`~gvfield.errors.ScenarioError` line that starts wit
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 import os
 from collections.abc import Mapping
@@ -40,7 +41,7 @@ from typing import Any
 
 import numpy as np
 
-from . import _scenario_yaml
+from . import _scenario_yaml, _validate
 from ._scenario_build import build_initial, build_robot, build_system
 from ._scenario_check import Fail, check_schema, dotted, plain, schema
 from .batch import BatchResult, simulate_batch
@@ -115,7 +116,7 @@ class SimulationOptions:
 
     def kwargs(self) -> dict[str, float]:
         """The keyword arguments of ``simulate``."""
-        return {name: getattr(self, name) for name in self.__dataclass_fields__}
+        return dataclasses.asdict(self)
 
 
 @dataclass(frozen=True, eq=False)
@@ -156,6 +157,12 @@ class Scenario:
     simulation: SimulationOptions = SimulationOptions()
     description: str = ""
     spec: dict = field(default_factory=dict, repr=False)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.system, CompositeField | SwitchingField):
+            raise ParameterError("system", "a CompositeField or a SwitchingField", type(self.system).__name__)
+        object.__setattr__(self, "initial", _states(self.initial, self.robot.state_dim(self.system.dim)))
+        object.__setattr__(self, "t_final", _validate.positive_float("t_final", self.t_final))
 
     @property
     def dimension(self) -> int:
@@ -201,6 +208,22 @@ class Scenario:
     __hash__ = None  # type: ignore[assignment]
 
 
+def _states(value: Any, size: int) -> np.ndarray:
+    """Initial states as a read-only float array ``(k, size)`` (one state ``(size,)`` becomes one row)."""
+    rule = f"finite states of {size} numbers, shape (k, {size})"
+    try:
+        states = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError("initial", rule, value) from None
+    states = (
+        np.empty((0, size)) if states.size == 0 else states.reshape(1, -1) if states.ndim == 1 else states
+    )
+    if states.ndim != 2 or states.shape[1] != size or not np.all(np.isfinite(states)):
+        raise ParameterError("initial", rule, value)
+    states.setflags(write=False)
+    return states
+
+
 # -- loading ------------------------------------------------------------------------------------
 def load_scenario(source: str | os.PathLike | Mapping) -> Scenario:
     """A scenario from a file path, YAML text or a mapping.
@@ -225,9 +248,13 @@ def load_scenario(source: str | os.PathLike | Mapping) -> Scenario:
 
 
 def _names_file(text: str) -> bool:
+    """Whether a string is a file name: one line naming a file, or ending in .yaml/.yml/.json and not YAML."""
     if "\n" in text or not text.strip():
         return False
-    return text.strip().lower().endswith((".yaml", ".yml", ".json")) or Path(text).is_file()
+    if Path(text).is_file():
+        return True
+    looks_like_yaml = ": " in text or text.lstrip().startswith(("{", "#"))
+    return text.strip().lower().endswith((".yaml", ".yml", ".json")) and not looks_like_yaml
 
 
 def loads_scenario(text: str) -> Scenario:
