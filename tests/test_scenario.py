@@ -823,6 +823,12 @@ _ERRORS = [
         "k: 0.4\n    v: [1, 0, 0]",
         "obstacles[0].v: must be empty in ℝ² (the tangent is E∇φ); got [1, 0, 0] (line 8)",
     ),
+    (
+        SQUARE,
+        "{ellipse: {center: [0, 0], axes: [1, 1e-200]}}",
+        "obstacles[0].reactive.ellipse: must be built from numbers of a usable size (building it failed: "
+        "float division by zero) (line 5)",
+    ),
     # initial states and robots
     (
         "[[2, 0], [-1.4, 1], [-2.8, -4]]",

@@ -85,8 +85,9 @@ def library(
     except GvfieldError as error:
         raise Fail(keys, str(error)) from None
     except ArithmeticError as error:  # e.g. 1/a² of a tiny semi-axis: the library divides by zero
-        rule = "built from numbers of a usable size (one is so large or so small that"
-        raise Fail(keys, f"must be {rule} the construction failed: {error})") from None
+        raise Fail(
+            keys, f"must be built from numbers of a usable size (building it failed: {error})"
+        ) from None
 
 
 def _split(name: str) -> tuple[str, tuple]:
@@ -129,7 +130,7 @@ def function(spec: Any, keys: tuple, space: _Space, *, time: bool, dim: int | No
 
 
 def _formula(text: str, keys: tuple, space: _Space, dim: int | None) -> Implicit:
-    used = [n for n in dict.fromkeys(_NAME.findall(text)) if n not in _RESERVED and not n[0].isdigit()]
+    used = [n for n in dict.fromkeys(_NAME.findall(text)) if n not in _RESERVED]
     names = space.names
     if dim is None:  # inside lift: the first k coordinates, k from the formula (at least 2)
         indices = [names.index(n) for n in used if n in names]
