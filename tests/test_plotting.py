@@ -47,6 +47,10 @@ from gvfield.plotting import (
     plot_surface,
     plot_trajectory,
     plot_trajectory3d,
+    save_scenario_animation,
+    save_scenario_figure,
+    scenario_bounds,
+    scenario_figure,
     surface_mesh,
     trajectory_until,
 )
@@ -607,3 +611,52 @@ def test_animation_trail_and_bad_arguments(runs3):
     with pytest.raises(ParameterError, match="frames"):
         animate(simulation3(), runs3[0], frames=0)
     plt.close("all")
+
+
+# -- whole figures of a scenario run (gvfield run: trajectories.png, animation.gif) --------------------
+
+
+def test_scenario_figure_of_a_switching_run_frames_it_and_colours_by_mode(escape, tmp_path):
+    switching = simulation2_switching()
+    bounds = scenario_bounds(switching, [escape])
+    positions = escape.states
+    assert bounds[0] < positions[:, 0].min() and positions[:, 0].max() < bounds[1]
+    assert bounds[2] < positions[:, 1].min() and positions[:, 1].max() < bounds[3]
+    (curve,) = trace_level(switching.composite.obstacles[0].reactive, 0.0, (-4, 4, -4, 4))
+    assert bounds[2] < curve.points[:, 1].min()  # the reactive area is in view
+    fig = scenario_figure(switching, [escape], "Simulation II")
+    ax = fig.axes[0]
+    assert ax.get_title() == "Simulation II"
+    colors = {to_rgba(line.get_color()) for line in ax.lines if len(line.get_xdata()) > 1}
+    assert {to_rgba(MODE_COLORS[1]), to_rgba(MODE_COLORS[2])} <= colors
+    styles = {(to_rgba(line.get_color()), str(line.get_linestyle())) for line in ax.lines}
+    assert (to_rgba("tab:blue"), "-.") in styles  # 𝓔
+    assert len([p for p in ax.patches if type(p).__name__ == "Circle"]) == 1  # the ε_o ball
+    plt.close(fig)
+    png = save_scenario_figure(switching, [escape], tmp_path / "trajectories.png")
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    gif = save_scenario_animation(switching, [escape], tmp_path / "animation.gif", frames=6)
+    with Image.open(gif) as image:
+        assert image.n_frames == 6
+    assert not plt.get_fignums()
+
+
+def test_scenario_figure_in_3d_draws_the_surfaces_the_path_and_the_runs(field4, runs4):
+    box = scenario_bounds(field4, list(runs4))
+    assert len(box) == 6 and box[4] < -1.0 and box[5] > 1.0  # the reactive sphere, radius 1 at z = 0
+    fig = scenario_figure(field4, list(runs4))
+    ax = fig.axes[0]
+    assert ax.name == "3d" and len(ax.collections) == 2  # the repulsive and the reactive sphere
+    (path,) = [line for line in ax.lines if to_rgba(line.get_color()) == to_rgba(PATH_COLOR)]
+    np.testing.assert_allclose(field4.path_field.values(np.array(path.get_data_3d()).T), 0.0, atol=1e-9)
+    plt.close(fig)
+
+
+def test_plotting_reexports_the_figures_and_names_what_it_lacks():
+    import gvfield.figures as figures
+    import gvfield.plotting as plotting
+
+    assert plotting.field_figure is figures.field_figure
+    assert plotting.save_scenario_figure is figures.save_scenario_figure
+    with pytest.raises(AttributeError, match="no_such_plot"):
+        plotting.no_such_plot  # noqa: B018

@@ -35,6 +35,7 @@ import numpy as np
 from .analysis import find_equilibria
 from .animation import animate
 from .composite import CompositeField
+from .figures import composite_construction_figure, field_figure
 from .obstacle import Obstacle
 from .paper import (
     SIMULATION1_STARTS,
@@ -52,8 +53,6 @@ from .paper import (
 )
 from .plotting import (
     MODE_COLORS,
-    composite_construction_figure,
-    field_figure,
     legend_handles,
     plot_boundaries,
     plot_equilibria,

@@ -1,15 +1,16 @@
 """Figures in the plane: fields coloured by region, boundaries, equilibria and trajectories.
 
-The plotting modules are the only ones that import matplotlib: this one (the plane), :mod:`gvfield.plotting3d`
-(ℝ³, re-exported here) and :mod:`gvfield.animation` (GIFs). Functions take ``ax=None`` (a new figure)
-and return the artists they drew, so that tests can check the plotted data.
+Only the plotting modules import matplotlib (and the demo, which composes their figures): this one (the
+plane), :mod:`gvfield.plotting3d` (ℝ³), :mod:`gvfield.figures` (whole figures: the paper's construction
+figure, a scenario run's) — both re-exported here — and :mod:`gvfield.animation` (GIFs). Functions take
+``ax=None`` (a new figure) and return the artists they drew, so that tests can check the plotted data.
 
 Conventions of the paper's figures: the desired path red, reactive boundaries solid green, repulsive
 boundaries dashed black, obstacles red and translucent; arrows of the composite field green in the closed
 repulsive areas (χ̂_R), blue in the mixed areas (S χ̂_P + Z χ̂_R) and red outside every reactive area
 (χ̂_P) — the paper's Fig. "Construction of the composite vector field", panel (e), which
-:func:`composite_construction_figure` reproduces with its panels (a)–(d). Level sets are drawn as
-polylines whose vertices lie on the level to round-off (:func:`level_lines`).
+:func:`~gvfield.figures.composite_construction_figure` reproduces with its panels (a)–(d). Level sets
+are drawn as polylines whose vertices lie on the level to round-off (:func:`level_lines`).
 """
 
 from __future__ import annotations
@@ -50,9 +51,7 @@ __all__ = [
     "PATH_COLOR",
     "REGION_COLORS",
     "boundary_levels",
-    "composite_construction_figure",
     "field_component",
-    "field_figure",
     "headings",
     "legend_handles",
     "level_lines",
@@ -130,11 +129,12 @@ def _frame(ax: Any, bounds: Bounds) -> None:
     ax.set_ylim(bounds[2], bounds[3])
 
 
-def _composite(field: Any) -> CompositeField:
-    """The composite field of a :class:`CompositeField` or a :class:`SwitchingField`."""
+def _composite(field: Any, planar: bool = True) -> CompositeField:
+    """The composite field of a :class:`CompositeField` or a :class:`SwitchingField` (planar if asked)."""
     composite = field.composite if isinstance(field, SwitchingField) else field
-    if not isinstance(composite, CompositeField) or composite.dim != 2:
-        raise ParameterError("field", "a planar CompositeField or SwitchingField", field)
+    if not isinstance(composite, CompositeField) or (planar and composite.dim != 2):
+        kind = "a planar " if planar else "a "
+        raise ParameterError("field", kind + "CompositeField or SwitchingField", field)
     return composite
 
 
@@ -628,58 +628,22 @@ def legend_handles(
     return handles
 
 
-def field_figure(
-    field: Any, bounds: Bounds = (-4, 4, -4, 4), density: int = 31, title: str | None = None
-) -> Any:
-    """A figure of the field's arrows coloured by region, the boundaries and a legend; returns the figure."""
-    fig, ax = plt.subplots(figsize=(7, 7))
-    plot_field(field, bounds, density, ax=ax)
-    plot_boundaries(field, bounds, ax=ax)
-    ax.set_xlabel("x")
-    ax.set_ylabel("y")
-    ax.legend(handles=legend_handles(), loc="upper right", fontsize=8, framealpha=0.9)
-    if title:
-        ax.set_title(title)
-    return fig
-
-
-#: The panels of the paper's Fig. "Construction of the composite vector field": (component, title,
-#: colour by region, unit arrows).
-CONSTRUCTION_PANELS = (
-    ("path", r"(a) $\hat\chi_P$", False, True),
-    ("reactive", r"(b) $\hat\chi_R$", False, True),
-    ("S_path", r"(c) $S(\xi)\,\hat\chi_P(\xi)$", False, False),
-    ("Z_reactive", r"(d) $Z(\xi)\,\hat\chi_R(\xi)$", False, False),
-    ("composite", r"(e) $\chi_c$", True, False),
+#: The figure compositions of :mod:`gvfield.figures`, re-exported here (loaded on first use, as that
+#: module builds on this one; ``from gvfield.plotting import field_figure`` works, ``import *`` skips them).
+_FIGURES = (
+    "CONSTRUCTION_PANELS",
+    "composite_construction_figure",
+    "field_figure",
+    "save_scenario_animation",
+    "save_scenario_figure",
+    "scenario_bounds",
+    "scenario_figure",
 )
 
 
-def composite_construction_figure(
-    field: Any, bounds: Bounds, *, density: int = 21, obstacle: int = 0, t: float = 0.0
-) -> Any:
-    """The paper's Fig. "Construction of the composite vector field" (eq. eqcompvf_single), five panels.
+def __getattr__(name: str) -> Any:
+    if name in _FIGURES:
+        from . import figures
 
-    (a) χ̂_P, (b) χ̂_R (of ``obstacle``), (c) S χ̂_P, (d) Z χ̂_R and (e) χ_c = S χ̂_P + Z χ̂_R, each with
-    the boundaries; arrows have their tails at the grid points (``density`` per side). (a), (b) are unit
-    fields; (c)–(e) are drawn at their true lengths (a unit vector 0.7 grid spacings long), so that the
-    weights S and Z show: S χ̂_P fades out from the reactive to the repulsive boundary and Z χ̂_R the other
-    way, and (e) is their sum. In (a)–(d) the path field is red and the reactive field green; in (e) the
-    arrows are coloured by region: green in the closed repulsive area, blue in the mixed area, red outside
-    the reactive area. Returns the figure (panels ``fig.axes[0:5]``, each with the artists of
-    :func:`plot_field` and :func:`plot_boundaries`).
-    """
-    fig = plt.figure(figsize=(12, 6.4), layout="constrained")
-    grid = fig.add_gridspec(2, 6, height_ratios=(2.0, 3.0))
-    slots = [grid[0, 0:2], grid[0, 2:4], grid[0, 4:6], grid[1, 0:3], grid[1, 3:6]]
-    panels = zip(slots, CONSTRUCTION_PANELS, strict=True)
-    for n, (slot, (component, title, by_region, unit)) in enumerate(panels):
-        ax = fig.add_subplot(slot)
-        plot_boundaries(field, bounds, t=t, ax=ax)
-        plot_field(
-            field, bounds, density, t, ax, component=component, obstacle=obstacle,
-            color_by="region" if by_region else None, normalize=unit, width=0.004 if n < 3 else 0.003,
-        )  # fmt: skip
-        ax.set_title(title, fontsize=11)
-        ax.tick_params(labelsize=8)
-    fig.legend(handles=legend_handles(), loc="outside lower center", ncol=3, fontsize=9, frameon=False)
-    return fig
+        return getattr(figures, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
