@@ -70,10 +70,12 @@ def library(
 
     ``rename`` maps a constructor's parameter name to the absolute key path of its value; an index
     (``k[1]``) is appended to it unless the name is in ``scalars`` (the user gave one value for all).
-    Other errors, and errors of parameters not in ``rename``, are reported at ``keys``.
+    Other errors, and errors of parameters not in ``rename``, are reported at ``keys``; a floating-point
+    overflow or invalid operation (numbers of an unusable size) is an error too, not a warning.
     """
     try:
-        yield
+        with np.errstate(over="raise", divide="raise", invalid="raise"):
+            yield
     except Fail:
         raise
     except ParameterError as error:
