@@ -131,3 +131,13 @@ def test_help_everywhere(capsys) -> None:
     assert main(["bench", "field", "--help"]) == 0
     assert "--points" in capsys.readouterr().out
     assert main(["bench", "all", "--points", "3"]) == 2
+
+
+def test_run_draws_the_trajectories_and_animates_them(tmp_path) -> None:
+    from PIL import Image
+
+    out = tmp_path / "out"
+    assert main(["run", write(tmp_path, SMALL), "--out", str(out), "--animate", "--quiet"]) == 0
+    assert (out / "trajectories.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    with Image.open(out / "animation.gif") as gif:
+        assert gif.n_frames > 10
