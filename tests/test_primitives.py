@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -853,3 +854,19 @@ def test_polynomial_errors() -> None:
         polynomial_coefficients(Implicit("y - sin(x)"))
     with pytest.raises(ParameterError, match=r"^degree: must be at least the total degree 4"):
         polynomial_coefficients(cassini((1, 0), (-1, 0), 2), 2)
+
+
+@pytest.mark.parametrize(
+    ("build", "name"),
+    [
+        (lambda: primitives.ellipse((0, 0), (1e-200, 1)), "axes[0]"),
+        (lambda: primitives.circle((0, 0), 1e200), "radius"),
+        (lambda: primitives.superellipse((0, 0), (1, 5e-324)), "axes[1]"),
+        (lambda: primitives.sphere((0, 0, 0), 1e-100), "radius"),
+        (lambda: primitives.ellipsoid((0, 0, 0), (1, 1, 1e90)), "axes[2]"),
+    ],
+)
+def test_sizes_whose_powers_overflow_are_refused(build, name) -> None:
+    # 1/a² or R² would be 0 or ∞: a clear error instead of a ZeroDivisionError or an infinite parameter
+    with pytest.raises(ParameterError, match=rf"^{re.escape(name)}: must be between 1e-75 and 1e\+75"):
+        build()

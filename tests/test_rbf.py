@@ -234,6 +234,11 @@ def test_duplicate_points_are_named() -> None:
     assert error.value == "points[1] and points[2] coincide; remove duplicates"
 
 
+def test_points_whose_distances_overflow_are_refused() -> None:
+    error = _error([[1e300, 0.0], [0.0, 1e300], [-1e300, 0.0]])
+    assert error.name == "points" and "distances are finite" in error.rule
+
+
 @pytest.mark.parametrize(
     ("points", "kernel"),
     [

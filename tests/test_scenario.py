@@ -826,8 +826,8 @@ _ERRORS = [
     (
         SQUARE,
         "{ellipse: {center: [0, 0], axes: [1, 1e-200]}}",
-        "obstacles[0].reactive.ellipse: must be built from numbers of a usable size (building it failed: "
-        "float division by zero) (line 5)",
+        "obstacles[0].reactive.ellipse.axes[1]: must be between 1e-75 and 1e+75 (its powers and inverse must "
+        "be finite); got 1e-200 (line 5)",
     ),
     # initial states and robots
     (

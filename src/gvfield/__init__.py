@@ -27,7 +27,9 @@ from .errors import EvaluationError as EvaluationError
 from .errors import ExpressionError as ExpressionError
 from .errors import GvfieldError as GvfieldError
 from .errors import ParameterError as ParameterError
+from .errors import ScenarioError as ScenarioError
 from .errors import SingularPointError as SingularPointError
+from .experiment import run_scenario as run_scenario
 from .expr import parse as parse
 from .fields import GuidingField as GuidingField
 from .hybrid import Guard as Guard
@@ -57,6 +59,10 @@ from .rbf import RBFImplicit as RBFImplicit
 from .robots import Dubins3D as Dubins3D
 from .robots import SingleIntegrator as SingleIntegrator
 from .robots import Unicycle as Unicycle
+from .scenario import Scenario as Scenario
+from .scenario import builtin_scenario as builtin_scenario
+from .scenario import dump_scenario as dump_scenario
+from .scenario import load_scenario as load_scenario
 from .simulate import Event as Event
 from .simulate import Trajectory as Trajectory
 from .simulate import simulate as simulate

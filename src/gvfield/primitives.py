@@ -54,12 +54,25 @@ __all__ = [
 
 #: Tolerance of the orthonormality check of a rotation matrix (max |RᵀR − I|).
 ROTATION_TOLERANCE = 1e-9
+#: The sizes (radii, semi-axes) whose squares, fourth powers and inverses stay finite and non-zero.
+SIZE_RANGE = (1e-75, 1e75)
 
 _X, _Y = symbol("x"), symbol("y")
 
 
 def _make(template: sp.Expr, params: Sequence[float]) -> Implicit:
     return Implicit.from_template(template, params, (_X, _Y))
+
+
+def _size(name: str, value: Any) -> float:
+    """A positive radius or semi-axis within :data:`SIZE_RANGE` (so that 1/a², a⁴ … are usable)."""
+    size = _validate.positive_float(name, value)
+    low, high = SIZE_RANGE
+    if not low <= size <= high:
+        raise ParameterError(
+            name, f"between {low:g} and {high:g} (its powers and inverse must be finite)", value
+        )
+    return size
 
 
 def line(point: Sequence[float], direction: Sequence[float]) -> Implicit:
@@ -80,7 +93,7 @@ def line(point: Sequence[float], direction: Sequence[float]) -> Implicit:
 def circle(center: Sequence[float], radius: float) -> Implicit:
     """The circle φ = (x − o_x)² + (y − o_y)² − R² (canonical function of Simulation I)."""
     ox, oy = _validate.vector("center", center, 2)
-    r = _validate.positive_float("radius", radius)
+    r = _size("radius", radius)
     a, b, c = param_symbols(3)
     return _make((_X - a) ** 2 + (_Y - b) ** 2 - c**2, (ox, oy, r))
 
@@ -94,8 +107,8 @@ def ellipse(center: Sequence[float], axes: Sequence[float], angle: float = 0.0) 
     """
     ox, oy = _validate.vector("center", center, 2)
     a_axis, b_axis = _validate.vector("axes", axes, 2)
-    _validate.positive_float("axes[0]", a_axis)
-    _validate.positive_float("axes[1]", b_axis)
+    _size("axes[0]", a_axis)
+    _size("axes[1]", b_axis)
     beta = _validate.finite_float("angle", angle)
     o1, o2, cb, sb, ia, ib = param_symbols(6)
     u, v = _X - o1, _Y - o2
@@ -127,8 +140,8 @@ def superellipse(
     """
     ox, oy = _validate.vector("center", center, 2)
     a_axis, b_axis = _validate.vector("axes", axes, 2)
-    _validate.positive_float("axes[0]", a_axis)
-    _validate.positive_float("axes[1]", b_axis)
+    _size("axes[0]", a_axis)
+    _size("axes[1]", b_axis)
     power = _validate.finite_float("exponent", exponent)
     if power < 2:
         raise ParameterError("exponent", ">= 2 (so that φ is twice differentiable)", exponent)
@@ -235,7 +248,7 @@ def _unit(name: str, value: Any, dim: int) -> tuple[float, ...]:
 def _axes(axes: Any, dim: int) -> tuple[float, ...]:
     values = _validate.vector("axes", axes, dim)
     for j, a in enumerate(values):
-        _validate.positive_float(f"axes[{j}]", a)
+        _size(f"axes[{j}]", a)
     return values
 
 
@@ -270,7 +283,7 @@ def sphere(center: Sequence[float], radius: float) -> Implicit:
     (x1, x2, x3, x4)
     """
     o = _point_vector("center", center)
-    r = _validate.positive_float("radius", radius)
+    r = _size("radius", radius)
     coords = _coords(len(o))
     p = param_symbols(len(o) + 1)
     template = sum(((c - q) ** 2 for c, q in zip(coords, p[:-1], strict=True)), sp.Integer(0)) - p[-1] ** 2
@@ -433,7 +446,7 @@ def cylinder(point: Sequence[float], axis: Sequence[float], radius: float) -> Im
     """
     q = _validate.vector("point", point, 3)
     unit = _unit("axis", axis, 3)
-    r = _validate.positive_float("radius", radius)
+    r = _size("radius", radius)
     coords = _coords(3)
     p = param_symbols(7)
     u = [c - o for c, o in zip(coords, p[:3], strict=True)]

@@ -193,7 +193,12 @@ def _centres(array: np.ndarray, n: int, used: tuple[int, ...]) -> tuple[np.ndarr
 
 
 def _distances(centres: np.ndarray) -> np.ndarray:
-    distances = np.linalg.norm(centres[:, None, :] - centres[None, :, :], axis=-1)
+    with np.errstate(over="ignore", invalid="ignore"):
+        distances = np.linalg.norm(centres[:, None, :] - centres[None, :, :], axis=-1)
+    if not np.all(np.isfinite(distances)):
+        raise ParameterError(
+            "points", "points whose distances are finite (coordinates of a usable size)", "overflow"
+        )
     i, j = np.nonzero(np.triu(distances == 0.0, k=1))
     if i.size:
         detail = f"points[{i[0]}] and points[{j[0]}] coincide; remove duplicates"
