@@ -14,7 +14,7 @@
 - ``simulation3_snapshots.png``: the paper's Fig. "Simulation III" at t = 0, 4.47, 5.67, 6.57, 7.82 and
   10.32 s: the moving obstacle, the single integrator (unnormalized field, black) and the unicycle
   (normalized, as published; magenta, its pose a triangle);
-- ``simulation3.gif``: Simulation III animated, 0–12.5 s (:func:`~gvfield.animation.animate`);
+- ``simulation3.gif``: Simulation III animated, 0–12.6 s (:func:`~gvfield.animation.animate`);
 - ``simulation4_3d.png``: Simulation IV (the paper's Fig. "3dsim"), (a) the 3D view and (b) the X–Y
   view: the RBF path (red), the ball, the repulsive (magenta) and reactive (orange) spheres, the single
   integrator from (2, 1, 1) (blue) and the 3D Dubins car from (0.5, −1, 0.3, −π/2) (magenta), 30 s;
@@ -69,6 +69,7 @@ from .spacecurve import SpaceCurve, trace_curve
 __all__ = [
     "OUTPUTS",
     "construction_scenario",
+    "mixed_equilibria",
     "run_demo",
     "simulation1_figure",
     "simulation2_figure",
@@ -96,9 +97,9 @@ SIMULATION1_BOUNDS = (-3.6, 3.6, -3.0, 3.0)
 SIMULATION2_BOUNDS = (-3.4, 3.4, -4.3, 1.5)
 SWITCHING_BOUNDS = (-3.3, 3.3, -2.6, 1.3)
 SIMULATION3_BOUNDS = (-8.0, 2.0, -1.6, 1.6)
-#: The frame times of ``simulation3.gif`` (0–12.5 s, 6 frames a second: the obstacle passes, the robots
-#: return to the path and reach the left of the view).
-SIMULATION3_FRAMES = np.linspace(0.0, 12.5, 76)
+#: The frame times of ``simulation3.gif`` (0–12.6 s, 5 frames a second of simulated time, shown at 10 per
+#: second: the obstacle passes, the robots return to the path and reach the left of the view).
+SIMULATION3_FRAMES = np.linspace(0.0, 12.6, 64)
 #: The view of ``construction.png``: the obstacle and the arc of the path through it.
 CONSTRUCTION_BOUNDS = (-1.6, 1.6, -2.8, -1.2)
 TRAJECTORY_COLOR = "magenta"
@@ -157,33 +158,41 @@ def _line(color: str, label: str, **style: Any) -> Any:
     return Line2D([], [], color=color, label=label, **style)
 
 
-def _mixed_equilibria(field: CompositeField) -> list:
-    """The equilibria of χ_c in its mixed areas (not the singular points of χ_P and χ_R)."""
+def mixed_equilibria(field: CompositeField) -> list:
+    """The equilibria of χ_c in its mixed areas (:func:`~gvfield.analysis.find_equilibria` without the
+    singular points of χ_P and χ_R): Simulation II's two saddles and its stable node."""
     return [e for e in find_equilibria(field) if not e.singular]
 
 
-def simulation2_figure(field: Any, runs: dict, bounds: tuple = SIMULATION2_BOUNDS) -> Any:
-    """Simulation II with the composite field only: every trajectory ends at the stable equilibrium."""
+def simulation2_figure(
+    field: Any, runs: dict, bounds: tuple = SIMULATION2_BOUNDS, equilibria: list | None = None
+) -> Any:
+    """Simulation II with the composite field only: every trajectory ends at the stable equilibrium
+    (``equilibria`` marked by type; default :func:`mixed_equilibria`)."""
     fig, ax = plt.subplots(figsize=(7.5, 6.6))
     _faint_field(field, bounds, ax)
     plot_boundaries(field, bounds, ax=ax, equal_level=True, fill=True)
     for trajectory in runs.values():
         plot_trajectory(trajectory, ax, color=TRAJECTORY_COLOR)
-    marks = plot_equilibria(_mixed_equilibria(field), ax, legend=False)
+    marks = plot_equilibria(mixed_equilibria(field) if equilibria is None else equilibria, ax, legend=False)
     handles = [*legend_handles(regions=False, equal_level=True), *marks.values()]
     ax.legend(handles=[*handles, _line(TRAJECTORY_COLOR, "trajectories of χ_c (50 s)")], fontsize=8)
     ax.set(xlabel="x", ylabel="y", title="Simulation II: the composite field deadlocks at a stable node")
     return fig
 
 
-def switching_figure(switching: Any, stuck: Trajectory, escape: Trajectory) -> Any:
-    """The paper's Fig. "Simulation II": deadlock of χ_c, escape of the switching field (coloured by σ)."""
+def switching_figure(
+    switching: Any, stuck: Trajectory, escape: Trajectory, equilibria: list | None = None
+) -> Any:
+    """The paper's Fig. "Simulation II": deadlock of χ_c, escape of the switching field (coloured by σ),
+    ``equilibria`` marked by type (default :func:`mixed_equilibria` of the composite field)."""
     bounds = SWITCHING_BOUNDS
     fig, ax = plt.subplots(figsize=(10, 5.4), layout="constrained")
     plot_boundaries(switching, bounds, ax=ax, equal_level=True, delta_level=True, fill=True)
     plot_trajectory(stuck, ax, color=TRAJECTORY_COLOR, lw=2.0)
     plot_trajectory(escape, ax)
-    marks = plot_equilibria(_mixed_equilibria(switching.composite), ax, legend=False)
+    found = mixed_equilibria(switching.composite) if equilibria is None else equilibria
+    marks = plot_equilibria(found, ax, legend=False)
     handles = [
         *legend_handles(regions=False, equal_level=True, delta_level=True),
         *marks.values(),
@@ -278,7 +287,7 @@ def simulation4_figure(field: Any, point: Trajectory, car: Trajectory) -> Any:
 
 def _simulation3_gif(field: Any, point: Trajectory, car: Trajectory, path: Path) -> Path:
     labels = ["single integrator", "unicycle"]
-    movie = animate(field, [point, car], path, t=SIMULATION3_FRAMES, bounds=SIMULATION3_BOUNDS, fps=12,
+    movie = animate(field, [point, car], path, t=SIMULATION3_FRAMES, bounds=SIMULATION3_BOUNDS, fps=10,
                     labels=labels, title="Simulation III")  # fmt: skip
     plt.close(movie.figure)
     return path
@@ -295,6 +304,7 @@ def run_demo(out: Path) -> list[Path]:
     field3 = simulation3()
     point3 = simulate(field3, SIMULATION3_START[:2], 50.0)
     car3 = simulate(simulation3(normalized=True), SIMULATION3_START, 50.0, robot=Unicycle(1.0, 3.0))
+    equilibria2 = mixed_equilibria(field2)  # the same field as the switching field's composite
     field4 = simulation4()
     point4 = simulate(field4, SIMULATION4_START, 30.0)
     car4 = simulate(field4, SIMULATION4_CAR_START, 30.0, robot=Dubins3D(1.0, 3.0))
@@ -303,8 +313,10 @@ def run_demo(out: Path) -> list[Path]:
             field1, title=r"Simulation I: the composite vector field $\chi_c$"
         ),
         "simulation1_trajectories": lambda: simulation1_figure(field1, runs1),
-        "simulation2_composite": lambda: simulation2_figure(field2, runs2),
-        "simulation2_switching": lambda: switching_figure(switching, runs2[first], runs2s[first]),
+        "simulation2_composite": lambda: simulation2_figure(field2, runs2, equilibria=equilibria2),
+        "simulation2_switching": lambda: switching_figure(
+            switching, runs2[first], runs2s[first], equilibria2
+        ),
         "simulation3_snapshots": lambda: snapshots_figure(field3, point3, car3),
         "simulation4_3d": lambda: simulation4_figure(field4, point4, car4),
         "construction": lambda: composite_construction_figure(
