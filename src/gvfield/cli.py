@@ -13,7 +13,7 @@ Commands (``gvfield COMMAND --help`` for each):
 SCENARIO is a YAML file or a built-in name (``simulation1`` … ``simulation4``). Exit codes: 0 success,
 1 the run or check found a failure (a trajectory entered a repulsive area or did not complete; a
 condition does not hold), 2 bad input or usage (one line on stderr naming the key, the rule and the value).
-``--quiet`` turns progress bars off.
+``run --quiet`` turns its progress bars off.
 """
 
 from __future__ import annotations
@@ -59,7 +59,8 @@ def _demo(args: argparse.Namespace) -> int:
     from .demo import run_demo
 
     for path in run_demo(Path(args.out)):
-        print(f"wrote {path}")
+        if not args.quiet:
+            print(f"wrote {path}")
     return EXIT_OK
 
 
@@ -149,7 +150,7 @@ def _parser() -> argparse.ArgumentParser:
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     demo = commands.add_parser("demo", help="draw the paper's built-in simulations to a folder")
     demo.add_argument("--out", default="out", help="output folder (default: out)")
-    demo.add_argument("--quiet", action="store_true", help="no progress output")
+    demo.add_argument("--quiet", action="store_true", help="do not list the files written")
     demo.set_defaults(run=_demo)
 
     run = commands.add_parser("run", help="simulate a scenario: metrics.json, trajectories, figures")
@@ -171,7 +172,6 @@ def _parser() -> argparse.ArgumentParser:
     check.add_argument("scenario", metavar="SCENARIO", help="a YAML scenario file or a built-in name")
     check.add_argument("--json", action="store_true", help="print the report as JSON")
     check.add_argument("--out", help="also write report.json to this folder")
-    check.add_argument("--quiet", action="store_true", help="no progress output")
     check.set_defaults(run=_check)
 
     show = commands.add_parser("show", help="print a scenario (a built-in or a file) as YAML")
