@@ -9,8 +9,8 @@ import matplotlib
 matplotlib.use("Agg")
 
 import gvfield as gv
-from gvfield.demo import switching_figure
 from gvfield.paper import simulation2, simulation2_switching
+from gvfield.paper_figures import switching_figure
 
 composite, switching = simulation2(), simulation2_switching()
 info = switching.switching[0]

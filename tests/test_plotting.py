@@ -17,7 +17,6 @@ from gvfield import CompositeField, Obstacle, ParameterError, Region
 from gvfield.analysis import Equilibrium, find_equilibria
 from gvfield.animation import animate
 from gvfield.blending import zero_in, zero_out
-from gvfield.demo import simulation4_figure
 from gvfield.levelset import LevelCurve, trace_level
 from gvfield.paper import (
     SIMULATION4_CAR_START,
@@ -28,6 +27,7 @@ from gvfield.paper import (
     simulation3,
     simulation4,
 )
+from gvfield.paper_figures import simulation4_figure
 from gvfield.plotting import (
     BOUNDARY_STYLES,
     COMPONENT_COLORS,

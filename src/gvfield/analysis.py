@@ -6,7 +6,7 @@
   (seeds where χ_P and χ_Rᵢ are nearly opposite on 𝓔ᵢ) and by a search that does not depend on it (a
   seeded grid with Newton's method on χ_c = 0 and the exact Jacobian, vectorized over the seeds); and the
   singular sets of χ_P and of every χ_Rᵢ (zeros of the raw fields: the critical points of φ and φᵢ in
-  the plane), typed by the raw field's Jacobian. Deduplicated.
+  the plane), typed by the raw field's Jacobian. Deduplicated. :func:`mixed_equilibria`: the former only.
 - :func:`poincare_index`: the winding number of a planar field along a closed curve, refined
   adaptively so that no turn is missed.
 
@@ -27,7 +27,7 @@ from . import _validate
 from .composite import CompositeField, Region
 from .errors import ParameterError
 
-__all__ = ["KINDS", "Equilibrium", "classify", "find_equilibria", "poincare_index"]
+__all__ = ["KINDS", "Equilibrium", "classify", "find_equilibria", "mixed_equilibria", "poincare_index"]
 
 #: The types of an equilibrium, from the eigenvalues of the Jacobian.
 KINDS = ("saddle", "stable node", "unstable node", "stable focus", "unstable focus", "center", "degenerate")
@@ -149,6 +149,23 @@ def find_equilibria(
     found = _mixed_equilibria(field, grid, time, size)
     found += _singular_points(field, grid, time, size)
     return found
+
+
+def mixed_equilibria(field: CompositeField) -> list[Equilibrium]:
+    """The equilibria of χ_c in its mixed areas: :func:`find_equilibria` without the singular points of
+    χ_P and χ_Rᵢ (Simulation II's two saddles and its stable node, as the demo's figures mark them).
+
+    Parameters
+    ----------
+    field
+        A :class:`~gvfield.composite.CompositeField` (searched at t = 0 in the default box).
+
+    Returns
+    -------
+    list of Equilibrium
+        The equilibria with ``singular=False``, in the order :func:`find_equilibria` gives them.
+    """
+    return [e for e in find_equilibria(field) if not e.singular]
 
 
 def _bounds(field: CompositeField, bounds: Any, t: float) -> np.ndarray:

@@ -1,8 +1,9 @@
 """Whole figures built from the plotting primitives: the paper's construction figure, a field figure, and
-the figures and GIF of a scenario run (``gvfield run``: ``trajectories.png``, ``animation.gif``).
+the figures and GIF of a scenario run (``gvfield run``: ``trajectories.png``, ``animation.gif``); the
+demo's reproductions of the paper's other figures are in :mod:`gvfield.paper_figures`.
 
 Re-exported by :mod:`gvfield.plotting`. Every function returns the matplotlib figure (the ``save_*``
-functions write it, close it and return the file).
+functions write it, close it and return the file; :func:`save_figure` does so for any figure).
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ __all__ = [
     "CONSTRUCTION_PANELS",
     "composite_construction_figure",
     "field_figure",
+    "save_figure",
     "save_scenario_animation",
     "save_scenario_figure",
     "scenario_bounds",
@@ -100,6 +102,29 @@ def composite_construction_figure(
         ax.tick_params(labelsize=8)
     fig.legend(handles=legend_handles(), loc="outside lower center", ncol=3, fontsize=9, frameon=False)
     return fig
+
+
+def save_figure(fig: Any, path: Any, dpi: float = 130) -> Path:
+    """Write ``fig`` to ``path`` (the format from its suffix, cropped to the drawn area) and close it.
+
+    Parameters
+    ----------
+    fig
+        A matplotlib figure (e.g. one of :mod:`gvfield.paper_figures`).
+    path
+        The file to write (``str`` or :class:`~pathlib.Path`).
+    dpi
+        Dots per inch.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path`` as a :class:`~pathlib.Path`.
+    """
+    target = Path(path)
+    fig.savefig(target, dpi=dpi, bbox_inches="tight")
+    plt.close(fig)
+    return target
 
 
 # -- a scenario run -------------------------------------------------------------------------------------
@@ -193,11 +218,7 @@ def save_scenario_figure(
     field: Any, trajectories: Sequence[Any], path: Any, title: str | None = None
 ) -> Path:
     """Write :func:`scenario_figure` to ``path`` (PNG, 130 dpi) and return the path."""
-    fig = scenario_figure(field, trajectories, title)
-    target = Path(path)
-    fig.savefig(target, dpi=130, bbox_inches="tight")
-    plt.close(fig)
-    return target
+    return save_figure(scenario_figure(field, trajectories, title), path)
 
 
 def save_scenario_animation(field: Any, trajectories: Sequence[Any], path: Any, **options: Any) -> Path:

@@ -1,8 +1,9 @@
 """Figures in the plane: fields coloured by region, boundaries, equilibria and trajectories.
 
-Only the plotting modules import matplotlib (and the demo, which composes their figures): this one (the
-plane), :mod:`gvfield.plotting3d` (ℝ³), :mod:`gvfield.figures` (whole figures: the paper's construction
-figure, a scenario run's) — both re-exported here — and :mod:`gvfield.animation` (GIFs). Functions take
+Only the plotting modules import matplotlib: this one (the plane), :mod:`gvfield.plotting3d` (ℝ³),
+:mod:`gvfield.figures` (whole figures: the paper's construction figure, a scenario run's) — both
+re-exported here — :mod:`gvfield.animation` (GIFs) and :mod:`gvfield.paper_figures` (the paper's
+figures, which the demo saves). Functions take
 ``ax=None`` (a new figure) and return the artists they drew, so that tests can check the plotted data.
 
 Conventions of the paper's figures: the desired path red, reactive boundaries solid green, repulsive
@@ -634,6 +635,7 @@ _FIGURES = (
     "CONSTRUCTION_PANELS",
     "composite_construction_figure",
     "field_figure",
+    "save_figure",
     "save_scenario_animation",
     "save_scenario_figure",
     "scenario_bounds",
