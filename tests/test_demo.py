@@ -44,9 +44,6 @@ CI_RUN = Path(__file__).parent.parent / ".ci" / "run"
 PACKAGE = Path(gvfield.__file__).parent
 #: The modules that may import matplotlib.
 PLOTTING_MODULES = {"plotting.py", "plotting3d.py", "figures.py", "animation.py", "paper_figures.py"}
-#: Modules that only select matplotlib's backend (``matplotlib.use("Agg")`` before a command draws): the
-#: top-level package and nothing else.
-BACKEND_ONLY = {"cli.py": {"matplotlib"}}
 
 
 def _lines_of_color(ax, color):
@@ -249,8 +246,7 @@ def test_only_the_plotting_modules_import_matplotlib():
         name = path.relative_to(PACKAGE).as_posix()
         if name in PLOTTING_MODULES:
             continue
-        allowed = BACKEND_ONLY.get(name, set())
-        imported = [(line, module) for line, module in _matplotlib_imports(path) if module not in allowed]
+        imported = _matplotlib_imports(path)
         if imported:
             offenders[name] = imported
     assert offenders == {}, f"matplotlib imported outside the plotting modules: {offenders}"

@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -36,9 +37,8 @@ PASSING = ("composite field suffices", "switching field suffices")
 
 
 def _use_agg() -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
+    """Draw off-screen (the Agg backend) unless the user chose a backend: set before matplotlib loads."""
+    os.environ.setdefault("MPLBACKEND", "Agg")
 
 
 def load(name: str) -> Any:
