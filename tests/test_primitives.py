@@ -832,6 +832,7 @@ def test_polynomials_of_one_degree_share_one_structure() -> None:
     ]
     pts = np.random.default_rng(3).normal(size=(20, 2)) * 2
     quartics = [polynomial(polynomial_coefficients(phi, 4)) for phi in shapes]
+    quartics[1] = polynomial(polynomial_coefficients(shapes[1], 4, (0.3, -2.0)), (0.3, -2.0))  # its centre
     for phi, quartic in zip(shapes, quartics, strict=True):
         assert np.allclose(quartic.value(pts), phi.value(pts), rtol=1e-12, atol=1e-12)
         assert np.allclose(quartic.gradient(pts), phi.gradient(pts), rtol=1e-12, atol=1e-11)
@@ -839,6 +840,14 @@ def test_polynomials_of_one_degree_share_one_structure() -> None:
     assert len({q.template for q in quartics}) == 1
     a = polynomial_coefficients(Implicit("2*x**4 + 2*(y+1)**4 - 3*x**2*(y+1)**2 - 2"))
     assert a[4, 0] == 2.0 and a[0, 4] == 2.0 and a[2, 2] == -3.0 and a[0, 0] == 0.0
+    about = polynomial_coefficients(Implicit("2*x**4 + 2*(y+1)**4 - 3*x**2*(y+1)**2 - 2"), 4, (0.0, -1.0))
+    assert about[4, 0] == 2.0 and about[0, 4] == 2.0 and about[2, 2] == -3.0 and about[0, 0] == -2.0
+    assert np.count_nonzero(about) == 4  # 2u⁴ + 2v⁴ − 3u²v² − 2 with v = y + 1
+    # far from the origin the expansion about the centre keeps φ to round-off
+    far = ellipse((12.3, -2.0), (1.0, 0.5), angle=0.4)
+    near = polynomial(polynomial_coefficients(far, 4, (12.3, -2.0)), (12.3, -2.0))
+    pts = np.array([12.0, -1.5]) + np.random.default_rng(1).normal(size=(10, 2))
+    assert np.max(np.abs(near.value(pts) - far.value(pts))) < 1e-13
 
 
 def test_polynomial_errors() -> None:

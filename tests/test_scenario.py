@@ -201,8 +201,8 @@ _PLANAR_OBSTACLES = [
     ),
     ({"lift": {"phi": "x**2 + (y-1)**2 - 0.25"}}, gv.Implicit("x**2 + (y-1)**2 - 0.25")),
     (
-        {"polynomial": {"coefficients": [[-0.25, 0, 1], [0, 0, 0], [1, 0, 0]]}},
-        primitives.polynomial([[-0.25, 0, 1], [0, 0, 0], [1, 0, 0]]),
+        {"polynomial": {"coefficients": [[-0.25, 0, 1], [0, 0, 0], [1, 0, 0]], "center": [1, -2]}},
+        primitives.polynomial([[-0.25, 0, 1], [0, 0, 0], [1, 0, 0]], (1, -2)),
     ),
 ]
 

@@ -172,12 +172,14 @@ def sinusoid(
     return _make(_Y - a * sp.sin(w * _X + p) + o, (amp, omega, ph, off))
 
 
-def polynomial(coefficients: Any) -> Implicit:
-    """The bivariate polynomial φ = Σᵢ₊ⱼ≤d aᵢⱼ xⁱ yʲ, every coefficient a parameter (zeros included).
+def polynomial(coefficients: Any, center: Sequence[float] = (0.0, 0.0)) -> Implicit:
+    """The bivariate polynomial φ = Σᵢ₊ⱼ≤d aᵢⱼ (x − o_x)ⁱ (y − o_y)ʲ, every coefficient a parameter.
 
-    ``coefficients`` is a ``(d + 1, d + 1)`` array with ``a[i, j]`` the coefficient of xⁱyʲ (entries
-    with i + j > d must be zero); d ≥ 1 is its size minus one. All polynomials of one degree share one
-    structure, hence one compiled kernel, whatever their coefficients.
+    ``coefficients`` is a ``(d + 1, d + 1)`` array with ``a[i, j]`` the coefficient of uⁱvʲ, u = x − o_x,
+    v = y − o_y (entries with i + j > d must be zero); d ≥ 1 is its size minus one. All polynomials of
+    one degree share one structure, hence one compiled kernel, whatever their coefficients and centre.
+    Expanding about a point near the curve keeps the coefficients small: far from the origin, powers of
+    x alone would cancel to round-off.
     """
     try:
         a = np.array(coefficients, dtype=float)
@@ -187,6 +189,7 @@ def polynomial(coefficients: Any) -> Implicit:
         raise ParameterError("coefficients", "a square (d + 1, d + 1) array with d ≥ 1", a.shape)
     if not np.all(np.isfinite(a)):
         raise ParameterError("coefficients", "finite", coefficients)
+    ox, oy = _validate.vector("center", center, 2)
     d = a.shape[0] - 1
     i, j = np.indices(a.shape)
     if np.any(a[i + j > d] != 0.0):
@@ -194,21 +197,28 @@ def polynomial(coefficients: Any) -> Implicit:
             "coefficients", f"zero where i + j > {d} (a polynomial of degree {d})", a.tolist()
         )
     terms = [(int(p), int(q)) for p, q in zip(i.ravel(), j.ravel(), strict=True) if p + q <= d]
-    symbols = param_symbols(len(terms))
-    template = sp.Add(*(c * _X**p * _Y**q for c, (p, q) in zip(symbols, terms, strict=True)))
-    return _make(template, [a[p, q] for p, q in terms])
+    o1, o2, *symbols = param_symbols(len(terms) + 2)
+    u, v = _X - o1, _Y - o2
+    template = sp.Add(*(c * u**p * v**q for c, (p, q) in zip(symbols, terms, strict=True)))
+    return _make(template, [ox, oy, *(a[p, q] for p, q in terms)])
 
 
-def polynomial_coefficients(phi: Implicit, degree: int | None = None) -> np.ndarray:
-    """The ``(d + 1, d + 1)`` coefficients of a planar static polynomial φ (for :func:`polynomial`).
+def polynomial_coefficients(
+    phi: Implicit, degree: int | None = None, center: Sequence[float] = (0.0, 0.0)
+) -> np.ndarray:
+    """The ``(d + 1, d + 1)`` coefficients of a planar static polynomial φ about ``center`` (for
+    :func:`polynomial`): a[i, j] multiplies (x − o_x)ⁱ (y − o_y)ʲ.
 
     ``degree`` pads to a larger d (default: φ's total degree). Raises for a function that is not a
     polynomial in x, y.
     """
     if not isinstance(phi, Implicit) or phi.dim != 2 or phi.time_varying:
         raise ParameterError("phi", "a planar static Implicit", phi)
+    ox, oy = _validate.vector("center", center, 2)
+    u, v = sp.Symbol("_u", real=True), sp.Symbol("_v", real=True)
+    shifted = phi.expr.subs({_X: u + sp.Float(ox), _Y: v + sp.Float(oy)}, simultaneous=True)
     try:
-        poly = sp.Poly(sp.expand(phi.expr), _X, _Y)
+        poly = sp.Poly(sp.expand(shifted), u, v)
     except sp.PolynomialError:
         raise ParameterError("phi", "a polynomial in x and y", str(phi.expr)) from None
     d = poly.total_degree() if degree is None else int(degree)
