@@ -1,0 +1,38 @@
+"""The methods people use instead of the paper's fields, with the same interface (issue 7's baselines).
+
+Each baseline wraps a :class:`~gvfield.composite.CompositeField` — its path, obstacles and gains, so that
+boundaries, regions and metrics are the composite's — and is a :class:`~gvfield.hybrid.HybridField` with
+one mode, so that ``gvfield.simulate(baseline, x0, t_final, robot)`` runs it as it runs a switching field:
+
+- :class:`PotentialFieldFollower`: χ̂_P plus Khatib's repulsion Σᵢ η(1/dᵢ − 1/ρ₀)(1/dᵢ²)∇dᵢ (dᵢ < ρ₀);
+- :class:`BarrierFilter`: the control-barrier-function QP argmin ‖u − χ̂_P‖² s.t. ∇hᵢᵀu ≥ −αhᵢ,
+  hᵢ = φᵢ − cᵢ, solved exactly (:func:`solve_qp`);
+- :class:`WeightedBlend`: ∏(1 − wᵢ)χ̂_P + Σwᵢχ̂_Rᵢ with the decay weights wᵢ = exp(−dᵢ/λ).
+
+All three give unit speed by default (``normalized=True``) and equal χ̂_P exactly far from every
+obstacle. ``baseline(points, t)`` evaluates at ``(..., n)``, ``baseline.value_and_jacobian(points, t)``
+adds ∂χ/∂ξ. Each class has a small tuning grid, ``PARAMETER_GRID``, and ``settings()`` lists its
+combinations; :data:`BASELINES` names the classes. See ``docs/baselines.md``.
+"""
+
+from ._base import DISTANCES as DISTANCES
+from ._base import Baseline as Baseline
+from ._base import clearance as clearance
+from .barrier import BarrierFilter as BarrierFilter
+from .barrier import solve_qp as solve_qp
+from .blend import WeightedBlend as WeightedBlend
+from .potential import PotentialFieldFollower as PotentialFieldFollower
+
+#: The baseline families by name (issue 7 tunes each over its ``PARAMETER_GRID``).
+BASELINES = {"potential": PotentialFieldFollower, "barrier": BarrierFilter, "blend": WeightedBlend}
+
+__all__ = [
+    "BASELINES",
+    "DISTANCES",
+    "BarrierFilter",
+    "Baseline",
+    "PotentialFieldFollower",
+    "WeightedBlend",
+    "clearance",
+    "solve_qp",
+]
