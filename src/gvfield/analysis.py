@@ -188,7 +188,7 @@ def _bounds(field: CompositeField, bounds: Any, t: float) -> np.ndarray:
 
     boxes = []
     for obstacle in field.obstacles:
-        phi = _AtTime(obstacle.reactive, t)
+        phi = AtTime(obstacle.reactive, t)
         points = sample_level(phi, 0.0, lowest_point_nd(phi), 200).points
         low, high = points.min(axis=0), points.max(axis=0)
         pad = 0.5 * (high - low)
@@ -198,8 +198,8 @@ def _bounds(field: CompositeField, bounds: Any, t: float) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class _AtTime:
-    """φ(·, t) as a function of the point only (for the ray sampler)."""
+class AtTime:
+    """φ(·, t) as a function of the point only (the ray sampler; the Hessian conditions at a frozen t)."""
 
     phi: Any
     t: float
@@ -213,6 +213,9 @@ class _AtTime:
 
     def gradient(self, points: Any) -> np.ndarray:
         return self.phi.gradient(points, self.t)
+
+    def hessian(self, points: Any) -> np.ndarray:
+        return self.phi.hessian(points, self.t)
 
 
 def _grid(box: np.ndarray, count: int) -> np.ndarray:
@@ -289,7 +292,7 @@ def _on_equal_level(field: CompositeField, i: int, t: float) -> np.ndarray:
     path, reactive = field.path_field, obstacle.field
     try:
         if field.dim == 2:
-            phi = _AtTime(obstacle.reactive, t) if obstacle.moving else obstacle.reactive
+            phi = AtTime(obstacle.reactive, t) if obstacle.moving else obstacle.reactive
             curves, _ = closed_levels(
                 obstacle.reactive, level, sublevel_box(obstacle.reactive, level, t=t), t=t
             )
@@ -300,7 +303,7 @@ def _on_equal_level(field: CompositeField, i: int, t: float) -> np.ndarray:
 
             zeros = [z for c in curves for z in zeros_along(c, cross)]
             return np.array([z for z in zeros if path(z) @ reactive(z, t) < 0.0]).reshape(-1, 2)
-        phi = _AtTime(obstacle.reactive, t)
+        phi = AtTime(obstacle.reactive, t)
         surface = sample_level(phi, level, lowest_point_nd(obstacle.reactive), 2000).points
     except ParameterError:
         return np.zeros((0, field.dim))

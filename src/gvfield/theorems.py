@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from .analysis import AtTime
 from .assumptions import boundaries
 from .composite import CompositeField
 from .errors import ParameterError
@@ -64,27 +65,6 @@ def _planar(composite: Any) -> CompositeField:
     if not isinstance(composite, CompositeField) or composite.dim != 2:
         raise ParameterError("composite", "a planar CompositeField (the theorems are planar)", composite)
     return composite
-
-
-@dataclass(frozen=True)
-class _Frozen:
-    """φᵢ(·, t) as a static function (for the Hessian conditions of a moving obstacle at time t)."""
-
-    phi: Any
-    t: float
-
-    @property
-    def dim(self) -> int:
-        return self.phi.dim
-
-    def value(self, points: Any) -> np.ndarray:
-        return self.phi.value(points, self.t)
-
-    def gradient(self, points: Any) -> np.ndarray:
-        return self.phi.gradient(points, self.t)
-
-    def hessian(self, points: Any) -> np.ndarray:
-        return self.phi.hessian(points, self.t)
 
 
 def check_theorem1(
@@ -144,7 +124,7 @@ def _condition1(
     composite: CompositeField, i: int, found: list, path_points: list, x0: Any, t: float = 0.0
 ) -> Check:
     obstacle = composite.obstacles[i]
-    phi = _Frozen(obstacle.reactive, t)
+    phi = AtTime(obstacle.reactive, t)
     if obstacle.moving:
         from .analysis import _bounds
 
