@@ -92,6 +92,8 @@ def test_barrier_filter_by_hand_one_active_constraint() -> None:
     assert_allclose(u, expected, rtol=1e-13)
     assert_allclose(lam, [(b - a @ u_ref) / (a @ a)], rtol=1e-13)
     assert_allclose(a @ u, b, rtol=1e-12)  # active: ḣ = −αh exactly
+    kept = BarrierFilter(one_ellipse(), alpha=1.0, speed="raw", margin=0.1)(POINT)  # h = φ₁ − c − 0.1
+    assert_allclose(a @ kept, -(h["d"] - 0.1), rtol=1e-12)
 
 
 def test_weighted_blend_by_hand() -> None:
@@ -356,6 +358,7 @@ def test_parameter_grids() -> None:
         (lambda f: PotentialFieldFollower(f, distance="euclidean"), "distance", "'level'"),
         (lambda f: BarrierFilter(f, alpha=-1.0), "alpha", "positive"),
         (lambda f: BarrierFilter(f, alpha="fast"), "alpha", "real number"),
+        (lambda f: BarrierFilter(f, margin=-0.1), "margin", "non-negative"),
         (lambda f: WeightedBlend(f, decay=0), "decay", "positive"),
         (lambda f: WeightedBlend(f, normalized="yes"), "normalized", "True or False"),
         (lambda f: WeightedBlend(f, speed="max"), "speed", "'saturate'"),

@@ -11,7 +11,7 @@ itself and the output is u_P without another rounding: far from every obstacle e
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any, ClassVar
 
@@ -278,7 +278,7 @@ class Baseline:
     ``(N, n)``.
     """
 
-    composite: CompositeField
+    composite: CompositeField = field(repr=False)
 
     #: A small grid of parameter values for fair tuning (the Cartesian product, :meth:`settings`).
     PARAMETER_GRID: ClassVar[dict[str, tuple]] = {}

@@ -2,8 +2,9 @@
 
     u*(ξ) = argmin_u ‖u − u_ref(ξ)‖²   s.t.   ∇hᵢ(ξ)ᵀu ≥ −α hᵢ(ξ) − ∂hᵢ/∂t   for every obstacle i,
 
-with u_ref = χ̂_P (χ_P when ``normalized=False``) and the barrier hᵢ = φᵢ − cᵢ, positive outside the
-closed repulsive area, 0 on its boundary (∂hᵢ/∂t = ∂φᵢ/∂t for a moving obstacle, else 0). Along a
+with u_ref = χ̂_P (χ_P when ``normalized=False``) and the barrier hᵢ = φᵢ − cᵢ (− an optional margin),
+positive outside the closed repulsive area, 0 on its boundary (∂hᵢ/∂t = ∂φᵢ/∂t for a moving obstacle,
+else 0). Along a
 trajectory of ξ̇ = u*, ḣᵢ ≥ −αhᵢ, so hᵢ(t) ≥ hᵢ(0)e^{−αt} > 0: a trajectory that starts outside every
 closed repulsive area never enters one (Ames et al. 2017).
 
@@ -18,6 +19,8 @@ from typing import ClassVar
 
 import numpy as np
 
+from .. import _validate
+from ..errors import ParameterError
 from ._base import Baseline, ObstacleData, obstacle_data, path_term, positive
 
 __all__ = ["BarrierFilter", "solve_qp"]
@@ -123,13 +126,13 @@ def solve_qp(u_ref: np.ndarray, A: np.ndarray, b: np.ndarray) -> tuple[np.ndarra
 class BarrierFilter(Baseline):
     """A control-barrier-function (CBF) safety filter of the path-following field.
 
-    .. math:: u* = argmin ‖u − χ̂_P‖²  s.t.  ∇φᵢᵀu ≥ −α(φᵢ − cᵢ) − ∂φᵢ/∂t  (every obstacle i),
+    .. math:: u* = argmin ‖u − χ̂_P‖²  s.t.  ∇φᵢᵀu ≥ −α(φᵢ − cᵢ − m) − ∂φᵢ/∂t  (every obstacle i),
 
-    the barrier hᵢ = φᵢ − cᵢ (its gradient ∇φᵢ), u_ref = χ̂_P = χ_P/‖χ_P‖ (χ_P = γ₀E∇φ − k_pφ∇φ, eq.
-    eqpvf, or its n-D form; χ_P itself when ``normalized=False``) and the field u* with its speed
-    saturated at 1 (``speed="saturate"``: u* itself outside the repulsive areas, where ‖u*‖ ≤ ‖u_ref‖
-    because 0 is feasible and the projection is non-expansive), u*/‖u*‖ or u*. Where u_ref satisfies
-    every constraint the field is u_ref (χ̂_P) exactly.
+    the barrier hᵢ = φᵢ − cᵢ − m (its gradient ∇φᵢ; the margin m = 0 by default), u_ref = χ̂_P = χ_P/‖χ_P‖
+    (χ_P = γ₀E∇φ − k_pφ∇φ, eq. eqpvf, or its n-D form; χ_P itself when ``normalized=False``) and the field
+    u* with its speed saturated at 1 (``speed="saturate"``: u* itself outside the repulsive areas, where
+    ‖u*‖ ≤ ‖u_ref‖ because 0 is feasible and the projection is non-expansive), u*/‖u*‖ or u*. Where u_ref
+    satisfies every constraint the field is u_ref (χ̂_P) exactly.
 
     Parameters
     ----------
@@ -143,6 +146,14 @@ class BarrierFilter(Baseline):
     speed
         ``"saturate"`` (default), ``"unit"`` (u*/‖u*‖, undefined at a zero of u*, a deadlock) or
         ``"raw"``.
+    margin
+        m ≥ 0, in the units of φᵢ: the filter keeps φᵢ − cᵢ ≥ m (default 0, h = φᵢ − cᵢ as issue 7
+        asks). While a constraint is active ḣᵢ = −αhᵢ, so a trajectory sliding along a repulsive
+        boundary (or stopped at a deadlock, which lies on it) approaches hᵢ = 0 like e^{−αt}: within
+        ~30/α time units it is at the integration error, where a *numerical* trajectory may cross.
+        Measured on Simulation I over 20 s: at simulate's default tolerances α ≤ 3 stays clear (down
+        to 10⁻⁹) and α = 10 crosses by up to 10⁻⁸; at rtol = 10⁻⁶ α ≥ 3 crosses by up to 5·10⁻⁴. With
+        m = 10⁻⁶ and the default tolerances every α of the grid stays clear.
 
     Notes
     -----
@@ -164,6 +175,7 @@ class BarrierFilter(Baseline):
     alpha: float = 1.0
     normalized: bool = True
     speed: str = "saturate"
+    margin: float = 0.0
 
     #: Tuning grid (issue 7): α from braking early to braking at the boundary.
     PARAMETER_GRID: ClassVar[dict[str, tuple]] = {"alpha": (0.3, 1.0, 3.0, 10.0)}
@@ -171,6 +183,10 @@ class BarrierFilter(Baseline):
     def __post_init__(self) -> None:
         self._check_common()
         object.__setattr__(self, "alpha", positive("alpha", self.alpha))
+        margin = _validate.finite_float("margin", self.margin)
+        if margin < 0.0:
+            raise ParameterError("margin", "non-negative (the filter keeps φᵢ − cᵢ ≥ margin)", self.margin)
+        object.__setattr__(self, "margin", margin)
 
     def filter(self, points: np.ndarray, t: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
         """The QP's solution u* ``(..., n)`` and its multipliers λ ``(..., m)`` at points ``(..., n)``."""
@@ -183,7 +199,7 @@ class BarrierFilter(Baseline):
 
     def _constraints(self, data: ObstacleData) -> tuple[np.ndarray, np.ndarray]:
         levels = np.array([o.c for o in self.composite.obstacles])
-        return data.gradients, -self.alpha * (data.values - levels) - data.dt
+        return data.gradients, -self.alpha * (data.values - levels - self.margin) - data.dt
 
     def _raw(self, p: np.ndarray, t: float, jacobian: bool) -> tuple:
         compiled = self._point_compiled(p)
