@@ -9,14 +9,17 @@ one mode, so that ``gvfield.simulate(baseline, x0, t_final, robot)`` runs it as 
   hᵢ = φᵢ − cᵢ, solved exactly (:func:`solve_qp`);
 - :class:`WeightedBlend`: ∏(1 − wᵢ)χ̂_P + Σwᵢχ̂_Rᵢ with the decay weights wᵢ = exp(−dᵢ/λ).
 
-All three give unit speed by default (``normalized=True``) and equal χ̂_P exactly far from every
+All three combine the unit fields χ̂_P, χ̂_Rᵢ (``normalized=True``), give a velocity command of speed
+at most 1 (``speed="saturate"``; also ``"unit"``, ``"raw"``) and equal χ̂_P exactly far from every
 obstacle. ``baseline(points, t)`` evaluates at ``(..., n)``, ``baseline.value_and_jacobian(points, t)``
 adds ∂χ/∂ξ. Each class has a small tuning grid, ``PARAMETER_GRID``, and ``settings()`` lists its
 combinations; :data:`BASELINES` names the classes. See ``docs/baselines.md``.
 """
 
 from ._base import DISTANCES as DISTANCES
+from ._base import SPEEDS as SPEEDS
 from ._base import Baseline as Baseline
+from ._base import ObstacleData as ObstacleData
 from ._base import clearance as clearance
 from .barrier import BarrierFilter as BarrierFilter
 from .barrier import solve_qp as solve_qp
@@ -29,8 +32,10 @@ BASELINES = {"potential": PotentialFieldFollower, "barrier": BarrierFilter, "ble
 __all__ = [
     "BASELINES",
     "DISTANCES",
+    "SPEEDS",
     "BarrierFilter",
     "Baseline",
+    "ObstacleData",
     "PotentialFieldFollower",
     "WeightedBlend",
     "clearance",
