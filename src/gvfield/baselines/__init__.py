@@ -16,11 +16,11 @@ adds ∂χ/∂ξ. Each class has a small tuning grid, ``PARAMETER_GRID``, and ``
 combinations; :data:`BASELINES` names the classes. See ``docs/baselines.md``.
 """
 
-from ._base import DISTANCES as DISTANCES
 from ._base import SPEEDS as SPEEDS
 from ._base import Baseline as Baseline
-from ._base import ObstacleData as ObstacleData
-from ._base import clearance as clearance
+from ._terms import DISTANCES as DISTANCES
+from ._terms import ObstacleData as ObstacleData
+from ._terms import clearance as clearance
 from .barrier import BarrierFilter as BarrierFilter
 from .barrier import solve_qp as solve_qp
 from .blend import WeightedBlend as WeightedBlend

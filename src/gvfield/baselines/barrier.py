@@ -21,7 +21,8 @@ import numpy as np
 
 from .. import _validate
 from ..errors import ParameterError
-from ._base import Baseline, ObstacleData, obstacle_data, path_term, positive
+from ._base import Baseline, positive
+from ._terms import ObstacleData, obstacle_data, path_term
 
 __all__ = ["BarrierFilter", "solve_qp"]
 

@@ -16,7 +16,8 @@ from typing import ClassVar
 import numpy as np
 
 from .. import _validate
-from ._base import DISTANCES, Baseline, clearance, obstacle_data, path_term, positive
+from ._base import Baseline, positive
+from ._terms import DISTANCES, clearance, obstacle_data, path_term
 
 __all__ = ["PotentialFieldFollower"]
 
