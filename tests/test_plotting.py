@@ -660,3 +660,22 @@ def test_plotting_reexports_the_figures_and_names_what_it_lacks():
     assert plotting.save_scenario_figure is figures.save_scenario_figure
     with pytest.raises(AttributeError, match="no_such_plot"):
         plotting.no_such_plot  # noqa: B018
+
+
+def test_a_baseline_is_drawn_with_its_own_vectors():
+    from gvfield.baselines import BarrierFilter
+    from gvfield.paper import simulation1 as first
+
+    baseline = BarrierFilter(first())
+    fig, ax = plt.subplots()
+    artists = plot_field(baseline, (-3, 3, -3, 3), 9, ax=ax)
+    for region, quiver in artists.items():  # coloured by the regions of the wrapped composite field
+        assert np.all(baseline.composite.regions(np.asarray(quiver.get_offsets())).kind == region)
+    tails = np.concatenate([np.asarray(q.get_offsets()) for q in artists.values()])
+    drawn = np.concatenate([np.stack([q.U, q.V], axis=-1) for q in artists.values()])
+    assert len(tails) >= 75  # 81 grid points but the few where a field vanishes
+    expected = baseline(tails, on_singular="zero")
+    expected = expected / np.maximum(np.linalg.norm(expected, axis=-1, keepdims=True), 1e-300)
+    assert np.allclose(drawn, expected, atol=1e-12)
+    plot_boundaries(baseline, (-3, 3, -3, 3), ax=ax)
+    plt.close(fig)

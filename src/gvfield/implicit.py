@@ -171,7 +171,7 @@ class Implicit:
            [0., 2.]])
     """
 
-    __slots__ = ("_coords", "_hash", "_params", "_template")
+    __slots__ = ("_coords", "_hash", "_params", "_template", "_time_varying")
 
     def __init__(
         self,
@@ -195,6 +195,7 @@ class Implicit:
         object.__setattr__(self, "_params", tuple(float(p) for p in params))
         object.__setattr__(self, "_coords", coords)
         object.__setattr__(self, "_hash", hash((template, self._params, coords)))
+        object.__setattr__(self, "_time_varying", TIME in template.free_symbols)  # asked in hot loops
 
     @classmethod
     def from_template(
@@ -255,7 +256,7 @@ class Implicit:
     @property
     def time_varying(self) -> bool:
         """Whether φ depends on time."""
-        return TIME in self._template.free_symbols
+        return self._time_varying
 
     def value(self, points: Any, t: float = 0.0) -> np.ndarray:
         """φ(ξ, t) at points of shape ``(..., n)``; returns shape ``(...)``."""

@@ -131,8 +131,9 @@ def _frame(ax: Any, bounds: Bounds) -> None:
 
 
 def _composite(field: Any, planar: bool = True) -> CompositeField:
-    """The composite field of a :class:`CompositeField` or a :class:`SwitchingField` (planar if asked)."""
-    composite = field.composite if isinstance(field, SwitchingField) else field
+    """The composite field of a :class:`CompositeField`, or of a field built on one (a
+    :class:`SwitchingField`, a :mod:`gvfield.baselines` method: its ``composite``), planar if asked."""
+    composite = field if isinstance(field, CompositeField) else getattr(field, "composite", field)
     if not isinstance(composite, CompositeField) or (planar and composite.dim != 2):
         kind = "a planar " if planar else "a "
         raise ParameterError("field", kind + "CompositeField or SwitchingField", field)
@@ -161,14 +162,17 @@ def field_component(
     - ``"composite"``: χ_c = (∏ᵢ Sᵢ) χ̂_P + Σᵢ Zᵢ χ̂_Rᵢ (panel (e)), the sum of the previous two.
 
     For an unnormalized field (``normalized=False``) the raw fields replace the unit ones. At a singular
-    point (a unit field undefined) the vector is 0. ``field`` may be a :class:`SwitchingField` (its χ_c).
+    point (a unit field undefined) the vector is 0. ``field`` may be a :class:`SwitchingField` (its χ_c)
+    or a baseline of :mod:`gvfield.baselines` (``"composite"`` is then the baseline's own field, the other
+    components those of the composite field it wraps).
     """
     composite = _composite(field)
     if component not in COMPONENTS:
         raise ParameterError("component", f"one of {sorted(COMPONENTS)}", component)
     p = np.asarray(points, dtype=float)
     if component == "composite":
-        return composite(p, t, on_singular="zero")
+        own = field if not isinstance(field, SwitchingField | CompositeField) else composite
+        return own(p, t, on_singular="zero")  # a baseline draws its own field
     if component == "reactive":
         if not 0 <= obstacle < len(composite.obstacles):
             raise ParameterError(
