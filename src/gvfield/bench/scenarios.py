@@ -13,8 +13,9 @@ Families (ranges in :data:`RANGES`; all lengths in the units of the path):
   y = A sin(ωx);
 - obstacles: 1–5, each a rotated ellipse, a quartic superellipse, a Cassini oval around two foci or a
   scaled, rotated copy of the paper's curved square 2u⁴ + 2v⁴ − 3u²v² − 2, centred on the path (in
-  stratified positions along it) or beside it (a normal offset up to its size). The repulsive level is
-  cᵢ = q·(the lowest value of φᵢ for which the repulsive boundary is one curve), q ∈ :data:`RANGES` ["q"];
+  stratified positions along it) or beside it (a normal offset up to its size). Each φᵢ is scaled so
+  that its minimum is −1 (l₁, l₂ and ε mean the same for every kind); the repulsive level is
+  cᵢ = q·(the lowest level at which the repulsive boundary is one curve), q ∈ :data:`RANGES` ["q"];
 - ``moving`` — the circle and one or two translating ellipses that cross it during the horizon.
 
 Every obstacle and every closed path is written as a quartic :func:`~gvfield.primitives.polynomial`
@@ -202,24 +203,29 @@ def _path(family: str, rng: np.random.Generator) -> tuple[Implicit, np.ndarray, 
     if family in ("circle", "moving"):
         r = rng.uniform(*RANGES["circle radius"])
         along = np.stack([r * np.cos(s), r * np.sin(s)], axis=-1)
-        return _quartic(circle((0.0, 0.0), r)), along, 2 * np.pi * r + 20.0
+        return _quartic(circle((0.0, 0.0), r)), along, _horizon(2 * np.pi * r)
     if family == "ellipse":
         (a0, a1), (b0, b1) = RANGES["ellipse path axes"]
         a, b, beta = rng.uniform(a0, a1), rng.uniform(b0, b1), rng.uniform(0, np.pi)
         along = _rotate(np.stack([a * np.cos(s), b * np.sin(s)], axis=-1), beta)
-        return _quartic(ellipse((0.0, 0.0), (a, b), angle=beta)), along, _length(along) + 20.0
+        return _quartic(ellipse((0.0, 0.0), (a, b), angle=beta)), along, _horizon(_length(along))
     if family == "closed":
         (a0, a1), (b0, b1) = RANGES["closed path axes"]
         a, b, beta = rng.uniform(a0, a1), rng.uniform(b0, b1), rng.uniform(0, np.pi)
         c, d = np.cos(s), np.sin(s)
         radius = 1.0 / (c**4 / a**4 + d**4 / b**4) ** 0.25
         along = _rotate(np.stack([radius * c, radius * d], axis=-1), beta)
-        return _quartic(superellipse((0.0, 0.0), (a, b), 4, angle=beta)), along, _length(along) + 20.0
+        return _quartic(superellipse((0.0, 0.0), (a, b), 4, angle=beta)), along, _horizon(_length(along))
     amplitude = rng.uniform(*RANGES["sinusoid amplitude"])
     omega = rng.uniform(*RANGES["sinusoid frequency"])
     x = np.linspace(-2 * np.pi / omega, 2 * np.pi / omega, 720)
     along = np.stack([x, amplitude * np.sin(omega * x)], axis=-1)
-    return sinusoid(amplitude, omega), along, _length(along) / 2 + 20.0
+    return sinusoid(amplitude, omega), along, _horizon(_length(along) / 2)
+
+
+def _horizon(length: float) -> float:
+    """Time to reach the path, go once round it (unit speed) past every obstacle, and settle."""
+    return 1.5 * length + 30.0
 
 
 def _rotate(points: np.ndarray, beta: float) -> np.ndarray:
@@ -244,11 +250,12 @@ def _static_obstacles(rng: np.random.Generator, along: np.ndarray) -> tuple[list
     for k in positions:
         kind = OBSTACLE_KINDS[int(rng.integers(len(OBSTACLE_KINDS)))]
         centre = _beside(rng, along, k)
-        phi, lowest = _shape(kind, centre, rng)
+        phi, minimum, lowest = _shape(kind, centre, rng)
         q = rng.uniform(*RANGES["q"])
         direction = int(rng.choice((-1, 1)))
         k_r = float(rng.uniform(*RANGES["reactive gain"]))
-        obstacles.append(Obstacle(_quartic(phi, centre), c=q * lowest, k=k_r, direction=direction))
+        scaled = polynomial(polynomial_coefficients(phi, 4, centre) / -minimum, centre)  # min φᵢ = −1
+        obstacles.append(Obstacle(scaled, c=q * lowest / -minimum, k=k_r, direction=direction))
         kinds.append(kind)
     return obstacles, tuple(kinds)
 
@@ -266,27 +273,30 @@ def _beside(rng: np.random.Generator, along: np.ndarray, k: int) -> np.ndarray:
     return along[k] + rng.uniform(*RANGES["offset"]) * RANGES["obstacle size"][0] * normal
 
 
-def _shape(kind: str, centre: np.ndarray, rng: np.random.Generator) -> tuple[Implicit, float]:
-    """An obstacle's φᵢ and the lowest level at which its repulsive boundary is still one curve."""
+def _shape(kind: str, centre: np.ndarray, rng: np.random.Generator) -> tuple[Implicit, float, float]:
+    """An obstacle's φᵢ, its minimum, and the lowest level at which its repulsive boundary is one curve.
+
+    The caller divides φᵢ by −(its minimum), so that every obstacle's φᵢ ranges from −1 up: the blending
+    widths l₁, l₂ and the switching band ε then mean the same for every kind."""
     beta = rng.uniform(0, np.pi)
     size = rng.uniform(*RANGES["obstacle size"])
     axes = (size, size * rng.uniform(*RANGES["aspect"]))
     if kind == "ellipse":
-        return ellipse(centre, axes, angle=beta), -1.0
+        return ellipse(centre, axes, angle=beta), -1.0, -1.0
     if kind == "superellipse":
-        return superellipse(centre, axes, 4, angle=beta), -1.0
+        return superellipse(centre, axes, 4, angle=beta), -1.0, -1.0
     if kind == "cassini":
         f = rng.uniform(*RANGES["cassini focus"])
         offset = f * np.array([math.cos(beta), math.sin(beta)])
         ratio = rng.uniform(*RANGES["cassini constant"])
         # φ = d₁²d₂² − C: min −C at the foci; below the saddle value f⁴ − C the level splits in two
-        return cassini(centre + offset, centre - offset, ratio * f**4), f**4 - ratio * f**4
+        return cassini(centre + offset, centre - offset, ratio * f**4), -ratio * f**4, f**4 - ratio * f**4
     scale = 0.8 * size  # the curved square's reactive boundary reaches about 1.1 scale from its centre
     c, s = math.cos(beta), math.sin(beta)
     x0, y0 = (float(v) for v in centre)
     u = f"((({c!r})*(x - ({x0!r})) + ({s!r})*(y - ({y0!r})))/{scale!r})"
     v = f"(((-({s!r}))*(x - ({x0!r})) + ({c!r})*(y - ({y0!r})))/{scale!r})"
-    return Implicit(f"2*{u}**4 + 2*{v}**4 - 3*{u}**2*{v}**2 - 2"), -2.0
+    return Implicit(f"2*{u}**4 + 2*{v}**4 - 3*{u}**2*{v}**2 - 2"), -2.0, -2.0
 
 
 def _moving_obstacles(

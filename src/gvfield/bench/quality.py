@@ -1,0 +1,422 @@
+"""The guidance-quality benchmark: the paper's fields and the baselines on random scenarios.
+
+:func:`run_quality` draws the scenarios of :mod:`gvfield.bench.scenarios` family by family, in chunks of
+draw indices (each chunk is a pure function of the configuration and its indices, so the results for a
+seed do not depend on the number of workers), runs every method on the same starts with the compiled
+batch simulator, and classifies each trajectory (:func:`classify`):
+
+- **safety violation** — it entered a closed repulsive area from outside (min over time of φᵢ − cᵢ below
+  −:data:`CLEARANCE_TOLERANCE`; the starts lie outside every closed repulsive area);
+- **deadlock** — it stalled (speed below ``stall_speed`` for ``stall_time``);
+- **success** — neither, it completed, and at the end it is on the path (the first-order distance
+  |φ|/‖∇φ‖ at most ``path_tolerance``) or passing an obstacle (inside a reactive area, or a perturbed
+  one 𝓡_δ of the switching field: on a closed path the robot meets the obstacles again and again, so the
+  horizon may end mid-bypass);
+- **other failure** — completed and safe, but at the end neither on the path nor passing an obstacle
+  (still far away, or lost). An interim criterion: the batch kernels do not yet record the last time
+  on the path nor the progress along it, which the final one (a rejoin time, no progress for long) needs.
+
+A finished chunk is written to ``out/chunks/`` and skipped when the run is resumed. :class:`QualityReport`
+aggregates per family and method: the rates, the median and 5th-percentile clearance (in level units:
+every φᵢ is scaled so that its minimum is −1), the median final path error, the switches and the minimum
+dwell time, and the throughput (trajectory-steps per second).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import time
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass, field
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..batch import simulate_batch
+from ..errors import ParameterError
+from ..switching import SwitchingField
+from .scenarios import FAMILIES, BenchScenario, draw_scenario
+
+__all__ = [
+    "CLEARANCE_TOLERANCE",
+    "METHODS",
+    "QualityConfig",
+    "QualityReport",
+    "build_method",
+    "classify",
+    "run_chunk",
+    "run_quality",
+    "switching_field",
+]
+
+#: The methods compared: the paper's composite and switching fields, then the baselines.
+METHODS = ("composite", "switching", "potential", "barrier", "blend")
+#: Clearance (φᵢ − cᵢ) below −this counts as having entered a closed repulsive area.
+CLEARANCE_TOLERANCE = 1e-9
+#: The δ tried, in order, for an obstacle whose perturbed boundary 𝓡_δ does not cross the path.
+DELTAS = (0.5, 0.3, 0.8, 0.2, 1.2, 0.1, 2.0)
+OUTCOMES = ("success", "safety violation", "deadlock", "other failure")
+
+
+@dataclass(frozen=True)
+class QualityConfig:
+    """What a benchmark run measures.
+
+    Attributes
+    ----------
+    scenarios
+        Kept scenarios per family.
+    starts
+        Starts per scenario (the same for every method).
+    seed
+        The seed of the families (:func:`~gvfield.bench.scenarios.draw_scenario`).
+    families, methods
+        Which families and methods.
+    dt, stall_speed, stall_time
+        The batch simulator's RK4 step and stall detection.
+    path_tolerance
+        The first-order distance to the path at the end below which a trajectory is back on it.
+    chunk
+        Draw indices per chunk (the unit of parallel work and of resuming).
+    settings
+        Per baseline, its parameters (e.g. ``{"barrier": {"alpha": 1.0}}``); default the baseline's.
+    """
+
+    scenarios: int = 10
+    starts: int = 100
+    seed: int = 0
+    families: tuple[str, ...] = ("circle", "ellipse", "closed", "sinusoid")
+    methods: tuple[str, ...] = ("composite", "switching")
+    dt: float = 0.01
+    stall_speed: float = 1e-4
+    stall_time: float = 5.0
+    path_tolerance: float = 0.01
+    chunk: int = 4
+    settings: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        for name in ("scenarios", "starts", "chunk"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ParameterError(name, "a positive integer", value)
+        for family in self.families:
+            if family not in FAMILIES:
+                raise ParameterError("families", f"names from {', '.join(FAMILIES)}", family)
+        for method in self.methods:
+            if method not in METHODS:
+                raise ParameterError("methods", f"names from {', '.join(METHODS)}", method)
+        object.__setattr__(self, "families", tuple(self.families))
+        object.__setattr__(self, "methods", tuple(self.methods))
+
+    def key(self) -> str:
+        """A short hash of everything that changes the results (names the chunk files)."""
+        return hashlib.sha256(json.dumps(asdict(self), sort_keys=True).encode()).hexdigest()[:12]
+
+
+# -- methods --------------------------------------------------------------------------------------
+def switching_field(scenario: BenchScenario) -> SwitchingField:
+    """The switching field of a scenario: ε = min(0.1, 0.45·(the band's room)), k_δ = 0.4, and per
+    obstacle the first δ of :data:`DELTAS` whose 𝓡_δ crosses the path (switching on)."""
+    composite = scenario.composite
+    levels = composite.equal_levels
+    epsilon = [
+        min(0.1, 0.45 * min(abs(e), abs(o.c - e))) for e, o in zip(levels, composite.obstacles, strict=True)
+    ]
+    deltas = [DELTAS[0]] * len(composite.obstacles)
+    field = SwitchingField(composite, epsilon=epsilon, delta=deltas, k_delta=0.4)
+    for i in range(len(deltas)):
+        for delta in DELTAS[1:]:
+            if field.switching[i].enabled:
+                break
+            trial = [*deltas[:i], delta, *deltas[i + 1 :]]
+            try:
+                candidate = SwitchingField(composite, epsilon=epsilon, delta=trial, k_delta=0.4)
+            except ParameterError:
+                continue
+            deltas, field = trial, candidate
+    return field
+
+
+def build_method(method: str, scenario: BenchScenario, settings: dict | None = None) -> Any:
+    """The system a method simulates on a scenario."""
+    if method == "composite":
+        return scenario.composite
+    if method == "switching":
+        return switching_field(scenario)
+    from .. import baselines
+
+    classes = {
+        "potential": baselines.PotentialFieldFollower,
+        "barrier": baselines.BarrierFilter,
+        "blend": baselines.WeightedBlend,
+    }
+    if method not in classes:
+        raise ParameterError("method", f"one of {', '.join(METHODS)}", method)
+    return classes[method](scenario.composite, **(settings or {}).get(method, {}))
+
+
+# -- one chunk ------------------------------------------------------------------------------------
+def run_chunk(config: QualityConfig, family: str, indices: Sequence[int]) -> dict:
+    """Draw the scenarios ``indices`` of a family and run every method on the kept ones.
+
+    Returns a JSON-ready dictionary: ``rejected`` ([draw index, reason] pairs), and per kept scenario its key,
+    obstacle kinds and per method the per-trajectory outcome arrays (:func:`classify`) and the time.
+    """
+    rejected: list[list] = []
+    kept = []
+    for index in indices:
+        drawn = draw_scenario(family, config.seed, index)
+        if isinstance(drawn, str):
+            rejected.append([index, drawn])
+            continue
+        kept.append(_run_scenario(config, drawn))
+    return {"family": family, "indices": list(indices), "rejected": rejected, "scenarios": kept}
+
+
+def _run_scenario(config: QualityConfig, scenario: BenchScenario) -> dict:
+    starts = scenario.starts(config.starts)
+    record: dict[str, Any] = {"key": scenario.key, "index": scenario.index, "kinds": list(scenario.kinds)}
+    steps = math.ceil(scenario.t_final / config.dt)
+    for method in config.methods:
+        begin = time.perf_counter()
+        try:
+            system = build_method(method, scenario, config.settings)
+            result = simulate_batch(
+                system,
+                starts,
+                scenario.t_final,
+                dt=config.dt,
+                stall_speed=config.stall_speed,
+                stall_time=config.stall_time,
+                progress=False,
+            )
+        except ParameterError as error:
+            record[method] = {"error": str(error)}
+            continue
+        outcome = classify(result, scenario, config.path_tolerance, _passing_levels(system))
+        outcome["seconds"] = time.perf_counter() - begin
+        outcome["steps"] = steps * len(starts)
+        record[method] = outcome
+    return record
+
+
+def _passing_levels(system: Any) -> list[float]:
+    """Per obstacle, the level below which the robot is passing it: 0 (the reactive area), or δᵢ where
+    the switching field's perturbed reactive field can act."""
+    if isinstance(system, SwitchingField):
+        return [s.delta if s.enabled else 0.0 for s in system.switching]
+    return [0.0] * len(getattr(system, "composite", system).obstacles)
+
+
+def classify(result: Any, scenario: BenchScenario, path_tolerance: float, passing: Sequence[float]) -> dict:
+    """Per trajectory of a :class:`~gvfield.batch.BatchResult`: its outcome (one of :data:`OUTCOMES`),
+    min clearance, final distance to the path, switches and minimum dwell time (JSON-ready lists).
+
+    ``passing`` gives per obstacle the level below which an end point counts as passing the obstacle.
+    """
+    clearance = np.min(result.min_clearance, axis=1)
+    violation = clearance < -CLEARANCE_TOLERANCE
+    deadlock = np.asarray(result.stalled) & ~violation
+    ends = result.final_states[:, :2]
+    distance = _path_distance(scenario, ends)
+    near = np.zeros(len(ends), dtype=bool)
+    for obstacle, level in zip(scenario.composite.obstacles, passing, strict=True):
+        near |= obstacle.reactive.value(ends, float(scenario.t_final)) < level
+    completed = np.asarray(result.status) == "completed"
+    success = completed & ~violation & ~deadlock & ((distance <= path_tolerance) | near)
+    outcome = np.where(success, 0, np.where(violation, 1, np.where(deadlock, 2, 3)))
+    dwell = np.where(np.isfinite(result.min_dwell_time), result.min_dwell_time, -1.0)
+    return {
+        "outcome": outcome.tolist(),
+        "clearance": clearance.tolist(),
+        "distance": distance.tolist(),
+        "switches": np.asarray(result.switches).tolist(),
+        "dwell": dwell.tolist(),
+    }
+
+
+def _path_distance(scenario: BenchScenario, points: np.ndarray) -> np.ndarray:
+    """The first-order distance |φ|/‖∇φ‖ to the path."""
+    phi = scenario.composite.path
+    with np.errstate(divide="ignore", invalid="ignore"):
+        distance = np.abs(phi.value(points)) / np.linalg.norm(phi.gradient(points), axis=-1)
+    return np.where(np.isfinite(distance), distance, np.inf)
+
+
+# -- the whole run --------------------------------------------------------------------------------
+def run_quality(
+    config: QualityConfig, out: str | Path | None = None, *, workers: int = 1, client: Any = None
+) -> QualityReport:
+    """Run the benchmark: chunks of draw indices per family until ``config.scenarios`` are kept.
+
+    ``out`` keeps finished chunks (``out/chunks/<key>-<family>-<first>.json``) and resumes from them;
+    ``workers`` > 1 runs chunks in a process pool; ``client`` (a ``dask.distributed.Client``) sends them
+    to a Dask cluster instead. The kept scenarios are the first ``config.scenarios`` by draw index, so
+    the report is the same for any number of workers.
+    """
+    folder = None if out is None else Path(out) / "chunks"
+    if folder is not None:
+        folder.mkdir(parents=True, exist_ok=True)
+    chunks: dict[str, list[dict]] = {}
+    for family in config.families:
+        chunks[family] = _family_chunks(config, family, folder, workers, client)
+    return QualityReport.collect(config, chunks)
+
+
+def _family_chunks(
+    config: QualityConfig, family: str, folder: Path | None, workers: int, client: Any
+) -> list:
+    done: list[dict] = []
+    start, wave = 0, max(1, workers)
+    while sum(len(c["scenarios"]) for c in done) < config.scenarios and start < 50 * config.scenarios:
+        ranges = [list(range(start + k * config.chunk, start + (k + 1) * config.chunk)) for k in range(wave)]
+        done += _run_wave(config, family, ranges, folder, workers, client)
+        start += wave * config.chunk
+    return done
+
+
+def _run_wave(config, family, ranges, folder, workers, client) -> list[dict]:
+    results: list[dict | None] = [_load(folder, config, family, r[0]) for r in ranges]
+    todo = [k for k, r in enumerate(results) if r is None]
+    if client is not None:
+        futures = [client.submit(run_chunk, config, family, ranges[k], pure=False) for k in todo]
+        fresh = client.gather(futures)
+    elif workers > 1 and len(todo) > 1:
+        # spawn, not fork: the numba kernels' OpenMP threads do not survive a fork
+        with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
+            fresh = list(
+                pool.map(run_chunk, [config] * len(todo), [family] * len(todo), [ranges[k] for k in todo])
+            )
+    else:
+        fresh = [run_chunk(config, family, ranges[k]) for k in todo]
+    for k, result in zip(todo, fresh, strict=True):
+        results[k] = result
+        _save(folder, config, family, ranges[k][0], result)
+    return [r for r in results if r is not None]
+
+
+def _chunk_path(folder: Path, config: QualityConfig, family: str, first: int) -> Path:
+    return folder / f"{config.key()}-{family}-{first:06d}.json"
+
+
+def _load(folder: Path | None, config: QualityConfig, family: str, first: int) -> dict | None:
+    if folder is None:
+        return None
+    path = _chunk_path(folder, config, family, first)
+    return json.loads(path.read_text(encoding="utf-8")) if path.exists() else None
+
+
+def _save(folder: Path | None, config: QualityConfig, family: str, first: int, result: dict) -> None:
+    if folder is not None:
+        path = _chunk_path(folder, config, family, first)
+        partial = path.with_suffix(".tmp")
+        partial.write_text(json.dumps(result), encoding="utf-8")
+        partial.replace(path)  # a chunk file is whole or absent: resuming never reads half a chunk
+
+
+# -- the report -----------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class QualityReport:
+    """Per family and method, the aggregated figures; the scenarios kept and the rejections."""
+
+    config: QualityConfig
+    rows: tuple[dict, ...]
+    rejected: dict
+    scenarios: dict
+    failures: tuple[dict, ...]
+
+    @classmethod
+    def collect(cls, config: QualityConfig, chunks: dict[str, list[dict]]) -> QualityReport:
+        rows, failures, rejected, kept = [], [], {}, {}
+        for family, results in chunks.items():
+            scenarios = sorted((s for c in results for s in c["scenarios"]), key=lambda s: s["index"])
+            scenarios = scenarios[: config.scenarios]
+            last = scenarios[-1]["index"] if len(scenarios) == config.scenarios else math.inf
+            counts: dict[str, int] = {}
+            for c in results:  # the rejections among the draws up to the last scenario kept
+                for index, reason in c["rejected"]:
+                    if index <= last:
+                        counts[reason] = counts.get(reason, 0) + 1
+            rejected[family] = counts
+            kept[family] = [s["key"] for s in scenarios]
+            for method in config.methods:
+                rows.append(_row(family, method, scenarios))
+                failures += _failures(family, method, scenarios)
+        return cls(config, tuple(rows), rejected, kept, tuple(failures))
+
+    def as_dict(self) -> dict:
+        """JSON-ready."""
+        return {
+            "config": asdict(self.config),
+            "rows": list(self.rows),
+            "rejected": self.rejected,
+            "scenarios": self.scenarios,
+            "failures": list(self.failures),
+        }
+
+    def markdown(self) -> str:
+        """The table: one row per family and method."""
+        head = (
+            "| family | method | trajectories | success | safety violations | deadlocks | other failures "
+            "| clearance median | clearance p5 | final distance median | switches (mean) | min dwell "
+            "| steps/s |"
+        )
+        lines = [head, "|" + "---|" * 13]
+        for r in self.rows:
+            dwell = "–" if r["min_dwell"] is None else f"{r['min_dwell']:.3g}"
+            lines.append(
+                f"| {r['family']} | {r['method']} | {r['trajectories']} | {_pct(r['success'])} "
+                f"| {_pct(r['safety violation'])} | {_pct(r['deadlock'])} | {_pct(r['other failure'])} "
+                f"| {r['clearance median']:.3g} | {r['clearance p5']:.3g} | {r['distance median']:.2g} "
+                f"| {r['switches mean']:.2f} | {dwell} | {r['steps per second']:.3g} |"
+            )
+        return "\n".join(lines)
+
+
+def _pct(rate: float) -> str:
+    return f"{100 * rate:.2f}%"
+
+
+def _row(family: str, method: str, scenarios: list[dict]) -> dict:
+    runs = [s[method] for s in scenarios if method in s and "outcome" in s[method]]
+    errors = sum(1 for s in scenarios if method in s and "error" in s[method])
+    outcome = np.array([o for r in runs for o in r["outcome"]], dtype=int)
+    clearance = np.array([c for r in runs for c in r["clearance"]])
+    distance = np.array([d for r in runs for d in r["distance"]])
+    switches = np.array([w for r in runs for w in r["switches"]])
+    dwell = np.array([d for r in runs for d in r["dwell"] if d >= 0])
+    total = max(len(outcome), 1)
+    row = {"family": family, "method": method, "trajectories": len(outcome), "not built": errors}
+    for k, name in enumerate(OUTCOMES):
+        row[name] = float(np.sum(outcome == k) / total)
+    row["clearance median"] = float(np.median(clearance)) if len(clearance) else math.nan
+    row["clearance p5"] = float(np.percentile(clearance, 5)) if len(clearance) else math.nan
+    row["distance median"] = float(np.median(distance)) if len(distance) else math.nan
+    row["switches mean"] = float(np.mean(switches)) if len(switches) else 0.0
+    row["min_dwell"] = float(dwell.min()) if len(dwell) else None
+    seconds = sum(r["seconds"] for r in runs)
+    row["steps per second"] = float(sum(r["steps"] for r in runs) / seconds) if seconds > 0 else math.nan
+    return row
+
+
+def _failures(family: str, method: str, scenarios: list[dict]) -> list[dict]:
+    found = []
+    for s in scenarios:
+        run = s.get(method, {})
+        for k, code in enumerate(run.get("outcome", [])):
+            if code != 0:
+                found.append(
+                    {
+                        "scenario": s["key"],
+                        "method": method,
+                        "start": k,
+                        "outcome": OUTCOMES[code],
+                        "family": family,
+                    }
+                )
+    return found

@@ -1,0 +1,76 @@
+"""The quality benchmark's runner: classification, chunks, resuming, workers (a small version)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from gvfield import ParameterError
+from gvfield.bench.quality import QualityConfig, build_method, run_chunk, run_quality, switching_field
+from gvfield.bench.scenarios import draw_scenario
+
+SMALL = QualityConfig(scenarios=2, starts=12, seed=1, families=("circle",), chunk=2, dt=0.02)
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    out = tmp_path_factory.mktemp("quality")
+    return run_quality(SMALL, out), out
+
+
+def test_the_report_has_a_row_per_family_and_method(report) -> None:
+    result, _ = report
+    assert [(r["family"], r["method"]) for r in result.rows] == [
+        ("circle", "composite"),
+        ("circle", "switching"),
+    ]
+    for row in result.rows:
+        assert row["trajectories"] == 24
+        rates = [row[k] for k in ("success", "safety violation", "deadlock", "other failure")]
+        assert sum(rates) == pytest.approx(1.0) and row["safety violation"] == 0.0
+    switching = result.rows[1]
+    assert switching["deadlock"] == 0.0 and switching["min_dwell"] > 0.0  # no Zeno: a positive dwell time
+    table = result.markdown()
+    assert table.splitlines()[0].startswith("| family | method |") and "| circle | switching |" in table
+    json.dumps(result.as_dict())
+    failures = {(f["scenario"], f["method"], f["start"]) for f in result.failures}
+    assert len(failures) == sum(round(r["trajectories"] * (1 - r["success"])) for r in result.rows)
+
+
+def test_a_run_resumes_from_its_chunks_and_workers_do_not_change_it(report) -> None:
+    result, out = report
+    chunks = sorted((out / "chunks").glob("*.json"))
+    assert chunks and all(p.name.startswith(SMALL.key()) for p in chunks)
+    again = run_quality(SMALL, out)  # every chunk is read back: nothing is simulated
+    assert again.rows == result.rows and again.scenarios == result.scenarios
+    alone = run_chunk(SMALL, "circle", [0, 1])
+    first = json.loads(chunks[0].read_text())
+    assert [s["key"] for s in alone["scenarios"]] == [s["key"] for s in first["scenarios"]]
+    for a, b in zip(alone["scenarios"], first["scenarios"], strict=True):
+        assert a["switching"]["outcome"] == b["switching"]["outcome"]
+        assert np.allclose(a["composite"]["clearance"], b["composite"]["clearance"])
+
+
+def test_two_workers_give_the_same_report(report) -> None:
+    result, _ = report
+    parallel = run_quality(SMALL, None, workers=2)
+    strip = [{k: v for k, v in r.items() if k != "steps per second"} for r in parallel.rows]
+    assert strip == [{k: v for k, v in r.items() if k != "steps per second"} for r in result.rows]
+
+
+def test_the_switching_field_is_on_for_every_obstacle_it_can_be() -> None:
+    scenario = draw_scenario("circle", 1, 0)
+    field = switching_field(scenario)
+    assert all(s.enabled for s in field.switching)
+    assert build_method("composite", scenario) is scenario.composite
+
+
+def test_bad_configurations() -> None:
+    with pytest.raises(ParameterError, match=r"^families: must be names from"):
+        QualityConfig(families=("spiral",))
+    with pytest.raises(ParameterError, match=r"^methods: must be names from"):
+        QualityConfig(methods=("magic",))
+    with pytest.raises(ParameterError, match=r"^starts: must be a positive integer"):
+        QualityConfig(starts=0)
