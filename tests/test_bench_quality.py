@@ -74,3 +74,30 @@ def test_bad_configurations() -> None:
         QualityConfig(methods=("magic",))
     with pytest.raises(ParameterError, match=r"^starts: must be a positive integer"):
         QualityConfig(starts=0)
+
+
+def test_a_dask_cluster_gives_the_same_report(report) -> None:
+    distributed = pytest.importorskip("distributed")
+    result, _ = report
+    with (
+        distributed.LocalCluster(n_workers=1, threads_per_worker=1, dashboard_address=None) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        remote = run_quality(SMALL, None, client=client)
+    strip = [{k: v for k, v in r.items() if k != "steps per second"} for r in remote.rows]
+    assert strip == [{k: v for k, v in r.items() if k != "steps per second"} for r in result.rows]
+
+
+def test_the_command_writes_the_table_the_json_and_the_figure(tmp_path, capsys) -> None:
+    from gvfield.cli import main
+
+    argv = ["bench", "quality", "--scenarios", "1", "--starts", "6", "--seed", "1", "--families", "circle"]
+    assert main([*argv, "--dt", "0.02", "--out", str(tmp_path)]) == 0
+    printed = capsys.readouterr().out
+    assert "| circle | switching |" in printed
+    table = (tmp_path / "quality.md").read_text()
+    assert "| circle | composite |" in table and "Rejected draws" in table
+    data = json.loads((tmp_path / "quality.json").read_text())
+    assert data["config"]["starts"] == 6 and len(data["rows"]) == 2
+    assert (tmp_path / "quality.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert main(["bench", "quality", "--workers", "0", "--out", str(tmp_path)]) == 2

@@ -33,8 +33,10 @@ from .switching import SwitchingField
 
 __all__ = [
     "CONSTRUCTION_PANELS",
+    "OUTCOME_COLORS",
     "composite_construction_figure",
     "field_figure",
+    "quality_figure",
     "save_figure",
     "save_scenario_animation",
     "save_scenario_figure",
@@ -232,3 +234,42 @@ def save_scenario_animation(field: Any, trajectories: Sequence[Any], path: Any, 
     movie = animate(field, list(trajectories), Path(path), **options)
     plt.close(movie.figure)
     return Path(path)
+
+
+# -- the guidance-quality benchmark --------------------------------------------------------------------
+#: The colours of the outcomes in :func:`quality_figure`.
+OUTCOME_COLORS = {
+    "success": "tab:green",
+    "safety violation": "tab:red",
+    "deadlock": "tab:orange",
+    "other failure": "tab:gray",
+}
+
+
+def quality_figure(rows: Sequence[dict]) -> Any:
+    """The benchmark's outcomes and clearances per family and method (rows of a
+    :class:`~gvfield.bench.quality.QualityReport`): (a) stacked bars of the outcome rates, (b) the
+    median clearance with the 5th percentile below it."""
+    labels = [f"{r['family']}\n{r['method']}" for r in rows]
+    x = np.arange(len(rows))
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(max(6.0, 0.9 * len(rows) + 2), 6.5), sharex=True)
+    base = np.zeros(len(rows))
+    for outcome, color in OUTCOME_COLORS.items():
+        values = np.array([r[outcome] for r in rows])
+        top.bar(x, 100 * values, bottom=100 * base, color=color, label=outcome)
+        base += values
+    top.set_ylabel("trajectories (%)")
+    top.set_ylim(0, 100)
+    top.legend(loc="lower right", fontsize=8, framealpha=0.9)
+    top.set_title("(a) outcomes")
+    median = np.array([r["clearance median"] for r in rows])
+    low = np.array([r["clearance p5"] for r in rows])
+    bottom.bar(x, median, color="tab:blue", alpha=0.6, label="median")
+    bottom.scatter(x, low, color="black", marker="_", s=200, label="5th percentile", zorder=3)
+    bottom.axhline(0.0, color="tab:red", lw=1)
+    bottom.set_ylabel("min clearance φᵢ − cᵢ")
+    bottom.set_title("(b) clearance")
+    bottom.legend(fontsize=8)
+    bottom.set_xticks(x, labels, fontsize=8)
+    fig.tight_layout()
+    return fig

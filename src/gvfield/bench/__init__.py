@@ -5,7 +5,12 @@
 - :mod:`gvfield.bench.simulate` — batch simulation against loops of ``simulate`` and ``solve_ivp``; 3D,
   switching fields and unicycles in the batch; the deployment controller's tick.
 
+- :mod:`gvfield.bench.quality` — the guidance-quality benchmark: the paper's fields and the baselines on
+  the random scenarios of :mod:`gvfield.bench.scenarios` (``gvfield bench quality``; not part of
+  ``gvfield bench`` alone, which runs the speed benchmarks).
+
 They are measurements, not tests: nothing here asserts a time.
 """
 
+#: The speed benchmarks that ``gvfield bench`` runs.
 BENCHMARKS = ("field", "simulate")

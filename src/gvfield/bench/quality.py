@@ -49,9 +49,11 @@ __all__ = [
     "QualityReport",
     "build_method",
     "classify",
+    "main",
     "run_chunk",
     "run_quality",
     "switching_field",
+    "write_report",
 ]
 
 #: The methods compared: the paper's composite and switching fields, then the baselines.
@@ -420,3 +422,88 @@ def _failures(family: str, method: str, scenarios: list[dict]) -> list[dict]:
                     }
                 )
     return found
+
+
+# -- files and the command line -------------------------------------------------------------------
+def write_report(report: QualityReport, out: str | Path) -> list[Path]:
+    """``quality.md`` (the table and the rejections), ``quality.json`` and ``quality.png`` in ``out``."""
+    from ..figures import quality_figure, save_figure
+
+    folder = Path(out)
+    folder.mkdir(parents=True, exist_ok=True)
+    rejected = "; ".join(
+        f"{family}: " + (", ".join(f"{n} × {reason}" for reason, n in sorted(counts.items())) or "none")
+        for family, counts in report.rejected.items()
+    )
+    config = report.config
+    text = (
+        f"# Guidance quality: {config.scenarios} scenarios per family, {config.starts} starts each, "
+        f"seed {config.seed}\n\n{report.markdown()}\n\nRejected draws (the first failing assumption): "
+        f"{rejected}.\n"
+    )
+    files = [folder / "quality.md", folder / "quality.json", folder / "quality.png"]
+    files[0].write_text(text, encoding="utf-8")
+    files[1].write_text(json.dumps(report.as_dict(), indent=1) + "\n", encoding="utf-8")
+    save_figure(quality_figure(report.rows), files[2])
+    return files
+
+
+def parser() -> Any:
+    """The options of ``gvfield bench quality``."""
+    import argparse
+
+    parser = argparse.ArgumentParser(
+        prog="gvfield bench quality", description="The guidance-quality benchmark on random scenarios."
+    )
+    parser.add_argument("--scenarios", type=int, default=10, help="scenarios kept per family (default 10)")
+    parser.add_argument("--starts", type=int, default=100, help="starts per scenario (default 100)")
+    parser.add_argument("--seed", type=int, default=0, help="the seed of the scenario families")
+    parser.add_argument("--families", nargs="+", default=list(QualityConfig.families), choices=FAMILIES)
+    parser.add_argument("--methods", nargs="+", default=list(QualityConfig.methods), choices=METHODS)
+    parser.add_argument("--dt", type=float, default=QualityConfig.dt, help="the batch RK4 step")
+    parser.add_argument("--out", default="out/quality", help="output folder (chunks are kept for resuming)")
+    parser.add_argument("--workers", type=int, default=1, help="local worker processes (default 1)")
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument("--scheduler", help="the address of a Dask distributed scheduler to send chunks to")
+    where.add_argument(
+        "--dask", action="store_true", help="run on a local Dask cluster (--workers processes)"
+    )
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the benchmark with the command-line arguments ``argv``; prints the table."""
+    args = parser().parse_args(argv)
+    config = QualityConfig(
+        scenarios=args.scenarios,
+        starts=args.starts,
+        seed=args.seed,
+        families=tuple(args.families),
+        methods=tuple(args.methods),
+        dt=args.dt,
+    )
+    if args.workers < 1:
+        raise ParameterError("--workers", "a positive integer", args.workers)
+    if args.scheduler or args.dask:
+        report = _on_dask(config, args)
+    else:
+        report = run_quality(config, args.out, workers=args.workers)
+    print(report.markdown())
+    for path in write_report(report, args.out):
+        print(f"wrote {path}")
+    return 0
+
+
+def _on_dask(config: QualityConfig, args: Any) -> QualityReport:
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise ParameterError("--dask", "used with Dask installed (pip install 'gvfield[dask]')", "") from None
+    if args.scheduler:
+        with Client(args.scheduler) as client:
+            return run_quality(config, args.out, client=client)
+    with (
+        LocalCluster(n_workers=args.workers, threads_per_worker=1, dashboard_address=None) as cluster,
+        Client(cluster) as client,
+    ):
+        return run_quality(config, args.out, client=client)
