@@ -10,7 +10,7 @@ Commands (``gvfield COMMAND --help`` for each):
 - ``gvfield show SCENARIO`` — the scenario as YAML (start your own from a built-in).
 - ``gvfield bench [field|simulate|quality] [OPTIONS]`` — the speed benchmarks, printing the ratios; the
   guidance-quality benchmark on random scenarios (``quality --scenarios N --starts M --seed S --workers N
-  [--dask | --scheduler ADDRESS]``).
+  [--dask | --scheduler ADDRESS]``); Huber et al.'s head-to-head protocol (``huber``).
 
 SCENARIO is a YAML file or a built-in name (``simulation1`` … ``simulation4``). Exit codes: 0 success,
 1 the run or check found a failure (a trajectory entered a repulsive area or did not complete; a
@@ -131,7 +131,7 @@ def _bench(args: argparse.Namespace) -> int:
     names = BENCHMARKS if args.which == "all" else (args.which,)
     if args.which == "all" and args.options:
         raise ParameterError(
-            "bench", "given a benchmark name (field, simulate, quality) with options", args.options
+            "bench", "given a benchmark name (field, simulate, quality, huber) with options", args.options
         )
     for name in names:
         module = importlib.import_module(f"gvfield.bench.{name}")
@@ -187,7 +187,9 @@ def _parser() -> argparse.ArgumentParser:
         help="the field and simulation benchmarks (ratios measured in one run)",
         description="Run the benchmarks; options after the name go to it (gvfield bench field --help).",
     )
-    bench.add_argument("which", nargs="?", default="all", choices=("all", "field", "simulate", "quality"))
+    bench.add_argument(
+        "which", nargs="?", default="all", choices=("all", "field", "simulate", "quality", "huber")
+    )
     bench.add_argument("options", nargs=argparse.REMAINDER, help="options of the benchmark")
     bench.set_defaults(run=_bench)
     return parser
