@@ -92,7 +92,7 @@ def test_the_command_writes_the_table_the_json_and_the_figure(tmp_path, capsys) 
     from gvfield.cli import main
 
     argv = ["bench", "quality", "--scenarios", "1", "--starts", "6", "--seed", "1", "--families", "circle"]
-    assert main([*argv, "--dt", "0.02", "--out", str(tmp_path)]) == 0
+    assert main([*argv, "--dt", "0.02", "--gallery", "2", "--out", str(tmp_path)]) == 0
     printed = capsys.readouterr().out
     assert "| circle | switching |" in printed
     table = (tmp_path / "quality.md").read_text()
@@ -100,4 +100,19 @@ def test_the_command_writes_the_table_the_json_and_the_figure(tmp_path, capsys) 
     data = json.loads((tmp_path / "quality.json").read_text())
     assert data["config"]["starts"] == 6 and len(data["rows"]) == 2
     assert (tmp_path / "quality.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    for row in data["rows"]:  # a method with failures has its gallery
+        assert (tmp_path / f"gallery_{row['method']}.png").exists() == (row["success"] < 1.0)
     assert main(["bench", "quality", "--workers", "0", "--out", str(tmp_path)]) == 2
+
+
+def test_a_gallery_case_is_reproduced_from_its_seed(report) -> None:
+    from gvfield.bench.quality import gallery_cases
+
+    result, _ = report
+    failures = [f for f in result.failures if f["method"] == "composite"]
+    if not failures:
+        pytest.skip("no failure of the composite field in this small run")
+    ((system, run, title),) = gallery_cases(result, "composite", 1)
+    first = failures[0]
+    assert title.startswith(f"{first['scenario']} start {first['start']}")
+    assert system is not None and run.t[-1] > 0.0

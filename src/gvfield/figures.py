@@ -8,6 +8,7 @@ functions write it, close it and return the file; :func:`save_figure` does so fo
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from contextlib import suppress
 from pathlib import Path
@@ -36,6 +37,7 @@ __all__ = [
     "OUTCOME_COLORS",
     "composite_construction_figure",
     "field_figure",
+    "gallery_figure",
     "quality_figure",
     "save_figure",
     "save_scenario_animation",
@@ -272,4 +274,28 @@ def quality_figure(rows: Sequence[dict]) -> Any:
     bottom.legend(fontsize=8)
     bottom.set_xticks(x, labels, fontsize=8)
     fig.tight_layout()
+    return fig
+
+
+def gallery_figure(panels: Sequence[tuple[Any, Any, str]], columns: int = 3) -> Any:
+    """Failure cases side by side: each panel ``(field, trajectory, title)`` shows the field's boundaries
+    (filled obstacles; 𝓔 and 𝓡_δ of a switching field) and the trajectory from its start (σ-coloured
+    for a switching field), framed by :func:`scenario_bounds`."""
+    columns = max(1, min(columns, len(panels)))
+    rows = max(1, math.ceil(len(panels) / columns))
+    fig, axes = plt.subplots(
+        rows, columns, figsize=(4.2 * columns, 3.9 * rows), squeeze=False, layout="constrained"
+    )
+    for ax, (field, run, title) in zip(axes.ravel(), panels, strict=False):
+        switching = isinstance(field, SwitchingField)
+        bounds = scenario_bounds(field, [run])
+        plot_boundaries(
+            field, bounds, ax=ax, equal_level=switching, delta_level=True if switching else None, fill=True
+        )
+        plot_trajectory(run, ax, color=None if switching else TRAJECTORY_COLOR)
+        ax.plot(*run.states[-1, :2], "x", color="black", ms=8)
+        ax.set_title(title, fontsize=8)
+        ax.set_aspect("equal")
+    for ax in axes.ravel()[len(panels) :]:
+        ax.set_axis_off()
     return fig

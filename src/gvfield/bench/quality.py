@@ -49,6 +49,7 @@ __all__ = [
     "QualityReport",
     "build_method",
     "classify",
+    "gallery_cases",
     "main",
     "run_chunk",
     "run_quality",
@@ -425,9 +426,10 @@ def _failures(family: str, method: str, scenarios: list[dict]) -> list[dict]:
 
 
 # -- files and the command line -------------------------------------------------------------------
-def write_report(report: QualityReport, out: str | Path) -> list[Path]:
-    """``quality.md`` (the table and the rejections), ``quality.json`` and ``quality.png`` in ``out``."""
-    from ..figures import quality_figure, save_figure
+def write_report(report: QualityReport, out: str | Path, *, gallery: int = 6) -> list[Path]:
+    """``quality.md`` (the table and the rejections), ``quality.json``, ``quality.png`` and, per method
+    with failures, ``gallery_<method>.png`` (up to ``gallery`` cases, :func:`gallery_cases`) in ``out``."""
+    from ..figures import gallery_figure, quality_figure, save_figure
 
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
@@ -445,7 +447,44 @@ def write_report(report: QualityReport, out: str | Path) -> list[Path]:
     files[0].write_text(text, encoding="utf-8")
     files[1].write_text(json.dumps(report.as_dict(), indent=1) + "\n", encoding="utf-8")
     save_figure(quality_figure(report.rows), files[2])
+    for method in report.config.methods if gallery > 0 else ():
+        panels = gallery_cases(report, method, gallery)
+        if panels:
+            files.append(save_figure(gallery_figure(panels), folder / f"gallery_{method}.png"))
     return files
+
+
+def gallery_cases(report: QualityReport, method: str, count: int = 6) -> list[tuple[Any, Any, str]]:
+    """Up to ``count`` failures of a method, each re-simulated from its seed with
+    :func:`~gvfield.simulate.simulate` (event-accurate): ``(system, trajectory, title)``, the title
+    naming the scenario key, the start and the outcome — enough to reproduce it. The kinds of failure
+    take turns, so a rarer one is shown too."""
+    from ..simulate import simulate
+
+    config = report.config
+    failures = [f for f in report.failures if f["method"] == method]
+    by_kind: dict[str, list[dict]] = {}
+    for f in failures:
+        by_kind.setdefault(f["outcome"], []).append(f)
+    chosen: list[dict] = []
+    while len(chosen) < count and any(by_kind.values()):
+        for kind in list(by_kind):
+            if by_kind[kind] and len(chosen) < count:
+                chosen.append(by_kind[kind].pop(0))
+    panels = []
+    for f in chosen:
+        family, seed, index = f["scenario"].split("/")
+        scenario = draw_scenario(family, int(seed), int(index))
+        system = build_method(method, scenario, config.settings)
+        start = scenario.starts(config.starts)[f["start"]]
+        run = simulate(
+            system, start, scenario.t_final, stall_speed=config.stall_speed, stall_time=config.stall_time
+        )
+        title = (
+            f"{f['scenario']} start {f['start']} {np.round(start, 2).tolist()}\n{f['outcome']} ({run.status})"
+        )
+        panels.append((system, run, title))
+    return panels
 
 
 def parser() -> Any:
@@ -463,6 +502,7 @@ def parser() -> Any:
     parser.add_argument("--dt", type=float, default=QualityConfig.dt, help="the batch RK4 step")
     parser.add_argument("--out", default="out/quality", help="output folder (chunks are kept for resuming)")
     parser.add_argument("--workers", type=int, default=1, help="local worker processes (default 1)")
+    parser.add_argument("--gallery", type=int, default=6, help="failure cases drawn per method (default 6)")
     where = parser.add_mutually_exclusive_group()
     where.add_argument("--scheduler", help="the address of a Dask distributed scheduler to send chunks to")
     where.add_argument(
@@ -489,7 +529,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     else:
         report = run_quality(config, args.out, workers=args.workers)
     print(report.markdown())
-    for path in write_report(report, args.out):
+    for path in write_report(report, args.out, gallery=args.gallery):
         print(f"wrote {path}")
     return 0
 
