@@ -10,7 +10,9 @@
   u_z = clip(s χ_z/‖(χ_x, χ_y)‖, ±u_max) first, then u_θ with χ̇ = J (s cos θ, s sin θ, u_z) + ∂χ/∂t;
 - for a switching field (in any dimension n, as the batch kernels of :mod:`gvfield.batch_switching`): the
   same commands for χ_σ, with the mode kept between ticks (in mode 2 the laws take χ_Rδ, its Jacobian
-  and ∂χ_Rδ/∂t = 0).
+  and ∂χ_Rδ/∂t = 0);
+- for a baseline of :mod:`gvfield.baselines`: the same commands for its field, from its generated kernels
+  (:mod:`gvfield.baselines._kernels`, the point functions' signatures are the composite's).
 
 The compiled point functions of an n-dimensional field are ``point_field(x0, …, x{n−1}, t, p) -> (r0, …,
 r{n−1}, flag)`` and ``point_derivatives(x0, …, x{n−1}, t, p) -> (r0, …, r{n−1}, J00, J01, …, J{n−1}{n−1}
@@ -92,7 +94,8 @@ class Controller:
     Parameters
     ----------
     field
-        A composite field (2D for a unicycle, 3D for a Dubins3D), or a switching field (in ℝⁿ): the
+        A composite field (2D for a unicycle, 3D for a Dubins3D), a baseline of :mod:`gvfield.baselines` (its
+        generated kernels; ``field`` is then the composite it wraps), or a switching field (in ℝⁿ): the
         controller then keeps the mode σ between ticks, switching when the state entered a band E^ε_i
         since the last tick (or jumped over it) and back when φᵢ ≥ 0 inside an ε_o ball — the automaton
         of eq. eqswitch, decided at the ticks. ``mode`` is −1 for σ = 1, else the active obstacle.
@@ -109,17 +112,21 @@ class Controller:
     """
 
     def __init__(self, field: Any, robot: Robot | None = None) -> None:
+        from .baselines import Baseline
         from .switching import SwitchingField
 
         self.switching = field if isinstance(field, SwitchingField) else None
-        composite = field.composite if self.switching is not None else field
+        self.baseline = field if isinstance(field, Baseline) else None
+        wrapped = self.switching is not None or self.baseline is not None
+        composite = field.composite if wrapped else field
         if not isinstance(composite, CompositeField):
-            raise ParameterError("field", "a CompositeField or a SwitchingField", type(field).__name__)
+            rule = "a CompositeField or a SwitchingField (or a baseline of gvfield.baselines)"
+            raise ParameterError("field", rule, type(field).__name__)
         self.field = composite
         self.robot = SingleIntegrator() if robot is None else robot
         self._command = self._law(self.robot)
         self._dim, self._n = self.robot.state_dim(composite.dim), composite.dim
-        compiled = composite.compiled
+        compiled = composite.compiled if self.baseline is None else self.baseline.compiled
         self._params = compiled.params
         self._point_field = compiled.point_field
         self._point_derivatives = compiled.point_derivatives
@@ -237,5 +244,8 @@ class Controller:
     def _raise(self, t: float, state: Any) -> None:
         """Raise the field's own error for this point (singular, not finite, or a bad state)."""
         point = np.asarray(state, dtype=float)[: self.field.dim]
-        self.field.derivatives_at(point, t)
+        if self.baseline is not None:
+            self.baseline.value_and_jacobian(point, t)
+        else:
+            self.field.derivatives_at(point, t)
         raise SingularPointError(f"the field is undefined at {point.tolist()} (t = {t})")

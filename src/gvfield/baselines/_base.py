@@ -17,6 +17,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from .. import _validate
+from ..compile import FLAG_NONFINITE, FLAG_SINGULAR, CompiledField
 from ..composite import CompositeField
 from ..errors import EvaluationError, ParameterError, SingularPointError
 from ..fields import normalize, vector_norm
@@ -28,6 +29,7 @@ __all__ = ["SPEEDS", "Baseline", "positive", "scale_speed"]
 #: How the raw field v becomes the velocity command (see :func:`scale_speed`).
 SPEEDS = ("saturate", "unit", "raw")
 _ON_SINGULAR = ("raise", "zero", "nan")
+_BACKENDS = ("numpy", "compiled")
 #: Relative step of the central differences (in ξ: times max(1, |ξⱼ|); in t: times max(1, |t|)).
 FD_STEP = 1e-6
 
@@ -52,6 +54,11 @@ def scale_speed(vectors: np.ndarray, jacobians: np.ndarray | None, speed: str) -
     values = np.where(fast[:, None], unit, vectors)
     jac = None if jacobians is None else np.where(fast[:, None, None], unit_jac, jacobians)
     return values, jac, np.zeros(len(vectors), dtype=bool)
+
+
+def _choose_backend(backend: str) -> bool:
+    """Whether ``backend`` (``"numpy"`` or ``"compiled"``) is the compiled one."""
+    return _validate.choice("backend", backend, _BACKENDS) == "compiled"
 
 
 def positive(name: str, value: Any) -> float:
@@ -106,6 +113,15 @@ class Baseline:
         return tuple(o.moving for o in self.composite.obstacles)
 
     @cached_property
+    def compiled(self) -> CompiledField:
+        """The baseline's compiled kernels (:mod:`gvfield.baselines._kernels`; generated, or loaded from the
+        cache, on first use): ``point_field``, ``point_jacobian``, ``point_derivatives`` and the loops over
+        points, with a composite field's signatures (what ``simulate_batch`` and ``Controller`` run)."""
+        from ._kernels import compiled_baseline
+
+        return compiled_baseline(self)
+
+    @cached_property
     def _compiled(self) -> tuple | None:
         """The compiled point functions of the path's and the obstacles' functions (None: NumPy only)."""
         return compiled_functions(self.composite)
@@ -128,22 +144,28 @@ class Baseline:
         return self.composite.path_error(points)
 
     # -- vectorized evaluation ---------------------------------------------------------------
-    def __call__(self, points: Any, t: float = 0.0, *, on_singular: str = "raise") -> np.ndarray:
+    def __call__(
+        self, points: Any, t: float = 0.0, *, on_singular: str = "raise", backend: str = "numpy"
+    ) -> np.ndarray:
         """The baseline's field at points ``(..., n)``; returns ``(..., n)``.
 
         ``on_singular`` (``"raise"``, ``"zero"``, ``"nan"``): what to give where the field is undefined
-        (a normalized field whose raw field vanishes there).
+        (a normalized field whose raw field vanishes there). ``backend``: ``"numpy"`` (the reference,
+        default) or ``"compiled"`` (the generated kernels of :attr:`compiled`, equal to rounding).
         """
         p, time = self._points(points, t)
-        values, _, singular = self._evaluate(p.reshape(-1, self.dim), time, jacobian=False)
+        evaluate = self._evaluate_compiled if _choose_backend(backend) else self._evaluate
+        values, _, singular = evaluate(p.reshape(-1, self.dim), time, jacobian=False)
         return self._finish(values, singular, on_singular, p).reshape(p.shape)
 
     def value_and_jacobian(
-        self, points: Any, t: float = 0.0, *, on_singular: str = "raise"
+        self, points: Any, t: float = 0.0, *, on_singular: str = "raise", backend: str = "numpy"
     ) -> tuple[np.ndarray, np.ndarray]:
-        """The field ``(..., n)`` and its Jacobian ∂χ/∂ξ ``(..., n, n)`` at points ``(..., n)``."""
+        """The field ``(..., n)`` and its Jacobian ∂χ/∂ξ ``(..., n, n)`` at points ``(..., n)`` (``backend``
+        as for :meth:`__call__`)."""
         p, time = self._points(points, t)
-        values, jac, singular = self._evaluate(p.reshape(-1, self.dim), time, jacobian=True)
+        evaluate = self._evaluate_compiled if _choose_backend(backend) else self._evaluate
+        values, jac, singular = evaluate(p.reshape(-1, self.dim), time, jacobian=True)
         n = self.dim
         values = self._finish(values, singular, on_singular, p).reshape(p.shape)
         jac = self._finish(jac, singular, on_singular, p).reshape(*p.shape[:-1], n, n)
@@ -208,6 +230,20 @@ class Baseline:
                     jac = np.where(active[:, None, None], jac, path_jac)
         if jacobian and not analytic:
             jac = self._central_jacobian(p, t)
+        return values, jac, singular
+
+    def _evaluate_compiled(self, p: np.ndarray, t: float, jacobian: bool) -> tuple:
+        """(output, Jacobian or None, singular mask) at validated points ``(N, n)`` from the kernels; a
+        point flagged non-finite (and not singular) gets NaN, which :meth:`_finish` reports."""
+        flat = np.ascontiguousarray(p, dtype=float)
+        if jacobian:
+            values, jac, flags = self.compiled.jacobian(flat, t)
+        else:
+            (values, flags), jac = self.compiled.field(flat, t), None
+        singular = (flags & FLAG_SINGULAR) != 0
+        broken = ((flags & FLAG_NONFINITE) != 0) & ~singular
+        if np.any(broken):
+            values = np.where(broken[:, None], np.nan, values)
         return values, jac, singular
 
     def _central_jacobian(self, p: np.ndarray, t: float) -> np.ndarray:
