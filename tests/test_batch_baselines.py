@@ -16,8 +16,8 @@ from helpers import sim
 from numpy.testing import assert_allclose
 
 import gvfield as gv
-from gvfield import compile
-from gvfield.baselines import BarrierFilter, PotentialFieldFollower, WeightedBlend
+from gvfield import _kernel_lib, compile
+from gvfield.baselines import BarrierFilter, PotentialFieldFollower, WeightedBlend, solve_qp
 from gvfield.baselines._kernels import kernel_source
 from gvfield.batch import _batch_module
 from gvfield.controller import _turn_rate
@@ -150,6 +150,37 @@ def test_compiled_in_three_dimensions_and_with_a_moving_obstacle(make, scenario)
     assert_same(ours[:, n : n + n * n], np.array([r[1].ravel() for r in reference]), 1e-11)
     assert_same(ours[:, n + n * n :], np.array([r[2] for r in reference]), 1e-7)
     assert np.any(ours[:, n + n * n :] != 0.0) == baseline.moving
+
+
+def kernel_qp(u_ref: np.ndarray, A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The kernel library's ``qp_solve`` at each point: (u ``(N, n)``, λ ``(N, m)``)."""
+    count, m, n = A.shape
+    b_at, ref_at, u_at, lam_at = _kernel_lib._qp_offsets(m, n)[:4]
+    u, lam = np.empty((count, n)), np.empty((count, m))
+    for i in range(count):
+        w = np.empty(_kernel_lib.qp_size(m, n))
+        w[: m * n], w[b_at : b_at + m], w[ref_at : ref_at + n] = A[i].ravel(), b[i], u_ref[i]
+        assert _kernel_lib.qp_solve(w, m, n) == np.sum(w[lam_at : lam_at + m] > 0.0)
+        u[i], lam[i] = w[u_at : u_at + n], w[lam_at : lam_at + m]
+    return u, lam
+
+
+@pytest.mark.parametrize(("n", "m"), [(2, 1), (2, 6), (3, 4), (4, 5)])
+def test_the_kernel_qp_is_the_reference_qp(n: int, m: int) -> None:
+    rng = np.random.default_rng(n * 10 + m)
+    u_ref, A, x0 = rng.normal(size=(400, n)), rng.normal(size=(400, m, n)), rng.normal(size=(400, n))
+    b = np.einsum("nmj,nj->nm", A, x0) - rng.exponential(size=(400, m))  # feasible
+    u, lam = kernel_qp(u_ref, A, b)
+    reference = solve_qp(u_ref, A, b)
+    assert_same(u, reference[0])
+    assert_same(lam, reference[1], 1e-11)
+    assert np.sum(np.any(lam > 0, axis=-1)) > 100 and (m == 1 or np.sum(np.sum(lam > 0, axis=-1) > 1) > 10)
+    # infeasible constraints: the same set of smallest residual (ill-conditioned: agreement to 10⁻⁶)
+    b = rng.normal(scale=2.0, size=(400, m))
+    u, lam = kernel_qp(u_ref, A, b)
+    reference = solve_qp(u_ref, A, b)
+    assert np.array_equal(lam > 0, reference[1] > 0)
+    assert_same(u, reference[0], 1e-6)
 
 
 # -- simulate_batch against simulate on Simulation I ------------------------------------------------

@@ -8,7 +8,9 @@ per trajectory at matching accuracy (the final states of the batch and of ``simu
 Also Simulation IV in ℝ³ (the batch kernel generated for n = 3: ``--starts3d`` starts in a box around the
 path against a ``simulate`` loop), the switching field of Simulation II in the batch (``--starts-switching``
 starts, single integrator and unicycle) and Simulation II lifted to ℝ³ (its three starts, single integrator
-and 3D Dubins car), and the median time of one deployment-controller tick (target ≤ 10 µs).
+and 3D Dubins car), the three baselines of :mod:`gvfield.baselines` (their generated kernels in the batch:
+``--starts-baselines`` starts each against a ``simulate`` loop on ``--subset-baselines`` of them, the ratio
+measured in the same run), and the median time of one deployment-controller tick (target ≤ 10 µs).
 
 Run: ``gvfield bench simulate [--starts N] [--subset K]`` (or ``make bench``).
 """
@@ -23,6 +25,7 @@ from collections.abc import Sequence
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from gvfield.baselines import BASELINES
 from gvfield.batch import simulate_batch
 from gvfield.composite import CompositeField
 from gvfield.controller import Controller
@@ -108,6 +111,41 @@ def batch_switching(count: int, dt: float, lifted: SwitchingField) -> dict[str, 
     return seconds
 
 
+def batch_baselines(count: int, subset: int, dt: float) -> dict[str, dict[str, float]]:
+    """The baselines (default parameters) on Simulation I: the batch on ``count`` random starts against a
+    ``simulate`` loop on the first ``subset`` of them (the tolerances of the composite's loop), per
+    trajectory over T_FINAL, with the largest final-state difference and the statuses."""
+    field = simulation1()
+    starts = random_starts(field, count, seed=1)
+    found = {}
+    for name, cls in BASELINES.items():
+        baseline = cls(field)
+        simulate_batch(baseline, starts[:4], 0.1, dt=dt)  # compile (or load) the kernels first
+        batch, batch_s = timed(lambda b=baseline: simulate_batch(b, starts, T_FINAL, dt=dt, progress=False))
+        loop, loop_s = timed(
+            lambda b=baseline: [simulate(b, x, T_FINAL, rtol=1e-10, atol=1e-12) for x in starts[:subset]]
+        )
+        finals = np.array([t.final_state for t in loop])
+        found[f"{name} ({cls.__name__})"] = {
+            "batch_s": batch_s, "per_batch": batch_s / len(starts), "per_loop": loop_s / subset,
+            "agree": float(np.max(np.abs(batch.final_states[:subset] - finals))),
+            "same_status": int(np.sum(batch.status[:subset] == np.array([t.status for t in loop]))),
+            "counts": {k: v for k, v in batch.counts().items() if v}, "starts": len(starts),
+        }  # fmt: skip
+    return found
+
+
+def print_baselines(baselines: dict, count: int, subset: int, dt: float) -> None:
+    """The lines of :func:`batch_baselines`."""
+    print(f"baselines on Simulation I, {count:,} starts over {T_FINAL:g} s, batch dt = {dt:g}")
+    for name, row in baselines.items():
+        print(
+            f"  {name:36s} batch {row['batch_s']:6.2f} s total {row['per_batch'] * 1e3:7.3f} ms per "
+            f"trajectory; simulate loop {row['per_loop'] * 1e3:7.1f} ms ({subset}); max |final state "
+            f"difference| {row['agree']:.1e}, same status {row['same_status']}/{subset}; {row['counts']}"
+        )
+
+
 def timed(function):
     start = time.perf_counter()
     result = function()
@@ -127,13 +165,15 @@ def median_call_us(function, *args, rounds: int = 200, calls: int = 100) -> floa
 
 def controller_timings(lifted: SwitchingField) -> dict[str, float]:
     """Median time per control tick: single integrator on Simulation I, unicycle on Simulation III, the
-    switching fields of Simulation II and of its lift to ℝ³ (mode 1 at (2, 0, 0), mode 2 at (−1, −1.6, 0))."""
+    switching fields of Simulation II and of its lift to ℝ³ (mode 1 at (2, 0, 0), mode 2 at (−1, −1.6, 0)),
+    the barrier filter on Simulation I where its QP has an active constraint."""
     point = Controller(simulation1())
     car = Controller(simulation3(normalized=True), Unicycle(speed=1.0, k_theta=3.0))
     switching = Controller(simulation2_switching())
     lifted_point, lifted_car = Controller(lifted), Controller(lifted, Dubins3D(1.0, 3.0))
     in_band = Controller(lifted)
     in_band(0.0, (-1.0, -1.6, 0.0))  # inside the band: mode 2 from now on (no exit ball nearby)
+    barrier = Controller(BASELINES["barrier"](simulation1()))
     return {
         "single integrator, Simulation I": median_call_us(point, 0.0, (1.0, -1.0)),
         "unicycle, Simulation III (moving)": median_call_us(car, 5.0, (-2.0, -0.9, 3.0)),
@@ -141,6 +181,7 @@ def controller_timings(lifted: SwitchingField) -> dict[str, float]:
         "switching field, lifted to 3D": median_call_us(lifted_point, 0.0, (2.0, 0.0, 0.0)),
         "switching field, lifted to 3D, mode 2": median_call_us(in_band, 0.0, (-1.0, -1.6, 0.0)),
         "switching field, lifted to 3D, Dubins3D": median_call_us(lifted_car, 0.0, (2.0, 0.0, 0.0, 1.0)),
+        "BarrierFilter, Simulation I, a constraint active": median_call_us(barrier, 0.0, (0.3, -1.4)),
     }
 
 
@@ -152,6 +193,8 @@ def parser() -> argparse.ArgumentParser:
     parser.add_argument("--dt", type=float, default=2e-3)
     parser.add_argument("--starts3d", type=int, default=2_000)
     parser.add_argument("--starts-switching", type=int, default=2_000)
+    parser.add_argument("--starts-baselines", type=int, default=2_000)
+    parser.add_argument("--subset-baselines", type=int, default=4)
     return parser
 
 
@@ -200,12 +243,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"switching fields over {T_FINAL:g} s, batch dt = {args.dt:g} ({count})")
     for name, seconds in batch_switching(args.starts_switching, args.dt, lifted).items():
         print(f"  simulate_batch, {name:30s} {seconds:8.2f} s total")
+    baselines = batch_baselines(args.starts_baselines, args.subset_baselines, args.dt)
+    print_baselines(baselines, args.starts_baselines, args.subset_baselines, args.dt)
     for name, microseconds in controller_timings(lifted).items():
         print(f"  controller tick, {name}: median {microseconds:.2f} us   (target <= 10 us)")
     print("ratios (time per trajectory)")
     print(f"  simulate loop / batch        {per_loop / per_batch:8.0f}x   (target >= 30x)")
     print(f"  solve_ivp loop / batch       {per_plain / per_batch:8.0f}x")
     print(f"  3D: simulate loop / batch    {three['per_loop'] / three['per_batch']:8.0f}x")
+    for name, row in baselines.items():
+        print(f"  {name}: simulate loop / batch {row['per_loop'] / row['per_batch']:8.0f}x")
     return 0
 
 
