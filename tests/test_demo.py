@@ -13,8 +13,8 @@ from matplotlib.colors import to_rgba
 from PIL import Image
 
 import gvfield
-from gvfield import Region, demo, paper_figures
-from gvfield.analysis import find_equilibria, mixed_equilibria
+from gvfield import Region
+from gvfield.analysis import find_equilibria
 from gvfield.demo import OUTPUTS, construction_scenario
 from gvfield.figures import save_figure
 from gvfield.paper import (
@@ -251,13 +251,6 @@ def test_only_the_plotting_modules_import_matplotlib():
             offenders[name] = imported
     assert offenders == {}, f"matplotlib imported outside the plotting modules: {offenders}"
     assert _matplotlib_imports(PACKAGE / "paper_figures.py")  # the check sees the imports it looks for
-
-
-def test_the_demo_re_exports_the_paper_figures():
-    for name in ("simulation1_figure", "simulation2_figure", "switching_figure", "snapshots_figure",
-                 "simulation4_figure", "SIMULATION1_OBSTACLE_LEVELS", "SIMULATION3_FRAMES"):  # fmt: skip
-        assert getattr(demo, name) is getattr(paper_figures, name)
-    assert demo.mixed_equilibria is mixed_equilibria
 
 
 def test_save_figure_writes_and_closes(tmp_path):

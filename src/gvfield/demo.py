@@ -51,19 +51,8 @@ from .paper import (
     simulation4,
 )
 
-# The figures are drawn by the plotting module gvfield.paper_figures (this module draws nothing); its
-# figure functions and views are re-exported here, where they used to be defined.
+# The figures are drawn by the plotting module gvfield.paper_figures; this module draws nothing.
 from .paper_figures import (
-    CONSTRUCTION_BOUNDS,
-    SIMULATION1_BOUNDS,
-    SIMULATION1_OBSTACLE_LEVELS,
-    SIMULATION2_BOUNDS,
-    SIMULATION3_BOUNDS,
-    SIMULATION3_FRAMES,
-    SIMULATION4_BALL_LEVEL,
-    SIMULATION4_BOX,
-    SIMULATION4_POSES,
-    SWITCHING_BOUNDS,
     construction_figure,
     save_simulation3_animation,
     simulation1_field_figure,
@@ -77,27 +66,7 @@ from .primitives import circle, ellipse
 from .robots import Dubins3D, Unicycle
 from .simulate import Trajectory, simulate
 
-__all__ = [
-    "CONSTRUCTION_BOUNDS",
-    "OUTPUTS",
-    "SIMULATION1_BOUNDS",
-    "SIMULATION1_OBSTACLE_LEVELS",
-    "SIMULATION2_BOUNDS",
-    "SIMULATION3_BOUNDS",
-    "SIMULATION3_FRAMES",
-    "SIMULATION4_BALL_LEVEL",
-    "SIMULATION4_BOX",
-    "SIMULATION4_POSES",
-    "SWITCHING_BOUNDS",
-    "construction_scenario",
-    "mixed_equilibria",
-    "run_demo",
-    "simulation1_figure",
-    "simulation2_figure",
-    "simulation4_figure",
-    "snapshots_figure",
-    "switching_figure",
-]
+__all__ = ["OUTPUTS", "construction_scenario", "run_demo"]
 
 #: The files ``run_demo`` writes, in order.
 OUTPUTS = (
