@@ -1,10 +1,12 @@
 """Scalar numba building blocks of the compiled kernels (internal).
 
-The source below the marker line is copied verbatim into every generated kernel module (so a kernel
+The source below the first marker line is copied verbatim into every generated kernel module (so a kernel
 file is self-contained and its hash covers this code); the module itself is importable so that these
 functions can be tested against the NumPy reference directly. Formulas: see :mod:`gvfield.blending`.
 The dimension-specific functions (guiding fields, normalization, ϖ) are generated per dimension by
-:mod:`gvfield._kernel_gen`.
+:mod:`gvfield._kernel_gen`. The section below the second marker line (the baseline library: the exact
+QP of the barrier filter, ``qp_solve`` and ``qp_jacobian``) is copied only into the baselines' kernels
+(:mod:`gvfield.baselines._kernels`), so the composite fields' kernels do not depend on it.
 """
 
 # --- kernel library ---

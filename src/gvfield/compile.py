@@ -21,7 +21,9 @@ singular point (a normalized field needed there vanishes, or ∇φᵢ = 0 in the
 obstacle, where ϖᵢ is undefined); bit 2 — a non-finite result; bit 4 — a non-finite input point.
 
 Calls to straight-line functions are inlined into the point functions at the source level
-(:mod:`gvfield._inline`), which gives LLVM one flat function to optimize.
+(:mod:`gvfield._inline`), which gives LLVM one flat function to optimize. The baselines' kernels
+(:mod:`gvfield.baselines._kernels`) are written from the same pieces, with their own point bodies
+(:func:`_evaluation_functions` takes the body), and loaded by :meth:`CompiledField.from_source`.
 """
 
 from __future__ import annotations
@@ -77,9 +79,9 @@ def _library_source(section: str = "kernel") -> str:
     library ---`` to the next marker (``"kernel"``: the building blocks of every kernel; ``"baseline"``: the
     baselines' exact QP, copied only into their kernels)."""
     text = inspect.getsource(_kernel_lib)
-    start = text.index(f"# --- {section} library ---")
-    end = text.find("# --- ", start + 1)
-    return text[start:] if end < 0 else text[start:end]
+    start = text.index(f"\n# --- {section} library ---\n") + 1
+    end = text.find("\n# --- ", start)
+    return text[start:] if end < 0 else text[start:end].rstrip("\n") + "\n"
 
 
 def _load(source: str) -> ModuleType:

@@ -12,8 +12,10 @@ one mode, so that ``gvfield.simulate(baseline, x0, t_final, robot)`` runs it as 
 All three combine the unit fields χ̂_P, χ̂_Rᵢ (``normalized=True``), give a velocity command of speed
 at most 1 (``speed="saturate"``; also ``"unit"``, ``"raw"``) and equal χ̂_P exactly far from every
 obstacle. ``baseline(points, t)`` evaluates at ``(..., n)``, ``baseline.value_and_jacobian(points, t)``
-adds ∂χ/∂ξ. Each class has a small tuning grid, ``PARAMETER_GRID``, and ``settings()`` lists its
-combinations; :data:`BASELINES` names the classes. See ``docs/baselines.md``.
+adds ∂χ/∂ξ (``backend="compiled"``: from the generated kernels). ``baseline.compiled`` is the
+baseline's generated numba module (:mod:`gvfield.baselines._kernels`), which ``gvfield.simulate_batch``
+and ``gvfield.Controller`` run. Each class has a small tuning grid, ``PARAMETER_GRID``, and
+``settings()`` lists its combinations; :data:`BASELINES` names the classes. See ``docs/baselines.md``.
 """
 
 from ._base import SPEEDS as SPEEDS
