@@ -11,7 +11,9 @@ from gvfield import ParameterError
 from gvfield.bench.quality import QualityConfig, build_method, run_chunk, run_quality, switching_field
 from gvfield.bench.scenarios import draw_scenario
 
-SMALL = QualityConfig(scenarios=2, starts=12, seed=1, families=("circle",), chunk=2, dt=0.02)
+SMALL = QualityConfig(
+    scenarios=2, starts=12, seed=1, families=("circle",), methods=("composite", "switching"), chunk=2, dt=0.02
+)
 
 
 @pytest.fixture(scope="module")
@@ -92,13 +94,18 @@ def test_the_command_writes_the_table_the_json_and_the_figure(tmp_path, capsys) 
     from gvfield.cli import main
 
     argv = ["bench", "quality", "--scenarios", "1", "--starts", "6", "--seed", "1", "--families", "circle"]
+    argv += ["--methods", "composite", "switching", "blend"]
     assert main([*argv, "--dt", "0.02", "--gallery", "2", "--out", str(tmp_path)]) == 0
     printed = capsys.readouterr().out
     assert "| circle | switching |" in printed
     table = (tmp_path / "quality.md").read_text()
     assert "| circle | composite |" in table and "Rejected draws" in table
     data = json.loads((tmp_path / "quality.json").read_text())
-    assert data["config"]["starts"] == 6 and len(data["rows"]) == 2
+    assert data["config"]["starts"] == 6 and [r["method"] for r in data["rows"]] == [
+        "composite",
+        "switching",
+        "blend",
+    ]
     assert (tmp_path / "quality.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     for row in data["rows"]:  # a method with failures has its gallery
         assert (tmp_path / f"gallery_{row['method']}.png").exists() == (row["success"] < 1.0)

@@ -94,7 +94,7 @@ class QualityConfig:
     starts: int = 100
     seed: int = 0
     families: tuple[str, ...] = ("circle", "ellipse", "closed", "sinusoid")
-    methods: tuple[str, ...] = ("composite", "switching")
+    methods: tuple[str, ...] = METHODS
     dt: float = 0.01
     stall_speed: float = 1e-4
     stall_time: float = 5.0
