@@ -123,3 +123,18 @@ def test_a_gallery_case_is_reproduced_from_its_seed(report) -> None:
     first = failures[0]
     assert title.startswith(f"{first['scenario']} start {first['start']}")
     assert system is not None and run.t[-1] > 0.0
+
+
+def test_tuning_picks_the_best_setting_of_the_grid_on_other_scenarios() -> None:
+    from gvfield.baselines import WeightedBlend
+    from gvfield.bench.quality import tune_baselines
+
+    config = QualityConfig(
+        scenarios=1, starts=6, seed=1, families=("circle",), methods=("composite", "blend")
+    )
+    tuned = tune_baselines(config, scenarios=1, starts=4)
+    assert set(tuned) == {"blend"}  # only the baselines are tuned
+    tried = tuned["blend"]["tried"]
+    assert [t[0] for t in tried] == list(WeightedBlend.settings())
+    best = max(t[1] for t in tried)
+    assert tuned["blend"]["best"] in [t[0] for t in tried if t[1] == best]

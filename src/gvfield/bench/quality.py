@@ -30,7 +30,7 @@ import math
 import time
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
@@ -54,6 +54,7 @@ __all__ = [
     "run_chunk",
     "run_quality",
     "switching_field",
+    "tune_baselines",
     "write_report",
 ]
 
@@ -438,10 +439,11 @@ def write_report(report: QualityReport, out: str | Path, *, gallery: int = 6) ->
         for family, counts in report.rejected.items()
     )
     config = report.config
+    settings = "; ".join(f"{m}: {v}" for m, v in config.settings.items()) or "the defaults"
     text = (
         f"# Guidance quality: {config.scenarios} scenarios per family, {config.starts} starts each, "
         f"seed {config.seed}\n\n{report.markdown()}\n\nRejected draws (the first failing assumption): "
-        f"{rejected}.\n"
+        f"{rejected}.\n\nBaseline settings: {settings}.\n"
     )
     files = [folder / "quality.md", folder / "quality.json", folder / "quality.png"]
     files[0].write_text(text, encoding="utf-8")
@@ -503,6 +505,11 @@ def parser() -> Any:
     parser.add_argument("--out", default="out/quality", help="output folder (chunks are kept for resuming)")
     parser.add_argument("--workers", type=int, default=1, help="local worker processes (default 1)")
     parser.add_argument("--gallery", type=int, default=6, help="failure cases drawn per method (default 6)")
+    parser.add_argument(
+        "--tune",
+        action="store_true",
+        help="pick each baseline's best grid setting first (on other scenarios)",
+    )
     where = parser.add_mutually_exclusive_group()
     where.add_argument("--scheduler", help="the address of a Dask distributed scheduler to send chunks to")
     where.add_argument(
@@ -524,6 +531,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     if args.workers < 1:
         raise ParameterError("--workers", "a positive integer", args.workers)
+    if args.tune:
+        tuned = tune_baselines(config)
+        config = replace(config, settings={m: t["best"] for m, t in tuned.items()})
+        for method, t in tuned.items():
+            print(f"{method}: best setting {t['best']} of {len(t['tried'])}")
     if args.scheduler or args.dask:
         report = _on_dask(config, args)
     else:
@@ -547,3 +559,44 @@ def _on_dask(config: QualityConfig, args: Any) -> QualityReport:
         Client(cluster) as client,
     ):
         return run_quality(config, args.out, client=client)
+
+
+# -- tuning the baselines -------------------------------------------------------------------------
+#: The seed offset of the tuning scenarios: the baselines are tuned on other scenarios than those
+#: they are then measured on (the same families and ranges).
+TUNING_SEED_OFFSET = 10_000
+
+
+def tune_baselines(config: QualityConfig, scenarios: int = 2, starts: int = 20) -> dict[str, dict]:
+    """Per baseline of ``config.methods``, the setting of its ``PARAMETER_GRID`` with the highest
+    success rate (ties: the fewest safety violations, then the first) on ``scenarios`` scenarios per
+    family drawn with the seed ``config.seed + TUNING_SEED_OFFSET``, ``starts`` starts each.
+
+    Returns ``{method: {"best": setting, "tried": [(setting, success, violations), …]}}``.
+    """
+    from .. import baselines
+
+    classes = {
+        "potential": baselines.PotentialFieldFollower,
+        "barrier": baselines.BarrierFilter,
+        "blend": baselines.WeightedBlend,
+    }
+    result = {}
+    for method in (m for m in config.methods if m in classes):
+        tried = []
+        for setting in classes[method].settings():
+            trial = replace(
+                config,
+                scenarios=scenarios,
+                starts=starts,
+                seed=config.seed + TUNING_SEED_OFFSET,
+                methods=(method,),
+                settings={method: setting},
+            )
+            rows = run_quality(trial).rows
+            success = float(np.mean([r["success"] for r in rows]))
+            violations = float(np.mean([r["safety violation"] for r in rows]))
+            tried.append((setting, success, violations))
+        best = max(tried, key=lambda item: (item[1], -item[2]))[0]
+        result[method] = {"best": best, "tried": tried}
+    return result
