@@ -9,7 +9,6 @@ import pytest
 
 from gvfield.bench.huber import huber_protocol, huber_starts, unit_speed_paths
 from gvfield.bench.quality import switching_field
-from gvfield.bench.scenarios import BenchScenario
 from gvfield.paper import simulation1
 
 
@@ -32,8 +31,7 @@ def test_the_unit_speed_scheme_moves_at_unit_speed_and_stops_at_a_zero() -> None
 
 
 def test_the_switching_automaton_runs_in_the_scheme() -> None:
-    scenario = BenchScenario("circle", 0, 0, simulation1(), ("I",) * 5, (-4, 4, -3, 3), 5.0)
-    system = switching_field(scenario)
+    system = switching_field(simulation1())
     start = np.array([[1.0, -1.0]])
     positions, _ = unit_speed_paths(system, start, dt=0.01, steps=400)
     clearance = [o.reactive.value(positions[:, 0]) - o.c for o in simulation1().obstacles]

@@ -64,9 +64,9 @@ def test_two_workers_give_the_same_report(report) -> None:
 
 def test_the_switching_field_is_on_for_every_obstacle_it_can_be() -> None:
     scenario = draw_scenario("circle", 1, 0)
-    field = switching_field(scenario)
+    field = switching_field(scenario.composite)
     assert all(s.enabled for s in field.switching)
-    assert build_method("composite", scenario) is scenario.composite
+    assert build_method("composite", scenario.composite) is scenario.composite
 
 
 def test_bad_configurations() -> None:

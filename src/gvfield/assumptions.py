@@ -26,7 +26,7 @@ from .composite import CompositeField
 from .continuation import polyline_distance
 from .errors import ParameterError
 from .levelset import LevelCurve, closed_levels, lowest_point, sublevel_box, trace_level
-from .report import Check
+from .report import Check, severity
 
 __all__ = ["check_assumption_yuri", "check_assumptions", "check_assumptions_over", "path_box"]
 
@@ -229,7 +229,7 @@ def check_assumptions_over(
     result = []
     for name in names:
         found = [(t, c) for t, checks in zip(grid, per_time, strict=True) for c in checks if c.name == name]
-        t, chosen = max(found, key=lambda tc: (_severity(tc[1]), -_margin(tc[1])))
+        t, chosen = max(found, key=lambda tc: (severity(tc[1]), -_margin(tc[1])))
         figures = {**chosen.figures, "t": t, "times checked": len(grid)}
         span = f" (worst of {len(grid)} times in [{grid[0]:g}, {grid[-1]:g}], at t = {t:g})"
         result.append(Check(name, chosen.verdict, figures, chosen.explanation + span, chosen.advice))
@@ -241,10 +241,6 @@ def _times(times: Any) -> list[float]:
     if grid.ndim != 1 or len(grid) == 0 or not np.all(np.isfinite(grid)):
         raise ParameterError("times", "a non-empty sequence of finite times", times)
     return sorted(float(t) for t in grid)
-
-
-def _severity(check: Check) -> int:
-    return {"holds": 0, "undecided": 1, "fails": 2}[check.verdict]
 
 
 def _margin(check: Check) -> float:
@@ -278,13 +274,14 @@ def check_assumption_yuri(
         path = ()
     points = [np.asarray(p, dtype=float) for p in singular]
     return (
-        _advised(_yuri("assumption yuri, |φ|", phi, box, _near_path(path), _value_newton(phi))),
-        _advised(_yuri("assumption yuri, ‖∇φ‖", phi, box, _near_points(points), _gradient_newton(phi))),
+        _advised(_yuri(False, phi, box, _near_path(path), _value_newton(phi))),
+        _advised(_yuri(True, phi, box, _near_points(points), _gradient_newton(phi))),
     )
 
 
-def _yuri(name: str, phi: Any, box: tuple, near: Any, newton: Any) -> Check:
-    gradient = "∇" in name
+def _yuri(gradient: bool, phi: Any, box: tuple, near: Any, newton: Any) -> Check:
+    """The part of Assumption yuri on ‖∇φ‖ (``gradient``) or on |φ|."""
+    name = "assumption yuri, ‖∇φ‖" if gradient else "assumption yuri, |φ|"
     size = float(np.hypot(box[1] - box[0], box[3] - box[2]))
     kappa = 0.02 * size
 

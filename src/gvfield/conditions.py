@@ -20,7 +20,7 @@ from . import _validate
 from .assumptions import check_assumption_yuri, check_assumptions, check_assumptions_over
 from .composite import CompositeField
 from .errors import ParameterError
-from .report import VERDICTS, Check, Report
+from .report import VERDICTS, Check, Report, worst
 from .theorems import check_limitation, check_theorem1, check_theorem2
 
 __all__ = [
@@ -92,9 +92,17 @@ def _equilibria(found: list) -> tuple[dict, ...]:
     return tuple(e.as_dict() for e in found)
 
 
-def _verdict(checks: tuple[Check, ...], found: list, success: str, *, switchable: bool = True) -> Report:
-    """The report's verdict: a stable mixed-area equilibrium means switching (for static obstacles: a
-    moving obstacle's frozen-time equilibria are only a failed C.2), then any failed check, else success."""
+def _verdict(
+    checks: tuple[Check, ...],
+    found: list,
+    success: str,
+    *,
+    switchable: bool = True,
+    suffices: str = "composite field suffices",
+) -> Report:
+    """The report's verdict: a stable mixed-area equilibrium means switching (``switchable``: static
+    obstacles and no switching field yet; a moving obstacle's frozen-time equilibria are only a failed
+    C.2), then any failed check, else ``suffices`` with the explanation ``success``."""
     stable = [e for e in found if not e.singular and e.stable]
     if stable and switchable:
         where = ", ".join(f"{np.round(e.point, 4).tolist()} (obstacle {e.obstacle})" for e in stable)
@@ -106,7 +114,7 @@ def _verdict(checks: tuple[Check, ...], found: list, success: str, *, switchable
         advice = " ".join(dict.fromkeys(f"{c.advice}." for c in failed if c.advice))
         why = f"not shown to hold: {names}" + (f". To change: {advice}" if advice else "")
         return Report(checks, "conditions not met", why, _equilibria(found))
-    return Report(checks, "composite field suffices", success, _equilibria(found))
+    return Report(checks, suffices, success, _equilibria(found))
 
 
 def _switching_report(system: Any, x0: Any) -> Report:
@@ -119,14 +127,12 @@ def _switching_report(system: Any, x0: Any) -> Report:
     checks = check_assumptions(composite)
     checks += check_assumption_yuri(composite, singular=_path_singular(found))
     checks += check_theorem2(system, x0=x0, found=found)
-    failed = [c for c in checks if not c.holds]
-    if failed:
-        return _verdict(checks, [], "")
-    return Report(
+    return _verdict(
         checks,
-        "switching field suffices",
+        found,
         "every assumption and condition of Theorem 2 holds",
-        _equilibria(found),
+        switchable=False,  # the switching field is there to escape χ_c's stable equilibria
+        suffices="switching field suffices",
     )
 
 
@@ -165,8 +171,6 @@ def _grid(t: Any) -> list[float]:
 
 def _frozen(per_time: list[tuple[Check, ...]], times: list[float]) -> tuple[Check, ...]:
     """Per check, the worst of the frozen times (C.3 is simulated once, from t = 0)."""
-    from .report import worst
-
     result = []
     for k, first in enumerate(per_time[0]):
         if first.name.startswith("theorem 1 C.3"):

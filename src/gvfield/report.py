@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 from . import _validate
 
-__all__ = ["REPORT_VERDICTS", "VERDICTS", "Check", "Report", "worst"]
+__all__ = ["REPORT_VERDICTS", "VERDICTS", "Check", "Report", "severity", "worst"]
 
 VERDICTS = ("holds", "fails", "undecided")
 REPORT_VERDICTS = (
@@ -73,9 +73,14 @@ class Check:
         return result
 
 
+def severity(check: Check) -> int:
+    """0 for holds, 1 for undecided, 2 for fails."""
+    return _SEVERITY[check.verdict]
+
+
 def worst(checks: Iterable[Check]) -> Check:
     """The check with the worst verdict (fails > undecided > holds); the first of equals."""
-    return max(checks, key=lambda c: _SEVERITY[c.verdict])
+    return max(checks, key=severity)
 
 
 @dataclass(frozen=True)

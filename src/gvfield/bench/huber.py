@@ -109,16 +109,12 @@ def huber_protocol(
 ) -> list[dict]:
     """The protocol's figures per method on Simulation I's world (a list of JSON-ready rows)."""
     from .quality import build_method
-    from .scenarios import BenchScenario
 
     composite = simulation1()
     starts = huber_starts(composite, spacing)
-    scenario = BenchScenario(
-        "circle", 0, 0, composite, ("Simulation I",) * 5, (-4.0, 4.0, -3.0, 3.0), dt * steps
-    )
     rows = []
     for method in methods:
-        system = build_method(method, scenario)
+        system = build_method(method, composite)
         positions, norms = unit_speed_paths(system, starts, dt, steps)
         rows.append({"method": method, "starts": len(starts), **_figures(composite, positions, norms, dt)})
     return rows

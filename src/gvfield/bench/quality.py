@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from ..batch import simulate_batch
+from ..composite import CompositeField
 from ..errors import ParameterError
 from ..switching import SwitchingField
 from .scenarios import FAMILIES, BenchScenario, draw_scenario
@@ -123,10 +124,9 @@ class QualityConfig:
 
 
 # -- methods --------------------------------------------------------------------------------------
-def switching_field(scenario: BenchScenario) -> SwitchingField:
-    """The switching field of a scenario: ε = min(0.1, 0.45·(the band's room)), k_δ = 0.4, and per
-    obstacle the first δ of :data:`DELTAS` whose 𝓡_δ crosses the path (switching on)."""
-    composite = scenario.composite
+def switching_field(composite: CompositeField) -> SwitchingField:
+    """The switching field on a composite field: ε = min(0.1, 0.45·(the band's room)), k_δ = 0.4, and
+    per obstacle the first δ of :data:`DELTAS` whose 𝓡_δ crosses the path (switching on)."""
     levels = composite.equal_levels
     epsilon = [
         min(0.1, 0.45 * min(abs(e), abs(o.c - e))) for e, o in zip(levels, composite.obstacles, strict=True)
@@ -146,12 +146,12 @@ def switching_field(scenario: BenchScenario) -> SwitchingField:
     return field
 
 
-def build_method(method: str, scenario: BenchScenario, settings: dict | None = None) -> Any:
-    """The system a method simulates on a scenario."""
+def build_method(method: str, composite: CompositeField, settings: dict | None = None) -> Any:
+    """The system a method simulates on a scenario's composite field."""
     if method == "composite":
-        return scenario.composite
+        return composite
     if method == "switching":
-        return switching_field(scenario)
+        return switching_field(composite)
     from .. import baselines
 
     classes = {
@@ -161,7 +161,7 @@ def build_method(method: str, scenario: BenchScenario, settings: dict | None = N
     }
     if method not in classes:
         raise ParameterError("method", f"one of {', '.join(METHODS)}", method)
-    return classes[method](scenario.composite, **(settings or {}).get(method, {}))
+    return classes[method](composite, **(settings or {}).get(method, {}))
 
 
 # -- one chunk ------------------------------------------------------------------------------------
@@ -189,7 +189,7 @@ def _run_scenario(config: QualityConfig, scenario: BenchScenario) -> dict:
     for method in config.methods:
         begin = time.perf_counter()
         try:
-            system = build_method(method, scenario, config.settings)
+            system = build_method(method, scenario.composite, config.settings)
             result = simulate_batch(
                 system,
                 starts,
@@ -477,7 +477,7 @@ def gallery_cases(report: QualityReport, method: str, count: int = 6) -> list[tu
     for f in chosen:
         family, seed, index = f["scenario"].split("/")
         scenario = draw_scenario(family, int(seed), int(index))
-        system = build_method(method, scenario, config.settings)
+        system = build_method(method, scenario.composite, config.settings)
         start = scenario.starts(config.starts)[f["start"]]
         run = simulate(
             system, start, scenario.t_final, stall_speed=config.stall_speed, stall_time=config.stall_time
