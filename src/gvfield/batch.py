@@ -30,9 +30,13 @@ from .composite import CompositeField
 from .errors import ParameterError
 from .robots import Dubins3D, SingleIntegrator, Unicycle
 
-__all__ = ["BATCH_STATUSES", "BatchResult", "simulate_batch"]
+__all__ = ["BATCH_STATUSES", "TRACK_FIGURES", "BatchResult", "simulate_batch"]
 
 BATCH_STATUSES = ("completed", "reached_singular_set", "entered_repulsive_area", "stalled", "diverged")
+#: The progress and rejoin figures the loops write per trajectory, in the order of their ``track`` rows.
+TRACK_FIGURES = (
+    "progress", "max_idle", "passes", "passing", "last_exit", "rejoined", "rejoin_time", "last_on_path",
+)  # fmt: skip
 
 
 _INLINE = '@numba.njit(inline="always", cache=True, error_model="numpy")'
@@ -82,20 +86,76 @@ def _bookkeep(previous, current, c, clearance, reactive, i, dt):
         if entered < 0 and previous[j] > c[j] and current[j] <= c[j]:
             entered = j
     return outside, entered
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _inside(values):
+    """Whether the point lies in an open reactive area (some φⱼ < 0)."""
+    for j in range(values.shape[0]):
+        if values[j] < 0.0:
+            return True
+    return False
+'''
+
+_TRACK = '''
+@numba.njit(cache=True, error_model="numpy")
+def _track_begin({x}, t, q, tp, inside, s):
+    """Start the progress and rejoin figures of a trajectory in ``s`` (tp = [tolerance, step, γ])."""
+    dist, {u} = path_tangent({x}, t, q, tp[2])
+    on = (not inside) and dist <= tp[0]
+    s[0], s[1], s[2], s[3] = 0.0, 0.0, t, 0.0  # progress, its anchor, the anchor's time, the longest idle
+    s[4] = 1.0 if inside else 0.0  # passing an obstacle
+    s[5] = np.nan if inside else t  # the last exit from the obstacles (the start when outside)
+    s[6] = 1.0 if on else 0.0  # on the path since the last exit
+    s[7] = 0.0 if on else np.nan  # how long the last exit took to rejoin the path
+    s[8] = 0.0  # passes: entries into the obstacles
+    s[9] = t if on else np.nan  # the last time on the path
+    {store}
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _track_step({x}, {y}, t, q, tp, inside, s):
+    """Update ``s`` over a step from x to y ending at t (``inside``: y passes an obstacle)."""
+    dist, {u} = path_tangent({y}, t, q, tp[2])
+    s[0] += 0.5 * ({progress})
+    if s[0] - s[1] >= tp[1]:
+        s[1], s[2] = s[0], t
+    s[3] = max(s[3], t - s[2])
+    if inside and s[4] == 0.0:
+        s[8] += 1.0
+    elif s[4] > 0.0 and not inside:
+        s[5], s[6], s[7] = t, 0.0, np.nan
+    s[4] = 1.0 if inside else 0.0
+    if not inside and dist <= tp[0]:
+        if s[6] == 0.0:
+            s[6], s[7] = 1.0, t - s[5]
+        s[9] = t
+    {store}
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _track_end(t, s, track, i):
+    """Row i of ``track``: the figures of TRACK_FIGURES."""
+    s[3] = max(s[3], t - s[2])
+    track[i, 0], track[i, 1], track[i, 2], track[i, 3] = s[0], s[3], s[8], s[4]
+    track[i, 4], track[i, 5], track[i, 6], track[i, 7] = s[5], s[6], s[7], s[9]
+    return 0
 '''
 
 _BATCH = """
 
 def _batch_loop(
-    X0, t0, h, steps, p, q, c, stall_speed, stall_steps,
-    final, stop, status, clearance, reactive, path_error, decreasing,
+    X0, t0, h, steps, p, q, c, stall_speed, stall_steps, tp,
+    final, stop, status, clearance, reactive, path_error, decreasing, track,
 ):
     m = c.shape[0]
     for i in numba.prange(X0.shape[0]):
         {x}, t = {load}, t0
         previous = np.empty(m)
         current = np.empty(m)
+        tr = np.empty(TRACKED)
         error = _begin({x}, t, q, c, clearance, reactive, i, previous)
+        _track_begin({x}, t, q, tp, _inside(previous), tr)
         code, still, monotone = 0, 0, True
         for _ in range(steps):
             {y}, fl, speed = _rk4({x}, t, h, p)
@@ -112,6 +172,7 @@ def _batch_loop(
                 t, {x} = _entry({x}, t, h, p, q, entered, c)
                 break
             still = still + 1 if speed < stall_speed else 0
+            _track_step({x}, {y}, t + h, q, tp, _inside(current), tr)
             {x}, t, error = {y}, t + h, new_error
             previous[:] = current
             if still >= stall_steps:
@@ -119,6 +180,7 @@ def _batch_loop(
                 break
         {store}
         stop[i], status[i], path_error[i], decreasing[i] = t, code, error, monotone
+        _track_end(t, tr, track, i)
 
 
 batch_parallel = numba.njit(parallel=True, cache=True, error_model="numpy")(_batch_loop)
@@ -174,14 +236,29 @@ def _rk4_source(n: int) -> str:
 
 
 def _loop_source(n: int) -> str:
-    """The single integrator's batch loop in ℝⁿ: ``_rk4``, ``_entry``, ``_begin``, ``_bookkeep`` and
-    ``batch_parallel`` (the car and switching loops reuse the first four)."""
+    """The single integrator's batch loop in ℝⁿ: ``_rk4``, ``_entry``, ``_begin``, ``_bookkeep``,
+    ``_inside``, the tracking (:func:`_track_source`) and ``batch_parallel`` (the car and switching loops
+    reuse all but the last)."""
     x = _names("x", n)
     names = {
         "x": _tuple(x), "y": _tuple(_names("y", n)), "z": _tuple(_names("z", n)),
         "load": _row_load("X0", n), "store": _row_store("final", x),
     }  # fmt: skip
-    return "\n\n" + _rk4_source(n) + "\n" + _ENTRY.format(**names) + _BATCH.format(**names)
+    entry = _ENTRY.format(**names) + _track_source(n)
+    return "\n\n" + _rk4_source(n) + "\n" + entry + _BATCH.format(**names)
+
+
+def _track_source(n: int) -> str:
+    """``_track_begin``, ``_track_step`` and ``_track_end`` in ℝⁿ: the progress ∫τ̂·ẋ dt (trapezoidal
+    over each step, τ̂ from ``path_tangent``), the longest time it did not grow by ``tp[1]``, and when
+    the trajectory was on the path (first-order distance ≤ ``tp[0]``, outside every obstacle)."""
+    x, y, u = _names("x", n), _names("y", n), _names("u", n)
+    progress = " + ".join(f"(u{a} + s[{10 + a}]) * (y{a} - x{a})" for a in range(n))
+    names = {
+        "x": _tuple(x), "y": _tuple(y), "u": _tuple(u), "progress": progress,
+        "store": f"{_tuple([f's[{10 + a}]' for a in range(n)])} = {_tuple(u)}",
+    }  # fmt: skip
+    return f"\nTRACKED = {10 + n}\n" + _TRACK.format(**names)
 
 
 def _value_functions(field: CompositeField) -> tuple[str, np.ndarray]:
@@ -201,9 +278,37 @@ def _value_functions(field: CompositeField) -> tuple[str, np.ndarray]:
         lines.append(f"    return {_norm(_names('e', m))}")
     lines += ["", "", "@_jit", f"def obstacle_values({x}, t, q, out):"]
     lines += [f"    out[{j}] = {call}" for j, call in enumerate(calls[m:])]
-    lines += ["    return 0"]
+    lines += ["    return 0", "", "", *_tangent_lines(field, surfaces, offsets)]
     q = np.concatenate([part.params for part in parts]) if parts else np.zeros(0)
     return "\n\n".join(sources.values()) + "\n\n" + "\n".join(lines) + "\n", q.astype(float)
+
+
+def _tangent_lines(field: CompositeField, surfaces: list, offsets: np.ndarray) -> list[str]:
+    """``path_tangent(x0, …, t, q, gam)`` → (the first-order distance to the path, τ̂): τ = γ⊗(∇φ₁, …)
+    through the kernel module's ``gvf_{n}_{m}`` with zero gains; the distance |φ|/‖∇φ‖ for one surface,
+    ‖(φᵢ/‖∇φᵢ‖)ᵢ‖ for several (exact where the gradients are orthogonal), ∞ where a gradient vanishes."""
+    n, m = field.dim, len(surfaces)
+    x, u = _tuple(_names("x", n)), _names("u", n)
+    lines = [
+        f"from {field.compiled.module.__name__} import gvf_{n}_{m}, normalize_{n}",
+        "",
+        "",
+        "@_jit",
+        f"def path_tangent({x}, t, q, gam):",
+        "    far = 0.0",
+    ]
+    for k, part in enumerate(surfaces):
+        g = _names(f"g{k}_", n)
+        lines.append(f"    f{k}, {_tuple(g)} = {part.name}_g({x}, t, q, {offsets[k]})")
+        lines.append(f"    n{k} = {_norm(g)}")
+        lines.append(f"    far += (f{k} / n{k}) ** 2 if n{k} > 0.0 else np.inf")
+    values = [f"f{k}" for k in range(m)]
+    grads = [v for k in range(m) for v in _names(f"g{k}_", n)]
+    zeros = ", ".join(["0.0"] * m)
+    lines.append(f"    {_tuple(_names('v', n))} = gvf_{n}_{m}({_tuple(values + grads)}, {zeros}, gam)")
+    lines.append(f"    {_tuple(u)}, nrm = normalize_{n}({_tuple(_names('v', n))})")
+    lines.append(f"    return math.sqrt(far), {_tuple(u)}")
+    return lines
 
 
 def _batch_module(field: CompositeField, compiled: Any = None) -> tuple[Any, np.ndarray]:
@@ -243,6 +348,19 @@ class BatchResult:
     switches, min_dwell_time, time_in_mode2
         ``(N,)``: mode switches of a switching field, the shortest time between two (∞ with fewer than
         two), and the time with σ = 2 (0, ∞, 0 for a composite field).
+    progress, max_idle
+        ``(N,)``: the progress along the path ∫τ̂·ẋ dt (τ̂ = γ⊗(∇φ₁, …)/‖·‖, the unit tangent of the
+        path's level sets in the direction of travel; trapezoidal over each step) and the longest time over
+        which it did not grow by ``progress_step`` (a robot going round in circles, or backwards, is idle).
+    passes, passing, last_exit
+        ``(N,)``: how often the trajectory entered an obstacle (an open reactive area φᵢ < 0; for a
+        switching field also σ = 2), whether it ends passing one, and when it last left them (the start
+        time for a start outside them; NaN if it never left).
+    rejoined, rejoin_time, last_on_path
+        ``(N,)``: whether it was on the path (first-order distance ≤ ``path_tolerance``, outside the
+        obstacles) after its last exit from them; how long that exit took to reach the path (NaN if it
+        did not; 0 for a start on the path, the time to converge for one outside the obstacles); the last
+        time it was on the path (NaN: never).
     """
 
     initial: np.ndarray
@@ -258,6 +376,14 @@ class BatchResult:
     switches: np.ndarray
     min_dwell_time: np.ndarray
     time_in_mode2: np.ndarray
+    progress: np.ndarray
+    max_idle: np.ndarray
+    passes: np.ndarray
+    passing: np.ndarray
+    last_exit: np.ndarray
+    rejoined: np.ndarray
+    rejoin_time: np.ndarray
+    last_on_path: np.ndarray
 
     def counts(self) -> dict[str, int]:
         """How many trajectories ended with each status."""
@@ -310,6 +436,8 @@ def simulate_batch(
     *,
     stall_speed: float = 1e-6,
     stall_time: float = 5.0,
+    path_tolerance: float = 1e-2,
+    progress_step: float = 0.5,
     robot: Any = None,
     chunk: int = 4096,
     progress: bool | None = None,
@@ -331,6 +459,9 @@ def simulate_batch(
         The horizon and the fixed RK4 step (``dt`` is shrunk so that it divides ``t_final``).
     stall_speed, stall_time
         A trajectory whose speed stays below ``stall_speed`` for ``stall_time`` has stalled (and stops).
+    path_tolerance, progress_step
+        The first-order distance to the path within which a trajectory is on it, and the gain in
+        progress ∫τ̂·ẋ dt that ends an idle time (``rejoined``, ``rejoin_time``, ``max_idle``).
     robot
         :class:`~gvfield.robots.SingleIntegrator` (default), :class:`~gvfield.robots.Unicycle` (planar
         composite and switching fields) or :class:`~gvfield.robots.Dubins3D` (composite and switching
@@ -349,39 +480,58 @@ def simulate_batch(
         "decreasing": np.empty(n, dtype=np.bool_),
     }  # fmt: skip
     out |= {"switches": np.zeros(n, dtype=np.int64), "dwell": np.full(n, np.inf), "mode2": np.zeros(n)}
+    out["track"] = np.empty((n, len(TRACK_FIGURES)))
     stall_steps = max(1, math.ceil(stall_time / h))
-    kernel = _kernel(system, robot, h, steps, c, stall_speed, stall_steps)
+    tolerance = _validate.positive_float("path_tolerance", path_tolerance)
+    tp = np.array([tolerance, _validate.positive_float("progress_step", progress_step), 0.0])
+    tp[2] = float(composite.path_field.direction)
+    kernel = _kernel(system, robot, h, steps, c, stall_speed, stall_steps, tp)
     bounds = range(0, n, chunk)
     show = len(bounds) > 4 if progress is None else progress
     for start in tqdm(bounds, disable=not show, desc="simulate_batch", unit="chunk"):
         s = slice(start, min(start + chunk, n))
-        kernel(starts[s], [array[s] for array in out.values()])
+        kernel(starts[s], {name: array[s] for name, array in out.items()})
     return _result(starts, out)
 
 
+#: The outputs of the loops of a composite field or a baseline, in the order they take them; a switching
+#: field's loops take :data:`_SWITCHING_OUTPUTS`.
+_OUTPUTS = ("final", "stop", "status", "clearance", "reactive", "path_error", "decreasing", "track")
+_SWITCHING_OUTPUTS = (*_OUTPUTS[:-1], "switches", "dwell", "mode2", "track")
+
+
 def _kernel(
-    system: Any, robot: Any, h: float, steps: int, c: np.ndarray, stall_speed: float, stall_steps: int
+    system: Any,
+    robot: Any,
+    h: float,
+    steps: int,
+    c: np.ndarray,
+    stall_speed: float,
+    stall_steps: int,
+    tp: np.ndarray,
 ) -> Any:
-    """``run(starts, outputs)`` for a composite field, a baseline or a switching field, and the robot."""
+    """``run(starts, outputs)`` for a composite field, a baseline or a switching field, and the robot
+    (``outputs``: the arrays by name)."""
     single = _velocity_field(system)
     if isinstance(robot, Unicycle | Dubins3D) and single is None:
-        return _switching_car_kernel(system, robot, h, steps, c)
+        return _switching_car_kernel(system, robot, h, steps, c, tp)
     if isinstance(robot, Unicycle | Dubins3D):
         from .batch_unicycle import car_module
 
         module, q = car_module(*single)
         params, law = single[1].params, _turn_law(robot)
 
-        def run_car(starts: np.ndarray, outputs: list) -> None:
-            module.car_parallel(starts, 0.0, h, steps, params, q, c, law, *outputs[:7])
+        def run_car(starts: np.ndarray, outputs: dict) -> None:
+            module.car_parallel(starts, 0.0, h, steps, params, q, c, law, tp, *(outputs[k] for k in _OUTPUTS))
 
         return run_car
     if single is not None:
         module, q = _batch_module(*single)
         params = single[1].params
 
-        def run(starts: np.ndarray, outputs: list) -> None:
-            module.batch_parallel(starts, 0.0, h, steps, params, q, c, stall_speed, stall_steps, *outputs[:7])
+        def run(starts: np.ndarray, outputs: dict) -> None:
+            arrays = [outputs[k] for k in _OUTPUTS]
+            module.batch_parallel(starts, 0.0, h, steps, params, q, c, stall_speed, stall_steps, tp, *arrays)
 
         return run
     from .batch_switching import switching_arrays, switching_module
@@ -390,9 +540,10 @@ def _kernel(
     band, exits = switching_arrays(system)
     params = system.composite.compiled.params
 
-    def run_switching(starts: np.ndarray, outputs: list) -> None:
+    def run_switching(starts: np.ndarray, outputs: dict) -> None:
+        arrays = [outputs[k] for k in _SWITCHING_OUTPUTS]
         module.switching_parallel(
-            starts, 0.0, h, steps, params, q, sw, band, exits, c, stall_speed, stall_steps, *outputs
+            starts, 0.0, h, steps, params, q, sw, band, exits, c, stall_speed, stall_steps, tp, *arrays
         )
 
     return run_switching
@@ -405,7 +556,7 @@ def _turn_law(robot: Unicycle | Dubins3D) -> np.ndarray:
 
 
 def _switching_car_kernel(
-    system: Any, robot: Unicycle | Dubins3D, h: float, steps: int, c: np.ndarray
+    system: Any, robot: Unicycle | Dubins3D, h: float, steps: int, c: np.ndarray, tp: np.ndarray
 ) -> Any:
     """``run(starts, outputs)`` for cars on a switching field (the unicycle in ℝ², the 3D car in ℝ³)."""
     from .batch_switching import switching_arrays
@@ -415,13 +566,15 @@ def _switching_car_kernel(
     band, exits = switching_arrays(system)
     params, law = system.composite.compiled.params, _turn_law(robot)
 
-    def run(starts: np.ndarray, outputs: list) -> None:
-        module.car_switching_parallel(starts, 0.0, h, steps, params, q, sw, band, exits, c, law, *outputs)
+    def run(starts: np.ndarray, outputs: dict) -> None:
+        arrays = [outputs[k] for k in _SWITCHING_OUTPUTS]
+        module.car_switching_parallel(starts, 0.0, h, steps, params, q, sw, band, exits, c, law, tp, *arrays)
 
     return run
 
 
 def _result(starts: np.ndarray, out: dict) -> BatchResult:
+    track = out["track"]
     status = np.array(BATCH_STATUSES)[out["status"]]
     return BatchResult(
         initial=starts, final_states=out["final"], t_stop=out["stop"], status=status,
@@ -429,4 +582,7 @@ def _result(starts: np.ndarray, out: dict) -> BatchResult:
         entered_repulsive=status == "entered_repulsive_area", final_path_error=out["path_error"],
         path_error_decreasing=out["decreasing"], stalled=status == "stalled",
         switches=out["switches"], min_dwell_time=out["dwell"], time_in_mode2=out["mode2"],
+        progress=track[:, 0], max_idle=track[:, 1], passes=track[:, 2].astype(np.int64),
+        passing=track[:, 3] > 0.0, last_exit=track[:, 4], rejoined=track[:, 5] > 0.0,
+        rejoin_time=track[:, 6], last_on_path=track[:, 7],
     )  # fmt: skip

@@ -94,16 +94,18 @@ def _event_point({x}, t, h, p, q, sw, mode, band, exits, start_values, kind, j, 
 _SWITCHING_LOOP = """
 
 def _switching_loop(
-    X0, t0, h, steps, p, q, sw, band, exits, c, stall_speed, stall_steps,
-    final, stop, status, clearance, reactive, path_error, decreasing, switches, dwell, in_mode2,
+    X0, t0, h, steps, p, q, sw, band, exits, c, stall_speed, stall_steps, tp,
+    final, stop, status, clearance, reactive, path_error, decreasing, switches, dwell, in_mode2, track,
 ):
     m = c.shape[0]
     for i in numba.prange(X0.shape[0]):
         {x}, t = {load}, t0
         previous = np.empty(m)
         current = np.empty(m)
+        tr = np.empty(TRACKED)
         error = _begin({x}, t, q, c, clearance, reactive, i, previous)
         mode = _in_band(previous, band)
+        _track_begin({x}, t, q, tp, mode >= 0 or _inside(previous), tr)
         code, still, monotone = 0, 0, True
         count, last, shortest, two = 0, -1.0, np.inf, 0.0
         t_end = t0 + steps * h
@@ -134,6 +136,8 @@ def _switching_loop(
             new_error = path_residual({y}, t_next, q)
             if outside and not (new_error < error or new_error <= 1e-9):
                 monotone = False
+            passing = (mode >= 0 and target != -1) or target >= 0 or _inside(current)
+            _track_step({x}, {y}, t_next, q, tp, passing, tr)
             {x}, t, error = {y}, t_next, new_error
             previous[:] = current
             if code == 2:
@@ -149,6 +153,7 @@ def _switching_loop(
         {store}
         stop[i], status[i], path_error[i], decreasing[i] = t, code, error, monotone
         switches[i], dwell[i], in_mode2[i] = count, shortest, two
+        _track_end(t, tr, track, i)
 
 
 switching_parallel = numba.njit(parallel=True, cache=True, error_model="numpy")(_switching_loop)

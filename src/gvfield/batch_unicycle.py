@@ -47,14 +47,17 @@ def _car_entry({s}, t, h, p, robot, q, j, c):
 
 
 def _car_loop(
-    X0, t0, h, steps, p, q, c, robot, final, stop, status, clearance, reactive, path_error, decreasing
+    X0, t0, h, steps, p, q, c, robot, tp,
+    final, stop, status, clearance, reactive, path_error, decreasing, track,
 ):
     m = c.shape[0]
     for i in numba.prange(X0.shape[0]):
         {s}, t = {load}, t0
         previous = np.empty(m)
         current = np.empty(m)
+        tr = np.empty(TRACKED)
         error = _begin({x}, t, q, c, clearance, reactive, i, previous)
+        _track_begin({x}, t, q, tp, _inside(previous), tr)
         code, monotone = 0, True
         for _ in range(steps):
             {ys}, fl, norm, turn = _rk4_car({s}, t, h, p, robot)
@@ -71,10 +74,12 @@ def _car_loop(
                 code = 2
                 t, {s} = _car_entry({s}, t, h, p, robot, q, entered, c)
                 break
+            _track_step({x}, {yx}, t + h, q, tp, _inside(current), tr)
             {s}, t, error = {ys}, t + h, new_error
             previous[:] = current
         {store}
         stop[i], status[i], path_error[i], decreasing[i] = t, code, error, monotone
+        _track_end(t, tr, track, i)
 
 
 car_parallel = numba.njit(parallel=True, cache=True, error_model="numpy")(_car_loop)
@@ -160,16 +165,18 @@ def _car_event({s}, t, h, p, q, sw, robot, mode, band, exits, start, kind, j, c)
 
 
 def _car_switching_loop(
-    X0, t0, h, steps, p, q, sw, band, exits, c, robot,
-    final, stop, status, clearance, reactive, path_error, decreasing, switches, dwell, in_mode2,
+    X0, t0, h, steps, p, q, sw, band, exits, c, robot, tp,
+    final, stop, status, clearance, reactive, path_error, decreasing, switches, dwell, in_mode2, track,
 ):
     m = c.shape[0]
     for i in numba.prange(X0.shape[0]):
         {s}, t = {load}, t0
         previous = np.empty(m)
         current = np.empty(m)
+        tr = np.empty(TRACKED)
         error = _begin({x}, t, q, c, clearance, reactive, i, previous)
         mode = _in_band(previous, band)
+        _track_begin({x}, t, q, tp, mode >= 0 or _inside(previous), tr)
         code, monotone = 0, True
         count, last, shortest, two = 0, -1.0, np.inf, 0.0
         t_end = t0 + steps * h
@@ -202,6 +209,8 @@ def _car_switching_loop(
             new_error = path_residual({yx}, t_next, q)
             if outside and not (new_error < error or new_error <= 1e-9):
                 monotone = False
+            passing = (mode >= 0 and target != -1) or target >= 0 or _inside(current)
+            _track_step({x}, {yx}, t_next, q, tp, passing, tr)
             {s}, t, error = {ys}, t_next, new_error
             previous[:] = current
             if code == 2:
@@ -213,6 +222,7 @@ def _car_switching_loop(
         {store}
         stop[i], status[i], path_error[i], decreasing[i] = t, code, error, monotone
         switches[i], dwell[i], in_mode2[i] = count, shortest, two
+        _track_end(t, tr, track, i)
 
 
 car_switching_parallel = numba.njit(parallel=True, cache=True, error_model="numpy")(_car_switching_loop)

@@ -28,6 +28,7 @@ Calls to straight-line functions are inlined into the point functions at the sou
 
 from __future__ import annotations
 
+import functools
 import importlib.util
 import inspect
 import os
@@ -462,9 +463,16 @@ def kernel_source(field: Any) -> tuple[str, _Layout]:
 def _inline_module(pieces: list[str]) -> str:
     """The module's source from its pieces, calls to straight-line functions inlined into the point
     functions and the loops."""
+    return _inlined("\n\n".join(pieces))
+
+
+@functools.lru_cache(maxsize=64)
+def _inlined(source: str) -> str:
+    """:func:`_inline_module` of the joined pieces (memoized: every scenario of one structure has the same
+    source, and inlining is the slow part of building its kernels)."""
     inline_into = {f"_{mode}_loop_{kind}" for mode in _MODES for kind in ("serial", "parallel")}
     inline_into |= {f"point_{mode}" for mode in _MODES}
-    return inline_calls("\n\n".join(pieces), inline_into)
+    return inline_calls(source, inline_into)
 
 
 class CompiledField:

@@ -7,14 +7,21 @@ batch simulator, and classifies each trajectory (:func:`classify`):
 
 - **safety violation** — it entered a closed repulsive area from outside (min over time of φᵢ − cᵢ below
   −:data:`CLEARANCE_TOLERANCE`; the starts lie outside every closed repulsive area);
-- **deadlock** — it stalled (speed below ``stall_speed`` for ``stall_time``);
-- **success** — neither, it completed, and at the end it is on the path (the first-order distance
-  |φ|/‖∇φ‖ at most ``path_tolerance``) or passing an obstacle (inside a reactive area, or a perturbed
-  one 𝓡_δ of the switching field: on a closed path the robot meets the obstacles again and again, so the
-  horizon may end mid-bypass);
-- **other failure** — completed and safe, but at the end neither on the path nor passing an obstacle
-  (still far away, or lost). An interim criterion: the batch kernels do not yet record the last time
-  on the path nor the progress along it, which the final one (a rejoin time, no progress for long) needs.
+- **deadlock** — it stalled (speed below ``stall_speed`` for ``stall_time``), or it made no progress
+  along the path for long: its progress ∫τ̂·ẋ dt (τ̂ the unit tangent of the path's level sets, in the
+  direction of travel) did not grow by ``progress_step`` during ``idle_time`` — a robot circling an
+  obstacle, trapped between two, or going backwards;
+- **success** — neither, it completed, and it is back on the path: on it (the first-order distance
+  |φ|/‖∇φ‖ at most ``path_tolerance``, outside every obstacle) at some time in the last ``idle_time``
+  (:func:`rejoined`). Passing an obstacle means being in its open reactive area (or, for the switching
+  field, in mode σ = 2). On a closed path the robot meets the obstacles again and again, and where they
+  stand close along it the gap between two passes may be too short to come within the tolerance; so
+  the horizon may end during a pass, or after a gap, without the robot having failed;
+- **other failure** — completed and safe, but not on the path in its last ``idle_time`` (still far
+  away, or lost), or the simulation ended at a singular point or diverged.
+
+Among the successes, the **rejoin time** is how long the last exit from an obstacle took to reach the
+path (the trajectories that passed one and rejoined after it).
 
 A finished chunk is written to ``out/chunks/`` and skipped when the run is resumed. :class:`QualityReport`
 aggregates per family and method: the rates, the median and 5th-percentile clearance (in level units:
@@ -28,8 +35,9 @@ import hashlib
 import json
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field, replace
 from multiprocessing import get_context
 from pathlib import Path
@@ -52,6 +60,7 @@ __all__ = [
     "classify",
     "gallery_cases",
     "main",
+    "rejoined",
     "run_chunk",
     "run_quality",
     "switching_field",
@@ -85,7 +94,12 @@ class QualityConfig:
     dt, stall_speed, stall_time
         The batch simulator's RK4 step and stall detection.
     path_tolerance
-        The first-order distance to the path at the end below which a trajectory is back on it.
+        The first-order distance to the path within which a trajectory is on it.
+    progress_step, idle_time
+        No gain of ``progress_step`` in progress along the path for ``idle_time`` is a deadlock.
+    baseline_starts
+        Starts per scenario for the baselines (the first of the same starts; default all): a large run
+        can measure the paper's fields on many trajectories and the baselines on a subset.
     chunk
         Draw indices per chunk (the unit of parallel work and of resuming).
     settings
@@ -101,12 +115,17 @@ class QualityConfig:
     stall_speed: float = 1e-4
     stall_time: float = 5.0
     path_tolerance: float = 0.01
+    progress_step: float = 0.5
+    idle_time: float = 20.0
+    baseline_starts: int | None = None
     chunk: int = 4
     settings: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        for name in ("scenarios", "starts", "chunk"):
+        for name in ("scenarios", "starts", "chunk", "baseline_starts"):
             value = getattr(self, name)
+            if name == "baseline_starts" and value is None:
+                continue
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ParameterError(name, "a positive integer", value)
         for family in self.families:
@@ -186,62 +205,55 @@ def _run_scenario(config: QualityConfig, scenario: BenchScenario) -> dict:
     starts = scenario.starts(config.starts)
     record: dict[str, Any] = {"key": scenario.key, "index": scenario.index, "kinds": list(scenario.kinds)}
     steps = math.ceil(scenario.t_final / config.dt)
+    options = {
+        "dt": config.dt, "stall_speed": config.stall_speed, "stall_time": config.stall_time,
+        "path_tolerance": config.path_tolerance, "progress_step": config.progress_step, "progress": False,
+    }  # fmt: skip
     for method in config.methods:
-        begin = time.perf_counter()
         try:
             system = build_method(method, scenario.composite, config.settings)
-            result = simulate_batch(
-                system,
-                starts,
-                scenario.t_final,
-                dt=config.dt,
-                stall_speed=config.stall_speed,
-                stall_time=config.stall_time,
-                progress=False,
-            )
+            simulate_batch(system, starts[:1], 2 * config.dt, **options)  # compiles: not in the timing
+            begin = time.perf_counter()
+            own = starts if method in ("composite", "switching") else starts[: config.baseline_starts]
+            result = simulate_batch(system, own, scenario.t_final, **options)
         except ParameterError as error:
             record[method] = {"error": str(error)}
             continue
-        outcome = classify(result, scenario, config.path_tolerance, _passing_levels(system))
-        outcome["seconds"] = time.perf_counter() - begin
-        outcome["steps"] = steps * len(starts)
+        seconds = time.perf_counter() - begin
+        outcome = classify(result, scenario, config.idle_time)
+        outcome["seconds"] = seconds
+        outcome["steps"] = steps * len(own)
         record[method] = outcome
     return record
 
 
-def _passing_levels(system: Any) -> list[float]:
-    """Per obstacle, the level below which the robot is passing it: 0 (the reactive area), or δᵢ where
-    the switching field's perturbed reactive field can act."""
-    if isinstance(system, SwitchingField):
-        return [s.delta if s.enabled else 0.0 for s in system.switching]
-    return [0.0] * len(getattr(system, "composite", system).obstacles)
-
-
-def classify(result: Any, scenario: BenchScenario, path_tolerance: float, passing: Sequence[float]) -> dict:
-    """Per trajectory of a :class:`~gvfield.batch.BatchResult`: its outcome (one of :data:`OUTCOMES`),
-    min clearance, final distance to the path, switches and minimum dwell time (JSON-ready lists).
-
-    ``passing`` gives per obstacle the level below which an end point counts as passing the obstacle.
+def classify(result: Any, scenario: BenchScenario, idle_time: float) -> dict:
+    """Per trajectory of a :class:`~gvfield.batch.BatchResult`: its outcome (the index in
+    :data:`OUTCOMES`), min clearance, final distance to the path, rejoin time after the last obstacle (−1:
+    none), longest idle time, switches and minimum dwell time (−1: fewer than two switches); JSON-ready.
     """
     clearance = np.min(result.min_clearance, axis=1)
     violation = clearance < -CLEARANCE_TOLERANCE
-    deadlock = np.asarray(result.stalled) & ~violation
-    ends = result.final_states[:, :2]
-    distance = _path_distance(scenario, ends)
-    near = np.zeros(len(ends), dtype=bool)
-    for obstacle, level in zip(scenario.composite.obstacles, passing, strict=True):
-        near |= obstacle.reactive.value(ends, float(scenario.t_final)) < level
+    deadlock = (np.asarray(result.stalled) | (result.max_idle >= idle_time)) & ~violation
     completed = np.asarray(result.status) == "completed"
-    success = completed & ~violation & ~deadlock & ((distance <= path_tolerance) | near)
+    success = completed & ~violation & ~deadlock & rejoined(result, idle_time)
     outcome = np.where(success, 0, np.where(violation, 1, np.where(deadlock, 2, 3)))
-    dwell = np.where(np.isfinite(result.min_dwell_time), result.min_dwell_time, -1.0)
+    rejoin = np.where(result.rejoined & (result.passes > 0), result.rejoin_time, -1.0)
     return {
         "outcome": outcome.tolist(),
         "clearance": clearance.tolist(),
-        "distance": distance.tolist(),
+        "distance": _path_distance(scenario, result.final_states[:, :2]).tolist(),
+        "rejoin": np.where(np.isfinite(rejoin), rejoin, -1.0).tolist(),
+        "idle": np.asarray(result.max_idle).tolist(),
         "switches": np.asarray(result.switches).tolist(),
-        "dwell": dwell.tolist(),
+        "dwell": np.where(np.isfinite(result.min_dwell_time), result.min_dwell_time, -1.0).tolist(),
     }
+
+
+def rejoined(result: Any, window: float) -> np.ndarray:
+    """Whether each trajectory was on the path (outside every obstacle) in its last ``window`` of time,
+    ``(N,)``: back on it after its last obstacle, or, ending during or just after a pass, before it."""
+    return result.last_on_path >= result.t_stop - window
 
 
 def _path_distance(scenario: BenchScenario, points: np.ndarray) -> np.ndarray:
@@ -260,48 +272,84 @@ def run_quality(
 
     ``out`` keeps finished chunks (``out/chunks/<key>-<family>-<first>.json``) and resumes from them;
     ``workers`` > 1 runs chunks in a process pool; ``client`` (a ``dask.distributed.Client``) sends them
-    to a Dask cluster instead. The kept scenarios are the first ``config.scenarios`` by draw index, so
-    the report is the same for any number of workers.
+    to a Dask cluster instead. Chunks are submitted as workers free up, in index order, until the chunks
+    finished in order hold enough scenarios; the kept scenarios are the first ``config.scenarios`` by draw
+    index, so the report is the same for any number of workers.
     """
     folder = None if out is None else Path(out) / "chunks"
     if folder is not None:
         folder.mkdir(parents=True, exist_ok=True)
-    chunks: dict[str, list[dict]] = {}
-    for family in config.families:
-        chunks[family] = _family_chunks(config, family, folder, workers, client)
+    with _executor(workers, client) as submit:
+        chunks = {
+            family: _family_chunks(config, family, folder, submit, workers) for family in config.families
+        }
     return QualityReport.collect(config, chunks)
 
 
-def _family_chunks(
-    config: QualityConfig, family: str, folder: Path | None, workers: int, client: Any
-) -> list:
-    done: list[dict] = []
-    start, wave = 0, max(1, workers)
-    while sum(len(c["scenarios"]) for c in done) < config.scenarios and start < 50 * config.scenarios:
-        ranges = [list(range(start + k * config.chunk, start + (k + 1) * config.chunk)) for k in range(wave)]
-        done += _run_wave(config, family, ranges, folder, workers, client)
-        start += wave * config.chunk
-    return done
-
-
-def _run_wave(config, family, ranges, folder, workers, client) -> list[dict]:
-    results: list[dict | None] = [_load(folder, config, family, r[0]) for r in ranges]
-    todo = [k for k, r in enumerate(results) if r is None]
+@contextmanager
+def _executor(workers: int, client: Any) -> Iterator[Callable]:
+    """``submit(config, family, indices)`` → a future of :func:`run_chunk`: on the Dask ``client``, in a
+    pool of ``workers`` spawned processes (one pool for the whole run), or inline."""
     if client is not None:
-        futures = [client.submit(run_chunk, config, family, ranges[k], pure=False) for k in todo]
-        fresh = client.gather(futures)
-    elif workers > 1 and len(todo) > 1:
+        yield lambda *args: client.submit(run_chunk, *args, pure=False)
+    elif workers > 1:
         # spawn, not fork: the numba kernels' OpenMP threads do not survive a fork
-        with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
-            fresh = list(
-                pool.map(run_chunk, [config] * len(todo), [family] * len(todo), [ranges[k] for k in todo])
-            )
+        context = get_context("spawn")
+        with ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_one_thread) as pool:
+            yield lambda *args: pool.submit(run_chunk, *args)
     else:
-        fresh = [run_chunk(config, family, ranges[k]) for k in todo]
-    for k, result in zip(todo, fresh, strict=True):
-        results[k] = result
-        _save(folder, config, family, ranges[k][0], result)
-    return [r for r in results if r is not None]
+        yield _Done.of
+
+
+@dataclass(frozen=True)
+class _Done:
+    """A finished computation with a future's ``result()``."""
+
+    value: Any
+
+    @classmethod
+    def of(cls, *args: Any) -> _Done:
+        return cls(run_chunk(*args))
+
+    def result(self) -> Any:
+        return self.value
+
+
+def _family_chunks(config: QualityConfig, family: str, folder: Path | None, submit: Callable, workers: int):
+    """The chunks of a family, in order, up to the first whose prefix holds ``config.scenarios``."""
+    limit = 50 * config.scenarios  # draws: a family whose draws keep failing stops here
+    firsts = iter(range(0, limit, config.chunk))
+    running: dict[int, Any] = {}
+    done: dict[int, dict] = {}
+    while True:
+        kept, ready = 0, 0
+        for first in range(0, limit, config.chunk):  # the finished prefix
+            if first not in done:
+                break
+            kept, ready = kept + len(done[first]["scenarios"]), first + config.chunk
+        if kept >= config.scenarios or ready >= limit:
+            return [done[first] for first in range(0, ready, config.chunk)]
+        while len(running) < max(1, workers):
+            first = next(firsts, None)
+            if first is None:
+                break
+            indices = list(range(first, min(first + config.chunk, limit)))
+            saved = _load(folder, config, family, first)
+            if saved is not None:
+                done[first] = saved
+            else:
+                running[first] = submit(config, family, indices)
+        if running:  # the earliest submitted: chunks finish roughly in order
+            first = min(running)
+            done[first] = running.pop(first).result()
+            _save(folder, config, family, first, done[first])
+
+
+def _one_thread() -> None:
+    """A worker process's kernels run on one thread: the processes share the cores."""
+    import numba
+
+    numba.set_num_threads(1)
 
 
 def _chunk_path(folder: Path, config: QualityConfig, family: str, first: int) -> Path:
@@ -367,16 +415,17 @@ class QualityReport:
         """The table: one row per family and method."""
         head = (
             "| family | method | trajectories | success | safety violations | deadlocks | other failures "
-            "| clearance median | clearance p5 | final distance median | switches (mean) | min dwell "
-            "| steps/s |"
+            "| clearance median | clearance p5 | final distance median | rejoin median | rejoin p95 "
+            "| switches (mean) | min dwell | steps/s |"
         )
-        lines = [head, "|" + "---|" * 13]
+        lines = [head, "|" + "---|" * 15]
         for r in self.rows:
             dwell = "–" if r["min_dwell"] is None else f"{r['min_dwell']:.3g}"
             lines.append(
                 f"| {r['family']} | {r['method']} | {r['trajectories']} | {_pct(r['success'])} "
                 f"| {_pct(r['safety violation'])} | {_pct(r['deadlock'])} | {_pct(r['other failure'])} "
                 f"| {r['clearance median']:.3g} | {r['clearance p5']:.3g} | {r['distance median']:.2g} "
+                f"| {r['rejoin median']:.3g} | {r['rejoin p95']:.3g} "
                 f"| {r['switches mean']:.2f} | {dwell} | {r['steps per second']:.3g} |"
             )
         return "\n".join(lines)
@@ -393,6 +442,9 @@ def _row(family: str, method: str, scenarios: list[dict]) -> dict:
     clearance = np.array([c for r in runs for c in r["clearance"]])
     distance = np.array([d for r in runs for d in r["distance"]])
     switches = np.array([w for r in runs for w in r["switches"]])
+    rejoin = np.array(
+        [v for r in runs for v, o in zip(r["rejoin"], r["outcome"], strict=True) if v >= 0 and o == 0]
+    )
     dwell = np.array([d for r in runs for d in r["dwell"] if d >= 0])
     total = max(len(outcome), 1)
     row = {"family": family, "method": method, "trajectories": len(outcome), "not built": errors}
@@ -401,6 +453,8 @@ def _row(family: str, method: str, scenarios: list[dict]) -> dict:
     row["clearance median"] = float(np.median(clearance)) if len(clearance) else math.nan
     row["clearance p5"] = float(np.percentile(clearance, 5)) if len(clearance) else math.nan
     row["distance median"] = float(np.median(distance)) if len(distance) else math.nan
+    row["rejoin median"] = float(np.median(rejoin)) if len(rejoin) else math.nan
+    row["rejoin p95"] = float(np.percentile(rejoin, 95)) if len(rejoin) else math.nan
     row["switches mean"] = float(np.mean(switches)) if len(switches) else 0.0
     row["min_dwell"] = float(dwell.min()) if len(dwell) else None
     seconds = sum(r["seconds"] for r in runs)
@@ -498,6 +552,12 @@ def parser() -> Any:
     )
     parser.add_argument("--scenarios", type=int, default=10, help="scenarios kept per family (default 10)")
     parser.add_argument("--starts", type=int, default=100, help="starts per scenario (default 100)")
+    parser.add_argument(
+        "--baseline-starts",
+        type=int,
+        default=None,
+        help="starts per scenario for the baselines (default all)",
+    )
     parser.add_argument("--seed", type=int, default=0, help="the seed of the scenario families")
     parser.add_argument("--families", nargs="+", default=list(QualityConfig.families), choices=FAMILIES)
     parser.add_argument("--methods", nargs="+", default=list(QualityConfig.methods), choices=METHODS)
@@ -528,6 +588,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         families=tuple(args.families),
         methods=tuple(args.methods),
         dt=args.dt,
+        baseline_starts=args.baseline_starts,
     )
     if args.workers < 1:
         raise ParameterError("--workers", "a positive integer", args.workers)
