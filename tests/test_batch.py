@@ -103,6 +103,20 @@ def test_a_step_that_jumps_over_the_band_counts_as_entering_it():
     assert coarse.switches[0] == fine.switches[0]
 
 
+@pytest.mark.parametrize("car", [False, True], ids=["single-integrator", "unicycle"])
+def test_a_step_through_an_exit_ball_smaller_than_itself_takes_the_exit(car):
+    # ε_o = 0.002, steps 0.01 long: a step's end is rarely in the ball, but its chord passes
+    # through it, and the exit is located in the step (before: the robot stayed in mode 2, circling)
+    tiny = SwitchingField(simulation2(), epsilon=0.1, delta=0.5, k_delta=0.4, eps_o=0.002)
+    robot = Unicycle(speed=1.0, k_theta=3.0) if car else None
+    start = (2.0, 0.0, np.pi / 2) if car else (2.0, 0.0)
+    coarse = simulate_batch(tiny, [start], 40.0, dt=0.01, robot=robot)
+    reference = simulate(tiny, start, 40.0, robot=robot, rtol=1e-10, atol=1e-12)
+    assert coarse.switches[0] == reference.metrics.switches >= 4
+    assert coarse.min_dwell_time[0] == pytest.approx(reference.metrics.min_dwell_time, abs=0.02)
+    np.testing.assert_allclose(coarse.final_states[0][:2], reference.final_state[:2], atol=0.05)
+
+
 def test_composite_batch_reports_no_switches():
     batch = simulate_batch(sim(), [[1.0, -1.0]], 1.0)
     assert (batch.switches[0], batch.min_dwell_time[0], batch.time_in_mode2[0]) == (0, np.inf, 0.0)

@@ -138,3 +138,53 @@ def test_tuning_picks_the_best_setting_of_the_grid_on_other_scenarios() -> None:
     assert [t[0] for t in tried] == list(WeightedBlend.settings())
     best = max(t[1] for t in tried)
     assert tuned["blend"]["best"] in [t[0] for t in tried if t[1] == best]
+
+
+def _fake(**figures):
+    """A BatchResult-like record of three trajectories with the given figures."""
+    from types import SimpleNamespace
+
+    base = {
+        "min_clearance": np.full((3, 1), 0.5), "stalled": np.zeros(3, dtype=bool),
+        "status": np.array(["completed"] * 3), "max_idle": np.full(3, 1.0), "t_stop": np.full(3, 60.0),
+        "last_on_path": np.full(3, 59.0), "rejoined": np.ones(3, dtype=bool), "passes": np.ones(3, int),
+        "rejoin_time": np.full(3, 1.5), "final_states": np.zeros((3, 2)), "switches": np.zeros(3, int),
+        "min_dwell_time": np.full(3, np.inf),
+    }  # fmt: skip
+    return SimpleNamespace(**(base | figures))
+
+
+def test_each_outcome_follows_from_the_kernel_figures() -> None:
+    from gvfield.bench.quality import OUTCOMES, classify, rejoined
+
+    scenario = draw_scenario("circle", 1, 0)
+    cases = {
+        "success": _fake(),
+        "safety violation": _fake(min_clearance=np.array([[0.5], [-1e-6], [0.5]])),
+        "deadlock": _fake(stalled=np.array([False, True, False]), max_idle=np.array([1.0, 1.0, 25.0])),
+        "other failure": _fake(last_on_path=np.array([59.0, 30.0, np.nan])),
+    }
+    expected = {
+        "success": [0, 0, 0], "safety violation": [0, 1, 0], "deadlock": [0, 2, 2],
+        "other failure": [0, 3, 3],
+    }  # fmt: skip
+    for name, result in cases.items():
+        outcome = classify(result, scenario, idle_time=20.0)
+        assert outcome["outcome"] == expected[name], name
+        assert OUTCOMES[max(expected[name])] == name or name == "success"
+    assert classify(cases["success"], scenario, 20.0)["rejoin"] == [1.5] * 3
+    assert rejoined(_fake(last_on_path=np.array([40.0, 39.9, np.nan])), 20.0).tolist() == [True, False, False]
+
+
+def test_the_baselines_can_run_on_a_subset_and_a_method_not_built_is_na() -> None:
+    config = QualityConfig(
+        scenarios=1, starts=8, seed=1, families=("moving",), methods=("composite", "switching", "blend"),
+        baseline_starts=3, dt=0.02,
+    )  # fmt: skip
+    report = run_quality(config)
+    rows = {r["method"]: r for r in report.rows}
+    assert rows["composite"]["trajectories"] == 8 and rows["blend"]["trajectories"] == 3
+    assert rows["switching"]["trajectories"] == 0 and "moves" in rows["switching"]["why not built"]
+    assert "| moving | switching | 0 | n/a:" in report.markdown()
+    with pytest.raises(ParameterError, match=r"^baseline_starts: must be a positive integer"):
+        QualityConfig(baseline_starts=0)

@@ -69,6 +69,20 @@ def _in_exit({x}, value, j, exits):
 
 
 @numba.njit(cache=True, error_model="numpy")
+def _exit_on_chord({x}, {y}, j, exits):
+    """The first fraction s in (0, 1) of the step's chord x → y at which it is closest to one of
+    obstacle j's ε_o balls that it enters, or -1: a step can pass through a ball smaller than itself."""
+    best = -1.0
+    dd = {chord_dd}
+    for k in range(exits.shape[0]):
+        if exits[k, 0] == j and dd > 0.0:
+            s = min(max(({chord_dot}) / dd, 0.0), 1.0)
+            if 0.0 < s < 1.0 and {closest} <= exits[k, {radius}] ** 2 and (best < 0.0 or s < best):
+                best = s
+    return best
+
+
+@numba.njit(cache=True, error_model="numpy")
 def _event_point({x}, t, h, p, q, sw, mode, band, exits, start_values, kind, j, c):
     """Bisection for the first τ in (0, h]: kind 0 the guard of ``mode`` holds, kind 1 φ_j ≤ c_j."""
     values = np.empty(NOBS)
@@ -121,6 +135,14 @@ def _switching_loop(
                 target = target if target >= 0 else -2
             else:
                 target = -1 if _in_exit({y}, current[mode], mode, exits) else -2
+                frac = _exit_on_chord({x}, {y}, mode, exits) if target == -2 else -1.0
+                if frac > 0.0:  # through a ball within the step: its end in the ball, if it is
+                    {z}, bad, through = _rk4_mode({x}, t, frac * step, p, q, sw, mode)
+                    obstacle_values({z}, t + frac * step, q, current)
+                    if bad == 0 and _in_exit({z}, current[mode], mode, exits):
+                        target, step, {y} = -1, frac * step, {z}
+                    else:
+                        obstacle_values({y}, t + step, q, current)
             t_next = t + step
             if target != -2:
                 t_next, {y} = _event_point({x}, t, step, p, q, sw, mode, band, exits, previous, 0, 0, c)
@@ -182,6 +204,9 @@ def switching_source(n: int) -> str:
         "x": _tuple(x), "y": _tuple(_names("y", n)), "z": _tuple(_names("z", n)),
         "load": _row_load("X0", n), "store": _row_store("final", x),
         "distance": " + ".join(f"({v} - exits[k, {a + 1}]) ** 2" for a, v in enumerate(x)),
+        "chord_dd": " + ".join(f"(y{a} - {v}) ** 2" for a, v in enumerate(x)),
+        "chord_dot": " + ".join(f"(exits[k, {a + 1}] - {v}) * (y{a} - {v})" for a, v in enumerate(x)),
+        "closest": " + ".join(f"({v} + s * (y{a} - {v}) - exits[k, {a + 1}]) ** 2" for a, v in enumerate(x)),
         "radius": n + 1,
     }  # fmt: skip
     return "\n\n" + _rk4_mode_source(n) + "\n" + _AUTOMATON.format(**names) + _SWITCHING_LOOP.format(**names)

@@ -192,6 +192,14 @@ def _car_switching_loop(
                 target = target if target >= 0 else -2
             else:
                 target = -1 if _in_exit({yx}, current[mode], mode, exits) else -2
+                frac = _exit_on_chord({x}, {yx}, mode, exits) if target == -2 else -1.0
+                if frac > 0.0:  # through a ball within the step: its end in the ball, if it is
+                    {zs}, bad, nz, tz = _rk4_car_mode({s}, t, frac * step, p, q, sw, robot, mode)
+                    obstacle_values({zx}, t + frac * step, q, current)
+                    if bad == 0 and _in_exit({zx}, current[mode], mode, exits):
+                        target, step, {ys} = -1, frac * step, {zs}
+                    else:
+                        obstacle_values({yx}, t + step, q, current)
             t_next = t + step
             if target != -2:
                 t_next, {ys} = _car_event(

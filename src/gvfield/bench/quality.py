@@ -420,6 +420,9 @@ class QualityReport:
         )
         lines = [head, "|" + "---|" * 15]
         for r in self.rows:
+            if r["trajectories"] == 0:
+                lines.append(f"| {r['family']} | {r['method']} | 0 | n/a: {r['why not built']} |" + " |" * 11)
+                continue
             dwell = "–" if r["min_dwell"] is None else f"{r['min_dwell']:.3g}"
             lines.append(
                 f"| {r['family']} | {r['method']} | {r['trajectories']} | {_pct(r['success'])} "
@@ -437,7 +440,7 @@ def _pct(rate: float) -> str:
 
 def _row(family: str, method: str, scenarios: list[dict]) -> dict:
     runs = [s[method] for s in scenarios if method in s and "outcome" in s[method]]
-    errors = sum(1 for s in scenarios if method in s and "error" in s[method])
+    errors = [s[method]["error"] for s in scenarios if method in s and "error" in s[method]]
     outcome = np.array([o for r in runs for o in r["outcome"]], dtype=int)
     clearance = np.array([c for r in runs for c in r["clearance"]])
     distance = np.array([d for r in runs for d in r["distance"]])
@@ -447,7 +450,8 @@ def _row(family: str, method: str, scenarios: list[dict]) -> dict:
     )
     dwell = np.array([d for r in runs for d in r["dwell"] if d >= 0])
     total = max(len(outcome), 1)
-    row = {"family": family, "method": method, "trajectories": len(outcome), "not built": errors}
+    row = {"family": family, "method": method, "trajectories": len(outcome), "not built": len(errors)}
+    row["why not built"] = errors[0] if errors else None
     for k, name in enumerate(OUTCOMES):
         row[name] = float(np.sum(outcome == k) / total)
     row["clearance median"] = float(np.median(clearance)) if len(clearance) else math.nan
@@ -502,7 +506,7 @@ def write_report(report: QualityReport, out: str | Path, *, gallery: int = 6) ->
     files = [folder / "quality.md", folder / "quality.json", folder / "quality.png"]
     files[0].write_text(text, encoding="utf-8")
     files[1].write_text(json.dumps(report.as_dict(), indent=1) + "\n", encoding="utf-8")
-    save_figure(quality_figure(report.rows), files[2])
+    save_figure(quality_figure([r for r in report.rows if r["trajectories"]]), files[2])
     for method in report.config.methods if gallery > 0 else ():
         panels = gallery_cases(report, method, gallery)
         if panels:
