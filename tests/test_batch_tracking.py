@@ -58,9 +58,9 @@ def _reference(system, run, tolerance: float, step: float):
     gradient = composite.path.gradient(x)
     norm = np.linalg.norm(gradient, axis=1)
     tangent = composite.path_field.direction * np.stack([-gradient[:, 1], gradient[:, 0]], 1) / norm[:, None]
-    progress = np.concatenate(
-        [[0.0], np.cumsum(0.5 * np.sum((tangent[1:] + tangent[:-1]) * np.diff(x, axis=0), 1))]
-    )
+    steps = 0.5 * np.sum((tangent[1:] + tangent[:-1]) * np.diff(x, axis=0), axis=1)
+    steps[inside[1:] | inside[:-1]] = 0.0  # progress counts outside the obstacles
+    progress = np.concatenate([[0.0], np.cumsum(steps)])
     anchor, anchor_t, idle = 0.0, t[0], 0.0
     for p, time in zip(progress, t, strict=True):
         if p - anchor >= step:

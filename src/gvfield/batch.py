@@ -117,7 +117,8 @@ def _track_begin({x}, t, q, tp, inside, s):
 def _track_step({x}, {y}, t, q, tp, inside, s):
     """Update ``s`` over a step from x to y ending at t (``inside``: y passes an obstacle)."""
     dist, {u} = path_tangent({y}, t, q, tp[2])
-    s[0] += 0.5 * ({progress})
+    if not inside and s[4] == 0.0:  # outside the obstacles (around one, τ̂'s curl makes up progress)
+        s[0] += 0.5 * ({progress})
     if s[0] - s[1] >= tp[1]:
         s[1], s[2] = s[0], t
     s[3] = max(s[3], t - s[2])
@@ -249,9 +250,10 @@ def _loop_source(n: int) -> str:
 
 
 def _track_source(n: int) -> str:
-    """``_track_begin``, ``_track_step`` and ``_track_end`` in ℝⁿ: the progress ∫τ̂·ẋ dt (trapezoidal
-    over each step, τ̂ from ``path_tangent``), the longest time it did not grow by ``tp[1]``, and when
-    the trajectory was on the path (first-order distance ≤ ``tp[0]``, outside every obstacle)."""
+    """``_track_begin``, ``_track_step`` and ``_track_end`` in ℝⁿ: the progress ∫τ̂·ẋ dt outside the
+    obstacles (trapezoidal over each step, τ̂ from ``path_tangent``), the longest time it did not grow by
+    ``tp[1]``, and when the trajectory was on the path (first-order distance ≤ ``tp[0]``, outside every
+    obstacle)."""
     x, y, u = _names("x", n), _names("y", n), _names("u", n)
     progress = " + ".join(f"(u{a} + s[{10 + a}]) * (y{a} - x{a})" for a in range(n))
     names = {
@@ -349,9 +351,11 @@ class BatchResult:
         ``(N,)``: mode switches of a switching field, the shortest time between two (∞ with fewer than
         two), and the time with σ = 2 (0, ∞, 0 for a composite field).
     progress, max_idle
-        ``(N,)``: the progress along the path ∫τ̂·ẋ dt (τ̂ = γ⊗(∇φ₁, …)/‖·‖, the unit tangent of the
-        path's level sets in the direction of travel; trapezoidal over each step) and the longest time over
-        which it did not grow by ``progress_step`` (a robot going round in circles, or backwards, is idle).
+        ``(N,)``: the progress along the path ∫τ̂·ẋ dt outside the obstacles (τ̂ = γ⊗(∇φ₁, …)/‖·‖, the
+        unit tangent of the path's level sets in the direction of travel; trapezoidal over each step that
+        starts and ends outside them: around an obstacle the curl of τ̂ would make up progress for a
+        robot going round it) and the longest time over which it did not grow by ``progress_step`` (a
+        robot that stalls, circles an obstacle or goes backwards is idle; so is one on a long pass).
     passes, passing, last_exit
         ``(N,)``: how often the trajectory entered an obstacle (an open reactive area φᵢ < 0; for a
         switching field also σ = 2), whether it ends passing one, and when it last left them (the start

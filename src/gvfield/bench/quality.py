@@ -8,9 +8,9 @@ batch simulator, and classifies each trajectory (:func:`classify`):
 - **safety violation** — it entered a closed repulsive area from outside (min over time of φᵢ − cᵢ below
   −:data:`CLEARANCE_TOLERANCE`; the starts lie outside every closed repulsive area);
 - **deadlock** — it stalled (speed below ``stall_speed`` for ``stall_time``), or it made no progress
-  along the path for long: its progress ∫τ̂·ẋ dt (τ̂ the unit tangent of the path's level sets, in the
-  direction of travel) did not grow by ``progress_step`` during ``idle_time`` — a robot circling an
-  obstacle, trapped between two, or going backwards;
+  along the path for long: its progress ∫τ̂·ẋ dt outside the obstacles (τ̂ the unit tangent of the
+  path's level sets, in the direction of travel) did not grow by ``progress_step`` during
+  ``idle_time`` — a robot circling an obstacle, trapped between two, or going backwards;
 - **success** — neither, it completed, and it is back on the path: on it (the first-order distance
   |φ|/‖∇φ‖ at most ``path_tolerance``, outside every obstacle) at some time in the last ``idle_time``
   (:func:`rejoined`). Passing an obstacle means being in its open reactive area (or, for the switching
