@@ -261,11 +261,15 @@ class Implicit:
     def value(self, points: Any, t: float = 0.0) -> np.ndarray:
         """φ(ξ, t) at points of shape ``(..., n)``; returns shape ``(...)``."""
         p = _validate.points(points, self.dim)
+        if p.ndim == 1:  # one point (the level-set tracers): scalars, without broadcasting
+            return np.float64(self._call("value", p, t)[0])
         return _stack(self._call("value", p, t), p.shape[:-1])[..., 0]
 
     def gradient(self, points: Any, t: float = 0.0) -> np.ndarray:
         """∇φ(ξ, t) = ∂φ/∂ξ at points ``(..., n)``; returns ``(..., n)``."""
         p = _validate.points(points, self.dim)
+        if p.ndim == 1:
+            return np.array(self._call("gradient", p, t), dtype=float)
         return _stack(self._call("gradient", p, t), p.shape[:-1])
 
     def hessian(self, points: Any, t: float = 0.0) -> np.ndarray:
@@ -301,8 +305,9 @@ class Implicit:
     def _call(self, which: str, p: np.ndarray, t: float) -> list:
         functions = _numpy_functions(self._template, self._coords, len(self._params))
         time = _validate.finite_float("t", t)
+        coords = tuple(p) if p.ndim == 1 else np.moveaxis(p, -1, 0)  # numpy scalars: IEEE semantics
         with np.errstate(all="ignore"):
-            return functions[which](*np.moveaxis(p, -1, 0), time, *self._params)
+            return functions[which](*coords, time, *self._params)
 
     # -- the model ---------------------------------------------------------------------------
     @property

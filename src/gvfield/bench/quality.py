@@ -479,9 +479,19 @@ def _failures(family: str, method: str, scenarios: list[dict]) -> list[dict]:
                         "start": k,
                         "outcome": OUTCOMES[code],
                         "family": family,
+                        "cause": _cause(code, run, k),
                     }
                 )
     return found
+
+
+def _cause(code: int, run: dict, k: int) -> str:
+    """What the batch figures say about failure ``code`` of trajectory k."""
+    if code == 1:
+        return f"min clearance {run['clearance'][k]:.3g}"
+    if code == 2:
+        return f"no progress for {run['idle'][k]:.1f} s"
+    return f"final distance {run['distance'][k]:.3g}, not on the path lately"
 
 
 # -- files and the command line -------------------------------------------------------------------
@@ -501,7 +511,7 @@ def write_report(report: QualityReport, out: str | Path, *, gallery: int = 6) ->
     text = (
         f"# Guidance quality: {config.scenarios} scenarios per family, {config.starts} starts each, "
         f"seed {config.seed}\n\n{report.markdown()}\n\nRejected draws (the first failing assumption): "
-        f"{rejected}.\n\nBaseline settings: {settings}.\n"
+        f"{rejected}.\n\nBaseline settings: {settings}.\n\n{_switching_failures(report)}"
     )
     files = [folder / "quality.md", folder / "quality.json", folder / "quality.png"]
     files[0].write_text(text, encoding="utf-8")
@@ -512,6 +522,17 @@ def write_report(report: QualityReport, out: str | Path, *, gallery: int = 6) ->
         if panels:
             files.append(save_figure(gallery_figure(panels), folder / f"gallery_{method}.png"))
     return files
+
+
+def _switching_failures(report: QualityReport) -> str:
+    """Every failure of the switching field with its cause, as a Markdown list (the paper's field: each
+    remaining failure is named, and ``gallery_switching.png`` draws the first ones)."""
+    failures = [f for f in report.failures if f["method"] == "switching"]
+    if "switching" not in report.config.methods:
+        return ""
+    lines = [f"Failures of the switching field: {len(failures)}."]
+    lines += [f"- {f['scenario']} start {f['start']}: {f['outcome']}, {f['cause']}" for f in failures]
+    return "\n".join(lines) + "\n"
 
 
 def gallery_cases(report: QualityReport, method: str, count: int = 6) -> list[tuple[Any, Any, str]]:
@@ -540,9 +561,8 @@ def gallery_cases(report: QualityReport, method: str, count: int = 6) -> list[tu
         run = simulate(
             system, start, scenario.t_final, stall_speed=config.stall_speed, stall_time=config.stall_time
         )
-        title = (
-            f"{f['scenario']} start {f['start']} {np.round(start, 2).tolist()}\n{f['outcome']} ({run.status})"
-        )
+        where = f"{f['scenario']} start {f['start']} {np.round(start, 2).tolist()}"
+        title = f"{where}\n{f['outcome']}: {f['cause']} (simulate: {run.status})"
         panels.append((system, run, title))
     return panels
 
