@@ -655,7 +655,8 @@ TUNING_SEED_OFFSET = 10_000
 def tune_baselines(config: QualityConfig, scenarios: int = 2, starts: int = 20) -> dict[str, dict]:
     """Per baseline of ``config.methods``, the setting of its ``PARAMETER_GRID`` with the highest
     success rate (ties: the fewest safety violations, then the first) on ``scenarios`` scenarios per
-    family drawn with the seed ``config.seed + TUNING_SEED_OFFSET``, ``starts`` starts each.
+    family drawn with the seed ``config.seed + TUNING_SEED_OFFSET``, ``starts`` starts each (the
+    scenarios are drawn once; every setting runs on the same starts).
 
     Returns ``{method: {"best": setting, "tried": [(setting, success, violations), …]}}``.
     """
@@ -666,22 +667,35 @@ def tune_baselines(config: QualityConfig, scenarios: int = 2, starts: int = 20) 
         "barrier": baselines.BarrierFilter,
         "blend": baselines.WeightedBlend,
     }
+    tuning = replace(
+        config,
+        scenarios=scenarios,
+        starts=starts,
+        seed=config.seed + TUNING_SEED_OFFSET,
+        baseline_starts=None,
+    )
+    drawn = [scenario for family in config.families for scenario in _kept(tuning, family)]
     result = {}
     for method in (m for m in config.methods if m in classes):
         tried = []
         for setting in classes[method].settings():
-            trial = replace(
-                config,
-                scenarios=scenarios,
-                starts=starts,
-                seed=config.seed + TUNING_SEED_OFFSET,
-                methods=(method,),
-                settings={method: setting},
-            )
-            rows = run_quality(trial).rows
-            success = float(np.mean([r["success"] for r in rows]))
-            violations = float(np.mean([r["safety violation"] for r in rows]))
-            tried.append((setting, success, violations))
+            trial = replace(tuning, methods=(method,), settings={method: setting})
+            runs = [_run_scenario(trial, scenario)[method] for scenario in drawn]
+            outcome = np.array([o for r in runs for o in r.get("outcome", [])], dtype=int)
+            total = max(len(outcome), 1)
+            tried.append((setting, float(np.sum(outcome == 0) / total), float(np.sum(outcome == 1) / total)))
         best = max(tried, key=lambda item: (item[1], -item[2]))[0]
         result[method] = {"best": best, "tried": tried}
     return result
+
+
+def _kept(config: QualityConfig, family: str) -> list[BenchScenario]:
+    """The first ``config.scenarios`` scenarios of a family that meet the assumptions."""
+    kept: list[BenchScenario] = []
+    for index in range(50 * config.scenarios):
+        drawn = draw_scenario(family, config.seed, index)
+        if not isinstance(drawn, str):
+            kept.append(drawn)
+        if len(kept) == config.scenarios:
+            break
+    return kept
