@@ -186,5 +186,10 @@ def test_the_baselines_can_run_on_a_subset_and_a_method_not_built_is_na() -> Non
     assert rows["composite"]["trajectories"] == 8 and rows["blend"]["trajectories"] == 3
     assert rows["switching"]["trajectories"] == 0 and "moves" in rows["switching"]["why not built"]
     assert "| moving | switching | 0 | n/a:" in report.markdown()
+    from gvfield.bench.quality import step
+
+    family, seed, index = report.scenarios["moving"][0].split("/")
+    assert step(config, draw_scenario(family, int(seed), int(index))) == pytest.approx(0.002)
+    assert step(SMALL, draw_scenario("circle", 1, 0)) == SMALL.dt  # normalized: the configured step
     with pytest.raises(ParameterError, match=r"^baseline_starts: must be a positive integer"):
         QualityConfig(baseline_starts=0)

@@ -63,6 +63,7 @@ __all__ = [
     "rejoined",
     "run_chunk",
     "run_quality",
+    "step",
     "switching_field",
     "tune_baselines",
     "write_report",
@@ -92,7 +93,7 @@ class QualityConfig:
     families, methods
         Which families and methods.
     dt, stall_speed, stall_time
-        The batch simulator's RK4 step and stall detection.
+        The batch simulator's RK4 step (of the normalized fields; :func:`step`) and stall detection.
     path_tolerance
         The first-order distance to the path within which a trajectory is on it.
     progress_step, idle_time
@@ -204,15 +205,16 @@ def run_chunk(config: QualityConfig, family: str, indices: Sequence[int]) -> dic
 def _run_scenario(config: QualityConfig, scenario: BenchScenario) -> dict:
     starts = scenario.starts(config.starts)
     record: dict[str, Any] = {"key": scenario.key, "index": scenario.index, "kinds": list(scenario.kinds)}
-    steps = math.ceil(scenario.t_final / config.dt)
+    dt = step(config, scenario)
+    steps = math.ceil(scenario.t_final / dt)
     options = {
-        "dt": config.dt, "stall_speed": config.stall_speed, "stall_time": config.stall_time,
+        "dt": dt, "stall_speed": config.stall_speed, "stall_time": config.stall_time,
         "path_tolerance": config.path_tolerance, "progress_step": config.progress_step, "progress": False,
     }  # fmt: skip
     for method in config.methods:
         try:
             system = build_method(method, scenario.composite, config.settings)
-            simulate_batch(system, starts[:1], 2 * config.dt, **options)  # compiles: not in the timing
+            simulate_batch(system, starts[:1], 2 * dt, **options)  # compiles: not in the timing
             begin = time.perf_counter()
             own = starts if method in ("composite", "switching") else starts[: config.baseline_starts]
             result = simulate_batch(system, own, scenario.t_final, **options)
@@ -225,6 +227,18 @@ def _run_scenario(config: QualityConfig, scenario: BenchScenario) -> dict:
         outcome["steps"] = steps * len(own)
         record[method] = outcome
     return record
+
+
+#: The step of the unnormalized fields (moving obstacles) relative to ``QualityConfig.dt``: they move
+#: up to ~10 times faster than unit speed in the box, and at the normalized fields' step their fixed-step
+#: trajectories cut into repulsive areas that the exact ones keep out of.
+UNNORMALIZED_STEP = 0.1
+
+
+def step(config: QualityConfig, scenario: BenchScenario) -> float:
+    """The RK4 step of a scenario: ``config.dt`` for a normalized composite field, ``config.dt`` ×
+    :data:`UNNORMALIZED_STEP` for an unnormalized one (the moving family), for every method alike."""
+    return config.dt if scenario.composite.normalized else config.dt * UNNORMALIZED_STEP
 
 
 def classify(result: Any, scenario: BenchScenario, idle_time: float) -> dict:
