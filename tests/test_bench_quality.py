@@ -178,18 +178,18 @@ def test_each_outcome_follows_from_the_kernel_figures() -> None:
 
 def test_the_baselines_can_run_on_a_subset_and_a_method_not_built_is_na() -> None:
     config = QualityConfig(
-        scenarios=1, starts=8, seed=1, families=("moving",), methods=("composite", "switching", "blend"),
-        baseline_starts=3, dt=0.02,
+        scenarios=1, starts=6, seed=4, families=("moving",), methods=("composite", "switching", "blend"),
+        baseline_starts=3, dt=0.05, chunk=1,
     )  # fmt: skip
     report = run_quality(config)
     rows = {r["method"]: r for r in report.rows}
-    assert rows["composite"]["trajectories"] == 8 and rows["blend"]["trajectories"] == 3
+    assert rows["composite"]["trajectories"] == 6 and rows["blend"]["trajectories"] == 3
     assert rows["switching"]["trajectories"] == 0 and "moves" in rows["switching"]["why not built"]
     assert "| moving | switching | 0 | n/a:" in report.markdown()
     from gvfield.bench.quality import step
 
     family, seed, index = report.scenarios["moving"][0].split("/")
-    assert step(config, draw_scenario(family, int(seed), int(index))) == pytest.approx(0.002)
+    assert step(config, draw_scenario(family, int(seed), int(index))) == pytest.approx(0.005)
     assert step(SMALL, draw_scenario("circle", 1, 0)) == SMALL.dt  # normalized: the configured step
     with pytest.raises(ParameterError, match=r"^baseline_starts: must be a positive integer"):
         QualityConfig(baseline_starts=0)

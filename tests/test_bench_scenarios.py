@@ -63,7 +63,7 @@ def test_obstacles_of_every_kind_share_one_compiled_structure() -> None:
 
 
 def test_the_moving_family_translates_its_ellipses() -> None:
-    (scenario,) = random_scenarios(1, 2, "moving").scenarios
+    (scenario,) = random_scenarios(1, 4, "moving").scenarios  # seed 4: its first draw is kept
     assert scenario.composite.moving and not scenario.composite.normalized
     obstacle = scenario.composite.obstacles[0]
     assert obstacle.reactive.time_varying and obstacle.l == 5.0

@@ -262,7 +262,7 @@ class Implicit:
         """φ(ξ, t) at points of shape ``(..., n)``; returns shape ``(...)``."""
         p = _validate.points(points, self.dim)
         if p.ndim == 1:  # one point (the level-set tracers): scalars, without broadcasting
-            return np.float64(self._call("value", p, t)[0])
+            return np.asarray(float(self._call("value", p, t)[0]))
         return _stack(self._call("value", p, t), p.shape[:-1])[..., 0]
 
     def gradient(self, points: Any, t: float = 0.0) -> np.ndarray:
