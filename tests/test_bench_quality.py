@@ -113,7 +113,7 @@ def test_the_command_writes_the_table_the_json_and_the_figure(tmp_path, capsys) 
 
 
 def test_a_gallery_case_is_reproduced_from_its_seed(report) -> None:
-    from gvfield.bench.quality import gallery_cases
+    from gvfield.bench.quality_files import gallery_cases
 
     result, _ = report
     failures = [f for f in result.failures if f["method"] == "composite"]
@@ -127,7 +127,7 @@ def test_a_gallery_case_is_reproduced_from_its_seed(report) -> None:
 
 def test_tuning_picks_the_best_setting_of_the_grid_on_other_scenarios() -> None:
     from gvfield.baselines import WeightedBlend
-    from gvfield.bench.quality import tune_baselines
+    from gvfield.bench.tuning import tune_baselines
 
     config = QualityConfig(
         scenarios=1, starts=6, seed=1, families=("circle",), methods=("composite", "blend")

@@ -7,7 +7,8 @@
 
 - :mod:`gvfield.bench.quality` — the guidance-quality benchmark: the paper's fields and the baselines on
   the random scenarios of :mod:`gvfield.bench.scenarios` (``gvfield bench quality``; not part of
-  ``gvfield bench`` alone, which runs the speed benchmarks).
+  ``gvfield bench`` alone, which runs the speed benchmarks); its files and galleries in
+  :mod:`gvfield.bench.quality_files`, the tuning of the baselines in :mod:`gvfield.bench.tuning`.
 
 They are measurements, not tests: nothing here asserts a time.
 """

@@ -58,15 +58,12 @@ __all__ = [
     "QualityReport",
     "build_method",
     "classify",
-    "gallery_cases",
     "main",
     "rejoined",
     "run_chunk",
     "run_quality",
     "step",
     "switching_field",
-    "tune_baselines",
-    "write_report",
 ]
 
 #: The methods compared: the paper's composite and switching fields, then the baselines.
@@ -508,79 +505,7 @@ def _cause(code: int, run: dict, k: int) -> str:
     return f"final distance {run['distance'][k]:.3g}, not on the path lately"
 
 
-# -- files and the command line -------------------------------------------------------------------
-def write_report(report: QualityReport, out: str | Path, *, gallery: int = 6) -> list[Path]:
-    """``quality.md`` (the table and the rejections), ``quality.json``, ``quality.png`` and, per method
-    with failures, ``gallery_<method>.png`` (up to ``gallery`` cases, :func:`gallery_cases`) in ``out``."""
-    from ..figures import gallery_figure, quality_figure, save_figure
-
-    folder = Path(out)
-    folder.mkdir(parents=True, exist_ok=True)
-    rejected = "; ".join(
-        f"{family}: " + (", ".join(f"{n} × {reason}" for reason, n in sorted(counts.items())) or "none")
-        for family, counts in report.rejected.items()
-    )
-    config = report.config
-    settings = "; ".join(f"{m}: {v}" for m, v in config.settings.items()) or "the defaults"
-    text = (
-        f"# Guidance quality: {config.scenarios} scenarios per family, {config.starts} starts each, "
-        f"seed {config.seed}\n\n{report.markdown()}\n\nRejected draws (the first failing assumption): "
-        f"{rejected}.\n\nBaseline settings: {settings}.\n\n{_switching_failures(report)}"
-    )
-    files = [folder / "quality.md", folder / "quality.json", folder / "quality.png"]
-    files[0].write_text(text, encoding="utf-8")
-    files[1].write_text(json.dumps(report.as_dict(), indent=1) + "\n", encoding="utf-8")
-    save_figure(quality_figure([r for r in report.rows if r["trajectories"]]), files[2])
-    for method in report.config.methods if gallery > 0 else ():
-        panels = gallery_cases(report, method, gallery)
-        if panels:
-            files.append(save_figure(gallery_figure(panels), folder / f"gallery_{method}.png"))
-    return files
-
-
-def _switching_failures(report: QualityReport) -> str:
-    """Every failure of the switching field with its cause, as a Markdown list (the paper's field: each
-    remaining failure is named, and ``gallery_switching.png`` draws the first ones)."""
-    failures = [f for f in report.failures if f["method"] == "switching"]
-    if "switching" not in report.config.methods:
-        return ""
-    lines = [f"Failures of the switching field: {len(failures)}."]
-    lines += [f"- {f['scenario']} start {f['start']}: {f['outcome']}, {f['cause']}" for f in failures]
-    return "\n".join(lines) + "\n"
-
-
-def gallery_cases(report: QualityReport, method: str, count: int = 6) -> list[tuple[Any, Any, str]]:
-    """Up to ``count`` failures of a method, each re-simulated from its seed with
-    :func:`~gvfield.simulate.simulate` (event-accurate): ``(system, trajectory, title)``, the title
-    naming the scenario key, the start and the outcome — enough to reproduce it. The kinds of failure
-    take turns, so a rarer one is shown too."""
-    from ..simulate import simulate
-
-    config = report.config
-    failures = [f for f in report.failures if f["method"] == method]
-    by_kind: dict[str, list[dict]] = {}
-    for f in failures:
-        by_kind.setdefault(f["outcome"], []).append(f)
-    chosen: list[dict] = []
-    while len(chosen) < count and any(by_kind.values()):
-        for kind in list(by_kind):
-            if by_kind[kind] and len(chosen) < count:
-                chosen.append(by_kind[kind].pop(0))
-    panels = []
-    for f in chosen:
-        family, seed, index = f["scenario"].split("/")
-        scenario = draw_scenario(family, int(seed), int(index))
-        system = build_method(method, scenario.composite, config.settings)
-        start = scenario.starts(config.starts)[f["start"]]
-        run = simulate(
-            system, start, scenario.t_final, stall_speed=config.stall_speed, stall_time=config.stall_time
-        )
-        where = f"{f['scenario']} start {f['start']} {np.round(start, 2).tolist()}"
-        title = f"{where}\n{f['outcome']}: {f['cause']} (simulate: {run.status})"
-        panels.append((system, run, title))
-    return panels
-
-
+# -- the command line -----------------------------------------------------------------------------
 def parser() -> Any:
     """The options of ``gvfield bench quality``."""
     import argparse
@@ -618,6 +543,9 @@ def parser() -> Any:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the benchmark with the command-line arguments ``argv``; prints the table."""
+    from .quality_files import write_report
+    from .tuning import tune_baselines
+
     args = parser().parse_args(argv)
     config = QualityConfig(
         scenarios=args.scenarios,
@@ -658,58 +586,3 @@ def _on_dask(config: QualityConfig, args: Any) -> QualityReport:
         Client(cluster) as client,
     ):
         return run_quality(config, args.out, client=client)
-
-
-# -- tuning the baselines -------------------------------------------------------------------------
-#: The seed offset of the tuning scenarios: the baselines are tuned on other scenarios than those
-#: they are then measured on (the same families and ranges).
-TUNING_SEED_OFFSET = 10_000
-
-
-def tune_baselines(config: QualityConfig, scenarios: int = 2, starts: int = 20) -> dict[str, dict]:
-    """Per baseline of ``config.methods``, the setting of its ``PARAMETER_GRID`` with the highest
-    success rate (ties: the fewest safety violations, then the first) on ``scenarios`` scenarios per
-    family drawn with the seed ``config.seed + TUNING_SEED_OFFSET``, ``starts`` starts each (the
-    scenarios are drawn once; every setting runs on the same starts).
-
-    Returns ``{method: {"best": setting, "tried": [(setting, success, violations), …]}}``.
-    """
-    from .. import baselines
-
-    classes = {
-        "potential": baselines.PotentialFieldFollower,
-        "barrier": baselines.BarrierFilter,
-        "blend": baselines.WeightedBlend,
-    }
-    tuning = replace(
-        config,
-        scenarios=scenarios,
-        starts=starts,
-        seed=config.seed + TUNING_SEED_OFFSET,
-        baseline_starts=None,
-    )
-    drawn = [scenario for family in config.families for scenario in _kept(tuning, family)]
-    result = {}
-    for method in (m for m in config.methods if m in classes):
-        tried = []
-        for setting in classes[method].settings():
-            trial = replace(tuning, methods=(method,), settings={method: setting})
-            runs = [_run_scenario(trial, scenario)[method] for scenario in drawn]
-            outcome = np.array([o for r in runs for o in r.get("outcome", [])], dtype=int)
-            total = max(len(outcome), 1)
-            tried.append((setting, float(np.sum(outcome == 0) / total), float(np.sum(outcome == 1) / total)))
-        best = max(tried, key=lambda item: (item[1], -item[2]))[0]
-        result[method] = {"best": best, "tried": tried}
-    return result
-
-
-def _kept(config: QualityConfig, family: str) -> list[BenchScenario]:
-    """The first ``config.scenarios`` scenarios of a family that meet the assumptions."""
-    kept: list[BenchScenario] = []
-    for index in range(50 * config.scenarios):
-        drawn = draw_scenario(family, config.seed, index)
-        if not isinstance(drawn, str):
-            kept.append(drawn)
-        if len(kept) == config.scenarios:
-            break
-    return kept

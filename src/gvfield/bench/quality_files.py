@@ -1,0 +1,87 @@
+"""The benchmark's files: ``quality.md``, ``quality.json``, ``quality.png`` and the failure galleries
+(each failure re-simulated from its seed with the event-accurate :func:`~gvfield.simulate.simulate`)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .quality import QualityReport, build_method
+from .scenarios import draw_scenario
+
+__all__ = ["gallery_cases", "write_report"]
+
+
+def write_report(report: QualityReport, out: str | Path, *, gallery: int = 6) -> list[Path]:
+    """``quality.md`` (the table and the rejections), ``quality.json``, ``quality.png`` and, per method
+    with failures, ``gallery_<method>.png`` (up to ``gallery`` cases, :func:`gallery_cases`) in ``out``."""
+    from ..figures import gallery_figure, quality_figure, save_figure
+
+    folder = Path(out)
+    folder.mkdir(parents=True, exist_ok=True)
+    rejected = "; ".join(
+        f"{family}: " + (", ".join(f"{n} × {reason}" for reason, n in sorted(counts.items())) or "none")
+        for family, counts in report.rejected.items()
+    )
+    config = report.config
+    settings = "; ".join(f"{m}: {v}" for m, v in config.settings.items()) or "the defaults"
+    text = (
+        f"# Guidance quality: {config.scenarios} scenarios per family, {config.starts} starts each, "
+        f"seed {config.seed}\n\n{report.markdown()}\n\nRejected draws (the first failing assumption): "
+        f"{rejected}.\n\nBaseline settings: {settings}.\n\n{_switching_failures(report)}"
+    )
+    files = [folder / "quality.md", folder / "quality.json", folder / "quality.png"]
+    files[0].write_text(text, encoding="utf-8")
+    files[1].write_text(json.dumps(report.as_dict(), indent=1) + "\n", encoding="utf-8")
+    save_figure(quality_figure([r for r in report.rows if r["trajectories"]]), files[2])
+    for method in report.config.methods if gallery > 0 else ():
+        panels = gallery_cases(report, method, gallery)
+        if panels:
+            files.append(save_figure(gallery_figure(panels), folder / f"gallery_{method}.png"))
+    return files
+
+
+def _switching_failures(report: QualityReport) -> str:
+    """Every failure of the switching field with its cause, as a Markdown list (the paper's field: each
+    remaining failure is named, and ``gallery_switching.png`` draws the first ones)."""
+    failures = [f for f in report.failures if f["method"] == "switching"]
+    if "switching" not in report.config.methods:
+        return ""
+    lines = [f"Failures of the switching field: {len(failures)}."]
+    lines += [f"- {f['scenario']} start {f['start']}: {f['outcome']}, {f['cause']}" for f in failures]
+    return "\n".join(lines) + "\n"
+
+
+def gallery_cases(report: QualityReport, method: str, count: int = 6) -> list[tuple[Any, Any, str]]:
+    """Up to ``count`` failures of a method, each re-simulated from its seed with
+    :func:`~gvfield.simulate.simulate` (event-accurate): ``(system, trajectory, title)``, the title
+    naming the scenario key, the start and the outcome — enough to reproduce it. The kinds of failure
+    take turns, so a rarer one is shown too."""
+    from ..simulate import simulate
+
+    config = report.config
+    failures = [f for f in report.failures if f["method"] == method]
+    by_kind: dict[str, list[dict]] = {}
+    for f in failures:
+        by_kind.setdefault(f["outcome"], []).append(f)
+    chosen: list[dict] = []
+    while len(chosen) < count and any(by_kind.values()):
+        for kind in list(by_kind):
+            if by_kind[kind] and len(chosen) < count:
+                chosen.append(by_kind[kind].pop(0))
+    panels = []
+    for f in chosen:
+        family, seed, index = f["scenario"].split("/")
+        scenario = draw_scenario(family, int(seed), int(index))
+        system = build_method(method, scenario.composite, config.settings)
+        start = scenario.starts(config.starts)[f["start"]]
+        run = simulate(
+            system, start, scenario.t_final, stall_speed=config.stall_speed, stall_time=config.stall_time
+        )
+        where = f"{f['scenario']} start {f['start']} {np.round(start, 2).tolist()}"
+        title = f"{where}\n{f['outcome']}: {f['cause']} (simulate: {run.status})"
+        panels.append((system, run, title))
+    return panels

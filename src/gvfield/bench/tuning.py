@@ -1,0 +1,66 @@
+"""Tuning the baselines fairly: every setting of each baseline's ``PARAMETER_GRID`` on other scenarios
+than those it is then measured on (the same families and ranges, another seed)."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from .quality import QualityConfig, _run_scenario
+from .scenarios import BenchScenario, draw_scenario
+
+__all__ = ["TUNING_SEED_OFFSET", "tune_baselines"]
+
+#: The seed offset of the tuning scenarios: the baselines are tuned on other scenarios than those
+#: they are then measured on (the same families and ranges).
+TUNING_SEED_OFFSET = 10_000
+
+
+def tune_baselines(config: QualityConfig, scenarios: int = 2, starts: int = 20) -> dict[str, dict]:
+    """Per baseline of ``config.methods``, the setting of its ``PARAMETER_GRID`` with the highest
+    success rate (ties: the fewest safety violations, then the first) on ``scenarios`` scenarios per
+    family drawn with the seed ``config.seed + TUNING_SEED_OFFSET``, ``starts`` starts each (the
+    scenarios are drawn once; every setting runs on the same starts).
+
+    Returns ``{method: {"best": setting, "tried": [(setting, success, violations), …]}}``.
+    """
+    from .. import baselines
+
+    classes = {
+        "potential": baselines.PotentialFieldFollower,
+        "barrier": baselines.BarrierFilter,
+        "blend": baselines.WeightedBlend,
+    }
+    tuning = replace(
+        config,
+        scenarios=scenarios,
+        starts=starts,
+        seed=config.seed + TUNING_SEED_OFFSET,
+        baseline_starts=None,
+    )
+    drawn = [scenario for family in config.families for scenario in _kept(tuning, family)]
+    result = {}
+    for method in (m for m in config.methods if m in classes):
+        tried = []
+        for setting in classes[method].settings():
+            trial = replace(tuning, methods=(method,), settings={method: setting})
+            runs = [_run_scenario(trial, scenario)[method] for scenario in drawn]
+            outcome = np.array([o for r in runs for o in r.get("outcome", [])], dtype=int)
+            total = max(len(outcome), 1)
+            tried.append((setting, float(np.sum(outcome == 0) / total), float(np.sum(outcome == 1) / total)))
+        best = max(tried, key=lambda item: (item[1], -item[2]))[0]
+        result[method] = {"best": best, "tried": tried}
+    return result
+
+
+def _kept(config: QualityConfig, family: str) -> list[BenchScenario]:
+    """The first ``config.scenarios`` scenarios of a family that meet the assumptions."""
+    kept: list[BenchScenario] = []
+    for index in range(50 * config.scenarios):
+        drawn = draw_scenario(family, config.seed, index)
+        if not isinstance(drawn, str):
+            kept.append(drawn)
+        if len(kept) == config.scenarios:
+            break
+    return kept
