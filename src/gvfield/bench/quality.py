@@ -169,16 +169,11 @@ def build_method(method: str, composite: CompositeField, settings: dict | None =
         return composite
     if method == "switching":
         return switching_field(composite)
-    from .. import baselines
+    from ..baselines import BASELINES
 
-    classes = {
-        "potential": baselines.PotentialFieldFollower,
-        "barrier": baselines.BarrierFilter,
-        "blend": baselines.WeightedBlend,
-    }
-    if method not in classes:
+    if method not in BASELINES:
         raise ParameterError("method", f"one of {', '.join(METHODS)}", method)
-    return classes[method](composite, **(settings or {}).get(method, {}))
+    return BASELINES[method](composite, **(settings or {}).get(method, {}))
 
 
 # -- one chunk ------------------------------------------------------------------------------------

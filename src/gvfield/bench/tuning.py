@@ -8,7 +8,7 @@ from dataclasses import replace
 import numpy as np
 
 from .quality import QualityConfig, _run_scenario
-from .scenarios import BenchScenario, draw_scenario
+from .scenarios import random_scenarios
 
 __all__ = ["TUNING_SEED_OFFSET", "tune_baselines"]
 
@@ -25,13 +25,8 @@ def tune_baselines(config: QualityConfig, scenarios: int = 2, starts: int = 20) 
 
     Returns ``{method: {"best": setting, "tried": [(setting, success, violations), …]}}``.
     """
-    from .. import baselines
+    from ..baselines import BASELINES
 
-    classes = {
-        "potential": baselines.PotentialFieldFollower,
-        "barrier": baselines.BarrierFilter,
-        "blend": baselines.WeightedBlend,
-    }
     tuning = replace(
         config,
         scenarios=scenarios,
@@ -39,11 +34,11 @@ def tune_baselines(config: QualityConfig, scenarios: int = 2, starts: int = 20) 
         seed=config.seed + TUNING_SEED_OFFSET,
         baseline_starts=None,
     )
-    drawn = [scenario for family in config.families for scenario in _kept(tuning, family)]
+    drawn = random_scenarios(scenarios, tuning.seed, tuning.families, max_draws=50 * scenarios).scenarios
     result = {}
-    for method in (m for m in config.methods if m in classes):
+    for method in (m for m in config.methods if m in BASELINES):
         tried = []
-        for setting in classes[method].settings():
+        for setting in BASELINES[method].settings():
             trial = replace(tuning, methods=(method,), settings={method: setting})
             runs = [_run_scenario(trial, scenario)[method] for scenario in drawn]
             outcome = np.array([o for r in runs for o in r.get("outcome", [])], dtype=int)
@@ -52,15 +47,3 @@ def tune_baselines(config: QualityConfig, scenarios: int = 2, starts: int = 20) 
         best = max(tried, key=lambda item: (item[1], -item[2]))[0]
         result[method] = {"best": best, "tried": tried}
     return result
-
-
-def _kept(config: QualityConfig, family: str) -> list[BenchScenario]:
-    """The first ``config.scenarios`` scenarios of a family that meet the assumptions."""
-    kept: list[BenchScenario] = []
-    for index in range(50 * config.scenarios):
-        drawn = draw_scenario(family, config.seed, index)
-        if not isinstance(drawn, str):
-            kept.append(drawn)
-        if len(kept) == config.scenarios:
-            break
-    return kept
