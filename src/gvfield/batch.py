@@ -115,23 +115,26 @@ def _track_begin({x}, t, q, tp, inside, s):
 
 @numba.njit(cache=True, error_model="numpy")
 def _track_step({x}, {y}, t, q, tp, inside, s):
-    """Update ``s`` over a step from x to y ending at t (``inside``: y passes an obstacle)."""
-    dist, {u} = path_tangent({y}, t, q, tp[2])
-    if not inside and s[4] == 0.0:  # outside the obstacles (around one, τ̂'s curl makes up progress)
-        s[0] += 0.5 * ({progress})
+    """Update ``s`` over a step from x to y ending at t (``inside``: y passes an obstacle). The path's
+    tangent is evaluated only outside the obstacles, where progress and the rejoin are counted."""
+    was_outside = s[4] == 0.0
+    if inside and was_outside:
+        s[8] += 1.0
+    elif not inside and not was_outside:
+        s[5], s[6], s[7] = t, 0.0, np.nan
+    s[4] = 1.0 if inside else 0.0
+    if not inside:
+        dist, {u} = path_tangent({y}, t, q, tp[2])
+        if was_outside:  # a step outside the obstacles (around one, τ̂'s curl would make up progress)
+            s[0] += 0.5 * ({progress})
+        if dist <= tp[0]:
+            if s[6] == 0.0:
+                s[6], s[7] = 1.0, t - s[5]
+            s[9] = t
+        {store}
     if s[0] - s[1] >= tp[1]:
         s[1], s[2] = s[0], t
     s[3] = max(s[3], t - s[2])
-    if inside and s[4] == 0.0:
-        s[8] += 1.0
-    elif s[4] > 0.0 and not inside:
-        s[5], s[6], s[7] = t, 0.0, np.nan
-    s[4] = 1.0 if inside else 0.0
-    if not inside and dist <= tp[0]:
-        if s[6] == 0.0:
-            s[6], s[7] = 1.0, t - s[5]
-        s[9] = t
-    {store}
 
 
 @numba.njit(cache=True, error_model="numpy")
