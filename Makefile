@@ -19,6 +19,7 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+	$(BIN)/lint-imports  # the layer diagram of docs/architecture.md (contracts in pyproject.toml)
 	$(BIN)/python -m pytest -n auto --dist loadfile  # one worker per core; a file's tests share a worker
 
 lint: $(STAMP)

@@ -11,7 +11,7 @@ import matplotlib.pyplot as plt
 
 import gvfield as gv
 from gvfield.paper import SIMULATION1_STARTS, simulation1
-from gvfield.plotting import plot_boundaries, plot_field, plot_trajectory
+from gvfield.plot.planar import plot_boundaries, plot_field, plot_trajectory
 
 field = simulation1()
 fig, ax = plt.subplots(figsize=(7, 7))

@@ -10,7 +10,7 @@ matplotlib.use("Agg")
 
 import gvfield as gv
 from gvfield.paper import simulation2, simulation2_switching
-from gvfield.paper_figures import switching_figure
+from gvfield.paper.figures import switching_figure
 
 composite, switching = simulation2(), simulation2_switching()
 info = switching.switching[0]

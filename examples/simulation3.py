@@ -12,7 +12,7 @@ matplotlib.use("Agg")
 
 import gvfield as gv
 from gvfield.paper import SIMULATION3_START, simulation3
-from gvfield.paper_figures import snapshots_figure
+from gvfield.paper.figures import snapshots_figure
 
 point = gv.simulate(simulation3(), SIMULATION3_START[:2], 50.0)
 car = gv.simulate(simulation3(normalized=True), SIMULATION3_START, 50.0, robot=gv.Unicycle(1.0, 3.0))

@@ -14,7 +14,7 @@ import matplotlib
 matplotlib.use("Agg")
 
 import gvfield as gv
-from gvfield.paper_figures import simulation4_figure
+from gvfield.paper.figures import simulation4_figure
 
 points = [(1.5, 0.0), (1.5, 2.6), (-0.75, 1.3), (-3.0, 0.0), (-0.75, -1.3), (1.5, -2.6)]
 weights = [-0.048, 0.035, -0.048, 0.035, -0.048, 0.035]

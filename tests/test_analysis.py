@@ -9,10 +9,10 @@ import pytest
 from helpers import lifted_simulation2, lifted_switching
 
 from gvfield import CompositeField, Implicit, Obstacle, ParameterError, find_equilibria, poincare_index
-from gvfield.analysis import KINDS, Equilibrium, classify
-from gvfield.levelset import trace_level
+from gvfield.geometry.equilibria import KINDS, Equilibrium, classify
+from gvfield.geometry.level_curves import trace_level
+from gvfield.model.primitives import circle, superellipse
 from gvfield.paper import simulation1, simulation2, simulation3
-from gvfield.primitives import circle, superellipse
 
 
 @pytest.fixture(scope="module")

@@ -16,17 +16,11 @@ from numpy.testing import assert_allclose
 from scipy.optimize import minimize
 
 import gvfield as gv
-from gvfield.baselines import (
-    BASELINES,
-    BarrierFilter,
-    PotentialFieldFollower,
-    WeightedBlend,
-    solve_qp,
-)
-from gvfield.fields import normalize
-from gvfield.hybrid import COMPOSITE, HybridField, Mode
+from gvfield.baselines import BASELINES, BarrierFilter, PotentialFieldFollower, WeightedBlend, solve_qp
+from gvfield.model.guiding import normalize
+from gvfield.model.hybrid import COMPOSITE, HybridField, Mode
 from gvfield.paper import SIMULATION1_STARTS, simulation3, simulation4
-from gvfield.simulate import STATUSES
+from gvfield.simulation.simulator import STATUSES
 
 E = np.array([[0.0, -1.0], [1.0, 0.0]])
 FAST = {"rtol": 1e-6, "atol": 1e-9}  # the simulations below: loose tolerances, fast

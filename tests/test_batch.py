@@ -7,7 +7,7 @@ import pytest
 from helpers import sim
 
 from gvfield import CompositeField, Obstacle, ParameterError, SwitchingField, Unicycle, circle, simulate
-from gvfield.batch import BATCH_STATUSES, simulate_batch
+from gvfield.batch.simulator import BATCH_STATUSES, simulate_batch
 from gvfield.paper import (
     SIMULATION1_STARTS,
     SIMULATION2_STARTS,

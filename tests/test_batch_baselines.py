@@ -1,4 +1,4 @@
-"""The baselines in the compiled batch simulator (gvfield.baselines._kernels): the generated velocity and
+"""The baselines in the compiled batch simulator (gvfield.baselines.kernels): the generated velocity and
 Jacobian equal the NumPy reference (where constraints are active, inside the APF's influence, in the
 blend's decay zone; first-order distances, every speed; ℝ³ and a moving obstacle), simulate_batch agrees
 with simulate on Simulation I (statuses, final states, figures), one compiled module per structure, the
@@ -16,12 +16,12 @@ from helpers import sim
 from numpy.testing import assert_allclose
 
 import gvfield as gv
-from gvfield import _kernel_lib, compile
 from gvfield.baselines import BarrierFilter, PotentialFieldFollower, WeightedBlend, solve_qp
-from gvfield.baselines._kernels import kernel_source
-from gvfield.batch import _batch_module
-from gvfield.controller import _turn_rate
-from gvfield.hybrid import COMPOSITE
+from gvfield.baselines.kernels import kernel_source
+from gvfield.batch.simulator import _batch_module
+from gvfield.control.controller import _turn_rate
+from gvfield.kernels import compiler, library
+from gvfield.model.hybrid import COMPOSITE
 from gvfield.paper import simulation3, simulation4
 
 TIGHT = {"rtol": 1e-11, "atol": 1e-13}
@@ -155,12 +155,12 @@ def test_compiled_in_three_dimensions_and_with_a_moving_obstacle(make, scenario)
 def kernel_qp(u_ref: np.ndarray, A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The kernel library's ``qp_solve`` at each point: (u ``(N, n)``, λ ``(N, m)``)."""
     count, m, n = A.shape
-    b_at, ref_at, u_at, lam_at = _kernel_lib._qp_offsets(m, n)[:4]
+    b_at, ref_at, u_at, lam_at = library._qp_offsets(m, n)[:4]
     u, lam = np.empty((count, n)), np.empty((count, m))
     for i in range(count):
-        w = np.empty(_kernel_lib.qp_size(m, n))
+        w = np.empty(library.qp_size(m, n))
         w[: m * n], w[b_at : b_at + m], w[ref_at : ref_at + n] = A[i].ravel(), b[i], u_ref[i]
-        assert _kernel_lib.qp_solve(w, m, n) == np.sum(w[lam_at : lam_at + m] > 0.0)
+        assert library.qp_solve(w, m, n) == np.sum(w[lam_at : lam_at + m] > 0.0)
         u[i], lam[i] = w[u_at : u_at + n], w[lam_at : lam_at + m]
     return u, lam
 
@@ -260,7 +260,7 @@ def test_a_second_scenario_of_the_structure_reuses_the_kernels(make, other) -> N
     car = gv.Unicycle(speed=1.0, k_theta=3.0)
     gv.simulate_batch(first, starts, 0.1)
     gv.simulate_batch(first, [(*s, 0.0) for s in starts], 0.1, robot=car)
-    info = compile.cache_info()
+    info = compiler.cache_info()
     # other centres, axes, levels, gains, directions and baseline parameters: the same structure
     second = make(shifted_simulation1(), **other)
     assert kernel_source(second)[0] == kernel_source(first)[0]
@@ -268,7 +268,7 @@ def test_a_second_scenario_of_the_structure_reuses_the_kernels(make, other) -> N
     assert not np.array_equal(second.compiled.params, first.compiled.params)
     batch = gv.simulate_batch(second, starts, 2.0, dt=2e-3)
     cars = gv.simulate_batch(second, [(*s, 0.0) for s in starts], 2.0, dt=2e-3, robot=car)
-    after = compile.cache_info()
+    after = compiler.cache_info()
     assert (after["written"], after["imported"]) == (info["written"], info["imported"])  # nothing compiled
     assert after["reused"] >= info["reused"] + 3  # the baseline's module, the batch and the car modules
     assert batch.final_states.shape == (2, 2) and cars.final_states.shape == (2, 3)

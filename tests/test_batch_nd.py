@@ -9,18 +9,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gvfield import (
-    CompositeField,
-    CurvePath,
-    Dubins3D,
-    Obstacle,
-    ParameterError,
-    Unicycle,
-    simulate,
-)
-from gvfield.batch import simulate_batch
+from gvfield import CompositeField, CurvePath, Dubins3D, Obstacle, ParameterError, Unicycle, simulate
+from gvfield.batch.simulator import simulate_batch
+from gvfield.model.primitives import sphere
 from gvfield.paper import SIMULATION4_CAR_START, SIMULATION4_START, simulation4
-from gvfield.primitives import sphere
 
 T_FINAL, DT = 20.0, 2e-3
 #: The accurate reference (as in tests/test_batch.py).

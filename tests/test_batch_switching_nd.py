@@ -13,10 +13,10 @@ import pytest
 from helpers import lifted_simulation2, lifted_switching, simulation4_switching
 
 from gvfield import Dubins3D, SingleIntegrator, SwitchingField, simulate
-from gvfield.batch import simulate_batch
-from gvfield.batch_switching import switching_arrays, switching_module
-from gvfield.controller import Controller
-from gvfield.hybrid import COMPOSITE, Mode
+from gvfield.batch.simulator import simulate_batch
+from gvfield.batch.switching import switching_arrays, switching_module
+from gvfield.control.controller import Controller
+from gvfield.model.hybrid import COMPOSITE, Mode
 from gvfield.paper import SIMULATION2_STARTS, SIMULATION4_CAR_START, SIMULATION4_START
 
 T_LIFTED, T_SIM4, DT = 50.0, 30.0, 1e-3

@@ -8,7 +8,7 @@ import pytest
 from helpers import sim
 
 from gvfield import CompositeField, Obstacle, Unicycle, circle, simulate
-from gvfield.batch import TRACK_FIGURES, simulate_batch
+from gvfield.batch.simulator import TRACK_FIGURES, simulate_batch
 from gvfield.paper import simulation2, simulation2_switching
 
 

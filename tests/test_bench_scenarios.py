@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from gvfield import ParameterError
-from gvfield.assumptions import check_assumptions
 from gvfield.bench.scenarios import FAMILIES, BenchScenario, draw_scenario, random_scenarios
+from gvfield.verify.assumptions import check_assumptions
 
 
 def parameters(scenario: BenchScenario) -> list:

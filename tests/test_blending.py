@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 from numpy.testing import assert_allclose, assert_array_equal
 
 from gvfield import Blending, ParameterError, equal_level, zero_in, zero_in_derivative, zero_out
-from gvfield._kernel_lib import bump
+from gvfield.kernels.library import bump
 
 TINY = 5e-324
 HUGE = np.finfo(float).max

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from gvfield.cli import main
-from gvfield.experiment import TRAJECTORY_KEYS
 from gvfield.scenario import builtin_scenario, loads_scenario
+from gvfield.scenario.run import TRAJECTORY_KEYS
 
 SMALL = """
 name: one ellipse on a circle

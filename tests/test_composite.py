@@ -32,9 +32,9 @@ from gvfield import (
     zero_in,
     zero_out,
 )
-from gvfield.curve import CurvePath
-from gvfield.fields import GuidingField, normalize
-from gvfield.primitives import circle, ellipse
+from gvfield.model.curve_path import CurvePath
+from gvfield.model.guiding import GuidingField, normalize
+from gvfield.model.primitives import circle, ellipse
 
 BACKENDS = ("numpy", "compiled")
 #: Simulation I: obstacle centres (the critical points of the ellipses; the Cassini saddle) and min φᵢ.

@@ -9,7 +9,17 @@ import pytest
 from helpers import lifted_simulation2
 
 from gvfield import CompositeField, Implicit, Obstacle, ParameterError, find_equilibria
-from gvfield.conditions import (
+from gvfield.model.primitives import cassini, circle, ellipse
+from gvfield.paper import (
+    SIMULATION2_STARTS,
+    SIMULATION3_START,
+    simulation1,
+    simulation2,
+    simulation2_switching,
+    simulation3,
+    simulation4,
+)
+from gvfield.verify.checks import (
     Check,
     Report,
     check,
@@ -20,16 +30,6 @@ from gvfield.conditions import (
     check_theorem1,
     check_theorem2,
 )
-from gvfield.paper import (
-    SIMULATION2_STARTS,
-    SIMULATION3_START,
-    simulation1,
-    simulation2,
-    simulation2_switching,
-    simulation3,
-    simulation4,
-)
-from gvfield.primitives import cassini, circle, ellipse
 
 
 def verdicts(checks: tuple[Check, ...]) -> dict[str, str]:

@@ -9,11 +9,11 @@ import pytest
 from helpers import sim
 
 from gvfield import CompositeField, ParameterError, SingularPointError, Unicycle, circle
-from gvfield.controller import Controller
-from gvfield.hybrid import COMPOSITE, SingleMode
+from gvfield.control.controller import Controller
+from gvfield.model.hybrid import COMPOSITE, SingleMode
 from gvfield.paper import simulation2_switching, simulation3
-from gvfield.robots import Dubins3D
-from gvfield.simulate import simulate
+from gvfield.simulation.robots import Dubins3D
+from gvfield.simulation.simulator import simulate
 
 
 def test_single_integrator_command_is_the_field():

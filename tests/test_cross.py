@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from numpy.testing import assert_allclose, assert_array_equal
 
-from gvfield.cross import cross, cross_matrix
+from gvfield.model.cross_product import cross, cross_matrix
 
 DIMS = (2, 3, 4, 5, 6)
 E = np.array([[0.0, -1.0], [1.0, 0.0]])

@@ -24,10 +24,10 @@ from hypothesis.extra.numpy import arrays
 from numpy.testing import assert_allclose, assert_array_equal
 
 from gvfield import Implicit, ParameterError
-from gvfield.curve import CurvePath
 from gvfield.errors import ExpressionError
-from gvfield.fields import GuidingField
-from gvfield.primitives import circle, cylinder, ellipse, ellipsoid, lift, plane, sphere
+from gvfield.model.curve_path import CurvePath
+from gvfield.model.guiding import GuidingField
+from gvfield.model.primitives import circle, cylinder, ellipse, ellipsoid, lift, plane, sphere
 
 
 @dataclass(frozen=True)

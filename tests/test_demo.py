@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import ast
 import re
 from pathlib import Path
 
@@ -14,9 +13,7 @@ from PIL import Image
 
 import gvfield
 from gvfield import Region
-from gvfield.analysis import find_equilibria
-from gvfield.demo import OUTPUTS, construction_scenario
-from gvfield.figures import save_figure
+from gvfield.geometry.equilibria import find_equilibria
 from gvfield.paper import (
     SIMULATION1_STARTS,
     SIMULATION2_STARTS,
@@ -27,7 +24,8 @@ from gvfield.paper import (
     simulation2_switching,
     simulation3,
 )
-from gvfield.paper_figures import (
+from gvfield.paper.demo import OUTPUTS, construction_scenario
+from gvfield.paper.figures import (
     SIMULATION1_OBSTACLE_LEVELS,
     SIMULATION3_FRAMES,
     save_simulation3_animation,
@@ -36,14 +34,13 @@ from gvfield.paper_figures import (
     snapshots_figure,
     switching_figure,
 )
-from gvfield.plotting import MODE_COLORS, PATH_COLOR, trajectory_until
-from gvfield.robots import Unicycle
-from gvfield.simulate import simulate
+from gvfield.plot.figures import save_figure
+from gvfield.plot.planar import MODE_COLORS, PATH_COLOR, trajectory_until
+from gvfield.simulation.robots import Unicycle
+from gvfield.simulation.simulator import simulate
 
 CI_RUN = Path(__file__).parent.parent / ".ci" / "run"
 PACKAGE = Path(gvfield.__file__).parent
-#: The modules that may import matplotlib.
-PLOTTING_MODULES = {"plotting.py", "plotting3d.py", "figures.py", "animation.py", "paper_figures.py"}
 
 
 def _lines_of_color(ax, color):
@@ -203,54 +200,6 @@ def test_simulation3_gif_has_one_frame_per_time(tmp_path, runs3):
     with Image.open(path) as gif:
         assert gif.n_frames == len(SIMULATION3_FRAMES) >= 60
     assert len(plt.get_fignums()) == figures  # its figure is closed
-
-
-_IMPORT_CALLS = {"import_module", "__import__"}
-
-
-def _imported_names(node: ast.AST) -> list[str]:
-    """The modules an import statement, or an ``import_module("…")`` / ``__import__("…")`` call, names."""
-    if isinstance(node, ast.Import):
-        return [alias.name for alias in node.names]
-    if isinstance(node, ast.ImportFrom):
-        return [node.module or ""] if node.level == 0 else []  # relative imports are gvfield's own
-    if (
-        isinstance(node, ast.Call)
-        and getattr(node.func, "attr", getattr(node.func, "id", None)) in _IMPORT_CALLS
-    ):
-        first = node.args[0] if node.args else None
-        return [first.value] if isinstance(first, ast.Constant) and isinstance(first.value, str) else []
-    return []
-
-
-def _matplotlib_imports(path: Path) -> list[tuple[int, str]]:
-    """The matplotlib modules ``path`` imports (anywhere: at the top, in functions), with their lines."""
-    tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
-    return [
-        (node.lineno, name)
-        for node in ast.walk(tree)
-        for name in _imported_names(node)
-        if name.split(".")[0] == "matplotlib"
-    ]
-
-
-def test_demo_imports_no_matplotlib():
-    assert _matplotlib_imports(PACKAGE / "demo.py") == []
-
-
-def test_only_the_plotting_modules_import_matplotlib():
-    modules = sorted(PACKAGE.rglob("*.py"))
-    assert {"demo.py", "paper_figures.py", "cli.py"} <= {path.name for path in modules}
-    offenders = {}
-    for path in modules:
-        name = path.relative_to(PACKAGE).as_posix()
-        if name in PLOTTING_MODULES:
-            continue
-        imported = _matplotlib_imports(path)
-        if imported:
-            offenders[name] = imported
-    assert offenders == {}, f"matplotlib imported outside the plotting modules: {offenders}"
-    assert _matplotlib_imports(PACKAGE / "paper_figures.py")  # the check sees the imports it looks for
 
 
 def test_save_figure_writes_and_closes(tmp_path):

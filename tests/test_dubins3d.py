@@ -17,17 +17,18 @@ import numpy as np
 import pytest
 
 from gvfield import CompositeField, Implicit, Obstacle, ParameterError, SingularPointError, Unicycle, circle
-from gvfield.controller import Controller, _dubins3d_commands
-from gvfield.curve import CurvePath
-from gvfield.hybrid import COMPOSITE, Guard, Mode, SingleMode
-from gvfield.primitives import sphere
-from gvfield.robots import Dubins3D, climb_rate
-from gvfield.simulate import simulate
+from gvfield.control.controller import Controller, _dubins3d_commands
+from gvfield.model.curve_path import CurvePath
+from gvfield.model.hybrid import COMPOSITE, Guard, Mode, SingleMode
+from gvfield.model.primitives import sphere
+from gvfield.simulation.robots import Dubins3D, climb_rate
+from gvfield.simulation.simulator import simulate
 
 
 @dataclass(frozen=True)
 class NumpyField:
-    """A :class:`~gvfield.hybrid.HybridField` (one mode) evaluated by the composite's NumPy reference."""
+    """A :class:`~gvfield.model.hybrid.HybridField` (one mode) evaluated by the composite's NumPy
+    reference."""
 
     composite: CompositeField
 

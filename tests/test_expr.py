@@ -1,4 +1,4 @@
-"""Tests of the whitelist formula parser :mod:`gvfield.expr`."""
+"""Tests of the whitelist formula parser :mod:`gvfield.model.expr`."""
 
 from __future__ import annotations
 
@@ -14,9 +14,9 @@ import sympy as sp
 from hypothesis import assume, given
 from hypothesis import strategies as st
 
-import gvfield.expr
+import gvfield.model.expr
 from gvfield.errors import ExpressionError, GvfieldError
-from gvfield.expr import FUNCTIONS, MAX_LENGTH, parse, symbol
+from gvfield.model.expr import FUNCTIONS, MAX_LENGTH, parse, symbol
 
 X, Y, Z, T = (symbol(n) for n in "xyzt")
 
@@ -256,7 +256,7 @@ def test_huge_exact_powers_are_never_computed() -> None:
     """sympy would compute 3**387420489 exactly for each of these; in a subprocess, so a hang fails."""
     script = (
         "import sys, time\n"
-        "from gvfield.expr import parse\n"
+        "from gvfield.model.expr import parse\n"
         "from gvfield.errors import ExpressionError\n"
         "for text in sys.argv[1:]:\n"
         "    start = time.perf_counter()\n"
@@ -333,7 +333,7 @@ def test_atan2_of_constants_stays_real() -> None:
 
 
 def test_module_never_evaluates_user_text() -> None:
-    source = Path(gvfield.expr.__file__).read_text()
+    source = Path(gvfield.model.expr.__file__).read_text()
     for forbidden in ("eval(", "exec(", "sympify(", "parse_expr(", "sp.S("):
         assert forbidden not in source, forbidden
     # and no call to such a function under any spelling (re.compile of the token pattern is fine)

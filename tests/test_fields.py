@@ -19,8 +19,8 @@ from hypothesis import strategies as st
 from numpy.testing import assert_allclose, assert_array_equal
 
 from gvfield import GuidingField, Implicit, ParameterError
-from gvfield.fields import E, guiding_jacobian, guiding_vector, normalize
-from gvfield.primitives import cassini, circle, ellipse, superellipse
+from gvfield.model.guiding import E, guiding_jacobian, guiding_vector, normalize
+from gvfield.model.primitives import cassini, circle, ellipse, superellipse
 
 coordinate = st.floats(-5.0, 5.0)
 size = st.floats(0.3, 4.0)

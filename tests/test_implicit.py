@@ -1,4 +1,5 @@
-"""Tests of :class:`gvfield.implicit.Implicit`: exact derivatives, shapes, parameters, transforms, kernels."""
+"""Tests of :class:`gvfield.model.implicit.Implicit`: exact derivatives, shapes, parameters, transforms,
+kernels."""
 
 from __future__ import annotations
 
@@ -16,8 +17,8 @@ from numpy.testing import assert_allclose, assert_array_equal
 
 from gvfield import primitives
 from gvfield.errors import ExpressionError, ParameterError
-from gvfield.expr import symbol
-from gvfield.implicit import Implicit, ImplicitFunction
+from gvfield.model.expr import symbol
+from gvfield.model.implicit import Implicit, ImplicitFunction
 
 X, Y, Z, T = (symbol(n) for n in "xyzt")
 

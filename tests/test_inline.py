@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from gvfield._inline import inline_calls
-from gvfield.primitives import cassini, ellipse
+from gvfield.kernels.inline import inline_calls
+from gvfield.model.primitives import cassini, ellipse
 
 SOURCE = """
 def square_sum(a, b):

@@ -11,16 +11,16 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from gvfield import _kernel_lib
-from gvfield._kernel_gen import guiding_source, normalize_source, upper, varpi_source
-from gvfield.fields import (
+from gvfield.kernels import library
+from gvfield.kernels.formulas import guiding_source, normalize_source, upper, varpi_source
+from gvfield.model.guiding import (
     curve_jacobian,
     curve_time_derivative,
     curve_vector,
     normalize,
     normalize_time_derivative,
 )
-from gvfield.moving import varpi, varpi_jacobian, varpi_time_derivative
+from gvfield.model.moving import varpi, varpi_jacobian, varpi_time_derivative
 
 SHAPES = [(2, 1), (3, 1), (3, 2), (4, 1), (4, 3)]  # (n, m): m surfaces, n − 1 − m constant vectors
 
@@ -32,7 +32,7 @@ def generated(n: int, m: int) -> dict:
         "math": math,
         "numba": numba,
         "_jit": numba.njit(error_model="numpy"),
-        "_sign": _kernel_lib._sign,
+        "_sign": library._sign,
     }
     source = "\n\n".join([guiding_source(n, m, time=m == 1), normalize_source(n), varpi_source(n)])
     exec(compile(source, f"<generated {n} {m}>", "exec"), namespace)

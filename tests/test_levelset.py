@@ -1,4 +1,4 @@
-"""Level curves as polylines and curve–curve intersections (gvfield.levelset).
+"""Level curves as polylines and curve–curve intersections (gvfield.geometry.level_curves).
 
 Every polyline vertex must lie on its level to 1e-10, closed curves must close, the number of
 components in a search box must be right, and intersections must satisfy both equations — checked
@@ -16,7 +16,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 from gvfield import Implicit, ParameterError
-from gvfield.levelset import (
+from gvfield.geometry.level_curves import (
     closed_levels,
     curve_intersections,
     lowest_point,
@@ -24,7 +24,7 @@ from gvfield.levelset import (
     trace_level,
     zeros_along,
 )
-from gvfield.primitives import cassini, circle, ellipse, line
+from gvfield.model.primitives import cassini, circle, ellipse, line
 
 CURVED_SQUARE = Implicit("2*x**4 + 2*(y + 1)**4 - 3*x**2*(y + 1)**2 - 2")
 

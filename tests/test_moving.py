@@ -30,13 +30,13 @@ from gvfield import (
     ParameterError,
     Region,
     SingularPointError,
-    compile,
 )
-from gvfield.codegen import KernelPart
-from gvfield.compile import PARALLEL_THRESHOLD, kernel_source
-from gvfield.fields import GuidingField
-from gvfield.moving import MovingReactiveField, moving_reactive
-from gvfield.primitives import cassini, circle, ellipse, sinusoid
+from gvfield.kernels import compiler
+from gvfield.kernels.compiler import PARALLEL_THRESHOLD, kernel_source
+from gvfield.kernels.parts import KernelPart
+from gvfield.model.guiding import GuidingField
+from gvfield.model.moving import MovingReactiveField, moving_reactive
+from gvfield.model.primitives import cassini, circle, ellipse, sinusoid
 
 BACKENDS = ("numpy", "compiled")
 #: Simulation III (published code): φ = (x + 5 − 0.5t)²/4 + y² − 1, c = −0.72, k_r = 1, l = 10.
@@ -685,10 +685,10 @@ def test_moving_scenarios_of_one_structure_share_their_kernels() -> None:
     names = [f"{m}_{k}" for m in ("field", "jacobian", "derivatives") for k in ("serial", "parallel")]
     names += ["point_field", "point_jacobian", "point_derivatives"]
     signatures = {name: len(getattr(module, name).signatures) for name in names}
-    info = compile.cache_info()
+    info = compiler.cache_info()
     values, jac, dt = exercise(second)
     assert second.compiled.module is module
-    after = compile.cache_info()
+    after = compiler.cache_info()
     assert (after["written"], after["imported"]) == (info["written"], info["imported"])
     assert {name: len(getattr(module, name).signatures) for name in names} == signatures
     # the shared module computes the second scenario with its own numbers

@@ -31,14 +31,15 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from numpy.testing import assert_allclose, assert_array_equal
 
-from gvfield import CompositeField, Obstacle, ParameterError, Region, SingularPointError, compile
-from gvfield.blending import zero_in, zero_out
-from gvfield.cross import cross
-from gvfield.curve import CurvePath
-from gvfield.fields import GuidingField, normalize
-from gvfield.moving import MovingReactiveField
+from gvfield import CompositeField, Obstacle, ParameterError, Region, SingularPointError
+from gvfield.kernels import compiler
+from gvfield.model.blending import zero_in, zero_out
+from gvfield.model.cross_product import cross
+from gvfield.model.curve_path import CurvePath
+from gvfield.model.guiding import GuidingField, normalize
+from gvfield.model.moving import MovingReactiveField
+from gvfield.model.primitives import circle, ellipsoid, plane, rotation_matrix, sphere
 from gvfield.paper import simulation4
-from gvfield.primitives import circle, ellipsoid, plane, rotation_matrix, sphere
 
 BACKENDS = ("numpy", "compiled")
 
@@ -80,7 +81,8 @@ def assert_agree(a: np.ndarray, b: np.ndarray, tol: float = 1e-12) -> None:
 
 
 def tangent(rows: np.ndarray) -> np.ndarray:
-    """⊗ of the rows (..., n − 1, n): ``np.cross`` in ℝ³, :func:`gvfield.cross.cross` otherwise."""
+    """⊗ of the rows (..., n − 1, n): ``np.cross`` in ℝ³, :func:`gvfield.model.cross_product.cross`
+    otherwise."""
     if rows.shape[-1] == 3:
         return np.cross(rows[..., 0, :], rows[..., 1, :])
     return cross(rows)
@@ -993,7 +995,7 @@ def test_composites_of_one_structure_share_one_module() -> None:
     module = first.compiled.module
     dispatchers = ("field_serial", "jacobian_serial", "point_field", "point_jacobian")
     signatures = {name: len(getattr(module, name).signatures) for name in dispatchers}
-    info = compile.cache_info()
+    info = compiler.cache_info()
     ball = Obstacle(sphere((1.5, 1.0, 0.3), 0.8), c=-0.4, k=0.7, direction=-1, v=(0.2, 0.5, 1.0))
     egg = Obstacle(
         ellipsoid((-1.0, -2.0, 0.0), (0.9, 0.6, 0.5), rotation_matrix((0.0, 0.0, 1.0), 1.1)),
@@ -1006,7 +1008,7 @@ def test_composites_of_one_structure_share_one_module() -> None:
     assert second.compiled.module is module
     second_values, second_jac = second.value_and_jacobian(points, on_singular="zero")
     second.at(points[1])
-    after = compile.cache_info()
+    after = compiler.cache_info()
     assert after["written"] == info["written"] and after["imported"] == info["imported"]
     assert after["reused"] > info["reused"]
     assert {name: len(getattr(module, name).signatures) for name in dispatchers} == signatures

@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
 from gvfield import ExpressionError, GuidingField, Implicit, Obstacle, ParameterError
-from gvfield.primitives import cassini, circle, ellipse, superellipse
+from gvfield.model.primitives import cassini, circle, ellipse, superellipse
 
 coordinate = st.floats(-5.0, 5.0)
 size = st.floats(0.3, 3.0)

@@ -14,10 +14,11 @@ from matplotlib.lines import Line2D
 from PIL import Image
 
 from gvfield import CompositeField, Obstacle, ParameterError, Region
-from gvfield.analysis import Equilibrium, find_equilibria
-from gvfield.animation import animate
-from gvfield.blending import zero_in, zero_out
-from gvfield.levelset import LevelCurve, trace_level
+from gvfield.geometry.equilibria import Equilibrium, find_equilibria
+from gvfield.geometry.level_curves import LevelCurve, trace_level
+from gvfield.geometry.space_curves import trace_curve
+from gvfield.model.blending import zero_in, zero_out
+from gvfield.model.primitives import circle, ellipse, ellipsoid, rotation_matrix, sphere
 from gvfield.paper import (
     SIMULATION4_CAR_START,
     SIMULATION4_START,
@@ -27,8 +28,9 @@ from gvfield.paper import (
     simulation3,
     simulation4,
 )
-from gvfield.paper_figures import simulation4_figure
-from gvfield.plotting import (
+from gvfield.paper.figures import simulation4_figure
+from gvfield.plot.animation import animate
+from gvfield.plot.planar import (
     BOUNDARY_STYLES,
     COMPONENT_COLORS,
     CONSTRUCTION_PANELS,
@@ -54,10 +56,8 @@ from gvfield.plotting import (
     surface_mesh,
     trajectory_until,
 )
-from gvfield.primitives import circle, ellipse, ellipsoid, rotation_matrix, sphere
-from gvfield.robots import Dubins3D, Unicycle
-from gvfield.simulate import simulate
-from gvfield.spacecurve import trace_curve
+from gvfield.simulation.robots import Dubins3D, Unicycle
+from gvfield.simulation.simulator import simulate
 
 
 @pytest.fixture(scope="module")
@@ -653,8 +653,8 @@ def test_scenario_figure_in_3d_draws_the_surfaces_the_path_and_the_runs(field4, 
 
 
 def test_plotting_reexports_the_figures_and_names_what_it_lacks():
-    import gvfield.figures as figures
-    import gvfield.plotting as plotting
+    import gvfield.plot.figures as figures
+    import gvfield.plot.planar as plotting
 
     assert plotting.field_figure is figures.field_figure
     assert plotting.save_scenario_figure is figures.save_scenario_figure

@@ -14,9 +14,9 @@ from numpy.testing import assert_allclose, assert_array_equal
 
 from gvfield import primitives
 from gvfield.errors import ParameterError
-from gvfield.implicit import Implicit, default_coordinates
-from gvfield.obstacle import Obstacle
-from gvfield.primitives import (
+from gvfield.model.implicit import Implicit, default_coordinates
+from gvfield.model.obstacle import Obstacle
+from gvfield.model.primitives import (
     cassini,
     circle,
     cylinder,
@@ -821,7 +821,7 @@ def test_nd_validation_errors_name_the_parameter_rule_and_value(make, message: s
 
 # -- polynomial ----------------------------------------------------------------------------------------
 def test_polynomials_of_one_degree_share_one_structure() -> None:
-    from gvfield.primitives import polynomial, polynomial_coefficients
+    from gvfield.model.primitives import polynomial, polynomial_coefficients
 
     shapes = [
         circle((0.5, -1.0), 2.0),
@@ -851,7 +851,7 @@ def test_polynomials_of_one_degree_share_one_structure() -> None:
 
 
 def test_polynomial_errors() -> None:
-    from gvfield.primitives import polynomial, polynomial_coefficients
+    from gvfield.model.primitives import polynomial, polynomial_coefficients
 
     with pytest.raises(ParameterError, match=r"^coefficients: must be zero where i \+ j > 2"):
         polynomial([[0, 0, 1], [0, 0, 0], [0, 0, 1]])

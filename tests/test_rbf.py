@@ -1,4 +1,5 @@
-"""Tests of :class:`gvfield.rbf.RBFImplicit`: the paper's interpolant, exact derivatives, errors, kernels."""
+"""Tests of :class:`gvfield.model.rbf.RBFImplicit`: the paper's interpolant, exact derivatives, errors,
+kernels."""
 
 from __future__ import annotations
 
@@ -14,8 +15,8 @@ from hypothesis import strategies as st
 from numpy.testing import assert_allclose, assert_array_equal
 
 from gvfield.errors import ParameterError
-from gvfield.implicit import Implicit, ImplicitFunction
-from gvfield.rbf import RBFImplicit
+from gvfield.model.implicit import Implicit, ImplicitFunction
+from gvfield.model.rbf import RBFImplicit
 
 #: Simulation IV: six sample points of the desired path in the plane z = 0, and the paper's weights.
 PAPER_POINTS = np.array([(1.5, 0), (1.5, 2.6), (-0.75, 1.3), (-3, 0), (-0.75, -1.3), (1.5, -2.6)])

@@ -33,7 +33,7 @@ from gvfield.scenario import (
 
 ROOT = Path(__file__).parent.parent
 EXAMPLES = ROOT / "examples" / "scenarios"
-PACKAGED = ROOT / "src" / "gvfield" / "scenarios"
+PACKAGED = ROOT / "src" / "gvfield" / "scenario" / "scenarios"
 
 #: The issue's example, verbatim (comments included).
 ISSUE_EXAMPLE = """\
@@ -523,7 +523,7 @@ def test_schema_is_valid_draft_2020_12() -> None:
     schema = scenario_schema()
     assert schema["$schema"] == "https://json-schema.org/draft/2020-12/schema"
     jsonschema.Draft202012Validator.check_schema(schema)
-    shipped = json.loads((ROOT / "src" / "gvfield" / "scenario.schema.json").read_text())
+    shipped = json.loads((ROOT / "src" / "gvfield" / "scenario" / "scenario.schema.json").read_text())
     assert schema == shipped and schema is not scenario_schema()
 
 

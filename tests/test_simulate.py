@@ -11,8 +11,8 @@ from helpers import sim
 
 from gvfield import CompositeField, Implicit, Obstacle, ParameterError, circle
 from gvfield.paper import SIMULATION1_STARTS, SIMULATION3_START, simulation3
-from gvfield.robots import Unicycle
-from gvfield.simulate import STATUSES, simulate
+from gvfield.simulation.robots import Unicycle
+from gvfield.simulation.simulator import STATUSES, simulate
 
 
 @cache

@@ -10,11 +10,11 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from gvfield import ParameterError
-from gvfield.curve import CurvePath
-from gvfield.levelset import curve_intersections, zeros_along
+from gvfield.geometry.level_curves import curve_intersections, zeros_along
+from gvfield.geometry.space_curves import trace_curve
+from gvfield.model.curve_path import CurvePath
+from gvfield.model.primitives import plane, sphere
 from gvfield.paper import SIMULATION4_POINTS, simulation4, simulation4_path
-from gvfield.primitives import plane, sphere
-from gvfield.spacecurve import trace_curve
 
 HELIX_FREE_CIRCLE = CurvePath(["z", "x**2 + y**2 - 1"])
 

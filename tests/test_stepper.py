@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from gvfield import CompositeField, Guard, Mode, line, simulate
-from gvfield.stepper import EventFunction, Segment, integrate_segment
+from gvfield.simulation.stepper import EventFunction, Segment, integrate_segment
 
 OPTIONS = {"rtol": 1e-10, "atol": 1e-12, "max_step": np.inf, "max_steps": 10_000, "output_dt": 0.1}
 

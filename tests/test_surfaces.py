@@ -17,9 +17,9 @@ from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
 from gvfield import Obstacle, ParameterError
-from gvfield.cross import cross
-from gvfield.primitives import circle, ellipsoid, rotation_matrix, sphere
-from gvfield.surfaces import TangentZeros, tangent_zeros
+from gvfield.geometry.tangent_zeros import TangentZeros, tangent_zeros
+from gvfield.model.cross_product import cross
+from gvfield.model.primitives import circle, ellipsoid, rotation_matrix, sphere
 
 BALL = Obstacle(sphere((-2.8, 0, 0), 1.0), c=-0.72, k=2.0, v=(1, 0, 0))  # the paper's Simulation IV
 ROTATION = rotation_matrix((1, 1, 0), 0.7) @ rotation_matrix((0, 0, 1), 0.3)

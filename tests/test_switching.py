@@ -19,10 +19,10 @@ from numpy.testing import assert_allclose
 from scipy.integrate import solve_ivp
 
 from gvfield import CompositeField, Implicit, Obstacle, ParameterError, SingularPointError
-from gvfield.hybrid import COMPOSITE, HybridField, Mode
+from gvfield.model.hybrid import COMPOSITE, HybridField, Mode
+from gvfield.model.primitives import circle, ellipse
 from gvfield.paper import simulation1
-from gvfield.primitives import circle, ellipse
-from gvfield.switching import SwitchingField
+from gvfield.switching.field import SwitchingField
 
 SQUARE = "2*x**4 + 2*(y + 1)**4 - 3*x**2*(y + 1)**2 - 2"
 #: Simulation I: ε below |c|/2 for the obstacles with c = −0.2, −0.23
@@ -299,7 +299,7 @@ def test_mode_two_is_the_perturbed_reactive_field(normalized: bool) -> None:
 
 def test_a_switched_trajectory_is_not_trapped() -> None:
     """From (2, 0) the composite field stops at the stable equilibrium; the switching field does not."""
-    from gvfield.simulate import simulate
+    from gvfield.simulation.simulator import simulate
 
     (stable,) = [e for e in sim2().switching[0].equilibria if e.stable]
     trajectory = simulate(sim2(), (2.0, 0.0), 25.0)

@@ -45,7 +45,7 @@ def _use_agg() -> None:
 
 def load(name: str) -> Any:
     """A scenario from a file or a built-in name."""
-    from .scenario import BUILTIN_SCENARIOS, builtin_scenario, load_scenario
+    from .scenario.files import BUILTIN_SCENARIOS, builtin_scenario, load_scenario
 
     if Path(name).is_file():
         return load_scenario(Path(name))
@@ -58,7 +58,7 @@ def load(name: str) -> Any:
 # -- commands -------------------------------------------------------------------------------------
 def _demo(args: argparse.Namespace) -> int:
     _use_agg()
-    from .demo import run_demo
+    from .paper.demo import run_demo
 
     for path in run_demo(Path(args.out)):
         if not args.quiet:
@@ -68,7 +68,7 @@ def _demo(args: argparse.Namespace) -> int:
 
 def _run(args: argparse.Namespace) -> int:
     _use_agg()
-    from .experiment import failure_lines, run_scenario, write_run
+    from .scenario.run import failure_lines, run_scenario, write_run
 
     scenario = load(args.scenario)
     result = run_scenario(scenario, batch=args.batch, progress=False if args.quiet else None)
@@ -104,7 +104,7 @@ def _run_table(result: Any) -> str:
 
 
 def _check(args: argparse.Namespace) -> int:
-    from .conditions import check
+    from .verify.checks import check
 
     scenario = load(args.scenario)
     x0 = scenario.initial if len(scenario.initial) else None
@@ -119,7 +119,7 @@ def _check(args: argparse.Namespace) -> int:
 
 
 def _show(args: argparse.Namespace) -> int:
-    from .scenario import dump_scenario
+    from .scenario.files import dump_scenario
 
     print(dump_scenario(load(args.scenario)), end="")
     return EXIT_OK

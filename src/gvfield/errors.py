@@ -46,7 +46,7 @@ class ScenarioError(ParameterError):
 
 
 class ExpressionError(GvfieldError):
-    """A formula string is not in the whitelist grammar (see :mod:`gvfield.expr`)."""
+    """A formula string is not in the whitelist grammar (see :mod:`gvfield.model.expr`)."""
 
     def __init__(self, message: str, text: str, position: int | None) -> None:
         self.text = text

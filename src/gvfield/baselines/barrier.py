@@ -19,10 +19,10 @@ from typing import ClassVar
 
 import numpy as np
 
-from .. import _validate
+from .. import validation
 from ..errors import ParameterError
-from ._base import Baseline, positive
-from ._terms import ObstacleData, obstacle_data, path_term
+from .base import Baseline, positive
+from .terms import ObstacleData, obstacle_data, path_term
 
 __all__ = ["BarrierFilter", "solve_qp"]
 
@@ -184,7 +184,7 @@ class BarrierFilter(Baseline):
     def __post_init__(self) -> None:
         self._check_common()
         object.__setattr__(self, "alpha", positive("alpha", self.alpha))
-        margin = _validate.finite_float("margin", self.margin)
+        margin = validation.finite_float("margin", self.margin)
         if margin < 0.0:
             raise ParameterError("margin", "non-negative (the filter keeps φᵢ − cᵢ ≥ margin)", self.margin)
         object.__setattr__(self, "margin", margin)

@@ -16,9 +16,9 @@ from typing import ClassVar
 
 import numpy as np
 
-from .. import _validate
-from ._base import Baseline, positive
-from ._terms import DISTANCES, clearance, obstacle_data, path_term, reactive_term
+from .. import validation
+from .base import Baseline, positive
+from .terms import DISTANCES, clearance, obstacle_data, path_term, reactive_term
 
 __all__ = ["WeightedBlend"]
 
@@ -81,7 +81,7 @@ class WeightedBlend(Baseline):
     def __post_init__(self) -> None:
         self._check_common()
         object.__setattr__(self, "decay", positive("decay", self.decay))
-        _validate.choice("distance", self.distance, DISTANCES)
+        validation.choice("distance", self.distance, DISTANCES)
 
     def weights(self, d: np.ndarray) -> np.ndarray:
         """wᵢ = exp(−max(dᵢ, 0)/λ), exactly 0 where dᵢ > 40λ, for clearances ``d`` (any shape)."""

@@ -15,9 +15,9 @@ from typing import ClassVar
 
 import numpy as np
 
-from .. import _validate
-from ._base import Baseline, positive
-from ._terms import DISTANCES, clearance, obstacle_data, path_term
+from .. import validation
+from .base import Baseline, positive
+from .terms import DISTANCES, clearance, obstacle_data, path_term
 
 __all__ = ["PotentialFieldFollower"]
 
@@ -34,7 +34,7 @@ class PotentialFieldFollower(Baseline):
 
     u_P = χ̂_P = χ_P/‖χ_P‖ with χ_P = γ₀E∇φ − k_pφ∇φ (eq. eqpvf; its n-D form γ₀⊗(∇φ₁, …) − Σkⱼφⱼ∇φⱼ), or
     χ_P itself (``normalized=False``). The field is the velocity command of ``speed``
-    (:func:`~gvfield.baselines._base.scale_speed`): v min(1, 1/‖v‖) by default, v/‖v‖ or v. Where every
+    (:func:`~gvfield.baselines.base.scale_speed`): v min(1, 1/‖v‖) by default, v/‖v‖ or v. Where every
     dᵢ ≥ ρ₀ it is u_P (χ̂_P) exactly.
 
     Parameters
@@ -87,7 +87,7 @@ class PotentialFieldFollower(Baseline):
         self._check_common()
         object.__setattr__(self, "eta", positive("eta", self.eta))
         object.__setattr__(self, "rho0", positive("rho0", self.rho0))
-        _validate.choice("distance", self.distance, DISTANCES)
+        validation.choice("distance", self.distance, DISTANCES)
 
     @property
     def _analytic_jacobian(self) -> bool:

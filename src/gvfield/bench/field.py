@@ -30,7 +30,7 @@ from collections.abc import Sequence
 import numba
 import numpy as np
 
-from gvfield.paper import joint_space, simulation1, simulation4
+from gvfield.paper.simulations import joint_space, simulation1, simulation4
 
 # ---------------------------------------------------------------------------------------------
 # The ceiling: Simulation I's normalized composite field written by hand, constants folded in.

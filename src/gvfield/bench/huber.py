@@ -23,9 +23,9 @@ from typing import Any
 
 import numpy as np
 
-from ..composite import CompositeField
 from ..errors import GvfieldError, ParameterError
-from ..paper import simulation1
+from ..model.composite import CompositeField
+from ..paper.simulations import simulation1
 
 __all__ = ["CONVERGED", "huber_markdown", "huber_protocol", "huber_starts", "main", "unit_speed_paths"]
 
@@ -61,7 +61,7 @@ def unit_speed_paths(system: Any, starts: np.ndarray, dt: float = 0.01, steps: i
 
 
 def _single_mode(system: Any) -> bool:
-    from ..hybrid import COMPOSITE
+    from ..model.hybrid import COMPOSITE
 
     return isinstance(system, CompositeField) or not system.guards(COMPOSITE)
 
@@ -121,7 +121,7 @@ def huber_protocol(
 
 
 def _figures(composite: CompositeField, positions: np.ndarray, norms: np.ndarray, dt: float) -> dict:
-    from ..levelset import trace_level
+    from ..geometry.level_curves import trace_level
 
     (path,) = trace_level(composite.path, 0.0, (-5.0, 5.0, -5.0, 5.0))  # the circle, traced
     distance = path.distance(positions.reshape(-1, 2)).reshape(positions.shape[:2])

@@ -45,10 +45,10 @@ from typing import Any
 
 import numpy as np
 
-from ..batch import simulate_batch
-from ..composite import CompositeField
+from ..batch.simulator import simulate_batch
 from ..errors import ParameterError
-from ..switching import SwitchingField
+from ..model.composite import CompositeField
+from ..switching.field import SwitchingField
 from .scenarios import FAMILIES, BenchScenario, draw_scenario
 
 __all__ = [
@@ -234,7 +234,7 @@ def step(config: QualityConfig, scenario: BenchScenario) -> float:
 
 
 def classify(result: Any, scenario: BenchScenario, idle_time: float) -> dict:
-    """Per trajectory of a :class:`~gvfield.batch.BatchResult`: its outcome (the index in
+    """Per trajectory of a :class:`~gvfield.batch.simulator.BatchResult`: its outcome (the index in
     :data:`OUTCOMES`), min clearance, final distance to the path, rejoin time after the last obstacle (−1:
     none), longest idle time, switches and minimum dwell time (−1: fewer than two switches); JSON-ready.
     """

@@ -1,5 +1,6 @@
 """The benchmark's files: ``quality.md``, ``quality.json``, ``quality.png`` and the failure galleries
-(each failure re-simulated from its seed with the event-accurate :func:`~gvfield.simulate.simulate`)."""
+(each failure re-simulated from its seed with the event-accurate
+:func:`~gvfield.simulation.simulator.simulate`)."""
 
 from __future__ import annotations
 
@@ -18,7 +19,7 @@ __all__ = ["gallery_cases", "write_report"]
 def write_report(report: QualityReport, out: str | Path, *, gallery: int = 6) -> list[Path]:
     """``quality.md`` (the table and the rejections), ``quality.json``, ``quality.png`` and, per method
     with failures, ``gallery_<method>.png`` (up to ``gallery`` cases, :func:`gallery_cases`) in ``out``."""
-    from ..figures import gallery_figure, quality_figure, save_figure
+    from ..plot.figures import gallery_figure, quality_figure, save_figure
 
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
@@ -57,10 +58,10 @@ def _switching_failures(report: QualityReport) -> str:
 
 def gallery_cases(report: QualityReport, method: str, count: int = 6) -> list[tuple[Any, Any, str]]:
     """Up to ``count`` failures of a method, each re-simulated from its seed with
-    :func:`~gvfield.simulate.simulate` (event-accurate): ``(system, trajectory, title)``, the title
-    naming the scenario key, the start and the outcome — enough to reproduce it. The kinds of failure
+    :func:`~gvfield.simulation.simulator.simulate` (event-accurate): ``(system, trajectory, title)``, the
+    title naming the scenario key, the start and the outcome — enough to reproduce it. The kinds of failure
     take turns, so a rarer one is shown too."""
-    from ..simulate import simulate
+    from ..simulation.simulator import simulate
 
     config = report.config
     failures = [f for f in report.failures if f["method"] == method]

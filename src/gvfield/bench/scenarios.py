@@ -3,7 +3,7 @@
 Each scenario is drawn from its own generator ``numpy.random.default_rng([seed, family code, index])``,
 so scenario ``index`` of a family is the same whatever ``n`` or the number of workers, and can be
 rebuilt alone from ``(family, seed, index)``. A drawn scenario is kept only if the paper's assumptions
-hold (:func:`gvfield.assumptions.check_assumptions`; over the horizon for moving obstacles); the others
+hold (:func:`gvfield.verify.assumptions.check_assumptions`; over the horizon for moving obstacles); the others
 are counted by the first assumption that fails.
 
 Families (ranges in :data:`RANGES`; all lengths in the units of the path):
@@ -18,7 +18,7 @@ Families (ranges in :data:`RANGES`; all lengths in the units of the path):
   cᵢ = q·(the lowest level at which the repulsive boundary is one curve), q ∈ :data:`RANGES` ["q"];
 - ``moving`` — the circle and one or two translating ellipses that cross it during the horizon.
 
-Every obstacle and every closed path is written as a quartic :func:`~gvfield.primitives.polynomial`
+Every obstacle and every closed path is written as a quartic :func:`~gvfield.model.primitives.polynomial`
 (every coefficient a parameter), so all scenarios of one family and obstacle count share one compiled
 structure: the whole benchmark compiles a handful of kernels.
 """
@@ -32,12 +32,20 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..assumptions import ADVICE, check_assumptions, check_assumptions_over
-from ..composite import CompositeField
 from ..errors import ParameterError
-from ..implicit import Implicit
-from ..obstacle import Obstacle
-from ..primitives import cassini, circle, ellipse, polynomial, polynomial_coefficients, sinusoid, superellipse
+from ..model.composite import CompositeField
+from ..model.implicit import Implicit
+from ..model.obstacle import Obstacle
+from ..model.primitives import (
+    cassini,
+    circle,
+    ellipse,
+    polynomial,
+    polynomial_coefficients,
+    sinusoid,
+    superellipse,
+)
+from ..verify.assumptions import ADVICE, check_assumptions, check_assumptions_over
 
 __all__ = [
     "FAMILIES",

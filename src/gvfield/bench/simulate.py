@@ -26,13 +26,13 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from gvfield.baselines import BASELINES
-from gvfield.batch import simulate_batch
-from gvfield.composite import CompositeField
-from gvfield.controller import Controller
-from gvfield.curve import CurvePath
-from gvfield.implicit import Implicit
-from gvfield.obstacle import Obstacle
-from gvfield.paper import (
+from gvfield.batch.simulator import simulate_batch
+from gvfield.control.controller import Controller
+from gvfield.model.composite import CompositeField
+from gvfield.model.curve_path import CurvePath
+from gvfield.model.implicit import Implicit
+from gvfield.model.obstacle import Obstacle
+from gvfield.paper.simulations import (
     SIMULATION2_STARTS,
     SIMULATION4_START,
     simulation1,
@@ -40,9 +40,9 @@ from gvfield.paper import (
     simulation3,
     simulation4,
 )
-from gvfield.robots import Dubins3D, Unicycle
-from gvfield.simulate import simulate
-from gvfield.switching import SwitchingField
+from gvfield.simulation.robots import Dubins3D, Unicycle
+from gvfield.simulation.simulator import simulate
+from gvfield.switching.field import SwitchingField
 
 T_FINAL = 20.0
 

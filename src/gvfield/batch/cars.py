@@ -1,0 +1,315 @@
+"""The batch kernels of the cars on a composite field: the unicycle (the paper's 2D Dubins car) and the 3D
+Dubins car.
+
+State (x, y, θ) of :class:`~gvfield.simulation.robots.Unicycle`: ẋ = s cos θ, ẏ = s sin θ, θ̇ = u_θ; state
+(x, y, z, θ) of :class:`~gvfield.simulation.robots.Dubins3D`: the same and ż = u_z. The commands are the
+compiled laws of :class:`~gvfield.control.controller.Controller` (``_turn_rate``, ``_dubins3d_commands``),
+from one compiled call giving χ_c, its exact Jacobian and ∂χ_c/∂t; the loop is generated for the dimension, as
+the single integrator's (:mod:`gvfield.batch.simulator`). Classical RK4 at a fixed step; a step entering a
+closed repulsive area is located by bisection inside it. A constant-speed car cannot follow the field where
+its horizontal part (χ_x, χ_y) vanishes (its desired heading is undefined there, and θ̇_d grows like
+1/‖(χ_x, χ_y)‖): a trajectory where ‖(χ_x, χ_y)‖ falls to 1e-6, or whose turn rate exceeds 0.5 rad per
+step, ends with ``reached_singular_set``, as in :func:`~gvfield.simulation.simulator.simulate`. Cars on a
+switching field (the unicycle in ℝ², the 3D car in ℝ³; the automaton of :mod:`gvfield.batch.switching`, the
+laws on χ_Rδ in mode 2): ``switching_car_module``.
+"""
+
+from __future__ import annotations
+
+import inspect
+from typing import Any
+
+import numpy as np
+
+from ..kernels.compiler import joined, library_source, load_module, numbered, numbered_matrix
+from ..kernels.parts import structure_hash
+from .simulator import (
+    INLINE_JIT,
+    loop_source,
+    rk4_combine,
+    rk4_stages,
+    row_load,
+    row_store,
+    value_functions,
+)
+
+__all__ = ["car_module", "switching_car_module"]
+
+_CAR_LOOP = '''
+
+@numba.njit(cache=True, error_model="numpy")
+def _car_entry({s}, t, h, p, robot, q, j, c):
+    """Bisection on τ in (0, h] for φ_j(RK4 step of length τ) = c_j: the entry time and state."""
+    values = np.empty(NOBS)
+    low, high = 0.0, h
+    {ys} = {s}
+    for _ in range(60):
+        mid = 0.5 * (low + high)
+        {zs}, fl, nm, turn = _rk4_car({s}, t, mid, p, robot)
+        obstacle_values({zx}, t + mid, q, values)
+        if values[j] <= c[j]:
+            high, {ys} = mid, {zs}
+        else:
+            low = mid
+    return t + high, {ys}
+
+
+def _car_loop(
+    X0, t0, h, steps, p, q, c, robot, tp,
+    final, stop, status, clearance, reactive, path_error, decreasing, track,
+):
+    m = c.shape[0]
+    for i in numba.prange(X0.shape[0]):
+        {s}, t = {load}, t0
+        previous = np.empty(m)
+        current = np.empty(m)
+        tr = np.empty(TRACKED)
+        error = _begin({x}, t, q, c, clearance, reactive, i, previous)
+        _track_begin({x}, t, q, tp, _inside(previous), tr)
+        code, monotone = 0, True
+        for _ in range(steps):
+            {ys}, fl, norm, turn = _rk4_car({s}, t, h, p, robot)
+            if fl != 0 or norm <= 1e-6 or turn * h > 0.5:
+                # undefined, or a heading rate no step resolves (the field nearly vanishes), or diverged
+                code = 4 if fl & 6 and not fl & 1 else 1
+                break
+            obstacle_values({yx}, t + h, q, current)
+            outside, entered = _bookkeep(previous, current, c, clearance, reactive, i, h)
+            new_error = path_residual({yx}, t + h, q)
+            if outside and not (new_error < error or new_error <= 1e-9):
+                monotone = False
+            if entered >= 0:
+                code = 2
+                t, {s} = _car_entry({s}, t, h, p, robot, q, entered, c)
+                break
+            _track_step({x}, {yx}, t + h, q, tp, _inside(current), tr)
+            {s}, t, error = {ys}, t + h, new_error
+            previous[:] = current
+        {store}
+        stop[i], status[i], path_error[i], decreasing[i] = t, code, error, monotone
+        _track_end(t, tr, track, i)
+
+
+car_parallel = numba.njit(parallel=True, cache=True, error_model="numpy")(_car_loop)
+'''
+
+#: Per dimension: the compiled law of :mod:`gvfield.control.controller`, what it returns, the rates it gives
+#: after the horizontal velocity (the state is (x0, …, x{n-1}, θ)), and the entries of ``robot`` it reads.
+_LAWS = {2: ("_turn_rate", "u", "u", 3), 3: ("_dubins3d_commands", "u, w", "w, u", 4)}
+
+
+def _rate_source(n: int) -> str:
+    """``_rate(x0, …, x{n-1}, th, t, p, robot) -> (ẋ0, …, θ̇, flags, ‖(χ_x, χ_y)‖)``: the car's derivative."""
+    law, commands, rates, count = _LAWS[n]
+    x = joined(numbered("x", n))
+    outputs = joined(numbered("r", n) + numbered_matrix("a", n) + numbered("d", n))
+    robot = joined([f"robot[{k}]" for k in range(count)])
+    velocity = "robot[0] * math.cos(th), robot[0] * math.sin(th)"  # s(cos θ, sin θ)
+    return (
+        f"\n\n{INLINE_JIT}\ndef _rate({x}, th, t, p, robot):\n"
+        f"    {outputs}, fl = point_derivatives({x}, t, p)\n"
+        f"    {commands} = {law}({outputs}, th, {robot})\n"
+        f"    return {velocity}, {rates}, fl, math.sqrt(r0 * r0 + r1 * r1)\n"
+    )
+
+
+def _rk4_car_source(
+    n: int, name: str = "_rk4_car", call: str = "_rate({state}, {t}, p, robot)", args: str = ", robot"
+) -> str:
+    """``_rk4_car(x0, …, th, t, h, p, robot) -> (y…, flags, min ‖(χ_x, χ_y)‖, max |θ̇|)``: one RK4 step
+    (``name``, the stage ``call`` and the arguments after ``p``: the same step of another rate function)."""
+    state = [*numbered("x", n), "th"]
+    lines = [
+        "",
+        "",
+        '@numba.njit(cache=True, error_model="numpy")',
+        f"def {name}({joined(state)}, t, h, p{args}):",
+    ]
+    lines += rk4_stages(state, call, "f{k}, n{k}")
+    lines += rk4_combine(state)
+    lines.append(f"    turn = max(abs(a{n}), abs(b{n}), abs(c{n}), abs(d{n}))")
+    lines.append(f"    return {joined(numbered('y', n + 1))}, f1 | f2 | f3 | f4, min(n1, n2, n3, n4), turn")
+    return "\n".join(lines) + "\n"
+
+
+def _car_names(n: int) -> dict[str, str]:
+    """The names the car loops are formatted with: the state (x0, …, x{n-1}, th) ``s``, its position ``x``,
+    the step's ``ys``/``yx`` and the bisection's ``zs``/``zx``, the row load and store."""
+    state = [*numbered("x", n), "th"]
+    return {
+        "s": joined(state), "x": joined(state[:n]), "ys": joined(numbered("y", n + 1)),
+        "yx": joined(numbered("y", n)), "zs": joined(numbered("z", n + 1)), "zx": joined(numbered("z", n)),
+        "load": row_load("X0", n + 1), "store": row_store("final", state),
+    }  # fmt: skip
+
+
+def _car_source(n: int) -> str:
+    """The batch loop of the car on a field in ℝⁿ (state (x0, …, x{n-1}, θ)): ``car_parallel``."""
+    return _rate_source(n) + _rk4_car_source(n) + _CAR_LOOP.format(**_car_names(n))
+
+
+_SWITCHING_CAR_LOOP = '''
+@numba.njit(cache=True, error_model="numpy")
+def _car_event({s}, t, h, p, q, sw, robot, mode, band, exits, start, kind, j, c):
+    """Bisection for the first τ in (0, h]: kind 0 the mode's guard holds, kind 1 φ_j ≤ c_j."""
+    values = np.empty(NOBS)
+    low, high = 0.0, h
+    {ys} = {s}
+    for _ in range(60):
+        mid = 0.5 * (low + high)
+        {zs}, fl, nm, turn = _rk4_car_mode({s}, t, mid, p, q, sw, robot, mode)
+        obstacle_values({zx}, t + mid, q, values)
+        if kind == 1:
+            hit = values[j] <= c[j]
+        elif mode < 0:
+            hit = _entered(start, values, band) >= 0
+        else:
+            hit = _in_exit({zx}, values[mode], mode, exits)
+        if hit:
+            high, {ys} = mid, {zs}
+        else:
+            low = mid
+    return t + high, {ys}
+
+
+def _car_switching_loop(
+    X0, t0, h, steps, p, q, sw, band, exits, c, robot, tp,
+    final, stop, status, clearance, reactive, path_error, decreasing, switches, dwell, in_mode2, track,
+):
+    m = c.shape[0]
+    for i in numba.prange(X0.shape[0]):
+        {s}, t = {load}, t0
+        previous = np.empty(m)
+        current = np.empty(m)
+        tr = np.empty(TRACKED)
+        error = _begin({x}, t, q, c, clearance, reactive, i, previous)
+        mode = _in_band(previous, band)
+        _track_begin({x}, t, q, tp, mode >= 0 or _inside(previous), tr)
+        code, monotone = 0, True
+        count, last, shortest, two = 0, -1.0, np.inf, 0.0
+        t_end = t0 + steps * h
+        while t < t_end - 1e-12 * max(1.0, t_end):
+            step = min(h, t_end - t)
+            {ys}, fl, norm, turn = _rk4_car_mode({s}, t, step, p, q, sw, robot, mode)
+            if fl != 0 or norm <= 1e-6 or turn * step > 0.5:
+                code = 4 if fl & 6 and not fl & 1 else 1
+                break
+            obstacle_values({yx}, t + step, q, current)
+            if mode < 0:
+                target = _entered(previous, current, band)
+                target = target if target >= 0 else -2
+            else:
+                target = -1 if _in_exit({yx}, current[mode], mode, exits) else -2
+                frac = _exit_on_chord({x}, {yx}, mode, exits) if target == -2 else -1.0
+                if frac > 0.0:  # through a ball within the step: its end in the ball, if it is
+                    {zs}, bad, nz, tz = _rk4_car_mode({s}, t, frac * step, p, q, sw, robot, mode)
+                    obstacle_values({zx}, t + frac * step, q, current)
+                    if bad == 0 and _in_exit({zx}, current[mode], mode, exits):
+                        target, step, {ys} = -1, frac * step, {zs}
+                    else:
+                        obstacle_values({yx}, t + step, q, current)
+            t_next = t + step
+            if target != -2:
+                t_next, {ys} = _car_event(
+                    {s}, t, step, p, q, sw, robot, mode, band, exits, previous, 0, 0, c
+                )
+                obstacle_values({yx}, t_next, q, current)
+            if mode >= 0:
+                two += t_next - t
+            outside, entered = _bookkeep(previous, current, c, clearance, reactive, i, t_next - t)
+            if entered >= 0:
+                code = 2
+                t_next, {ys} = _car_event(
+                    {s}, t, t_next - t, p, q, sw, robot, mode, band, exits, previous, 1, entered, c
+                )
+            new_error = path_residual({yx}, t_next, q)
+            if outside and not (new_error < error or new_error <= 1e-9):
+                monotone = False
+            passing = (mode >= 0 and target != -1) or target >= 0 or _inside(current)
+            _track_step({x}, {yx}, t_next, q, tp, passing, tr)
+            {s}, t, error = {ys}, t_next, new_error
+            previous[:] = current
+            if code == 2:
+                break
+            if target != -2:
+                if last >= 0.0:
+                    shortest = min(shortest, t - last)
+                count, last, mode = count + 1, t, target
+        {store}
+        stop[i], status[i], path_error[i], decreasing[i] = t, code, error, monotone
+        switches[i], dwell[i], in_mode2[i] = count, shortest, two
+        _track_end(t, tr, track, i)
+
+
+car_switching_parallel = numba.njit(parallel=True, cache=True, error_model="numpy")(_car_switching_loop)
+'''
+
+
+def _rate_mode_source(n: int) -> str:
+    """``_rate_mode(x0, …, th, t, p, q, sw, robot, mode)``: the car's derivative in ``mode`` (−1: ``_rate``
+    on χ_c; j ≥ 0: the law on χ_Rδ of obstacle j and its Jacobian, ∂χ_Rδ/∂t = 0)."""
+    law, commands, rates, count = _LAWS[n]
+    state, x = joined([*numbered("x", n), "th"]), joined(numbered("x", n))
+    outputs = joined(numbered("r", n) + numbered_matrix("a", n))
+    robot = joined([f"robot[{k}]" for k in range(count)])
+    zeros = joined(["0.0"] * n)
+    velocity = "robot[0] * math.cos(th), robot[0] * math.sin(th)"
+    return (
+        f"\n\n{INLINE_JIT}\ndef _rate_mode({state}, t, p, q, sw, robot, mode):\n"
+        "    if mode < 0:\n"
+        f"        return _rate({state}, t, p, robot)\n"
+        f"    {outputs} = perturbed_derivatives(mode, {x}, t, q, sw)\n"
+        f"    {commands} = {law}({outputs}, {zeros}, th, {robot})\n"
+        f"    return {velocity}, {rates}, 0, math.sqrt(r0 * r0 + r1 * r1)\n"
+    )
+
+
+def _switching_car_source(n: int) -> str:
+    """The batch loop of the car on a switching field in ℝⁿ: ``car_switching_parallel``."""
+    mode = _rk4_car_source(
+        n, "_rk4_car_mode", "_rate_mode({state}, {t}, p, q, sw, robot, mode)", ", q, sw, robot, mode"
+    )
+    return _rate_mode_source(n) + mode + "\n" + _SWITCHING_CAR_LOOP.format(**_car_names(n))
+
+
+def _laws_hash() -> str:
+    """A hash of the compiled laws of :mod:`gvfield.control.controller` (numba's cache does not track
+    imports)."""
+    from ..control import controller
+
+    laws = [value.py_func for value in vars(controller).values() if hasattr(value, "py_func")]
+    return structure_hash("".join(inspect.getsource(law) for law in laws))
+
+
+def _car_header(composite: Any, imports: str = "", compiled: Any = None) -> str:
+    """The generated module's imports: the point functions of the field's kernels (``compiled``: a
+    baseline's; default the composite's), ``imports`` and the car's law."""
+    kernels = (composite.compiled if compiled is None else compiled).module.__name__
+    return (
+        f"# Generated by gvfield.batch.cars: do not edit. Laws {_laws_hash()}.\nimport numpy as np\n"
+        f"from {kernels} import point_field, point_derivatives{imports}\n"
+        f"from gvfield.control.controller import {_LAWS[composite.dim][0]}\n"
+        f"NOBS = {len(composite.obstacles)}\n"
+    )
+
+
+def switching_car_module(system: Any) -> tuple[Any, np.ndarray, np.ndarray]:
+    """The compiled batch module of cars on a switching field (``car_switching_parallel``: the unicycle in
+    ℝ², the 3D Dubins car in ℝ³), its ``q`` and ``sw`` parameters."""
+    from .switching import perturbed_function, perturbed_imports, switching_source
+
+    composite, n = system.composite, system.dim
+    values, q = value_functions(composite)
+    perturbed, sw = perturbed_function(system)
+    loops = loop_source(n) + switching_source(n) + _car_source(n) + _switching_car_source(n)
+    header = _car_header(composite, ", " + perturbed_imports(n))
+    return load_module(header + library_source() + "\n\n" + values + "\n" + perturbed + loops), q, sw
+
+
+def car_module(field: Any, compiled: Any = None) -> tuple[Any, np.ndarray]:
+    """The compiled module of the car batch kernel (``car_parallel``) of a composite field — or of the
+    kernels ``compiled`` of a baseline wrapping it — and its ``q``: the unicycle on a planar field, the 3D
+    Dubins car on a field in ℝ³."""
+    values, q = value_functions(field)
+    body = values + loop_source(field.dim) + _car_source(field.dim)
+    return load_module(_car_header(field, compiled=compiled) + library_source() + "\n\n" + body), q

@@ -1,0 +1,302 @@
+"""The batch kernel of a switching field (eq. ``eqswitch``) in ℝⁿ: RK4 per start, switches located in
+the step.
+
+Same scheme as :mod:`gvfield.batch.simulator` (the loop generated for the dimension, functions of the scalars
+x0, …, x{n-1}), with the automaton of :class:`~gvfield.switching.field.SwitchingField`:
+
+- σ = 1 → 2 (obstacle i) when the state enters the band E^ε_i = {|φᵢ − l₂cᵢ/(l₁+l₂)| ≤ εᵢ}; a step over
+  which φᵢ − l₂cᵢ/(l₁+l₂) changes sign jumped over the band and counts as entering it;
+- σ = 2 → 1 when φᵢ ≥ 0 and the state lies in one of the ε_o balls of J_int^o of obstacle i.
+
+The time of a switch is located by bisection inside the step (re-integrating the partial step), and
+the integration goes on from the located state in the new mode. In mode 2 the field is the perturbed
+reactive field χ_Rδ = γᵢ⊗(∇φᵢ, vᵢ…) − k_δ(φᵢ − δᵢ)∇φᵢ of the active obstacle (γᵢE∇φᵢ in ℝ²; vᵢ its
+n − 2 bypass vectors), through the composite kernel module's ``gvf_{n}_1`` (normalized if the switching
+field is).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..kernels.compiler import joined, library_source, load_module, numbered, numbered_matrix
+from ..kernels.formulas import upper
+from .simulator import (
+    INLINE_JIT,
+    loop_source,
+    norm_source,
+    rk4_combine,
+    rk4_stages,
+    row_load,
+    row_store,
+    value_functions,
+)
+
+__all__ = ["switching_arrays", "switching_module", "switching_source"]
+
+_AUTOMATON = '''
+@numba.njit(cache=True, error_model="numpy")
+def _in_band(values, band):
+    """The first enabled obstacle whose band holds the point, or -1."""
+    for j in range(band.shape[0]):
+        if band[j, 2] > 0.0 and abs(values[j] - band[j, 0]) <= band[j, 1]:
+            return j
+    return -1
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _entered(previous, current, band):
+    """Obstacle whose band the step entered (or jumped over), or -1."""
+    for j in range(band.shape[0]):
+        if band[j, 2] > 0.0:
+            a, b = previous[j] - band[j, 0], current[j] - band[j, 0]
+            if abs(b) <= band[j, 1] or a * b < 0.0:
+                return j
+    return -1
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _in_exit({x}, value, j, exits):
+    """φ_j ≥ 0 and the point lies in one of obstacle j's ε_o balls."""
+    if value < 0.0:
+        return False
+    for k in range(exits.shape[0]):
+        if exits[k, 0] == j and {distance} <= exits[k, {radius}] ** 2:
+            return True
+    return False
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _exit_on_chord({x}, {y}, j, exits):
+    """The first fraction s in (0, 1) of the step's chord x → y at which it is closest to one of
+    obstacle j's ε_o balls that it enters, or -1: a step can pass through a ball smaller than itself."""
+    best = -1.0
+    dd = {chord_dd}
+    for k in range(exits.shape[0]):
+        if exits[k, 0] == j and dd > 0.0:
+            s = min(max(({chord_dot}) / dd, 0.0), 1.0)
+            if 0.0 < s < 1.0 and {closest} <= exits[k, {radius}] ** 2 and (best < 0.0 or s < best):
+                best = s
+    return best
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _event_point({x}, t, h, p, q, sw, mode, band, exits, start_values, kind, j, c):
+    """Bisection for the first τ in (0, h]: kind 0 the guard of ``mode`` holds, kind 1 φ_j ≤ c_j."""
+    values = np.empty(NOBS)
+    low, high = 0.0, h
+    {y} = {x}
+    for _ in range(60):
+        mid = 0.5 * (low + high)
+        {z}, bad, speed = _rk4_mode({x}, t, mid, p, q, sw, mode)
+        obstacle_values({z}, t + mid, q, values)
+        if kind == 1:
+            hit = values[j] <= c[j]
+        elif mode < 0:
+            hit = _entered(start_values, values, band) >= 0
+        else:
+            hit = _in_exit({z}, values[mode], mode, exits)
+        if hit:
+            high, {y} = mid, {z}
+        else:
+            low = mid
+    return t + high, {y}
+'''
+
+_SWITCHING_LOOP = """
+
+def _switching_loop(
+    X0, t0, h, steps, p, q, sw, band, exits, c, stall_speed, stall_steps, tp,
+    final, stop, status, clearance, reactive, path_error, decreasing, switches, dwell, in_mode2, track,
+):
+    m = c.shape[0]
+    for i in numba.prange(X0.shape[0]):
+        {x}, t = {load}, t0
+        previous = np.empty(m)
+        current = np.empty(m)
+        tr = np.empty(TRACKED)
+        error = _begin({x}, t, q, c, clearance, reactive, i, previous)
+        mode = _in_band(previous, band)
+        _track_begin({x}, t, q, tp, mode >= 0 or _inside(previous), tr)
+        code, still, monotone = 0, 0, True
+        count, last, shortest, two = 0, -1.0, np.inf, 0.0
+        t_end = t0 + steps * h
+        while t < t_end - 1e-12 * max(1.0, t_end):
+            step = min(h, t_end - t)  # the last step ends at t_end (a switch shortens its step)
+            {y}, fl, speed = _rk4_mode({x}, t, step, p, q, sw, mode)
+            if fl != 0:
+                code = 1 if fl & 1 else 4  # singular point, or a non-finite state: diverged
+                break
+            obstacle_values({y}, t + step, q, current)
+            if mode < 0:
+                target = _entered(previous, current, band)
+                target = target if target >= 0 else -2
+            else:
+                target = -1 if _in_exit({y}, current[mode], mode, exits) else -2
+                frac = _exit_on_chord({x}, {y}, mode, exits) if target == -2 else -1.0
+                if frac > 0.0:  # through a ball within the step: its end in the ball, if it is
+                    {z}, bad, through = _rk4_mode({x}, t, frac * step, p, q, sw, mode)
+                    obstacle_values({z}, t + frac * step, q, current)
+                    if bad == 0 and _in_exit({z}, current[mode], mode, exits):
+                        target, step, {y} = -1, frac * step, {z}
+                    else:
+                        obstacle_values({y}, t + step, q, current)
+            t_next = t + step
+            if target != -2:
+                t_next, {y} = _event_point({x}, t, step, p, q, sw, mode, band, exits, previous, 0, 0, c)
+                obstacle_values({y}, t_next, q, current)
+            if mode >= 0:
+                two += t_next - t
+            outside, entered = _bookkeep(previous, current, c, clearance, reactive, i, t_next - t)
+            if entered >= 0:
+                code = 2
+                t_next, {y} = _event_point(
+                    {x}, t, t_next - t, p, q, sw, mode, band, exits, previous, 1, entered, c
+                )
+            new_error = path_residual({y}, t_next, q)
+            if outside and not (new_error < error or new_error <= 1e-9):
+                monotone = False
+            passing = (mode >= 0 and target != -1) or target >= 0 or _inside(current)
+            _track_step({x}, {y}, t_next, q, tp, passing, tr)
+            {x}, t, error = {y}, t_next, new_error
+            previous[:] = current
+            if code == 2:
+                break
+            if target != -2:
+                if last >= 0.0:
+                    shortest = min(shortest, t - last)
+                count, last, mode = count + 1, t, target
+            still = still + 1 if speed < stall_speed else 0
+            if still >= stall_steps:
+                code = 3
+                break
+        {store}
+        stop[i], status[i], path_error[i], decreasing[i] = t, code, error, monotone
+        switches[i], dwell[i], in_mode2[i] = count, shortest, two
+        _track_end(t, tr, track, i)
+
+
+switching_parallel = numba.njit(parallel=True, cache=True, error_model="numpy")(_switching_loop)
+"""
+
+
+def _rk4_mode_source(n: int) -> str:
+    """``_rk4_mode(x0, …, x{n-1}, t, h, p, q, sw, mode) -> (y0, …, flags, |χ_σ(x)|)``: one RK4 step in
+    ``mode`` (−1: the composite field, ``_rk4``; j ≥ 0: χ_Rδ of obstacle j, flagged only if non-finite)."""
+    x, y = numbered("x", n), numbered("y", n)
+    lines = [INLINE_JIT, f"def _rk4_mode({joined(x)}, t, h, p, q, sw, mode):", "    if mode < 0:"]
+    lines.append(f"        return _rk4({joined(x)}, t, h, p)")
+    lines += rk4_stages(x, "perturbed(mode, {state}, {t}, q, sw)")
+    lines += rk4_combine(x)
+    finite = " + ".join(f"({v} - {v})" for v in y)
+    lines.append(f"    bad = 0 if {finite} == 0.0 else 2  # FLAG_NONFINITE")
+    lines.append(f"    return {joined(y)}, bad, {norm_source(numbered('a', n))}")
+    return "\n".join(lines) + "\n"
+
+
+def switching_source(n: int) -> str:
+    """The automaton and the single integrator's switching loop in ℝⁿ: ``_rk4_mode``, ``_in_band``,
+    ``_entered``, ``_in_exit``, ``_event_point`` and ``switching_parallel`` (after :func:`loop_source`)."""
+    x = numbered("x", n)
+    names = {
+        "x": joined(x), "y": joined(numbered("y", n)), "z": joined(numbered("z", n)),
+        "load": row_load("X0", n), "store": row_store("final", x),
+        "distance": " + ".join(f"({v} - exits[k, {a + 1}]) ** 2" for a, v in enumerate(x)),
+        "chord_dd": " + ".join(f"(y{a} - {v}) ** 2" for a, v in enumerate(x)),
+        "chord_dot": " + ".join(f"(exits[k, {a + 1}] - {v}) * (y{a} - {v})" for a, v in enumerate(x)),
+        "closest": " + ".join(f"({v} + s * (y{a} - {v}) - exits[k, {a + 1}]) ** 2" for a, v in enumerate(x)),
+        "radius": n + 1,
+    }  # fmt: skip
+    return "\n\n" + _rk4_mode_source(n) + "\n" + _AUTOMATON.format(**names) + _SWITCHING_LOOP.format(**names)
+
+
+def _obstacle_parts(system: Any) -> tuple[list, np.ndarray]:
+    """The obstacles' kernel parts and the offsets of their numbers in ``q`` (after the path's)."""
+    composite = system.composite
+    surfaces = [surface.kernel_part() for surface in composite.path_field.surfaces]
+    parts = surfaces + [o.reactive.kernel_part() for o in composite.obstacles]
+    offsets = np.cumsum([0] + [len(part.params) for part in parts])
+    return parts[len(surfaces) :], offsets[len(surfaces) : len(parts)]
+
+
+def _dispatch(parts: list, offsets: np.ndarray, suffix: str, outputs: list[str], x: str) -> list[str]:
+    """Lines ``if j == 0: outputs = part0_{suffix}(…) elif …`` (zeros for another j)."""
+    lines = []
+    for j, (part, offset) in enumerate(zip(parts, offsets, strict=True)):
+        lines.append(f"    {'if' if j == 0 else 'elif'} j == {j}:")
+        lines.append(f"        {joined(outputs)} = {part.name}_{suffix}({x}, t, q, {offset})")
+    return [*lines, "    else:", f"        {joined(outputs)} = {joined(['0.0'] * len(outputs))}"]
+
+
+def _constants(n: int) -> str:
+    """``, sw[j, 3], …``: the n − 2 bypass vectors of obstacle j (row-major after γ, k_δ, δ)."""
+    return "".join(f", sw[j, {3 + a}]" for a in range((n - 2) * n))
+
+
+def perturbed_function(system: Any) -> tuple[str, np.ndarray]:
+    """Generated ``perturbed(j, x0, …, x{n-1}, t, q, sw)`` → χ_Rδ of obstacle j, and ``sw`` rows
+    [γ, k_δ, δ, v₁…] (the bypass vectors row-major; none in ℝ²), ``(m, 3 + (n − 2) n)``."""
+    n, composite = system.dim, system.composite
+    parts, offsets = _obstacle_parts(system)
+    x, g, v = joined(numbered("x", n)), numbered("g", n), numbered("v", n)
+    lines = ["@_jit", f"def perturbed(j, {x}, t, q, sw):"]
+    lines += _dispatch(parts, offsets, "g", ["f", *g], x)
+    lines.append(f"    {joined(v)} = gvf_{n}_1(f - sw[j, 2], {joined(g)}, sw[j, 1], sw[j, 0]{_constants(n)})")
+    if system.normalized:
+        lines += [f"    nrm = {norm_source(v)}", f"    return {joined([f'{a} / nrm' for a in v])}"]
+    else:
+        lines.append(f"    return {joined(v)}")
+    lines += ["", "", *_perturbed_derivatives(parts, offsets, system.normalized, n)]
+    rows = [
+        (o.direction, s.k_delta, s.delta, *np.asarray(o.v, dtype=float).ravel())
+        for o, s in zip(composite.obstacles, system.switching, strict=True)
+    ]
+    return "\n".join(lines) + "\n", np.array(rows, dtype=float).reshape(-1, 3 + (n - 2) * n)
+
+
+def _perturbed_derivatives(parts: list, offsets: np.ndarray, normalized: bool, n: int) -> list[str]:
+    """``perturbed_derivatives(j, x0, …, t, q, sw)`` → (χ_Rδ, ∂χ_Rδ/∂ξ row-major) of obstacle j.
+
+    ∂χ_Rδ/∂ξ = γ ∂(⊗)/∂∇φ H − k_δ (∇φ∇φᵀ + (φ − δ) H), through the kernel module's ``gvf_jac_{n}_1`` (and
+    ``normalize_jac_{n}`` for a normalized field): the obstacles are static, so ∂χ_Rδ/∂t = 0.
+    """
+    x, g, h = joined(numbered("x", n)), numbered("g", n), upper(n, "h")
+    out = joined(numbered("v", n) + numbered_matrix("j", n))
+    lines = ["@_jit", f"def perturbed_derivatives(j, {x}, t, q, sw):"]
+    lines += _dispatch(parts, offsets, "h", ["f", *g, *h], x)
+    lines.append("    k, gam = sw[j, 1], sw[j, 0]")
+    args = f"f - sw[j, 2], {joined(g + h)}, k, gam{_constants(n)}"
+    lines.append(f"    {out} = gvf_jac_{n}_1({args})")
+    if normalized:
+        lines.append(f"    {out}, nrm = normalize_jac_{n}({out})")
+    lines.append(f"    return {out}")
+    return lines
+
+
+def switching_arrays(system: Any) -> tuple[np.ndarray, np.ndarray]:
+    """``band`` rows [level, ε, enabled] per obstacle ``(m, 3)`` and ``exits`` rows [obstacle, q0, …,
+    q{n-1}, ε_o] per point of J_int^o ``(k, n + 2)``."""
+    band = np.array([(s.level, s.epsilon, float(s.enabled)) for s in system.switching], dtype=float)
+    exits = [(s.index, *q, s.eps_o) for s in system.switching if s.enabled for q in s.exits]
+    return band.reshape(-1, 3), np.array(exits, dtype=float).reshape(-1, system.dim + 2)
+
+
+def perturbed_imports(n: int) -> str:
+    """The kernel module's functions ``perturbed`` and ``perturbed_derivatives`` call."""
+    return f"gvf_{n}_1, gvf_jac_{n}_1, normalize_jac_{n}"
+
+
+def switching_module(system: Any) -> tuple[Any, np.ndarray, np.ndarray]:
+    """The compiled module of a switching field's batch kernel in ℝⁿ, its ``q`` and ``sw`` parameters."""
+    composite, n = system.composite, system.dim
+    values, q = value_functions(composite)
+    perturbed, sw = perturbed_function(system)
+    header = (
+        "# Generated by gvfield.batch.switching: do not edit.\nimport numpy as np\n"
+        f"from {composite.compiled.module.__name__} import point_field, {perturbed_imports(n)}\n"
+        f"NOBS = {len(composite.obstacles)}\n"
+    )
+    body = values + "\n" + perturbed + loop_source(n) + switching_source(n)
+    return load_module(header + library_source() + "\n\n" + body), q, sw

@@ -1,0 +1,533 @@
+"""Fused numba kernels generated from the model, cached on disk.
+
+For a composite field the generator writes one Python module: the kernel library
+(:mod:`gvfield.kernels.library`), the scalar functions of each distinct implicit-function structure
+(:class:`~gvfield.kernels.parts.KernelPart`), and per-point functions for the field, for the field with its
+Jacobian, and for the field with its Jacobian and its time derivative ∂χ_c/∂t, unrolled over the
+obstacles. A moving obstacle (φᵢ depends on t) is a different structure from a static one: its block
+adds ϖᵢ = (−∂φᵢ/∂t + ρᵢ − lᵢφᵢ)∇φᵢ/‖∇φᵢ‖² (Remark "Moving obstacles") and flags ∇φᵢ = 0 as singular;
+an error term ρᵢ brings its own kernel part. Each obstacle first evaluates φᵢ alone and only computes its
+gradient, Hessian and reactive field where φᵢ < 0, so the cost of a point reflects the obstacles whose
+reactive area contains it (Remark "localobs"). Loops over points run in parallel (``numba.prange``).
+
+All numbers (gains, c, l₁, l₂, centres, axes, ...) are read from one parameter vector at run time: the
+module's source depends on the structure only. Its file name is the hash of its source, in
+``$GVFIELD_CACHE_DIR`` (default ``~/.cache/gvfield``), and numba caches the machine code beside it, so
+a second run — or a second scenario of the same structure — compiles nothing.
+
+Layout of the parameter vector: ``[l1, l2, k_p, γ_p, path numbers..., then per obstacle
+c_i, k_i, γ_i, (l_i if it moves), its numbers..., (the numbers of ρ_i)]``. Flags per point: bit 1 — a
+singular point (a normalized field needed there vanishes, or ∇φᵢ = 0 in the reactive area of a moving
+obstacle, where ϖᵢ is undefined); bit 2 — a non-finite result; bit 4 — a non-finite input point.
+
+Calls to straight-line functions are inlined into the point functions at the source level
+(:mod:`gvfield.kernels.inline`), which gives LLVM one flat function to optimize. The baselines' kernels
+(:mod:`gvfield.baselines.kernels`) are written from the same pieces, with their own point bodies
+(:func:`evaluation_functions` takes the body), and loaded by :meth:`CompiledField.from_source`.
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib.util
+import inspect
+import os
+import sys
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+
+from ..errors import ParameterError
+from . import library
+from .formulas import guiding_source, normalize_source, upper, varpi_source
+from .inline import inline_calls
+from .parts import KernelPart, structure_hash
+
+__all__ = ["FLAG_BAD_INPUT", "FLAG_NONFINITE", "FLAG_SINGULAR", "CompiledField", "cache_dir", "cache_info"]
+
+FLAG_SINGULAR = 1
+FLAG_NONFINITE = 2
+FLAG_BAD_INPUT = 4
+#: Below this many points the serial loop is used (thread start-up would dominate).
+PARALLEL_THRESHOLD = 2048
+
+_MODULES: dict[str, ModuleType] = {}
+_STATS = {"written": 0, "imported": 0, "reused": 0}
+_LOCK = threading.Lock()
+
+
+def cache_dir() -> Path:
+    """Where generated kernel modules (and numba's cache of them) live."""
+    root = os.environ.get("GVFIELD_CACHE_DIR")
+    if root:
+        return Path(root)
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "gvfield"
+
+
+def cache_info() -> dict[str, int]:
+    """Counts since start-up: kernel files ``written``, modules ``imported``, in-process ``reused``."""
+    return dict(_STATS)
+
+
+def library_source(section: str = "kernel") -> str:
+    """The source of one section of :mod:`gvfield.kernels.library`: from its marker line ``# --- <section>
+    library ---`` to the next marker (``"kernel"``: the building blocks of every kernel; ``"baseline"``: the
+    baselines' exact QP, copied only into their kernels)."""
+    text = inspect.getsource(library)
+    start = text.index(f"\n# --- {section} library ---\n") + 1
+    end = text.find("\n# --- ", start)
+    return text[start:] if end < 0 else text[start:end].rstrip("\n") + "\n"
+
+
+def load_module(source: str) -> ModuleType:
+    """Import the module with this source (writing it to the cache the first time)."""
+    key = structure_hash(source)
+    with _LOCK:
+        if key in _MODULES:
+            _STATS["reused"] += 1
+            return _MODULES[key]
+        directory = cache_dir() / "kernels"
+        directory.mkdir(parents=True, exist_ok=True)
+        path = directory / f"gvk_{key}.py"
+        if not path.exists() or path.read_text() != source:
+            tmp = path.with_suffix(f".{os.getpid()}.tmp")
+            tmp.write_text(source)
+            tmp.replace(path)
+            _STATS["written"] += 1
+        name = f"gvfield_kernels.gvk_{key}"
+        spec = importlib.util.spec_from_file_location(name, path)
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[name] = module
+        spec.loader.exec_module(module)
+        _STATS["imported"] += 1
+        _MODULES[key] = module
+        return module
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Where each implicit function's numbers and each gain sit in the parameter vector."""
+
+    params: np.ndarray
+    path_offset: int  # offset of the first surface's numbers (the gains k_1..k_m and γ_p precede)
+    obstacle_offsets: tuple[int, ...]  # offset of c_i; k_i, γ_i (l_i if moving), v_i, then the numbers
+    error_offsets: tuple[int | None, ...] = ()  # offset of the numbers of ρ_i (None: no error term)
+    surface_offsets: tuple[int, ...] = ()  # offset of the numbers of each path surface
+
+
+@dataclass(frozen=True)
+class Slot:
+    """One obstacle in the generated code: its parts, whether it moves, where its numbers are."""
+
+    part: KernelPart
+    offset: int
+    moving: bool
+    error: KernelPart | None
+    error_offset: int | None
+    constants: int = 0  # how many bypass vectors v (n − 2)
+    dim: int = 2
+
+    @property
+    def numbers(self) -> int:
+        """Offset of the function's numbers: after c, k, γ, (l) and the vectors v."""
+        return self.offset + 3 + int(self.moving) + self.constants * self.dim
+
+
+def parameter_layout(field: Any, parts: list[KernelPart], errors: list[KernelPart | None]) -> Layout:
+    path = field.path_field
+    values = [field.l1, field.l2, *path.k, float(path.direction)]
+    path_offset = len(values)
+    surface_offsets = []
+    for part in parts[: len(path.surfaces)]:
+        surface_offsets.append(len(values))
+        values.extend(part.params)
+    offsets, error_offsets = [], []
+    for obstacle, part, error in zip(field.obstacles, parts[len(path.surfaces) :], errors, strict=True):
+        offsets.append(len(values))
+        values.extend([obstacle.c, obstacle.k, float(obstacle.direction)])
+        if obstacle.moving:
+            values.append(obstacle.l)
+        values.extend(c for row in obstacle.v for c in row)
+        values.extend(part.params)
+        error_offsets.append(None if error is None else len(values))
+        if error is not None:
+            values.extend(error.params)
+    return Layout(
+        np.array(values, dtype=float),
+        path_offset,
+        tuple(offsets),
+        tuple(error_offsets),
+        tuple(surface_offsets),
+    )
+
+
+_MODES = ("field", "jacobian", "derivatives")
+
+
+def numbered(prefix: str, n: int) -> list[str]:
+    return [f"{prefix}{a}" for a in range(n)]
+
+
+def numbered_matrix(prefix: str, n: int) -> list[str]:
+    return [f"{prefix}{a}_{b}" for a in range(n) for b in range(n)]
+
+
+def joined(names: list[str]) -> str:
+    return ", ".join(names)
+
+
+def moving_lines(slot: Slot, mode: str, n: int, x: str) -> list[str]:
+    """Lines adding ϖ (and its derivatives) to the raw reactive field v (j, e) of a moving obstacle."""
+    name, o, lr = slot.part.name, slot.numbers, f"p[{slot.offset + 3}]"
+    k, g = f"p[{slot.offset + 1}]", f"p[{slot.offset + 2}]"
+    jac, dt = mode != "field", mode == "derivatives"
+    grads, fb = numbered("g", n), numbered("fb", n)
+    lines = [f"ft, {joined(fb)} = {name}_t({x}, t, p, {o})", f"w = -ft - {lr} * f"]
+    rho = None if slot.error is None else (slot.error.name, slot.error_offset)
+    if rho is not None:
+        ename, offset = rho
+        if jac:
+            lines.append(f"e, {joined(numbered('eg', n))} = {ename}_g({x}, t, p, {offset})")
+        else:
+            lines.append(f"e = {ename}_v({x}, t, p, {offset})")
+        lines.append("w = w + e")
+    if jac:
+        lines += [f"wg{a} = -fb{a} - {lr} * g{a}" for a in range(n)]
+        if rho is not None:
+            lines += [f"wg{a} = wg{a} + eg{a}" for a in range(n)]
+        hess = upper(n, "h")
+        lines.append(
+            f"{joined(numbered('w', n) + numbered_matrix('m', n))}, q = varpi_jac_{n}"
+            f"({joined(grads + hess)}, w, {joined(numbered('wg', n))})"
+        )
+        lines += [f"j{a}_{b} = j{a}_{b} + m{a}_{b}" for a in range(n) for b in range(n)]
+    else:
+        lines.append(f"{joined(numbered('w', n))}, q = varpi_{n}({joined(grads)}, w)")
+    if dt:
+        lines += [f"ftt = {name}_tt({x}, t, p, {o})", f"wt = -ftt - {lr} * ft"]
+        if rho is not None:
+            lines += [f"et, {joined(numbered('etg', n))} = {ename}_t({x}, t, p, {offset})", "wt = wt + et"]
+        lines.append(
+            f"{joined(numbered('e', n))} = gvf_dt_{n}_1(f, {joined(grads)}, ft, {joined(fb)}, {k}, {g}"
+            f"{_constant_args(slot, n)})"
+        )
+        lines.append(f"{joined(numbered('y', n))} = varpi_dt_{n}({joined(grads)}, w, wt, {joined(fb)})")
+        lines += [f"e{a} = e{a} + y{a}" for a in range(n)]
+    lines += [f"v{a} = v{a} + w{a}" for a in range(n)]
+    return [*lines, "if q == 0.0:", f"    flag |= {FLAG_SINGULAR}"]
+
+
+def _constant_args(slot: Slot, n: int) -> str:
+    """``, p[..], ...``: the bypass vectors v of an obstacle, read from the parameter vector."""
+    start = slot.offset + 3 + int(slot.moving)
+    return "".join(f", p[{start + j}]" for j in range(slot.constants * n))
+
+
+def _obstacle_block(slot: Slot, normalized: bool, mode: str, n: int) -> list[str]:
+    """Lines (indented by 4) adding obstacle i's contribution where φᵢ < 0."""
+    offset, x = slot.offset, joined(numbered("x", n))
+    name, c, k, g = slot.part.name, f"p[{offset}]", f"p[{offset + 1}]", f"p[{offset + 2}]"
+    o = slot.numbers
+    jac, dt = mode != "field", mode == "derivatives"
+    grads, vs, js = numbered("g", n), numbered("v", n), numbered_matrix("j", n)
+    consts = _constant_args(slot, n)
+    # `not f >= 0.0` also lets a NaN φᵢ (a formula outside its domain) through, to be flagged non-finite
+    lines = [f"f = {name}_v({x}, t, p, {o})", "if not f >= 0.0:", f"    s, z, ds = bump(f, {c}, l1, l2)"]
+    body = []
+    if jac:
+        hess = upper(n, "h")
+        body.append(f"f, {joined(grads + hess)} = {name}_h({x}, t, p, {o})")
+        body.append(f"{joined(vs + js)} = gvf_jac_{n}_1(f, {joined(grads + hess)}, {k}, {g}{consts})")
+    else:
+        body.append(f"f, {joined(grads)} = {name}_g({x}, t, p, {o})")
+        body.append(f"{joined(vs)} = gvf_{n}_1(f, {joined(grads)}, {k}, {g}{consts})")
+    if slot.moving:
+        body += moving_lines(slot, mode, n, x)
+    if normalized:
+        if jac:
+            body.append(f"{joined(vs + js)}, nrm = normalize_jac_{n}({joined(vs + js)})")
+        else:
+            body.append(f"{joined(vs)}, nrm = normalize_{n}({joined(vs)})")
+        if dt and slot.moving:
+            es = numbered("e", n)
+            body.append(f"{joined(es)} = normalize_dt_{n}({joined(vs)}, nrm, {joined(es)})")
+        body += ["if nrm == 0.0:", f"    flag |= {FLAG_SINGULAR}"]
+    body += [f"r{a} += z * v{a}" for a in range(n)]
+    if jac:
+        body += [f"a{a}_{b} += z * j{a}_{b} - v{a} * ds * g{b}" for a in range(n) for b in range(n)]
+    if dt and slot.moving:
+        # ∂Zᵢ/∂t = −Sᵢ′ ∂φᵢ/∂t; ∂∏S/∂t by the product rule, as ∇∏S
+        body += [f"d{a} += z * e{a} - v{a} * ds * ft" for a in range(n)]
+        body.append("pt = pt * s + ps * ds * ft")
+    elif dt:
+        body.append("pt = pt * s")
+    if jac:
+        body += [f"gp{b} = gp{b} * s + ps * ds * g{b}" for b in range(n)]
+    body.append("ps *= s")
+    return lines + [f"    {line}" for line in body]
+
+
+def _path_block(parts: list[KernelPart], layout: Layout, normalized: bool, mode: str, n: int) -> list[str]:
+    """Lines adding the path-following term γ⊗(∇φ₁, …) − Σkᵢφᵢ∇φᵢ where ∏Sᵢ > 0."""
+    m, x = len(parts), joined(numbered("x", n))
+    gains = [f"p[{2 + i}]" for i in range(m)]
+    gamma = f"p[{2 + m}]"
+    values = [f"pf{i + 1}" for i in range(m)]
+    grads = [f"pg{i + 1}_{a}" for i in range(m) for a in range(n)]
+    vs, js = numbered("v", n), numbered_matrix("j", n)
+    lines = ["if ps > 0.0:"]
+    jac = mode != "field"
+    for i, (part, offset) in enumerate(zip(parts, layout.surface_offsets, strict=True)):
+        own = [f"pg{i + 1}_{a}" for a in range(n)]
+        if jac:
+            own += upper(n, f"ph{i + 1}_")
+            lines.append(f"    pf{i + 1}, {joined(own)} = {part.name}_h({x}, t, p, {offset})")
+        else:
+            lines.append(f"    pf{i + 1}, {joined(own)} = {part.name}_g({x}, t, p, {offset})")
+    tail = f"{joined(gains)}, {gamma}"
+    if jac:
+        hess = [h for i in range(m) for h in upper(n, f"ph{i + 1}_")]
+        args = joined(values + grads + hess)
+        lines.append(f"    {joined(vs + js)} = gvf_jac_{n}_{m}({args}, {tail})")
+        if normalized:
+            lines.append(f"    {joined(vs + js)}, nrm = normalize_jac_{n}({joined(vs + js)})")
+        lines += [f"    a{a}_{b} += ps * j{a}_{b} + v{a} * gp{b}" for a in range(n) for b in range(n)]
+        if mode == "derivatives":  # the path is static: only ∂∏S/∂t contributes
+            lines += [f"    d{a} += v{a} * pt" for a in range(n)]
+    else:
+        lines.append(f"    {joined(vs)} = gvf_{n}_{m}({joined(values + grads)}, {tail})")
+        if normalized:
+            lines.append(f"    {joined(vs)}, nrm = normalize_{n}({joined(vs)})")
+    if normalized:
+        lines += ["    if nrm == 0.0:", f"        flag |= {FLAG_SINGULAR}"]
+    return lines + [f"    r{a} += ps * v{a}" for a in range(n)]
+
+
+def output_names(mode: str, n: int) -> list[str]:
+    """The output names: χ_c (``r``), J_c row-major (``a``), ∂χ_c/∂t (``d``)."""
+    names = numbered("r", n)
+    if mode != "field":
+        names += numbered_matrix("a", n)
+    if mode == "derivatives":
+        names += numbered("d", n)
+    return names
+
+
+def _point_body(
+    parts: list[KernelPart], slots: list[Slot], layout: Layout, normalized: bool, mode: str, n: int
+) -> list[str]:
+    """Lines computing the outputs and ``flag`` from ``x0, …, x{n-1}, t, p``."""
+    outputs = output_names(mode, n)
+    head = ["l1 = p[0]", "l2 = p[1]", "ps = 1.0", "flag = 0"]
+    head += [f"{v} = 0.0" for v in outputs]
+    head += [f"gp{b} = 0.0" for b in range(n)] if mode != "field" else []
+    head += ["pt = 0.0"] if mode == "derivatives" else []
+    body = list(head)
+    for slot in slots:
+        body += _obstacle_block(slot, normalized, mode, n)
+    body += _path_block(parts, layout, normalized, mode, n)
+    body += [f"if {not_finite_test(outputs)}:", f"    flag |= {FLAG_NONFINITE}"]
+    guard = f"if {not_finite_test(numbered('x', n))}:"
+    bad = [f"    {v} = 0.0" for v in outputs] + [f"    flag = {FLAG_BAD_INPUT}"]
+    return [guard, *bad, "else:", *(f"    {line}" for line in body)]
+
+
+def not_finite_test(names: list[str]) -> str:
+    """A test true iff one of ``names`` is NaN or ±∞: Σ (v − v) is 0 for finite v, NaN otherwise.
+
+    One comparison instead of one ``isfinite`` per value (no fast-math, so v − v is not folded).
+    """
+    return "(" + " + ".join(f"({v} - {v})" for v in names) + ") != 0.0"
+
+
+def _indent(lines: list[str], depth: int) -> str:
+    return "".join(" " * (4 * depth) + line + "\n" for line in lines)
+
+
+def _point_function(name: str, body: list[str], mode: str, n: int) -> str:
+    """``name(x0, …, x{n-1}, t, p) -> (outputs..., flag)``: one point (for controllers)."""
+    result = joined(output_names(mode, n))
+    return f"@_jit\ndef {name}({joined(numbered('x', n))}, t, p):\n" + _indent(
+        [*body, f"return {result}, flag"], 1
+    )
+
+
+_ARRAYS = {"field": "out, flags", "jacobian": "out, jac, flags", "derivatives": "out, jac, dt, flags"}
+
+
+def _loop_function(name: str, body: list[str], mode: str, n: int) -> str:
+    """``name(P, t, p, out[, jac[, dt]], flags)``: the point body in a (p)range loop over points."""
+    stores = [f"out[i, {a}] = r{a}" for a in range(n)] + ["flags[i] = flag"]
+    if mode != "field":
+        stores += [f"jac[i, {a}, {b}] = a{a}_{b}" for a in range(n) for b in range(n)]
+    if mode == "derivatives":
+        stores += [f"dt[i, {a}] = d{a}" for a in range(n)]
+    loop = ["for i in numba.prange(P.shape[0]):"] + [f"    x{a} = P[i, {a}]" for a in range(n)]
+    loop += [f"    {line}" for line in [*body, *stores]]
+    return f"def {name}(P, t, p, {_ARRAYS[mode]}):\n" + _indent(loop, 1)
+
+
+# The serial and the parallel loops are distinct functions: numba's cache keys a function by its name,
+# signature and bytecode but not by its options, so one function jitted twice (parallel and not) would
+# load one machine code for both.
+_JIT_LOOPS = """
+_options = dict(cache=True, error_model="numpy", nogil=True)
+field_parallel = numba.njit(parallel=True, **_options)(_field_loop_parallel)
+field_serial = numba.njit(**_options)(_field_loop_serial)
+jacobian_parallel = numba.njit(parallel=True, **_options)(_jacobian_loop_parallel)
+jacobian_serial = numba.njit(**_options)(_jacobian_loop_serial)
+derivatives_parallel = numba.njit(parallel=True, **_options)(_derivatives_loop_parallel)
+derivatives_serial = numba.njit(**_options)(_derivatives_loop_serial)
+"""
+
+
+def evaluation_functions(point_body: Callable[[str], list[str]], n: int) -> list[str]:
+    """The point functions and the loops, from ``point_body(mode)``: the lines computing the outputs of
+    ``mode`` (:func:`output_names`) and ``flag`` from ``x0, …, x{n-1}, t, p`` (a composite field's, or a
+    baseline's of :mod:`gvfield.baselines.kernels`).
+
+    The field loops carry the point body inline (a call per point costs ~15% of the throughput); the
+    Jacobian and derivative loops call ``point_jacobian`` and ``point_derivatives``, which keeps their
+    compile time low.
+    """
+    pieces = []
+    x = joined(numbered("x", n))
+    for mode in _MODES:
+        body = point_body(mode)
+        pieces.append(_point_function(f"point_{mode}", body, mode, n))
+        if mode != "field":
+            body = [f"{joined(output_names(mode, n))}, flag = point_{mode}({x}, t, p)"]
+        pieces += [_loop_function(f"_{mode}_loop_{kind}", body, mode, n) for kind in ("serial", "parallel")]
+    return [*pieces, _JIT_LOOPS]
+
+
+def obstacle_slots(field: Any) -> tuple[list[KernelPart], list[Slot], Layout]:
+    surfaces = [s.kernel_part() for s in field.path_field.surfaces]
+    parts = [o.reactive.kernel_part() for o in field.obstacles]
+    errors = [None if o.dt_error is None else o.dt_error.kernel_part() for o in field.obstacles]
+    for i, (obstacle, part) in enumerate(zip(field.obstacles, parts, strict=True)):
+        if obstacle.moving and f"def {part.name}_tt(" not in part.source:
+            raise ParameterError(
+                f"obstacles[{i}].reactive",
+                f"a function whose kernel part defines {part.name}_tt (∂²φ/∂t², needed for a time-varying φ)",
+                part.name,
+            )
+    layout = parameter_layout(field, [*surfaces, *parts], errors)
+    n = field.dim
+    slots = [
+        Slot(part, offset, obstacle.moving, error, error_offset, n - 2, n)
+        for obstacle, part, error, offset, error_offset in zip(
+            field.obstacles, parts, errors, layout.obstacle_offsets, layout.error_offsets, strict=True
+        )
+    ]
+    return surfaces, slots, layout
+
+
+def library_functions(n: int, m: int, slots: list[Slot]) -> list[str]:
+    """The generated dimension-specific functions this structure calls (path: m surfaces, obstacles: 1)."""
+    moving = any(s.moving for s in slots)
+    counts = {m} | ({1} if slots else set())
+    guiding = [guiding_source(n, c, time=c == 1 and moving) for c in sorted(counts)]
+    return [*guiding, normalize_source(n), varpi_source(n)]
+
+
+def kernel_source(field: Any) -> tuple[str, Layout]:
+    """The kernel module's source for a composite field (structure only) and its parameter layout."""
+    surfaces, slots, layout = obstacle_slots(field)
+    distinct = {part.name: part.source for part in surfaces}
+    for slot in slots:
+        distinct[slot.part.name] = slot.part.source
+        if slot.error is not None:
+            distinct[slot.error.name] = slot.error.source
+    n = field.dim
+
+    def body(mode: str) -> list[str]:
+        return _point_body(surfaces, slots, layout, field.normalized, mode, n)
+
+    pieces = [
+        "# Generated by gvfield.kernels.compiler: do not edit. The file name is the hash of this text.",
+        library_source(),
+        *library_functions(n, len(surfaces), slots),
+        *distinct.values(),
+        *evaluation_functions(body, n),
+    ]
+    return inline_module(pieces), layout
+
+
+def inline_module(pieces: list[str]) -> str:
+    """The module's source from its pieces, calls to straight-line functions inlined into the point
+    functions and the loops."""
+    return _inlined("\n\n".join(pieces))
+
+
+@functools.lru_cache(maxsize=64)
+def _inlined(source: str) -> str:
+    """:func:`inline_module` of the joined pieces (memoized: every scenario of one structure has the same
+    source, and inlining is the slow part of building its kernels)."""
+    inline_into = {f"_{mode}_loop_{kind}" for mode in _MODES for kind in ("serial", "parallel")}
+    inline_into |= {f"point_{mode}" for mode in _MODES}
+    return inline_calls(source, inline_into)
+
+
+class CompiledField:
+    """The compiled evaluation of one composite field: a kernel module and a parameter vector.
+
+    Parameters
+    ----------
+    field
+        A :class:`~gvfield.model.composite.CompositeField` (its structure selects the module, its numbers
+        fill the parameter vector).
+    """
+
+    def __init__(self, field: Any) -> None:
+        source, layout = kernel_source(field)
+        self._bind(load_module(source), layout.params)
+
+    @classmethod
+    def from_source(cls, source: str, params: np.ndarray) -> CompiledField:
+        """The compiled evaluation of another generated module with the same point functions and loops
+        (a baseline's, :mod:`gvfield.baselines.kernels`) and its parameter vector."""
+        compiled = cls.__new__(cls)
+        compiled._bind(load_module(source), np.asarray(params, dtype=float))
+        return compiled
+
+    def _bind(self, module: ModuleType, params: np.ndarray) -> None:
+        self.module = module
+        self.params = params
+        self.point_field = self.module.point_field
+        self.point_jacobian = self.module.point_jacobian
+        self.point_derivatives = self.module.point_derivatives
+
+    def field(self, points: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """χ_c at points ``(N, n)`` (C-contiguous float64): returns ``(values (N, n), flags (N,))``."""
+        out = np.empty_like(points)
+        flags = np.empty(points.shape[0], dtype=np.uint8)
+        loop = self.module.field_parallel if len(points) >= PARALLEL_THRESHOLD else self.module.field_serial
+        loop(points, float(t), self.params, out, flags)
+        return out, flags
+
+    def jacobian(self, points: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """χ_c and ∂χ_c/∂ξ at points ``(N, n)``: returns ``(values, jacobians (N, n, n), flags)``."""
+        count, n = points.shape
+        out, jac = np.empty_like(points), np.empty((count, n, n))
+        flags = np.empty(count, dtype=np.uint8)
+        big = count >= PARALLEL_THRESHOLD
+        loop = self.module.jacobian_parallel if big else self.module.jacobian_serial
+        loop(points, float(t), self.params, out, jac, flags)
+        return out, jac, flags
+
+    def derivatives(self, points: np.ndarray, t: float) -> tuple[np.ndarray, ...]:
+        """χ_c, ∂χ_c/∂ξ and ∂χ_c/∂t at points ``(N, n)``: ``(values, jacobians, time derivatives, flags)``."""
+        count, n = points.shape
+        out, jac, dt = np.empty_like(points), np.empty((count, n, n)), np.empty_like(points)
+        flags = np.empty(count, dtype=np.uint8)
+        big = count >= PARALLEL_THRESHOLD
+        loop = self.module.derivatives_parallel if big else self.module.derivatives_serial
+        loop(points, float(t), self.params, out, jac, dt, flags)
+        return out, jac, dt, flags

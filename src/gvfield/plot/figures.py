@@ -1,0 +1,302 @@
+"""Whole figures built from the plotting primitives: the paper's construction figure, a field figure, and
+the figures and GIF of a scenario run (``gvfield run``: ``trajectories.png``, ``animation.gif``); the
+demo's reproductions of the paper's other figures are in :mod:`gvfield.paper.figures`.
+
+Re-exported by :mod:`gvfield.plot.planar`. Every function returns the matplotlib figure (the ``save_*``
+functions write it, close it and return the file; :func:`save_figure` does so for any figure).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from contextlib import suppress
+from pathlib import Path
+from typing import Any
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.lines import Line2D
+
+from ..errors import GvfieldError
+from ..geometry.level_curves import sublevel_box
+from ..switching.field import SwitchingField
+from .planar import (
+    MODE_COLORS,
+    Bounds,
+    _composite,
+    legend_handles,
+    plot_boundaries,
+    plot_field,
+    plot_trajectory,
+)
+from .spatial import plot_path3d, plot_surface, plot_trajectory3d, surface_mesh
+
+__all__ = [
+    "CONSTRUCTION_PANELS",
+    "OUTCOME_COLORS",
+    "composite_construction_figure",
+    "field_figure",
+    "gallery_figure",
+    "quality_figure",
+    "save_figure",
+    "save_scenario_animation",
+    "save_scenario_figure",
+    "scenario_bounds",
+    "scenario_figure",
+]
+
+#: The colour of a scenario's trajectories (the paper's trajectories are magenta).
+TRAJECTORY_COLOR = "magenta"
+_MODES = {1: "the composite field χ_c", 2: "the perturbed reactive field χ_Rδ"}
+
+
+def field_figure(
+    field: Any, bounds: Bounds = (-4, 4, -4, 4), density: int = 31, title: str | None = None
+) -> Any:
+    """A figure of the field's arrows coloured by region, the boundaries and a legend; returns the figure."""
+    fig, ax = plt.subplots(figsize=(7, 7))
+    plot_field(field, bounds, density, ax=ax)
+    plot_boundaries(field, bounds, ax=ax)
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    ax.legend(handles=legend_handles(), loc="upper right", fontsize=8, framealpha=0.9)
+    if title:
+        ax.set_title(title)
+    return fig
+
+
+#: The panels of the paper's Fig. "Construction of the composite vector field": (component, title,
+#: colour by region, unit arrows).
+CONSTRUCTION_PANELS = (
+    ("path", r"(a) $\hat\chi_P$", False, True),
+    ("reactive", r"(b) $\hat\chi_R$", False, True),
+    ("S_path", r"(c) $S(\xi)\,\hat\chi_P(\xi)$", False, False),
+    ("Z_reactive", r"(d) $Z(\xi)\,\hat\chi_R(\xi)$", False, False),
+    ("composite", r"(e) $\chi_c$", True, False),
+)
+
+
+def composite_construction_figure(
+    field: Any, bounds: Bounds, *, density: int = 21, obstacle: int = 0, t: float = 0.0
+) -> Any:
+    """The paper's Fig. "Construction of the composite vector field" (eq. eqcompvf_single), five panels.
+
+    (a) χ̂_P, (b) χ̂_R (of ``obstacle``), (c) S χ̂_P, (d) Z χ̂_R and (e) χ_c = S χ̂_P + Z χ̂_R, each with
+    the boundaries; arrows have their tails at the grid points (``density`` per side). (a), (b) are unit
+    fields; (c)–(e) are drawn at their true lengths (a unit vector 0.7 grid spacings long), so that the
+    weights S and Z show: S χ̂_P fades out from the reactive to the repulsive boundary and Z χ̂_R the other
+    way, and (e) is their sum. In (a)–(d) the path field is red and the reactive field green; in (e) the
+    arrows are coloured by region: green in the closed repulsive area, blue in the mixed area, red outside
+    the reactive area. Returns the figure (panels ``fig.axes[0:5]``, each with the artists of
+    :func:`plot_field` and :func:`plot_boundaries`).
+    """
+    fig = plt.figure(figsize=(12, 6.4), layout="constrained")
+    grid = fig.add_gridspec(2, 6, height_ratios=(2.0, 3.0))
+    slots = [grid[0, 0:2], grid[0, 2:4], grid[0, 4:6], grid[1, 0:3], grid[1, 3:6]]
+    panels = zip(slots, CONSTRUCTION_PANELS, strict=True)
+    for n, (slot, (component, title, by_region, unit)) in enumerate(panels):
+        ax = fig.add_subplot(slot)
+        plot_boundaries(field, bounds, t=t, ax=ax)
+        plot_field(
+            field, bounds, density, t, ax, component=component, obstacle=obstacle,
+            color_by="region" if by_region else None, normalize=unit, width=0.004 if n < 3 else 0.003,
+        )  # fmt: skip
+        ax.set_title(title, fontsize=11)
+        ax.tick_params(labelsize=8)
+    fig.legend(handles=legend_handles(), loc="outside lower center", ncol=3, fontsize=9, frameon=False)
+    return fig
+
+
+def save_figure(fig: Any, path: Any, dpi: float = 130) -> Path:
+    """Write ``fig`` to ``path`` (the format from its suffix, cropped to the drawn area) and close it.
+
+    Parameters
+    ----------
+    fig
+        A matplotlib figure (e.g. one of :mod:`gvfield.paper.figures`).
+    path
+        The file to write (``str`` or :class:`~pathlib.Path`).
+    dpi
+        Dots per inch.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path`` as a :class:`~pathlib.Path`.
+    """
+    target = Path(path)
+    fig.savefig(target, dpi=dpi, bbox_inches="tight")
+    plt.close(fig)
+    return target
+
+
+# -- a scenario run -------------------------------------------------------------------------------------
+def scenario_bounds(field: Any, trajectories: Sequence[Any], margin: float = 0.08) -> tuple[float, ...]:
+    """A view ``(x_min, x_max, y_min, y_max)`` (and ``z_min, z_max`` in ℝ³) holding the trajectories'
+    positions and every obstacle's reactive area (a moving one's at the first and the last time), each
+    axis enlarged on both sides by ``margin`` times its extent (at least 0.3)."""
+    composite = _composite(field, planar=False)
+    n = composite.dim
+    points = [run.states[:, :n] for run in trajectories]
+    end = max((float(run.t[-1]) for run in trajectories), default=0.0)
+    for obstacle in composite.obstacles if n <= 3 else ():
+        for t in (0.0, end) if obstacle.moving else (0.0,):
+            points.append(_reactive_extent(obstacle.reactive, n, t, points))
+    if not points:
+        raise GvfieldError("scenario_bounds: no trajectory and no obstacle to frame")
+    stack = np.vstack(points)
+    low, high = np.nanmin(stack, axis=0), np.nanmax(stack, axis=0)
+    pad = np.maximum(margin * (high - low), 0.3)
+    return tuple(float(v) for pair in zip(low - pad, high + pad, strict=True) for v in pair)
+
+
+def _reactive_extent(phi: Any, n: int, t: float, points: list) -> np.ndarray:
+    """Two opposite corners ``(2, n)`` of a box around the reactive area {φ < 0} (NaN if not found)."""
+    if n == 2:
+        box = sublevel_box(phi, 0.0, t=t)
+        return np.array([[box[0], box[2]], [box[1], box[3]]])
+    stack = np.vstack(points) if points else np.zeros((1, 3))
+    low, high = stack.min(axis=0), stack.max(axis=0)
+    grown = np.ravel(np.column_stack([low - 2 * (high - low) - 2, high + 2 * (high - low) + 2]))
+    try:
+        mesh = surface_mesh(phi, 0.0, box=grown, resolution=(9, 17), t=t).reshape(-1, 3)
+    except GvfieldError:  # not star-shaped from the box's lowest point, or outside the box
+        return np.full((1, 3), np.nan)
+    return np.array([np.nanmin(mesh, axis=0), np.nanmax(mesh, axis=0)])
+
+
+def scenario_figure(field: Any, trajectories: Sequence[Any], title: str | None = None) -> Any:
+    """The boundaries (at t = 0) and the trajectories of a run, in the plane or in ℝ³.
+
+    Planar: the path, the reactive and repulsive boundaries, the obstacles (their closed repulsive areas)
+    and, for a :class:`SwitchingField`, 𝓔, 𝓡_δ and the ε_o balls; trajectories magenta from a dot (a
+    switching trajectory coloured by σ), a unicycle's poses as triangles at five times. In ℝ³: the
+    reactive and repulsive surfaces, the path curve (traced from the first trajectory's end) and the
+    trajectories with five poses each.
+    """
+    composite = _composite(field, planar=False)
+    if composite.dim == 3:
+        return _scenario_figure3d(composite, trajectories, title)
+    switching = isinstance(field, SwitchingField)
+    bounds = scenario_bounds(field, trajectories)
+    height = min(10.0, max(2.4, 8 * (bounds[3] - bounds[2]) / (bounds[1] - bounds[0]) + 1.2))
+    fig, ax = plt.subplots(figsize=(8, height), layout="constrained")
+    plot_boundaries(
+        field, bounds, ax=ax, equal_level=switching, delta_level=True if switching else None, fill=True
+    )
+    for run in trajectories:
+        car = run.states.shape[1] > 2
+        plot_trajectory(run, ax, color=None if switching else TRAJECTORY_COLOR, poses=5 if car else 0)
+    handles = legend_handles(regions=False, equal_level=switching, delta_level=switching)
+    if switching:
+        handles += [
+            Line2D([], [], color=MODE_COLORS[m], label=f"σ = {m}: {name}") for m, name in _MODES.items()
+        ]
+    else:
+        handles.append(Line2D([], [], color=TRAJECTORY_COLOR, marker="o", ms=4, label="trajectories from ●"))
+    fig.legend(handles=handles, fontsize=8, loc="outside lower center", ncol=3, frameon=False)
+    ax.set(xlabel="x", ylabel="y", title=title or "")
+    return fig
+
+
+def _scenario_figure3d(composite: Any, trajectories: Sequence[Any], title: str | None) -> Any:
+    fig = plt.figure(figsize=(8, 7))
+    ax = fig.add_subplot(projection="3d", computed_zorder=False)
+    box = scenario_bounds(composite, trajectories)
+    for obstacle in composite.obstacles:
+        for level, color, alpha in ((obstacle.c, "magenta", 0.3), (0.0, "orange", 0.18)):
+            with suppress(GvfieldError):  # no interior point in the view: the surface is not drawn
+                plot_surface(obstacle.reactive, level, ax, box, color=color, alpha=alpha)
+    if trajectories:
+        with suppress(GvfieldError):  # the first trajectory did not end near the path: no path curve
+            plot_path3d(composite, ax, seed=trajectories[0].states[-1, :3], zorder=5)
+    for run in trajectories:
+        plot_trajectory3d(run, ax, color=TRAJECTORY_COLOR, poses=np.linspace(run.t[0], run.t[-1], 5))
+    ax.set(xlim=box[0:2], ylim=box[2:4], zlim=box[4:6], xlabel="x", ylabel="y", zlabel="z", title=title or "")
+    ax.set_aspect("equal")
+    return fig
+
+
+def save_scenario_figure(
+    field: Any, trajectories: Sequence[Any], path: Any, title: str | None = None
+) -> Path:
+    """Write :func:`scenario_figure` to ``path`` (PNG, 130 dpi) and return the path."""
+    return save_figure(scenario_figure(field, trajectories, title), path)
+
+
+def save_scenario_animation(field: Any, trajectories: Sequence[Any], path: Any, **options: Any) -> Path:
+    """Write a GIF of a planar run (:func:`gvfield.plot.animation.animate`, framed by
+    :func:`scenario_bounds`).
+
+    ``options`` go to :func:`~gvfield.plot.animation.animate` (e.g. ``frames``, ``fps``, ``trail``).
+    """
+    from .animation import animate
+
+    options = {"bounds": scenario_bounds(field, trajectories), "frames": 80, **options}
+    movie = animate(field, list(trajectories), Path(path), **options)
+    plt.close(movie.figure)
+    return Path(path)
+
+
+# -- the guidance-quality benchmark --------------------------------------------------------------------
+#: The colours of the outcomes in :func:`quality_figure`.
+OUTCOME_COLORS = {
+    "success": "tab:green",
+    "safety violation": "tab:red",
+    "deadlock": "tab:orange",
+    "other failure": "tab:gray",
+}
+
+
+def quality_figure(rows: Sequence[dict]) -> Any:
+    """The benchmark's outcomes and clearances per family and method (rows of a
+    :class:`~gvfield.bench.quality.QualityReport`): (a) stacked bars of the outcome rates, (b) the
+    median clearance with the 5th percentile below it."""
+    labels = [f"{r['family']}\n{r['method']}" for r in rows]
+    x = np.arange(len(rows))
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(max(6.0, 0.9 * len(rows) + 2), 6.5), sharex=True)
+    base = np.zeros(len(rows))
+    for outcome, color in OUTCOME_COLORS.items():
+        values = np.array([r[outcome] for r in rows])
+        top.bar(x, 100 * values, bottom=100 * base, color=color, label=outcome)
+        base += values
+    top.set_ylabel("trajectories (%)")
+    top.set_ylim(0, 100)
+    top.legend(loc="lower right", fontsize=8, framealpha=0.9)
+    top.set_title("(a) outcomes")
+    median = np.array([r["clearance median"] for r in rows])
+    low = np.array([r["clearance p5"] for r in rows])
+    bottom.bar(x, median, color="tab:blue", alpha=0.6, label="median")
+    bottom.scatter(x, low, color="black", marker="_", s=200, label="5th percentile", zorder=3)
+    bottom.axhline(0.0, color="tab:red", lw=1)
+    bottom.set_ylabel("min clearance φᵢ − cᵢ")
+    bottom.set_title("(b) clearance")
+    bottom.legend(fontsize=8)
+    bottom.set_xticks(x, labels, fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def gallery_figure(panels: Sequence[tuple[Any, Any, str]], columns: int = 3) -> Any:
+    """Failure cases side by side: each panel ``(field, trajectory, title)`` shows the field's boundaries
+    (filled obstacles; 𝓔 and 𝓡_δ of a switching field) and the trajectory from its start (σ-coloured
+    for a switching field), framed by :func:`scenario_bounds`."""
+    columns = max(1, min(columns, len(panels)))
+    rows = max(1, math.ceil(len(panels) / columns))
+    fig, axes = plt.subplots(
+        rows, columns, figsize=(4.2 * columns, 3.9 * rows), squeeze=False, layout="constrained"
+    )
+    for ax, (field, run, title) in zip(axes.ravel(), panels, strict=False):
+        switching = isinstance(field, SwitchingField)
+        bounds = scenario_bounds(field, [run])
+        plot_boundaries(
+            field, bounds, ax=ax, equal_level=switching, delta_level=True if switching else None, fill=True
+        )
+        plot_trajectory(run, ax, color=None if switching else TRAJECTORY_COLOR)
+        ax.plot(*run.states[-1, :2], "x", color="black", ms=8)
+        ax.set_title(title, fontsize=8)
+        ax.set_aspect("equal")
+    for ax in axes.ravel()[len(panels) :]:
+        ax.set_axis_off()
+    return fig
