@@ -18,11 +18,11 @@ from numpy.testing import assert_allclose
 import gvfield as gv
 from gvfield.baselines import BarrierFilter, PotentialFieldFollower, WeightedBlend, solve_qp
 from gvfield.baselines.kernels import kernel_source
-from gvfield.batch.simulator import _batch_module
-from gvfield.control.controller import _turn_rate
+from gvfield.batch.loops import batch_module
 from gvfield.kernels import compiler, library
 from gvfield.model.hybrid import COMPOSITE
 from gvfield.paper import simulation3, simulation4
+from gvfield.simulation.laws import unicycle_turn_rate
 
 TIGHT = {"rtol": 1e-11, "atol": 1e-13}
 #: The APF's trajectories stall within 15 s when a speed below 10⁻⁴ for 3 s counts (both simulators).
@@ -272,7 +272,7 @@ def test_a_second_scenario_of_the_structure_reuses_the_kernels(make, other) -> N
     assert (after["written"], after["imported"]) == (info["written"], info["imported"])  # nothing compiled
     assert after["reused"] >= info["reused"] + 3  # the baseline's module, the batch and the car modules
     assert batch.final_states.shape == (2, 2) and cars.final_states.shape == (2, 3)
-    loops = _batch_module(second.composite, second.compiled)[0].batch_parallel
+    loops = batch_module(second.composite, second.compiled)[0].batch_parallel
     assert len(loops.signatures) == 1  # one machine code for both scenarios
     # the shared module evaluates each scenario with its own numbers
     p = points()[:300]
@@ -312,7 +312,7 @@ def test_controller_on_the_baselines() -> None:
         assert_same(gv.Controller(baseline)(0.0, x), baseline(x))
         value, jac, dt = baseline.derivatives(COMPOSITE, 0.0, x)
         theta = 0.3
-        expected = _turn_rate(*value, *jac.ravel(), *dt, theta, robot.speed, robot.k_theta, math.inf)
+        expected = unicycle_turn_rate(*value, *jac.ravel(), *dt, theta, robot.speed, robot.k_theta, math.inf)
         assert gv.Controller(baseline, robot)(0.0, (*x, theta)) == pytest.approx(expected, rel=1e-9)
     with pytest.raises(gv.SingularPointError, match="undefined"):
         gv.Controller(BarrierFilter(field))(0.0, (0.0, 0.0))

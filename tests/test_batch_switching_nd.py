@@ -117,7 +117,7 @@ def test_event_points_agree_with_simulate(field, runs, request):
             module.obstacle_values(*x, t, q, values)
             h = event.t - t + 1e-3
             assert h < 0.05
-            found = module._event_point(*x, t, h, params, q, sw, mode, band, exits, values, 0, 0, c)
+            found = module.event_point(*x, t, h, params, q, sw, mode, band, exits, values, 0, 0, c)
             assert found[0] == pytest.approx(event.t, abs=1e-8)
             np.testing.assert_allclose(found[1:], event.state, atol=1e-8)
 

@@ -17,10 +17,11 @@ import numpy as np
 import pytest
 
 from gvfield import CompositeField, Implicit, Obstacle, ParameterError, SingularPointError, Unicycle, circle
-from gvfield.control.controller import Controller, _dubins3d_commands
+from gvfield.control.controller import Controller
 from gvfield.model.curve_path import CurvePath
 from gvfield.model.hybrid import COMPOSITE, Guard, Mode, SingleMode
 from gvfield.model.primitives import sphere
+from gvfield.simulation.laws import dubins3d_commands
 from gvfield.simulation.robots import Dubins3D, climb_rate
 from gvfield.simulation.simulator import simulate
 
@@ -275,7 +276,7 @@ def test_compiled_law_matches_the_model_law():
         robot = Dubins3D(speed, k_theta, turn, climb)
         expected = robot.commands(FixedField(chi, jac, chi_t), COMPOSITE, 0.0, np.array([0, 0, 0, theta]))
         limits = (math.inf if turn is None else turn, math.inf if climb is None else climb)
-        got = _dubins3d_commands(*chi, *jac.ravel(), *chi_t, theta, speed, k_theta, *limits)
+        got = dubins3d_commands(*chi, *jac.ravel(), *chi_t, theta, speed, k_theta, *limits)
         assert got == pytest.approx(expected, abs=1e-12)
 
 

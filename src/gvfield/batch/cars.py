@@ -3,15 +3,16 @@ Dubins car.
 
 State (x, y, θ) of :class:`~gvfield.simulation.robots.Unicycle`: ẋ = s cos θ, ẏ = s sin θ, θ̇ = u_θ; state
 (x, y, z, θ) of :class:`~gvfield.simulation.robots.Dubins3D`: the same and ż = u_z. The commands are the
-compiled laws of :class:`~gvfield.control.controller.Controller` (``_turn_rate``, ``_dubins3d_commands``),
-from one compiled call giving χ_c, its exact Jacobian and ∂χ_c/∂t; the loop is generated for the dimension, as
-the single integrator's (:mod:`gvfield.batch.simulator`). Classical RK4 at a fixed step; a step entering a
-closed repulsive area is located by bisection inside it. A constant-speed car cannot follow the field where
-its horizontal part (χ_x, χ_y) vanishes (its desired heading is undefined there, and θ̇_d grows like
-1/‖(χ_x, χ_y)‖): a trajectory where ‖(χ_x, χ_y)‖ falls to 1e-6, or whose turn rate exceeds 0.5 rad per
-step, ends with ``reached_singular_set``, as in :func:`~gvfield.simulation.simulator.simulate`. Cars on a
-switching field (the unicycle in ℝ², the 3D car in ℝ³; the automaton of :mod:`gvfield.batch.switching`, the
-laws on χ_Rδ in mode 2): ``switching_car_module``.
+compiled laws of :mod:`gvfield.simulation.laws` (``unicycle_turn_rate``, ``dubins3d_commands``, those of
+:class:`~gvfield.control.controller.Controller`), from one compiled call giving χ_c, its exact Jacobian and
+∂χ_c/∂t; the loop is generated for the dimension, as the single integrator's (:mod:`gvfield.batch.loops`).
+Classical RK4 at a fixed step; a step entering a closed repulsive area is located by bisection inside it.
+A constant-speed car cannot follow the field where its horizontal part (χ_x, χ_y) vanishes (its desired
+heading is undefined there, and θ̇_d grows like 1/‖(χ_x, χ_y)‖): a trajectory where ‖(χ_x, χ_y)‖ falls to
+1e-6, or whose turn rate exceeds 0.5 rad per step, ends with ``reached_singular_set``, as in
+:func:`~gvfield.simulation.simulator.simulate`. Cars on a switching field (the unicycle in ℝ², the 3D car
+in ℝ³; the automaton of :mod:`gvfield.batch.switching`, the laws on χ_Rδ in mode 2):
+:func:`switching_car_module`.
 """
 
 from __future__ import annotations
@@ -21,9 +22,11 @@ from typing import Any
 
 import numpy as np
 
-from ..kernels.compiler import joined, library_source, load_module, numbered, numbered_matrix
+from ..kernels.cache import load_module
 from ..kernels.parts import structure_hash
-from .simulator import (
+from ..kernels.source import joined, library_source, numbered, numbered_matrix
+from ..simulation import laws
+from .loops import (
     INLINE_JIT,
     loop_source,
     rk4_combine,
@@ -32,8 +35,9 @@ from .simulator import (
     row_store,
     value_functions,
 )
+from .switching import perturbed_function, perturbed_imports, switching_source
 
-__all__ = ["car_module", "switching_car_module"]
+__all__ = ["car_module", "car_module_source", "switching_car_module", "switching_car_module_source"]
 
 _CAR_LOOP = '''
 
@@ -45,7 +49,7 @@ def _car_entry({s}, t, h, p, robot, q, j, c):
     {ys} = {s}
     for _ in range(60):
         mid = 0.5 * (low + high)
-        {zs}, fl, nm, turn = _rk4_car({s}, t, mid, p, robot)
+        {zs}, _fl, _nm, _turn = _rk4_car({s}, t, mid, p, robot)
         obstacle_values({zx}, t + mid, q, values)
         if values[j] <= c[j]:
             high, {ys} = mid, {zs}
@@ -93,9 +97,9 @@ def _car_loop(
 car_parallel = numba.njit(parallel=True, cache=True, error_model="numpy")(_car_loop)
 '''
 
-#: Per dimension: the compiled law of :mod:`gvfield.control.controller`, what it returns, the rates it gives
+#: Per dimension: the compiled law of :mod:`gvfield.simulation.laws`, what it returns, the rates it gives
 #: after the horizontal velocity (the state is (x0, …, x{n-1}, θ)), and the entries of ``robot`` it reads.
-_LAWS = {2: ("_turn_rate", "u", "u", 3), 3: ("_dubins3d_commands", "u, w", "w, u", 4)}
+_LAWS = {2: ("unicycle_turn_rate", "u", "u", 3), 3: ("dubins3d_commands", "u, w", "w, u", 4)}
 
 
 def _rate_source(n: int) -> str:
@@ -157,14 +161,14 @@ def _car_event({s}, t, h, p, q, sw, robot, mode, band, exits, start, kind, j, c)
     {ys} = {s}
     for _ in range(60):
         mid = 0.5 * (low + high)
-        {zs}, fl, nm, turn = _rk4_car_mode({s}, t, mid, p, q, sw, robot, mode)
+        {zs}, _fl, _nm, _turn = _rk4_car_mode({s}, t, mid, p, q, sw, robot, mode)
         obstacle_values({zx}, t + mid, q, values)
         if kind == 1:
             hit = values[j] <= c[j]
         elif mode < 0:
-            hit = _entered(start, values, band) >= 0
+            hit = band_entered(start, values, band) >= 0
         else:
-            hit = _in_exit({zx}, values[mode], mode, exits)
+            hit = in_exit({zx}, values[mode], mode, exits)
         if hit:
             high, {ys} = mid, {zs}
         else:
@@ -183,7 +187,7 @@ def _car_switching_loop(
         current = np.empty(m)
         tr = np.empty(TRACKED)
         error = _begin({x}, t, q, c, clearance, reactive, i, previous)
-        mode = _in_band(previous, band)
+        mode = in_band(previous, band)
         _track_begin({x}, t, q, tp, mode >= 0 or _inside(previous), tr)
         code, monotone = 0, True
         count, last, shortest, two = 0, -1.0, np.inf, 0.0
@@ -196,15 +200,15 @@ def _car_switching_loop(
                 break
             obstacle_values({yx}, t + step, q, current)
             if mode < 0:
-                target = _entered(previous, current, band)
+                target = band_entered(previous, current, band)
                 target = target if target >= 0 else -2
             else:
-                target = -1 if _in_exit({yx}, current[mode], mode, exits) else -2
+                target = -1 if in_exit({yx}, current[mode], mode, exits) else -2
                 frac = _exit_on_chord({x}, {yx}, mode, exits) if target == -2 else -1.0
                 if frac > 0.0:  # through a ball within the step: its end in the ball, if it is
-                    {zs}, bad, nz, tz = _rk4_car_mode({s}, t, frac * step, p, q, sw, robot, mode)
+                    {zs}, bad, _nz, _tz = _rk4_car_mode({s}, t, frac * step, p, q, sw, robot, mode)
                     obstacle_values({zx}, t + frac * step, q, current)
-                    if bad == 0 and _in_exit({zx}, current[mode], mode, exits):
+                    if bad == 0 and in_exit({zx}, current[mode], mode, exits):
                         target, step, {ys} = -1, frac * step, {zs}
                     else:
                         obstacle_values({yx}, t + step, q, current)
@@ -273,12 +277,9 @@ def _switching_car_source(n: int) -> str:
 
 
 def _laws_hash() -> str:
-    """A hash of the compiled laws of :mod:`gvfield.control.controller` (numba's cache does not track
-    imports)."""
-    from ..control import controller
-
-    laws = [value.py_func for value in vars(controller).values() if hasattr(value, "py_func")]
-    return structure_hash("".join(inspect.getsource(law) for law in laws))
+    """A hash of the source of :mod:`gvfield.simulation.laws`, written into the generated modules' text:
+    numba's cache does not track imports, so a module that imports a law must change when the laws do."""
+    return structure_hash(inspect.getsource(laws))
 
 
 def _car_header(composite: Any, imports: str = "", compiled: Any = None) -> str:
@@ -288,28 +289,39 @@ def _car_header(composite: Any, imports: str = "", compiled: Any = None) -> str:
     return (
         f"# Generated by gvfield.batch.cars: do not edit. Laws {_laws_hash()}.\nimport numpy as np\n"
         f"from {kernels} import point_field, point_derivatives{imports}\n"
-        f"from gvfield.control.controller import {_LAWS[composite.dim][0]}\n"
+        f"from {laws.__name__} import {_LAWS[composite.dim][0]}\n"
         f"NOBS = {len(composite.obstacles)}\n"
     )
 
 
-def switching_car_module(system: Any) -> tuple[Any, np.ndarray, np.ndarray]:
-    """The compiled batch module of cars on a switching field (``car_switching_parallel``: the unicycle in
-    ℝ², the 3D Dubins car in ℝ³), its ``q`` and ``sw`` parameters."""
-    from .switching import perturbed_function, perturbed_imports, switching_source
-
+def switching_car_module_source(system: Any) -> tuple[str, np.ndarray, np.ndarray]:
+    """The source of the batch module of cars on a switching field (``car_switching_parallel``: the
+    unicycle in ℝ², the 3D Dubins car in ℝ³), its ``q`` and ``sw`` parameters (the text only: the kernel
+    modules it imports from are loaded, nothing is compiled)."""
     composite, n = system.composite, system.dim
     values, q = value_functions(composite)
     perturbed, sw = perturbed_function(system)
     loops = loop_source(n) + switching_source(n) + _car_source(n) + _switching_car_source(n)
-    header = _car_header(composite, ", " + perturbed_imports(n))
-    return load_module(header + library_source() + "\n\n" + values + "\n" + perturbed + loops), q, sw
+    header = _car_header(composite, ", " + perturbed_imports(system))
+    return header + library_source() + "\n\n" + values + "\n" + perturbed + loops, q, sw
+
+
+def switching_car_module(system: Any) -> tuple[Any, np.ndarray, np.ndarray]:
+    """The compiled module of :func:`switching_car_module_source`, its ``q`` and ``sw`` parameters."""
+    source, q, sw = switching_car_module_source(system)
+    return load_module(source), q, sw
+
+
+def car_module_source(field: Any, compiled: Any = None) -> tuple[str, np.ndarray]:
+    """The source of the car batch module (``car_parallel``) of a composite field — or of the kernels
+    ``compiled`` of a baseline wrapping it — and its ``q``: the unicycle on a planar field, the 3D Dubins
+    car on a field in ℝ³ (the text only: the kernel modules it imports from are loaded, nothing compiled)."""
+    values, q = value_functions(field)
+    body = values + loop_source(field.dim) + _car_source(field.dim)
+    return _car_header(field, compiled=compiled) + library_source() + "\n\n" + body, q
 
 
 def car_module(field: Any, compiled: Any = None) -> tuple[Any, np.ndarray]:
-    """The compiled module of the car batch kernel (``car_parallel``) of a composite field — or of the
-    kernels ``compiled`` of a baseline wrapping it — and its ``q``: the unicycle on a planar field, the 3D
-    Dubins car on a field in ℝ³."""
-    values, q = value_functions(field)
-    body = values + loop_source(field.dim) + _car_source(field.dim)
-    return load_module(_car_header(field, compiled=compiled) + library_source() + "\n\n" + body), q
+    """The compiled module of :func:`car_module_source` (``car_parallel``) and its ``q``."""
+    source, q = car_module_source(field, compiled)
+    return load_module(source), q

@@ -1,7 +1,7 @@
 """The batch kernel of a switching field (eq. ``eqswitch``) in ℝⁿ: RK4 per start, switches located in
 the step.
 
-Same scheme as :mod:`gvfield.batch.simulator` (the loop generated for the dimension, functions of the scalars
+Same scheme as :mod:`gvfield.batch.loops` (the loop generated for the dimension, functions of the scalars
 x0, …, x{n-1}), with the automaton of :class:`~gvfield.switching.field.SwitchingField`:
 
 - σ = 1 → 2 (obstacle i) when the state enters the band E^ε_i = {|φᵢ − l₂cᵢ/(l₁+l₂)| ≤ εᵢ}; a step over
@@ -21,9 +21,10 @@ from typing import Any
 
 import numpy as np
 
-from ..kernels.compiler import joined, library_source, load_module, numbered, numbered_matrix
+from ..kernels.cache import load_module
 from ..kernels.formulas import upper
-from .simulator import (
+from ..kernels.source import joined, library_source, numbered, numbered_matrix
+from .loops import (
     INLINE_JIT,
     loop_source,
     norm_source,
@@ -31,14 +32,22 @@ from .simulator import (
     rk4_stages,
     row_load,
     row_store,
+    tangent_imports,
     value_functions,
 )
 
-__all__ = ["switching_arrays", "switching_module", "switching_source"]
+__all__ = [
+    "perturbed_function",
+    "perturbed_imports",
+    "switching_arrays",
+    "switching_module",
+    "switching_module_source",
+    "switching_source",
+]
 
 _AUTOMATON = '''
 @numba.njit(cache=True, error_model="numpy")
-def _in_band(values, band):
+def in_band(values, band):
     """The first enabled obstacle whose band holds the point, or -1."""
     for j in range(band.shape[0]):
         if band[j, 2] > 0.0 and abs(values[j] - band[j, 0]) <= band[j, 1]:
@@ -47,7 +56,7 @@ def _in_band(values, band):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _entered(previous, current, band):
+def band_entered(previous, current, band):
     """Obstacle whose band the step entered (or jumped over), or -1."""
     for j in range(band.shape[0]):
         if band[j, 2] > 0.0:
@@ -58,7 +67,7 @@ def _entered(previous, current, band):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _in_exit({x}, value, j, exits):
+def in_exit({x}, value, j, exits):
     """φ_j ≥ 0 and the point lies in one of obstacle j's ε_o balls."""
     if value < 0.0:
         return False
@@ -83,21 +92,21 @@ def _exit_on_chord({x}, {y}, j, exits):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _event_point({x}, t, h, p, q, sw, mode, band, exits, start_values, kind, j, c):
+def event_point({x}, t, h, p, q, sw, mode, band, exits, start_values, kind, j, c):
     """Bisection for the first τ in (0, h]: kind 0 the guard of ``mode`` holds, kind 1 φ_j ≤ c_j."""
     values = np.empty(NOBS)
     low, high = 0.0, h
     {y} = {x}
     for _ in range(60):
         mid = 0.5 * (low + high)
-        {z}, bad, speed = _rk4_mode({x}, t, mid, p, q, sw, mode)
+        {z}, _bad, _speed = _rk4_mode({x}, t, mid, p, q, sw, mode)
         obstacle_values({z}, t + mid, q, values)
         if kind == 1:
             hit = values[j] <= c[j]
         elif mode < 0:
-            hit = _entered(start_values, values, band) >= 0
+            hit = band_entered(start_values, values, band) >= 0
         else:
-            hit = _in_exit({z}, values[mode], mode, exits)
+            hit = in_exit({z}, values[mode], mode, exits)
         if hit:
             high, {y} = mid, {z}
         else:
@@ -118,7 +127,7 @@ def _switching_loop(
         current = np.empty(m)
         tr = np.empty(TRACKED)
         error = _begin({x}, t, q, c, clearance, reactive, i, previous)
-        mode = _in_band(previous, band)
+        mode = in_band(previous, band)
         _track_begin({x}, t, q, tp, mode >= 0 or _inside(previous), tr)
         code, still, monotone = 0, 0, True
         count, last, shortest, two = 0, -1.0, np.inf, 0.0
@@ -131,28 +140,28 @@ def _switching_loop(
                 break
             obstacle_values({y}, t + step, q, current)
             if mode < 0:
-                target = _entered(previous, current, band)
+                target = band_entered(previous, current, band)
                 target = target if target >= 0 else -2
             else:
-                target = -1 if _in_exit({y}, current[mode], mode, exits) else -2
+                target = -1 if in_exit({y}, current[mode], mode, exits) else -2
                 frac = _exit_on_chord({x}, {y}, mode, exits) if target == -2 else -1.0
                 if frac > 0.0:  # through a ball within the step: its end in the ball, if it is
-                    {z}, bad, through = _rk4_mode({x}, t, frac * step, p, q, sw, mode)
+                    {z}, bad, _through = _rk4_mode({x}, t, frac * step, p, q, sw, mode)
                     obstacle_values({z}, t + frac * step, q, current)
-                    if bad == 0 and _in_exit({z}, current[mode], mode, exits):
+                    if bad == 0 and in_exit({z}, current[mode], mode, exits):
                         target, step, {y} = -1, frac * step, {z}
                     else:
                         obstacle_values({y}, t + step, q, current)
             t_next = t + step
             if target != -2:
-                t_next, {y} = _event_point({x}, t, step, p, q, sw, mode, band, exits, previous, 0, 0, c)
+                t_next, {y} = event_point({x}, t, step, p, q, sw, mode, band, exits, previous, 0, 0, c)
                 obstacle_values({y}, t_next, q, current)
             if mode >= 0:
                 two += t_next - t
             outside, entered = _bookkeep(previous, current, c, clearance, reactive, i, t_next - t)
             if entered >= 0:
                 code = 2
-                t_next, {y} = _event_point(
+                t_next, {y} = event_point(
                     {x}, t, t_next - t, p, q, sw, mode, band, exits, previous, 1, entered, c
                 )
             new_error = path_residual({y}, t_next, q)
@@ -197,8 +206,8 @@ def _rk4_mode_source(n: int) -> str:
 
 
 def switching_source(n: int) -> str:
-    """The automaton and the single integrator's switching loop in ℝⁿ: ``_rk4_mode``, ``_in_band``,
-    ``_entered``, ``_in_exit``, ``_event_point`` and ``switching_parallel`` (after :func:`loop_source`)."""
+    """The automaton and the single integrator's switching loop in ℝⁿ: ``_rk4_mode``, ``in_band``,
+    ``band_entered``, ``in_exit``, ``event_point`` and ``switching_parallel`` (after :func:`loop_source`)."""
     x = numbered("x", n)
     names = {
         "x": joined(x), "y": joined(numbered("y", n)), "z": joined(numbered("z", n)),
@@ -270,7 +279,7 @@ def _perturbed_derivatives(parts: list, offsets: np.ndarray, normalized: bool, n
     args = f"f - sw[j, 2], {joined(g + h)}, k, gam{_constants(n)}"
     lines.append(f"    {out} = gvf_jac_{n}_1({args})")
     if normalized:
-        lines.append(f"    {out}, nrm = normalize_jac_{n}({out})")
+        lines.append(f"    {out}, _nrm = normalize_jac_{n}({out})")
     lines.append(f"    return {out}")
     return lines
 
@@ -283,20 +292,32 @@ def switching_arrays(system: Any) -> tuple[np.ndarray, np.ndarray]:
     return band.reshape(-1, 3), np.array(exits, dtype=float).reshape(-1, system.dim + 2)
 
 
-def perturbed_imports(n: int) -> str:
-    """The kernel module's functions ``perturbed`` and ``perturbed_derivatives`` call."""
-    return f"gvf_{n}_1, gvf_jac_{n}_1, normalize_jac_{n}"
+def perturbed_imports(system: Any) -> str:
+    """The kernel module's functions ``perturbed`` and ``perturbed_derivatives`` call (``gvf_{n}_1``,
+    ``gvf_jac_{n}_1``, and ``normalize_jac_{n}`` for a normalized field), but for those the value functions
+    import already (:func:`~gvfield.batch.loops.tangent_imports`: ``gvf_2_1`` in ℝ²)."""
+    n, taken = system.dim, tangent_imports(system.composite)
+    names = [f"gvf_{n}_1", f"gvf_jac_{n}_1", *([f"normalize_jac_{n}"] if system.normalized else [])]
+    return joined([name for name in names if name not in taken])
 
 
-def switching_module(system: Any) -> tuple[Any, np.ndarray, np.ndarray]:
-    """The compiled module of a switching field's batch kernel in ℝⁿ, its ``q`` and ``sw`` parameters."""
+def switching_module_source(system: Any) -> tuple[str, np.ndarray, np.ndarray]:
+    """The source of a switching field's batch module in ℝⁿ (``switching_parallel``; the automaton's
+    functions, ``perturbed`` and ``perturbed_derivatives``, which the controller calls too), its ``q`` and
+    ``sw`` parameters. Renders the text only: the composite's kernel module is loaded, nothing compiled."""
     composite, n = system.composite, system.dim
     values, q = value_functions(composite)
     perturbed, sw = perturbed_function(system)
     header = (
         "# Generated by gvfield.batch.switching: do not edit.\nimport numpy as np\n"
-        f"from {composite.compiled.module.__name__} import point_field, {perturbed_imports(n)}\n"
+        f"from {composite.compiled.module.__name__} import point_field, {perturbed_imports(system)}\n"
         f"NOBS = {len(composite.obstacles)}\n"
     )
     body = values + "\n" + perturbed + loop_source(n) + switching_source(n)
-    return load_module(header + library_source() + "\n\n" + body), q, sw
+    return header + library_source() + "\n\n" + body, q, sw
+
+
+def switching_module(system: Any) -> tuple[Any, np.ndarray, np.ndarray]:
+    """The compiled module of :func:`switching_module_source`, its ``q`` and ``sw`` parameters."""
+    source, q, sw = switching_module_source(system)
+    return load_module(source), q, sw

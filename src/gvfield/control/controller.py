@@ -7,7 +7,8 @@
 - for a :class:`~gvfield.simulation.robots.Unicycle`: the turn rate u_θ = θ̇_d + k_θ sin(θ_d − θ) (a float),
   from one compiled call that gives χ_c, its exact Jacobian and ∂χ_c/∂t, and a compiled heading law;
 - for a :class:`~gvfield.simulation.robots.Dubins3D` (3D field): the commands ``(u_θ, u_z)`` (a tuple of
-  floats), u_z = clip(s χ_z/‖(χ_x, χ_y)‖, ±u_max) first, then u_θ with χ̇ = J (s cos θ, s sin θ, u_z) + ∂χ/∂t;
+  floats), u_z = clip(s χ_z/‖(χ_x, χ_y)‖, ±u_max) first, then u_θ with χ̇ = J (s cos θ, s sin θ, u_z) + ∂χ/∂t
+  (the compiled laws of :mod:`gvfield.simulation.laws`, which the batch loops of cars run too);
 - for a switching field (in any dimension n, as the batch kernels of :mod:`gvfield.batch.switching`): the
   same commands for χ_σ, with the mode kept between ticks (in mode 2 the laws take χ_Rδ, its Jacobian
   and ∂χ_Rδ/∂t = 0);
@@ -16,7 +17,7 @@
 
 The compiled point functions of an n-dimensional field are ``point_field(x0, …, x{n−1}, t, p) -> (r0, …,
 r{n−1}, flag)`` and ``point_derivatives(x0, …, x{n−1}, t, p) -> (r0, …, r{n−1}, J00, J01, …, J{n−1}{n−1}
-(row-major), d0, …, d{n−1} (∂χ/∂t), flag)``; the laws below take their outputs as they come.
+(row-major), d0, …, d{n−1} (∂χ/∂t), flag)``; the compiled laws take their outputs as they come.
 
 Each tick takes a few microseconds (``benchmarks/bench_simulate.py`` reports the medians); the kernels
 are compiled (or loaded from the cache) when the controller is built, not at the first tick.
@@ -28,63 +29,21 @@ import math
 from collections.abc import Callable
 from typing import Any
 
-import numba
 import numpy as np
 
+from ..baselines import Baseline
+from ..batch.switching import switching_arrays, switching_module
 from ..errors import ParameterError, SingularPointError
 from ..model.composite import CompositeField
+from ..simulation.laws import dubins3d_commands, unicycle_turn_rate
 from ..simulation.robots import Dubins3D, Robot, SingleIntegrator, Unicycle
+from ..switching.field import SwitchingField
 
 __all__ = ["Controller"]
 
 
-@numba.njit(cache=True, error_model="numpy")
-def _heading_law(r0, r1, c0, c1, theta, k_theta, limit):  # pragma: no cover
-    """u_θ = θ̇_d + k_θ sin(θ_d − θ), θ_d = atan2(χ_y, χ_x), θ̇_d = (χ_x χ̇_y − χ_y χ̇_x)/(χ_x² + χ_y²) (0 where
-    χ_x = χ_y = 0), clipped to ±limit; (r0, r1) = (χ_x, χ_y), (c0, c1) = (χ̇_x, χ̇_y)."""
-    norm2 = r0 * r0 + r1 * r1
-    rate = (r0 * c1 - r1 * c0) / norm2 if norm2 > 0.0 else 0.0
-    u = rate + k_theta * math.sin(math.atan2(r1, r0) - theta)
-    return min(max(u, -limit), limit)
-
-
-@numba.njit(cache=True, error_model="numpy")
-def _turn_rate(r0, r1, a00, a01, a10, a11, d0, d1, theta, speed, k_theta, limit):  # pragma: no cover
-    """The 2D car: u_θ of :func:`_heading_law` with χ̇ = J s(cos θ, sin θ) + ∂χ/∂t."""
-    v0, v1 = speed * math.cos(theta), speed * math.sin(theta)
-    c0 = a00 * v0 + a01 * v1 + d0
-    c1 = a10 * v0 + a11 * v1 + d1
-    return _heading_law(r0, r1, c0, c1, theta, k_theta, limit)
-
-
-@numba.njit(cache=True, error_model="numpy")
-def _climb_law(r0, r1, r2, speed, limit):  # pragma: no cover
-    """u_z = clip(s χ_z/‖(χ_x, χ_y)‖, ±limit); where χ_x = χ_y = 0: ±limit with the sign of χ_z (±∞ for no
-    limit: undefined), 0 where χ = 0."""
-    horizontal = math.hypot(r0, r1)
-    if horizontal > 0.0:
-        u = speed * r2 / horizontal
-    elif r2 == 0.0:
-        return 0.0
-    else:
-        u = math.copysign(math.inf, r2)
-    return min(max(u, -limit), limit)
-
-
-@numba.njit(cache=True, error_model="numpy")
-def _dubins3d_commands(  # pragma: no cover
-    r0, r1, r2, a00, a01, a02, a10, a11, a12, a20, a21, a22, d0, d1, d2, theta, speed, k_theta, turn, climb
-):
-    """The 3D car: (u_θ, u_z), u_z of :func:`_climb_law` first, then u_θ of :func:`_heading_law` with
-    χ̇ = J (s cos θ, s sin θ, u_z) + ∂χ/∂t (only its x and y rows are needed)."""
-    u_z = _climb_law(r0, r1, r2, speed, climb)
-    v0, v1 = speed * math.cos(theta), speed * math.sin(theta)
-    c0 = a00 * v0 + a01 * v1 + a02 * u_z + d0
-    c1 = a10 * v0 + a11 * v1 + a12 * u_z + d1
-    return _heading_law(r0, r1, c0, c1, theta, k_theta, turn), u_z
-
-
 def _limit(value: float | None) -> float:
+    """A robot's limit for the compiled laws: ∞ for None (no limit)."""
     return math.inf if value is None else value
 
 
@@ -112,9 +71,6 @@ class Controller:
     """
 
     def __init__(self, field: Any, robot: Robot | None = None) -> None:
-        from ..baselines import Baseline
-        from ..switching.field import SwitchingField
-
         self.switching = field if isinstance(field, SwitchingField) else None
         self.baseline = field if isinstance(field, Baseline) else None
         wrapped = self.switching is not None or self.baseline is not None
@@ -147,15 +103,14 @@ class Controller:
         self._heading = robot.heading_index
         self._law_args = (robot.speed, robot.k_theta, _limit(robot.max_turn_rate))
         if isinstance(robot, Unicycle):
-            _turn_rate(1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, *self._law_args)
+            unicycle_turn_rate(1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, *self._law_args)
             return self._turn
         self._law_args = (*self._law_args, _limit(robot.max_climb_rate))
-        _dubins3d_commands(1.0, 0.0, 0.0, *(0.0,) * 12, 0.0, *self._law_args)
+        dubins3d_commands(1.0, 0.0, 0.0, *(0.0,) * 12, 0.0, *self._law_args)
         return self._turn_and_climb
 
     def _init_switching(self) -> None:
-        from ..batch.switching import switching_arrays, switching_module
-
+        """The switching field's compiled module and arrays, the automaton reset (compiled or loaded now)."""
         self._module, self._q, self._sw = switching_module(self.switching)
         self._band, self._exits = switching_arrays(self.switching)
         self._values = np.empty(len(self.field.obstacles))
@@ -164,8 +119,8 @@ class Controller:
         self.reset()
         origin = (1.0,) * self._n
         self._module.obstacle_values(*origin, 0.0, self._q, self._values)  # compile now
-        self._module._entered(self._values, self._values, self._band)
-        self._module._in_exit(*origin, 0.0, 0, self._exits)
+        self._module.band_entered(self._values, self._values, self._band)
+        self._module.in_exit(*origin, 0.0, 0, self._exits)
         if len(self._values):
             self._module.perturbed(0, *origin, 0.0, self._q, self._sw)
             self._module.perturbed_derivatives(0, *origin, 0.0, self._q, self._sw)
@@ -201,7 +156,7 @@ class Controller:
 
     def _turn_law(self, out: list, point: tuple[float, ...], t: float, state: Any) -> float:
         """u_θ from (χ, J row-major, ∂χ/∂t) ``out``, ``(n + n² + n,)``."""
-        return _turn_rate(*out, float(state[self._heading]), *self._law_args)
+        return unicycle_turn_rate(*out, float(state[self._heading]), *self._law_args)
 
     def _turn_and_climb(self, point: tuple[float, ...], t: float, state: Any) -> tuple[float, float]:
         """The 3D car's commands (u_θ, u_z)."""
@@ -212,7 +167,7 @@ class Controller:
 
     def _climb_law(self, out: list, point: tuple[float, ...], t: float, state: Any) -> tuple[float, float]:
         """(u_θ, u_z) from (χ, J row-major, ∂χ/∂t) ``out``, ``(n + n² + n,)``; raises where χ is vertical."""
-        u_theta, u_z = _dubins3d_commands(*out, float(state[self._heading]), *self._law_args)
+        u_theta, u_z = dubins3d_commands(*out, float(state[self._heading]), *self._law_args)
         if not math.isfinite(u_z):
             raise SingularPointError(
                 f"the field is vertical at {list(point)} (t = {t}): the 3D Dubins car's heading is undefined "
@@ -233,11 +188,11 @@ class Controller:
         module, values = self._module, self._values
         module.obstacle_values(*point, t, self._q, values)
         if not self._started:
-            self.mode = int(module._in_band(values, self._band))
+            self.mode = int(module.in_band(values, self._band))
             self._started = True
         elif self.mode < 0:
-            self.mode = int(module._entered(self._previous, values, self._band))
-        elif module._in_exit(*point, values[self.mode], self.mode, self._exits):
+            self.mode = int(module.band_entered(self._previous, values, self._band))
+        elif module.in_exit(*point, values[self.mode], self.mode, self._exits):
             self.mode = -1
         self._previous[:] = values
 
