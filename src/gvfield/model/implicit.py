@@ -20,8 +20,8 @@ array([0.66666667, 0.        ])
 
 from __future__ import annotations
 
-import functools
 import inspect
+import re
 from collections.abc import Callable, Sequence
 from typing import Any, Protocol, runtime_checkable
 
@@ -30,15 +30,15 @@ import sympy as sp
 
 from .. import validation
 from ..errors import ExpressionError, ParameterError
-from ..kernels.parts import KernelPart, scalar_functions_source
+from ..kernels.parts import KernelPart
 from .expr import parse, symbol
+from .rbf import RBFImplicit
+from .templates import TIME, kernel_source, numpy_functions, param_symbols, parametrize, stack_results
 
-__all__ = ["COORDINATES", "TIME", "Implicit", "ImplicitFunction", "default_coordinates"]
+__all__ = ["COORDINATES", "Implicit", "ImplicitFunction", "default_coordinates"]
 
 #: Default coordinate names by position: x, y, z.
 COORDINATES: tuple[str, ...] = ("x", "y", "z")
-#: The time symbol.
-TIME: sp.Symbol = symbol("t")
 
 
 @runtime_checkable
@@ -70,81 +70,6 @@ class ImplicitFunction(Protocol):
     def time_second_derivative(self, points: Any, t: float = 0.0) -> np.ndarray: ...
 
     def kernel_part(self) -> KernelPart: ...
-
-
-def param_symbols(count: int, start: int = 0) -> tuple[sp.Symbol, ...]:
-    """The parameter symbols ``_p{start}``, ..., used in templates."""
-    return tuple(sp.Symbol(f"_p{k}", real=True) for k in range(start, start + count))
-
-
-def parametrize(expr: sp.Expr) -> tuple[sp.Expr, tuple[float, ...]]:
-    """Replace every number of ``expr`` that is not an exponent (or a sign) by a parameter symbol.
-
-    Returns the template and the numbers, in the order the parameters ``_p0, _p1, ...`` appear.
-    """
-    values: list[float] = []
-
-    def visit(e: sp.Expr) -> sp.Expr:
-        if e.is_Number:
-            values.append(float(e))
-            return param_symbols(1, len(values) - 1)[0]
-        if e.is_Pow:
-            base, exponent = e.args
-            return sp.Pow(visit(base), exponent if exponent.is_Number else visit(exponent))
-        if e.is_Mul and e.args[0] == -1:
-            return sp.Mul(sp.Integer(-1), *(visit(a) for a in e.args[1:]))
-        if not e.args:
-            return e
-        return e.func(*(visit(a) for a in e.args))
-
-    return visit(expr), tuple(values)
-
-
-@functools.lru_cache(maxsize=512)
-def _derivatives(template: sp.Expr, coords: tuple[sp.Symbol, ...]) -> tuple:
-    """Exact ∇φ, ∇²φ, (∂φ/∂t, ∂∇φ/∂t) and ∂²φ/∂t² of a template (cached by structure)."""
-    drop = _drop_deltas
-    gradient = tuple(drop(sp.diff(template, c)) for c in coords)
-    hessian = tuple(tuple(drop(sp.diff(g, c)) for c in coords) for g in gradient)
-    dt = drop(sp.diff(template, TIME))
-    time_derivatives = (dt, *(drop(sp.diff(g, TIME)) for g in gradient))
-    return gradient, hessian, time_derivatives, drop(sp.diff(dt, TIME))
-
-
-def _drop_deltas(expr: sp.Expr) -> sp.Expr:
-    return expr.replace(lambda e: isinstance(e, sp.DiracDelta), lambda e: sp.Integer(0))
-
-
-@functools.lru_cache(maxsize=512)
-def _numpy_functions(template: sp.Expr, coords: tuple[sp.Symbol, ...], nparams: int) -> dict:
-    """Lambdified NumPy functions for φ and its derivatives (cached by structure)."""
-    gradient, hessian, time_derivatives, second = _derivatives(template, coords)
-    args = [*coords, TIME, *param_symbols(nparams)]
-    flat_hessian = [h for row in hessian for h in row]
-
-    def make(exprs: list[sp.Expr]) -> Callable:
-        return sp.lambdify(args, exprs, modules="numpy", cse=True)
-
-    return {
-        "value": make([template]),
-        "gradient": make(list(gradient)),
-        "hessian": make(flat_hessian),
-        "dt": make([time_derivatives[0]]),
-        "dt_gradient": make(list(time_derivatives[1:])),
-        "dt2": make([second]),
-    }
-
-
-@functools.lru_cache(maxsize=512)
-def _kernel_source(template: sp.Expr, coords: tuple[sp.Symbol, ...], nparams: int) -> tuple:
-    derivatives = _derivatives(template, coords)
-    return scalar_functions_source(template, coords, TIME, param_symbols(nparams), derivatives)
-
-
-def _stack(results: list, shape: tuple[int, ...]) -> np.ndarray:
-    """Broadcast a list of lambdify results (arrays or constants) to ``shape + (len,)``."""
-    arrays = [np.broadcast_to(np.asarray(r, dtype=float), shape) for r in results]
-    return np.stack(arrays, axis=-1)
 
 
 class Implicit:
@@ -244,8 +169,6 @@ class Implicit:
         N > 1 ``points`` (paper, Simulation IV). See :class:`gvfield.model.rbf.RBFImplicit` for the
         parameters.
         """
-        from .rbf import RBFImplicit  # imported here, not at the top: no import cycle
-
         return RBFImplicit(points, kernel, dim=dim, coordinates=coordinates, weights=weights)
 
     # -- the protocol ------------------------------------------------------------------------
@@ -264,30 +187,30 @@ class Implicit:
         p = validation.points(points, self.dim)
         if p.ndim == 1:  # one point (the level-set tracers): scalars, without broadcasting
             return np.asarray(float(self._call("value", p, t)[0]))
-        return _stack(self._call("value", p, t), p.shape[:-1])[..., 0]
+        return stack_results(self._call("value", p, t), p.shape[:-1])[..., 0]
 
     def gradient(self, points: Any, t: float = 0.0) -> np.ndarray:
         """∇φ(ξ, t) = ∂φ/∂ξ at points ``(..., n)``; returns ``(..., n)``."""
         p = validation.points(points, self.dim)
         if p.ndim == 1:
             return np.array(self._call("gradient", p, t), dtype=float)
-        return _stack(self._call("gradient", p, t), p.shape[:-1])
+        return stack_results(self._call("gradient", p, t), p.shape[:-1])
 
     def hessian(self, points: Any, t: float = 0.0) -> np.ndarray:
         """∇²φ(ξ, t) at points ``(..., n)``; returns ``(..., n, n)`` (symmetric)."""
         p = validation.points(points, self.dim)
-        flat = _stack(self._call("hessian", p, t), p.shape[:-1])
+        flat = stack_results(self._call("hessian", p, t), p.shape[:-1])
         return flat.reshape(*p.shape[:-1], self.dim, self.dim)
 
     def time_derivative(self, points: Any, t: float = 0.0) -> np.ndarray:
         """∂φ/∂t at points ``(..., n)``; returns ``(...)`` (zeros for a static function)."""
         p = validation.points(points, self.dim)
-        return _stack(self._call("dt", p, t), p.shape[:-1])[..., 0]
+        return stack_results(self._call("dt", p, t), p.shape[:-1])[..., 0]
 
     def time_gradient(self, points: Any, t: float = 0.0) -> np.ndarray:
         """∂∇φ/∂t at points ``(..., n)``; returns ``(..., n)``."""
         p = validation.points(points, self.dim)
-        return _stack(self._call("dt_gradient", p, t), p.shape[:-1])
+        return stack_results(self._call("dt_gradient", p, t), p.shape[:-1])
 
     def time_second_derivative(self, points: Any, t: float = 0.0) -> np.ndarray:
         """∂²φ/∂t² at points ``(..., n)``; returns ``(...)`` (zeros for a static function).
@@ -296,15 +219,15 @@ class Implicit:
         contains ∂φ/∂t).
         """
         p = validation.points(points, self.dim)
-        return _stack(self._call("dt2", p, t), p.shape[:-1])[..., 0]
+        return stack_results(self._call("dt2", p, t), p.shape[:-1])[..., 0]
 
     def kernel_part(self) -> KernelPart:
         """The compiled-kernel functions of this structure and this function's numbers."""
-        name, source = _kernel_source(self._template, self._coords, len(self._params))
+        name, source = kernel_source(self._template, self._coords, len(self._params))
         return KernelPart(name=name, source=source, params=np.array(self._params, dtype=float))
 
     def _call(self, which: str, p: np.ndarray, t: float) -> list:
-        functions = _numpy_functions(self._template, self._coords, len(self._params))
+        functions = numpy_functions(self._template, self._coords, len(self._params))
         time = validation.finite_float("t", t)
         coords = tuple(p) if p.ndim == 1 else np.moveaxis(p, -1, 0)  # numpy scalars: IEEE semantics
         with np.errstate(all="ignore"):
@@ -433,8 +356,6 @@ def _implied_dimension(formula: Any) -> int:
 
 
 def _names_in(text: str) -> set[str]:
-    import re
-
     return set(re.findall(r"[A-Za-z_][A-Za-z_0-9]*", text))
 
 

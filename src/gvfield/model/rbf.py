@@ -14,6 +14,10 @@ a(r) = f′(r)/r,
 where I_S is the identity on the coordinates used (zero elsewhere). At rₖ = 0 the limits of a and f″
 are used (they are equal for a C² radial function, so the uₖuₖᵀ term vanishes there).
 
+This module fits the interpolant (the sample points, the weights) and evaluates it; the kernel f(r) is
+derived and checked in :mod:`gvfield.model.radial_kernels` and the compiled kernel's source is written by
+:mod:`gvfield.model.rbf_source`.
+
 >>> rbf = RBFImplicit([(1.5, 0), (1.5, 2.6), (-0.75, 1.3), (-3, 0), (-0.75, -1.3), (1.5, -2.6)])
 >>> np.round(rbf.weights, 3)
 array([-0.048,  0.035, -0.048,  0.035, -0.048,  0.035])
@@ -21,19 +25,17 @@ array([-0.048,  0.035, -0.048,  0.035, -0.048,  0.035])
 
 from __future__ import annotations
 
-import functools
-import math
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 import sympy as sp
 
 from .. import validation
-from ..errors import ExpressionError, ParameterError
-from ..kernels.parts import KernelPart, KernelPrinter, structure_hash
-from .expr import parse, symbol
+from ..errors import ParameterError
+from ..kernels.parts import KernelPart
+from .radial_kernels import RadialKernel, evaluate_kernel, parse_kernel, radial_kernel
+from .rbf_source import rbf_kernel_source
 
 __all__ = ["DEFAULT_KERNEL", "MAX_CONDITION", "RBFImplicit"]
 
@@ -41,95 +43,6 @@ __all__ = ["DEFAULT_KERNEL", "MAX_CONDITION", "RBFImplicit"]
 DEFAULT_KERNEL = "r**2*log(r+1)"
 #: Largest condition number of the Gram matrix G accepted when the weights are solved for.
 MAX_CONDITION = 1e12
-
-_R = sp.Symbol("r", positive=True)  # distances are ≥ 0: sqrt(r**2) and abs(r) simplify to r
-_WORKING = "'r**2*log(r+1)' (the paper's), 'exp(-r**2)' or 'sqrt(1+r**2)'"
-
-
-# -- the kernel f(r) ---------------------------------------------------------------------------
-@dataclass(frozen=True)
-class _Kernel:
-    """f, a = f′/r and b = f″ − f′/r of one kernel, their values at r = 0 and NumPy functions."""
-
-    f: sp.Expr
-    a: sp.Expr
-    b: sp.Expr
-    f0: float
-    a0: float
-    numpy: Callable[..., Any]  # r -> (f, a, b), each broadcastable to r
-
-
-def _limit(expr: sp.Expr) -> sp.Expr:
-    """lim_{r → 0⁺} expr (unevaluated or failed limits come back as ``nan``)."""
-    try:
-        value = sp.limit(expr, _R, 0, "+")
-    except (NotImplementedError, ValueError, TypeError):
-        return sp.nan
-    return value if value.is_number else sp.nan
-
-
-def _finite(value: sp.Expr) -> bool:
-    try:
-        return math.isfinite(float(value))
-    except (TypeError, ValueError):
-        return False
-
-
-def _tidy(expr: sp.Expr, at_zero: sp.Expr) -> sp.Expr:
-    """A form of ``expr`` that is finite at r = 0 (no removable 0/0), if a cheap rewrite finds one."""
-    for rewrite in (sp.expand, sp.cancel, sp.simplify):
-        candidate = rewrite(expr)
-        value = candidate.subs(_R, 0)
-        if _finite(value) and abs(float(value) - float(at_zero)) <= 1e-14 * (1.0 + abs(float(at_zero))):
-            return candidate
-    return sp.expand(expr)
-
-
-def _kernel_error(detail: str, text: str) -> ParameterError:
-    rule = (
-        "a kernel f(r) twice differentiable at r = 0 with f′(0) = 0 (f′(r)/r and f″(r) need finite "
-        f"limits as r → 0; {detail}); e.g. {_WORKING} work"
-    )
-    return ParameterError("kernel", rule, text)
-
-
-def _kernel(f: sp.Expr, text: str) -> _Kernel:
-    """The derived kernel f, or raise :class:`ParameterError` naming ``text`` if f is not C² at 0."""
-    derived = _derive(f)
-    if isinstance(derived, str):
-        raise _kernel_error(derived, text)
-    return derived
-
-
-@functools.lru_cache(maxsize=128)
-def _derive(f: sp.Expr) -> _Kernel | str:
-    """Derive and check a kernel once per expression; a string says why it is not C² at r = 0."""
-    f0 = _limit(f)
-    if not _finite(f0):
-        return f"f(r) → {f0} here"
-    fp = sp.diff(f, _R)
-    fpp = sp.diff(fp, _R)
-    a0, fpp0, fp0 = _limit(fp / _R), _limit(fpp), _limit(fp)
-    if not _finite(a0):
-        return f"f′(r)/r → {a0} here"
-    if not _finite(fpp0):
-        return f"f″(r) → {fpp0} here"
-    if not _finite(fp0) or abs(float(fp0)) > 1e-12:
-        return f"f′(0) = {fp0} here"
-    a = _tidy(fp / _R, a0)
-    b = _tidy(fpp - fp / _R, fpp0 - a0)
-    numpy = sp.lambdify([_R], [f, a, b], modules="numpy")
-    return _Kernel(f=f, a=a, b=b, f0=float(f0), a0=float(a0), numpy=numpy)
-
-
-def _parse_kernel(kernel: Any) -> tuple[str, sp.Expr]:
-    if not isinstance(kernel, str):
-        raise ParameterError("kernel", "a formula string in the variable r, e.g. 'r**2*log(r+1)'", kernel)
-    try:
-        expr = parse(kernel, variables=("r",))
-    except ExpressionError as error:
-        raise ParameterError("kernel", f"a formula in the variable r ({error})", kernel) from None
-    return kernel, expr.xreplace({symbol("r"): _R})
 
 
 # -- validation of the sample points -------------------------------------------------------------
@@ -206,9 +119,9 @@ def _distances(centres: np.ndarray) -> np.ndarray:
     return distances
 
 
-def _solve_weights(kernel: _Kernel, distances: np.ndarray, text: str) -> np.ndarray:
+def _solve_weights(kernel: RadialKernel, distances: np.ndarray, text: str) -> np.ndarray:
     """ω = G⁻¹1 with G = [f(‖q⁽ⁱ⁾ − q⁽ʲ⁾‖)], or raise if G is not finite or ill-conditioned."""
-    gram = _evaluate(kernel, distances)[0]
+    gram = evaluate_kernel(kernel, distances)[0]
     if not np.all(np.isfinite(gram)):
         rule = "a kernel finite at the distances between the sample points"
         raise ParameterError("kernel", rule, text)
@@ -221,15 +134,6 @@ def _solve_weights(kernel: _Kernel, distances: np.ndarray, text: str) -> np.ndar
         )
         raise ParameterError("points", rule, f"cond(G) = {condition:.3g} with kernel {text!r}")
     return np.linalg.solve(gram, np.ones(len(gram)))
-
-
-def _evaluate(kernel: _Kernel, r: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(f(r), a(r), b(r)) with the limits at r = 0 (b(0) = 0)."""
-    with np.errstate(all="ignore"):
-        values = [np.broadcast_to(np.asarray(v, dtype=float), r.shape) for v in kernel.numpy(r)]
-    zero = r == 0.0
-    f, a, b = (np.where(zero, limit, v) for v, limit in zip(values, (kernel.f0, kernel.a0, 0.0), strict=True))
-    return f, a, b
 
 
 def _read_only(array: np.ndarray) -> np.ndarray:
@@ -311,8 +215,8 @@ class RBFImplicit:
         coordinates: Sequence[int] | None = None,
         weights: Sequence[float] | None = None,
     ) -> None:
-        text, expr = _parse_kernel(kernel)
-        derived = _kernel(expr, text)
+        text, expr = parse_kernel(kernel)
+        derived = radial_kernel(expr, text)
         array = _sample_points(points)
         n = _dimension(dim, array.shape[1])
         used = _coordinates(coordinates, n, dim is not None)
@@ -374,19 +278,19 @@ class RBFImplicit:
     def value(self, points: Any, t: float = 0.0) -> np.ndarray:
         """φ(q) = −1 + Σₖ ωₖ f(rₖ) at points ``(..., n)``; returns ``(...)``."""
         _, r = self._differences(points, t)
-        f = _evaluate(self._kernel, r)[0]
+        f = evaluate_kernel(self._kernel, r)[0]
         return np.asarray(-1.0 + f @ self._weights)
 
     def gradient(self, points: Any, t: float = 0.0) -> np.ndarray:
         """∇φ = Σₖ ωₖ a(rₖ) dₖ at points ``(..., n)``; returns ``(..., n)``."""
         d, r = self._differences(points, t)
-        a = _evaluate(self._kernel, r)[1]
+        a = evaluate_kernel(self._kernel, r)[1]
         return self._scatter(np.einsum("...k,...kj->...j", a * self._weights, d), d.shape[:-2])
 
     def hessian(self, points: Any, t: float = 0.0) -> np.ndarray:
         """∇²φ = Σₖ ωₖ [a I_S + (f″ − a) uₖuₖᵀ] at points ``(..., n)``; returns ``(..., n, n)``."""
         d, r = self._differences(points, t)
-        _, a, b = _evaluate(self._kernel, r)
+        _, a, b = evaluate_kernel(self._kernel, r)
         with np.errstate(all="ignore"):
             u = np.where(r[..., None] > 0.0, d / r[..., None], 0.0)
         outer = np.einsum("...k,...ki,...kj->...ij", b * self._weights, u, u)
@@ -411,7 +315,7 @@ class RBFImplicit:
 
     def kernel_part(self) -> KernelPart:
         """The compiled-kernel functions; numbers ``[N, ω₁..ω_N, centres (N·m, row-major)]``."""
-        name, source = _kernel_source(self._kernel.f, self._dim, self._coordinates)
+        name, source = rbf_kernel_source(self._kernel.f, self._dim, self._coordinates)
         params = np.concatenate([[float(len(self._weights))], self._weights, self._centres.ravel()])
         return KernelPart(name=name, source=source, params=params)
 
@@ -467,74 +371,3 @@ def _rebuild(
     centres: list, kernel: str, dim: int, coordinates: tuple[int, ...], weights: list
 ) -> RBFImplicit:
     return RBFImplicit(centres, kernel, dim=dim, coordinates=coordinates, weights=weights)
-
-
-# -- the compiled-kernel source ------------------------------------------------------------------
-def _kernel_lines(exprs: Sequence[sp.Expr], names: Sequence[str], indent: str) -> list[str]:
-    """Assignments ``name = expr`` (in the local ``r``), with common subexpressions shared."""
-    printer = KernelPrinter()
-    r = sp.Symbol("r", real=True)
-    renamed = [e.xreplace({_R: r}) for e in exprs]
-    replacements, reduced = sp.cse(renamed, symbols=sp.numbered_symbols("z"), optimizations="basic")
-    lines = [f"{indent}{printer.doprint(s)} = {printer.doprint(v)}" for s, v in replacements]
-    lines += [f"{indent}{n} = float({printer.doprint(e)})" for n, e in zip(names, reduced, strict=True)]
-    return lines
-
-
-def _function(name: str, n: int, used: tuple[int, ...], kernel: _Kernel, order: int) -> str:
-    """``NAME_v`` (order 0), ``NAME_g`` (1) or ``NAME_h`` (2): a loop over the N centres."""
-    m = len(used)
-    args = ", ".join([*(f"x{j}" for j in range(n)), "t", "p", "o"])
-    lines = [f"@_jit\ndef {name}({args}):", "    nc = int(p[o])", "    s = -1.0"]
-    lines += [f"    g{i} = 0.0" for i in range(m)] if order >= 1 else []
-    pairs = [(i, j) for i in range(m) for j in range(i, m)]
-    lines += ["    sa = 0.0", *(f"    h{i}_{j} = 0.0" for i, j in pairs)] if order == 2 else []
-    lines += ["    for k in range(nc):", "        c = o + 1 + nc + k * " + str(m), "        w = p[o + 1 + k]"]
-    lines += [f"        d{i} = x{used[i]} - p[c + {i}]" for i in range(m)]
-    lines.append("        r = math.sqrt(" + " + ".join(f"d{i} * d{i}" for i in range(m)) + ")")
-    exprs, names = [kernel.f, kernel.a, kernel.b][: order + 1], ["fk", "ak", "bk"][: order + 1]
-    limits = [repr(kernel.f0), repr(kernel.a0), "0.0"][: order + 1]
-    lines.append("        if r == 0.0:")
-    lines += [f"            {v} = {limit}" for v, limit in zip(names, limits, strict=True)]
-    lines += ["        else:", *_kernel_lines(exprs, names, " " * 12)]
-    lines.append("        s += w * fk")
-    lines += [f"        g{i} += w * ak * d{i}" for i in range(m)] if order >= 1 else []
-    if order == 2:
-        lines += ["        sa += w * ak", "        wb = w * bk", "        inv = 1.0 / r if r != 0.0 else 0.0"]
-        lines += [f"        h{i}_{j} += wb * (d{i} * inv) * (d{j} * inv)" for i, j in pairs]
-    return "\n".join([*lines, f"    return {_outputs(n, used, order)}"]) + "\n"
-
-
-def _outputs(n: int, used: tuple[int, ...], order: int) -> str:
-    """The returned tuple: φ, ∇φ (zeros off the coordinates used), the Hessian's upper triangle."""
-    if order == 0:
-        return "float(s)"
-    where = {c: i for i, c in enumerate(used)}
-    values = ["float(s)", *(f"float(g{where[j]})" if j in where else "0.0" for j in range(n))]
-    if order == 2:
-        for a in range(n):
-            for b in range(a, n):
-                if a in where and b in where:
-                    i, j = where[a], where[b]
-                    diagonal = " + sa" if i == j else ""
-                    values.append(f"float(h{i}_{j}{diagonal})")
-                else:
-                    values.append("0.0")
-    return "(" + ", ".join(values) + ",)"
-
-
-def _static_functions(name: str, n: int) -> str:
-    args = ", ".join([*(f"x{j}" for j in range(n)), "t", "p", "o"])
-    zeros = "(" + ", ".join(["0.0"] * (n + 1)) + ",)"
-    first = f"@_jit\ndef {name}_t({args}):\n    return {zeros}\n"
-    return first + f"\n\n@_jit\ndef {name}_tt({args}):\n    return 0.0\n"
-
-
-@functools.lru_cache(maxsize=128)
-def _kernel_source(f: sp.Expr, n: int, used: tuple[int, ...]) -> tuple[str, str]:
-    """(name, source) of the five kernel functions: depends on f, n and the coordinates only."""
-    kernel = _kernel(f, str(f))  # cached: checked when the object was built
-    pieces = [_function(f"NAME{s}", n, used, kernel, order) for order, s in enumerate(("_v", "_g", "_h"))]
-    template = "\n\n".join([*pieces, _static_functions("NAME", n)])
-    name = "rbf_" + structure_hash(template)
-    return name, template.replace("NAME", name)

@@ -1,0 +1,94 @@
+"""The compiled-kernel source of an RBF interpolant φ(q) = −1 + Σₖ ωₖ f(‖q − q⁽ᵏ⁾‖) (see :mod:`.rbf`).
+
+Five numba functions per structure (kernel f, dimension n, coordinates used): ``NAME_v`` (φ), ``NAME_g``
+(φ, ∇φ), ``NAME_h`` (φ, ∇φ, the upper triangle of ∇²φ), each a loop over the N centres with
+∇φ = Σₖ ωₖ a(rₖ) dₖ and ∇²φ = Σₖ ωₖ [a(rₖ) I_S + b(rₖ) uₖuₖᵀ] (a = f′/r, b = f″ − f′/r, the limits at
+rₖ = 0), and ``NAME_t``, ``NAME_tt`` (zeros: φ is static).
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Sequence
+
+import sympy as sp
+
+from ..kernels.parts import KernelPrinter, structure_hash
+from .radial_kernels import RADIUS, RadialKernel, radial_kernel
+
+__all__ = ["rbf_kernel_source"]
+
+
+def _kernel_lines(exprs: Sequence[sp.Expr], names: Sequence[str], indent: str) -> list[str]:
+    """Assignments ``name = expr`` (in the local ``r``), with common subexpressions shared."""
+    printer = KernelPrinter()
+    r = sp.Symbol("r", real=True)
+    renamed = [e.xreplace({RADIUS: r}) for e in exprs]
+    replacements, reduced = sp.cse(renamed, symbols=sp.numbered_symbols("z"), optimizations="basic")
+    lines = [f"{indent}{printer.doprint(s)} = {printer.doprint(v)}" for s, v in replacements]
+    lines += [f"{indent}{n} = float({printer.doprint(e)})" for n, e in zip(names, reduced, strict=True)]
+    return lines
+
+
+def _function(name: str, n: int, used: tuple[int, ...], kernel: RadialKernel, order: int) -> str:
+    """``NAME_v`` (order 0), ``NAME_g`` (1) or ``NAME_h`` (2): a loop over the N centres."""
+    m = len(used)
+    args = ", ".join([*(f"x{j}" for j in range(n)), "t", "p", "o"])
+    lines = [f"@_jit\ndef {name}({args}):", "    nc = int(p[o])", "    s = -1.0"]
+    lines += [f"    g{i} = 0.0" for i in range(m)] if order >= 1 else []
+    pairs = [(i, j) for i in range(m) for j in range(i, m)]
+    lines += ["    sa = 0.0", *(f"    h{i}_{j} = 0.0" for i, j in pairs)] if order == 2 else []
+    lines += ["    for k in range(nc):", "        c = o + 1 + nc + k * " + str(m), "        w = p[o + 1 + k]"]
+    lines += [f"        d{i} = x{used[i]} - p[c + {i}]" for i in range(m)]
+    lines.append("        r = math.sqrt(" + " + ".join(f"d{i} * d{i}" for i in range(m)) + ")")
+    exprs, names = [kernel.f, kernel.a, kernel.b][: order + 1], ["fk", "ak", "bk"][: order + 1]
+    limits = [repr(kernel.f0), repr(kernel.a0), "0.0"][: order + 1]
+    lines.append("        if r == 0.0:")
+    lines += [f"            {v} = {limit}" for v, limit in zip(names, limits, strict=True)]
+    lines += ["        else:", *_kernel_lines(exprs, names, " " * 12)]
+    lines.append("        s += w * fk")
+    lines += [f"        g{i} += w * ak * d{i}" for i in range(m)] if order >= 1 else []
+    if order == 2:
+        lines += ["        sa += w * ak", "        wb = w * bk", "        inv = 1.0 / r if r != 0.0 else 0.0"]
+        lines += [f"        h{i}_{j} += wb * (d{i} * inv) * (d{j} * inv)" for i, j in pairs]
+    return "\n".join([*lines, f"    return {_outputs(n, used, order)}"]) + "\n"
+
+
+def _outputs(n: int, used: tuple[int, ...], order: int) -> str:
+    """The returned tuple: φ, ∇φ (zeros off the coordinates used), the Hessian's upper triangle."""
+    if order == 0:
+        return "float(s)"
+    where = {c: i for i, c in enumerate(used)}
+    values = ["float(s)", *(f"float(g{where[j]})" if j in where else "0.0" for j in range(n))]
+    if order == 2:
+        for a in range(n):
+            for b in range(a, n):
+                if a in where and b in where:
+                    i, j = where[a], where[b]
+                    diagonal = " + sa" if i == j else ""
+                    values.append(f"float(h{i}_{j}{diagonal})")
+                else:
+                    values.append("0.0")
+    return "(" + ", ".join(values) + ",)"
+
+
+def _static_functions(name: str, n: int) -> str:
+    args = ", ".join([*(f"x{j}" for j in range(n)), "t", "p", "o"])
+    zeros = "(" + ", ".join(["0.0"] * (n + 1)) + ",)"
+    first = f"@_jit\ndef {name}_t({args}):\n    return {zeros}\n"
+    return first + f"\n\n@_jit\ndef {name}_tt({args}):\n    return 0.0\n"
+
+
+@functools.lru_cache(maxsize=128)
+def rbf_kernel_source(f: sp.Expr, n: int, used: tuple[int, ...]) -> tuple[str, str]:
+    """(name, source) of the five kernel functions of an RBF interpolant with kernel f in ℝⁿ.
+
+    The source depends on f (an expression in :data:`~gvfield.model.radial_kernels.RADIUS`), n and
+    the coordinates ``used`` only (cached); N, ω and the centres are read from the parameter vector
+    ``p`` at the offset ``o``: ``[N, ω₁..ω_N, centres (N·m, row-major)]``.
+    """
+    kernel = radial_kernel(f, str(f))  # cached: checked when the object was built
+    pieces = [_function(f"NAME{s}", n, used, kernel, order) for order, s in enumerate(("_v", "_g", "_h"))]
+    template = "\n\n".join([*pieces, _static_functions("NAME", n)])
+    name = "rbf_" + structure_hash(template)
+    return name, template.replace("NAME", name)
