@@ -11,12 +11,15 @@ import matplotlib.pyplot as plt
 
 import gvfield as gv
 from gvfield.paper import SIMULATION1_STARTS, simulation1
-from gvfield.plot.planar import plot_boundaries, plot_field, plot_trajectory
+from gvfield.plot.boundaries import plot_boundaries
+from gvfield.plot.fields import plot_field
+from gvfield.plot.trajectories import plot_trajectory
 
 field = simulation1()
+view = ((-4, 4), (-4, 4))  # bounds: rows (low, high) of x and y
 fig, ax = plt.subplots(figsize=(7, 7))
-plot_field(field, (-4, 4, -4, 4), density=25, ax=ax)
-plot_boundaries(field, (-4, 4, -4, 4), ax=ax)
+plot_field(field, view, density=25, ax=ax)
+plot_boundaries(field, view, ax=ax)
 for start in SIMULATION1_STARTS:
     trajectory = gv.simulate(field, start, 100.0)
     plot_trajectory(trajectory, ax=ax, color="tab:purple")

@@ -35,7 +35,8 @@ from gvfield.paper.figures import (
     switching_figure,
 )
 from gvfield.plot.figures import save_figure
-from gvfield.plot.planar import MODE_COLORS, PATH_COLOR, trajectory_until
+from gvfield.plot.style import MODE_COLORS, PATH_COLOR
+from gvfield.plot.trajectories import trajectory_until
 from gvfield.simulation.robots import Unicycle
 from gvfield.simulation.simulator import simulate
 

@@ -14,10 +14,12 @@ from matplotlib.lines import Line2D
 from PIL import Image
 
 from gvfield import CompositeField, Obstacle, ParameterError, Region
+from gvfield.geometry.contours import level_lines
 from gvfield.geometry.equilibria import Equilibrium, find_equilibria
 from gvfield.geometry.level_curves import LevelCurve, trace_level
 from gvfield.geometry.space_curves import trace_curve
 from gvfield.model.blending import zero_in, zero_out
+from gvfield.model.components import field_component
 from gvfield.model.primitives import circle, ellipse, ellipsoid, rotation_matrix, sphere
 from gvfield.paper import (
     SIMULATION4_CAR_START,
@@ -30,32 +32,28 @@ from gvfield.paper import (
 )
 from gvfield.paper.figures import simulation4_figure
 from gvfield.plot.animation import animate
-from gvfield.plot.planar import (
-    BOUNDARY_STYLES,
-    COMPONENT_COLORS,
+from gvfield.plot.boundaries import plot_boundaries
+from gvfield.plot.equilibria import plot_equilibria
+from gvfield.plot.fields import plot_field
+from gvfield.plot.figures import (
     CONSTRUCTION_PANELS,
-    EQUILIBRIUM_MARKERS,
-    MODE_COLORS,
-    PATH_COLOR,
-    REGION_COLORS,
     composite_construction_figure,
-    field_component,
     field_figure,
-    level_lines,
-    plot_boundaries,
-    plot_equilibria,
-    plot_field,
-    plot_path3d,
-    plot_surface,
-    plot_trajectory,
-    plot_trajectory3d,
     save_scenario_animation,
     save_scenario_figure,
     scenario_bounds,
     scenario_figure,
-    surface_mesh,
-    trajectory_until,
 )
+from gvfield.plot.spatial import plot_path3d, plot_surface, plot_trajectory3d, surface_mesh
+from gvfield.plot.style import (
+    BOUNDARY_STYLES,
+    COMPONENT_COLORS,
+    EQUILIBRIUM_MARKERS,
+    MODE_COLORS,
+    PATH_COLOR,
+    REGION_COLORS,
+)
+from gvfield.plot.trajectories import plot_trajectory, trajectory_until
 from gvfield.simulation.robots import Dubins3D, Unicycle
 from gvfield.simulation.simulator import simulate
 
@@ -67,7 +65,7 @@ def field():
 
 def test_arrows_are_coloured_by_region_and_are_unit_field_directions(field):
     fig, ax = plt.subplots()
-    artists = plot_field(field, bounds=(-4, 4, -4, 4), density=21, ax=ax)
+    artists = plot_field(field, bounds=((-4, 4), (-4, 4)), density=21, ax=ax)
     assert set(artists) == {Region.OUTSIDE, Region.MIXED, Region.REPULSIVE}
     total = 0
     for region, quiver in artists.items():
@@ -165,14 +163,16 @@ def test_surface_mesh_of_a_rotated_ellipsoid_and_a_moving_sphere():
 
 def test_surface_mesh_leaves_rays_that_exit_the_box_out_and_checks_its_arguments(field4):
     ball = field4.obstacles[0].reactive
-    mesh = surface_mesh(ball, 0.0, box=(-4, 0, -4, 4, -0.5, 0.5), resolution=(9, 17))
+    mesh = surface_mesh(ball, 0.0, bounds=((-4, 0), (-4, 4), (-0.5, 0.5)), resolution=(9, 17))
     missing = np.isnan(mesh).any(axis=-1)
     assert missing[0].all() and missing[-1].all() and not missing[4].any()  # the poles are cut off
     np.testing.assert_allclose(ball.value(mesh[~missing]), 0.0, atol=1e-9)
     with pytest.raises(ParameterError, match="center"):
         surface_mesh(ball, 0.0, center=(1.0, 0.0, 0.0))  # φ > 0 there
-    with pytest.raises(ParameterError, match="box"):
-        surface_mesh(ball, 0.0, box=(1, 0, -1, 1, -1, 1))
+    with pytest.raises(ParameterError, match="bounds"):
+        surface_mesh(ball, 0.0, bounds=((1, 0), (-1, 1), (-1, 1)))
+    with pytest.raises(ParameterError, match=r"bounds: must be an array of shape \(3, 2\)"):
+        surface_mesh(ball, 0.0, bounds=(-4, 0, -4, 4, -0.5, 0.5))  # flat: one shape, (3, 2)
     with pytest.raises(ParameterError, match="resolution"):
         surface_mesh(ball, 0.0, resolution=(1, 10))
 
@@ -244,8 +244,8 @@ def _unit(vectors):
     return np.divide(vectors, norm, out=np.zeros_like(vectors), where=norm > 0)
 
 
-def _grid_points(count=21, bounds=(-4, 4, -4, 4)):
-    xs, ys = np.meshgrid(np.linspace(*bounds[:2], count), np.linspace(*bounds[2:], count))
+def _grid_points(count=21, bounds=((-4, 4), (-4, 4))):
+    xs, ys = np.meshgrid(np.linspace(*bounds[0], count), np.linspace(*bounds[1], count))
     return np.stack([xs, ys], axis=-1).reshape(-1, 2)
 
 
@@ -278,7 +278,7 @@ def test_field_components_are_the_terms_of_the_composite_field(field):
 
 def test_components_of_an_unnormalized_and_a_moving_field():
     moving = simulation3()  # unnormalized (the moving obstacle's default), χ′_R = χ_R + ϖ
-    points, t = _grid_points(15, (-8, 2, -1.6, 1.6)), 3.0
+    points, t = _grid_points(15, ((-8, 2), (-1.6, 1.6))), 3.0
     obstacle = moving.obstacles[0]
     np.testing.assert_allclose(field_component(moving, points, "path", t), moving.path_field(points))
     np.testing.assert_allclose(field_component(moving, points, "reactive", t), obstacle.field(points, t))
@@ -290,7 +290,7 @@ def test_components_of_an_unnormalized_and_a_moving_field():
 def test_arrows_of_a_weighted_term_are_its_vectors_at_their_tails(field, component):
     fig, ax = plt.subplots()
     artists = plot_field(
-        field, (-4, 4, -4, 4), 21, ax=ax, component=component, color_by=None, normalize=False
+        field, ((-4, 4), (-4, 4)), 21, ax=ax, component=component, color_by=None, normalize=False
     )
     (quiver,) = artists.values()
     assert set(artists) == {"all"}
@@ -310,7 +310,7 @@ def test_arrows_of_a_weighted_term_are_its_vectors_at_their_tails(field, compone
 
 
 def test_arrows_on_a_wide_box_keep_an_equal_spacing(field):
-    artists = plot_field(field, (-4, 4, -1, 1), 17, component="path", color_by=None)
+    artists = plot_field(field, ((-4, 4), (-1, 1)), 17, component="path", color_by=None)
     tails = artists["all"].get_offsets()
     assert len(np.unique(tails[:, 0])) == 17 and len(np.unique(tails[:, 1])) == 5  # spacing 0.5 both ways
     plt.close("all")
@@ -323,7 +323,7 @@ def single():
 
 
 def test_streamlines_are_coloured_by_the_region_of_each_segment_and_follow_the_field(single):
-    artists = plot_field(single, (-3, 3, -4, 1), 101, kind="streamlines")
+    artists = plot_field(single, ((-3, 3), (-4, 1)), 101, kind="streamlines")
     segments = np.array(artists["lines"].get_segments())
     assert segments.shape[1:] == (2, 2) and len(segments) > 500
     middles = segments.mean(axis=1)
@@ -340,7 +340,7 @@ def test_streamlines_are_coloured_by_the_region_of_each_segment_and_follow_the_f
     assert len(heads) > 20
     for arrow, region in zip(artists["arrows"], single.regions(heads).kind, strict=True):
         assert to_rgba(arrow.get_edgecolor()) == to_rgba(REGION_COLORS[Region(region)])
-    plain = plot_field(single, (-3, 3, -4, 1), 41, kind="streamlines", color_by=None, component="path")
+    plain = plot_field(single, ((-3, 3), (-4, 1)), 41, kind="streamlines", color_by=None, component="path")
     assert {to_rgba(c) for c in plain["lines"].get_colors()} == {to_rgba(COMPONENT_COLORS["path"])}
     plt.close("all")
 
@@ -397,17 +397,17 @@ def _same_curve(lines, traced, tol=2e-3):
 
 def test_level_lines_agree_with_the_traced_level_set(field):
     cassini = field.obstacles[4].reactive
-    lines = level_lines(cassini, -0.23, (-4, 4, -4, 4))
+    lines = level_lines(cassini, -0.23, ((-4, 4), (-4, 4)))
     (traced,) = trace_level(cassini, -0.23, (-4, 4, -4, 4))
     _same_curve(lines, traced)
-    assert level_lines(cassini, -5.0, (-4, 4, -4, 4)).shape == (0, 2)  # below its minimum: empty
-    two = level_lines(cassini, -0.53, (-4, 4, -4, 4))  # the published obstacle level: two ovals
+    assert level_lines(cassini, -5.0, ((-4, 4), (-4, 4))).shape == (0, 2)  # below its minimum: empty
+    two = level_lines(cassini, -0.53, ((-4, 4), (-4, 4)))  # the published obstacle level: two ovals
     assert np.isnan(two[:, 0]).sum() == 1
 
 
 def test_switching_boundaries_draw_the_delta_level_and_the_exit_balls():
     switching = simulation2_switching()
-    artists = plot_boundaries(switching, (-3.4, 3.4, -2.6, 1.3), delta_level=True)
+    artists = plot_boundaries(switching, ((-3.4, 3.4), (-2.6, 1.3)), delta_level=True)
     (s,) = switching.switching
     phi = switching.composite.obstacles[0].reactive
     np.testing.assert_allclose(
@@ -516,7 +516,7 @@ def test_trajectory_until_a_time_ends_at_the_interpolated_state(car3):
 
 
 def test_construction_figure_has_the_five_panels_of_the_paper(single):
-    fig = composite_construction_figure(single, (-1.6, 1.6, -2.8, -1.2), density=17)
+    fig = composite_construction_figure(single, ((-1.6, 1.6), (-2.8, -1.2)), density=17)
     assert len(fig.axes) == 5
     assert [ax.get_title()[:3] for ax in fig.axes] == ["(a)", "(b)", "(c)", "(d)", "(e)"]
     for ax, (component, _, by_region, unit) in zip(fig.axes, CONSTRUCTION_PANELS, strict=True):
@@ -549,7 +549,9 @@ def runs3(car3):
 
 def test_animation_writes_a_gif_with_one_frame_per_time(tmp_path, runs3):
     target = tmp_path / "sim3.gif"
-    movie = animate(simulation3(), list(runs3), target, t=np.linspace(0, 8, 12), bounds=(-8, 2, -1.6, 1.6))
+    movie = animate(
+        simulation3(), list(runs3), target, t=np.linspace(0, 8, 12), bounds=((-8, 2), (-1.6, 1.6))
+    )
     assert movie.path == target and movie.frames == 12
     with Image.open(target) as gif:
         assert gif.n_frames == 12
@@ -565,7 +567,7 @@ def test_animation_writes_a_gif_with_one_frame_per_time(tmp_path, runs3):
 
 def test_animation_moves_the_obstacle_and_the_robots(runs3):
     field3 = simulation3()
-    bounds = (-8, 2, -1.6, 1.6)
+    bounds = ((-8, 2), (-1.6, 1.6))
     times = np.array([0.0, 2.0, 5.67])
     movie = animate(field3, list(runs3), None, t=times, bounds=bounds)
     phi = field3.obstacles[0].reactive
@@ -576,7 +578,7 @@ def test_animation_moves_the_obstacle_and_the_robots(runs3):
         for key, level in (("reactive[0]", 0.0), ("repulsive[0]", -0.72)):
             drawn = np.column_stack(movie.artists[key].get_data())
             np.testing.assert_array_equal(drawn, level_lines(phi, level, bounds, t=time, resolution=200))
-            (traced,) = trace_level(phi, level, bounds, t=time)
+            (traced,) = trace_level(phi, level, np.ravel(bounds), t=time)
             _same_curve(drawn, traced)  # the level set traced at t_k
         fill = movie.artists["obstacle[0]"].get_path().vertices
         np.testing.assert_allclose(phi.value(fill, time), -0.72, atol=1e-12)
@@ -598,7 +600,7 @@ def test_animation_moves_the_obstacle_and_the_robots(runs3):
 
 
 def test_animation_trail_and_bad_arguments(runs3):
-    movie = animate(simulation3(), runs3[1], t=[6.0], bounds=(-8, 2, -1.6, 1.6), trail=1.0)
+    movie = animate(simulation3(), runs3[1], t=[6.0], bounds=((-8, 2), (-1.6, 1.6)), trail=1.0)
     movie.update(0)
     times, states, _ = trajectory_until(runs3[1], 6.0)
     np.testing.assert_array_equal(
@@ -620,10 +622,11 @@ def test_scenario_figure_of_a_switching_run_frames_it_and_colours_by_mode(escape
     switching = simulation2_switching()
     bounds = scenario_bounds(switching, [escape])
     positions = escape.states
-    assert bounds[0] < positions[:, 0].min() and positions[:, 0].max() < bounds[1]
-    assert bounds[2] < positions[:, 1].min() and positions[:, 1].max() < bounds[3]
+    assert bounds.shape == (2, 2)  # rows (low, high) of x and y
+    assert bounds[0, 0] < positions[:, 0].min() and positions[:, 0].max() < bounds[0, 1]
+    assert bounds[1, 0] < positions[:, 1].min() and positions[:, 1].max() < bounds[1, 1]
     (curve,) = trace_level(switching.composite.obstacles[0].reactive, 0.0, (-4, 4, -4, 4))
-    assert bounds[2] < curve.points[:, 1].min()  # the reactive area is in view
+    assert bounds[1, 0] < curve.points[:, 1].min()  # the reactive area is in view
     fig = scenario_figure(switching, [escape], "Simulation II")
     ax = fig.axes[0]
     assert ax.get_title() == "Simulation II"
@@ -642,8 +645,8 @@ def test_scenario_figure_of_a_switching_run_frames_it_and_colours_by_mode(escape
 
 
 def test_scenario_figure_in_3d_draws_the_surfaces_the_path_and_the_runs(field4, runs4):
-    box = scenario_bounds(field4, list(runs4))
-    assert len(box) == 6 and box[4] < -1.0 and box[5] > 1.0  # the reactive sphere, radius 1 at z = 0
+    bounds = scenario_bounds(field4, list(runs4))
+    assert bounds.shape == (3, 2) and bounds[2, 0] < -1.0 and bounds[2, 1] > 1.0  # the sphere, radius 1
     fig = scenario_figure(field4, list(runs4))
     ax = fig.axes[0]
     assert ax.name == "3d" and len(ax.collections) == 2  # the repulsive and the reactive sphere
@@ -652,14 +655,52 @@ def test_scenario_figure_in_3d_draws_the_surfaces_the_path_and_the_runs(field4, 
     plt.close(fig)
 
 
-def test_plotting_reexports_the_figures_and_names_what_it_lacks():
-    import gvfield.plot.figures as figures
-    import gvfield.plot.planar as plotting
+def test_every_plotting_name_has_one_home():
+    """Each public name of the plotting modules is defined in the one module that lists it (no
+    re-exports, no module ``__getattr__``), and an unknown name is an AttributeError."""
+    import importlib
 
-    assert plotting.field_figure is figures.field_figure
-    assert plotting.save_scenario_figure is figures.save_scenario_figure
-    with pytest.raises(AttributeError, match="no_such_plot"):
-        plotting.no_such_plot  # noqa: B018
+    modules = [
+        "animation",
+        "boundaries",
+        "equilibria",
+        "fields",
+        "figures",
+        "spatial",
+        "style",
+        "trajectories",
+    ]
+    homes: dict[str, str] = {}
+    for name in modules:
+        module = importlib.import_module(f"gvfield.plot.{name}")
+        assert not hasattr(module, "__getattr__")
+        for public in module.__all__:
+            assert public not in homes, f"{public} is listed by {homes.get(public)} and {name}"
+            homes[public] = name
+            value = getattr(module, public)
+            if callable(value) and hasattr(value, "__module__"):
+                assert value.__module__ == module.__name__, public
+        with pytest.raises(AttributeError, match="no_such_plot"):
+            module.no_such_plot  # noqa: B018
+    assert {"plot_field", "plot_boundaries", "field_figure", "animate", "REGION_COLORS"} <= set(homes)
+
+
+@pytest.mark.parametrize(
+    "draw",
+    [
+        lambda field: plot_field(field, (-4, 4, -4, 4)),
+        lambda field: plot_boundaries(field, (-4, 4, -4, 4)),
+        lambda field: field_figure(field, (-4, 4, -4, 4)),
+        lambda field: plot_field(field, ((4, -4), (-4, 4))),  # low > high
+        lambda field: plot_boundaries(field, ((-4, 4), (-4, np.inf))),
+        lambda field: plot_field(field, ((-4, 4), (-4, 4), (-1, 1))),  # (3, 2) in the plane
+        lambda field: level_lines(field.path, 0.0, (-4, 4, -4, 4)),
+    ],
+)
+def test_a_view_is_bounds_of_shape_n_by_2_and_anything_else_is_named(field, draw):
+    with pytest.raises(ParameterError, match=r"^bounds: must be an array of shape \(2, 2\).*low < high; got"):
+        draw(field)
+    plt.close("all")
 
 
 def test_a_baseline_is_drawn_with_its_own_vectors():
@@ -668,7 +709,7 @@ def test_a_baseline_is_drawn_with_its_own_vectors():
 
     baseline = BarrierFilter(first())
     fig, ax = plt.subplots()
-    artists = plot_field(baseline, (-3, 3, -3, 3), 9, ax=ax)
+    artists = plot_field(baseline, ((-3, 3), (-3, 3)), 9, ax=ax)
     for region, quiver in artists.items():  # coloured by the regions of the wrapped composite field
         assert np.all(baseline.composite.regions(np.asarray(quiver.get_offsets())).kind == region)
     tails = np.concatenate([np.asarray(q.get_offsets()) for q in artists.values()])
@@ -677,5 +718,5 @@ def test_a_baseline_is_drawn_with_its_own_vectors():
     expected = baseline(tails, on_singular="zero")
     expected = expected / np.maximum(np.linalg.norm(expected, axis=-1, keepdims=True), 1e-300)
     assert np.allclose(drawn, expected, atol=1e-12)
-    plot_boundaries(baseline, (-3, 3, -3, 3), ax=ax)
+    plot_boundaries(baseline, ((-3, 3), (-3, 3)), ax=ax)
     plt.close(fig)

@@ -26,20 +26,17 @@ import numpy as np
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
+from ..geometry.contours import Bounds
 from ..geometry.equilibria import Equilibrium, mixed_equilibria
 from ..geometry.space_curves import SpaceCurve, trace_curve
 from ..plot.animation import animate
+from ..plot.boundaries import plot_boundaries
+from ..plot.equilibria import plot_equilibria
+from ..plot.fields import plot_field
 from ..plot.figures import composite_construction_figure, field_figure
-from ..plot.planar import (
-    MODE_COLORS,
-    legend_handles,
-    plot_boundaries,
-    plot_equilibria,
-    plot_field,
-    plot_trajectory,
-    trajectory_until,
-)
 from ..plot.spatial import plot_path3d, plot_surface, plot_trajectory3d
+from ..plot.style import MODE_COLORS, legend_handles
+from ..plot.trajectories import plot_trajectory, trajectory_until
 from ..simulation.simulator import Trajectory
 from .simulations import SIMULATION3_SNAPSHOTS, SIMULATION4_POINTS
 
@@ -51,7 +48,7 @@ __all__ = [
     "SIMULATION3_BOUNDS",
     "SIMULATION3_FRAMES",
     "SIMULATION4_BALL_LEVEL",
-    "SIMULATION4_BOX",
+    "SIMULATION4_BOUNDS",
     "SIMULATION4_POSES",
     "SWITCHING_BOUNDS",
     "construction_figure",
@@ -67,25 +64,26 @@ __all__ = [
 #: Simulation I's obstacles as the published figure draws them: the regions φᵢ ≤ cᵢ − 0.2, − 0.1, − 0.2,
 #: − 0.2, − 0.3 (inside the repulsive areas).
 SIMULATION1_OBSTACLE_LEVELS = (-0.92, -0.82, -0.4, -0.4, -0.53)
-SIMULATION1_BOUNDS = (-3.6, 3.6, -3.0, 3.0)
-SIMULATION2_BOUNDS = (-3.4, 3.4, -4.3, 1.5)
-SWITCHING_BOUNDS = (-3.3, 3.3, -2.6, 1.3)
-SIMULATION3_BOUNDS = (-8.0, 2.0, -1.6, 1.6)
+#: The views of the figures, ``bounds`` ``(2, 2)``: rows (x_min, x_max), (y_min, y_max).
+SIMULATION1_BOUNDS = ((-3.6, 3.6), (-3.0, 3.0))
+SIMULATION2_BOUNDS = ((-3.4, 3.4), (-4.3, 1.5))
+SWITCHING_BOUNDS = ((-3.3, 3.3), (-2.6, 1.3))
+SIMULATION3_BOUNDS = ((-8.0, 2.0), (-1.6, 1.6))
 #: The frame times of ``simulation3.gif`` (0–12.6 s, 5 frames a second of simulated time, shown at 10 per
 #: second: the obstacle passes, the robots return to the path and reach the left of the view).
 SIMULATION3_FRAMES = np.linspace(0.0, 12.6, 64)
 #: The view of ``construction.png``: the obstacle and the arc of the path through it.
-CONSTRUCTION_BOUNDS = (-1.6, 1.6, -2.8, -1.2)
+CONSTRUCTION_BOUNDS = ((-1.6, 1.6), (-2.8, -1.2))
 TRAJECTORY_COLOR = "magenta"
-#: Simulation IV's figure: the box drawn, the level of φ drawn as the obstacle itself (a ball of radius 0.4
-#: inside the repulsive sphere of radius √0.28 ≈ 0.53; the paper does not give its size) and the times of
-#: the pose triangles.
-SIMULATION4_BOX = (-4.0, 2.8, -3.4, 3.4, -1.2, 1.2)
+#: Simulation IV's figure: the box drawn (``bounds`` ``(3, 2)``), the level of φ drawn as the obstacle itself
+#: (a ball of radius 0.4 inside the repulsive sphere of radius √0.28 ≈ 0.53; the paper does not give its
+#: size) and the times of the pose triangles.
+SIMULATION4_BOUNDS = ((-4.0, 2.8), (-3.4, 3.4), (-1.2, 1.2))
 SIMULATION4_BALL_LEVEL = -0.84
 SIMULATION4_POSES = (0.0, 3.0, 6.0, 9.0, 12.0, 18.0, 24.0)
 
 
-def _faint_field(field: Any, bounds: tuple, ax: Any, density: int = 25, t: float = 0.0) -> None:
+def _faint_field(field: Any, bounds: Bounds, ax: Any, density: int = 25, t: float = 0.0) -> None:
     """The field's arrows coloured by region, faint (a background for trajectories)."""
     for quiver in plot_field(field, bounds, density, t, ax).values():
         quiver.set_alpha(0.22)
@@ -112,7 +110,9 @@ def simulation1_field_figure(field: Any) -> Any:
     return field_figure(field, title=r"Simulation I: the composite vector field $\chi_c$")
 
 
-def simulation1_figure(field: Any, runs: Mapping[Any, Trajectory], bounds: tuple = SIMULATION1_BOUNDS) -> Any:
+def simulation1_figure(
+    field: Any, runs: Mapping[Any, Trajectory], bounds: Bounds = SIMULATION1_BOUNDS
+) -> Any:
     """The paper's Fig. "Simulation I": trajectories (magenta) from their starts, obstacles and boundaries.
 
     Parameters
@@ -122,7 +122,7 @@ def simulation1_figure(field: Any, runs: Mapping[Any, Trajectory], bounds: tuple
     runs
         The trajectories by start (drawn in order, magenta, a dot at each start).
     bounds
-        The view ``(x_min, x_max, y_min, y_max)``.
+        The view ``(2, 2)``: rows (x_min, x_max), (y_min, y_max).
 
     Returns
     -------
@@ -144,7 +144,7 @@ def simulation1_figure(field: Any, runs: Mapping[Any, Trajectory], bounds: tuple
 def simulation2_figure(
     field: Any,
     runs: Mapping[Any, Trajectory],
-    bounds: tuple = SIMULATION2_BOUNDS,
+    bounds: Bounds = SIMULATION2_BOUNDS,
     equilibria: Sequence[Equilibrium] | None = None,
 ) -> Any:
     """Simulation II with the composite field only: every trajectory ends at the stable equilibrium.
@@ -156,7 +156,7 @@ def simulation2_figure(
     runs
         The trajectories by start (magenta).
     bounds
-        The view ``(x_min, x_max, y_min, y_max)``.
+        The view ``(2, 2)``: rows (x_min, x_max), (y_min, y_max).
     equilibria
         The equilibria marked by type; default :func:`~gvfield.geometry.equilibria.mixed_equilibria` of
         ``field``.
@@ -290,14 +290,14 @@ def save_simulation3_animation(field: Any, point: Trajectory, car: Trajectory, p
 def _simulation4_panel(ax: Any, field: Any, path: SpaceCurve, point: Trajectory, car: Trajectory) -> None:
     """The scene of Simulation IV on one 3D axes (drawn in this order: surfaces, path, trajectories)."""
     obstacle = field.obstacles[0]
-    plot_surface(obstacle.reactive, SIMULATION4_BALL_LEVEL, ax, SIMULATION4_BOX, color="red", alpha=1.0)
-    plot_surface(obstacle.reactive, obstacle.c, ax, SIMULATION4_BOX, color="magenta", alpha=0.3)
-    plot_surface(obstacle.reactive, 0.0, ax, SIMULATION4_BOX, color="orange", alpha=0.18)
+    plot_surface(obstacle.reactive, SIMULATION4_BALL_LEVEL, ax, SIMULATION4_BOUNDS, color="red", alpha=1.0)
+    plot_surface(obstacle.reactive, obstacle.c, ax, SIMULATION4_BOUNDS, color="magenta", alpha=0.3)
+    plot_surface(obstacle.reactive, 0.0, ax, SIMULATION4_BOUNDS, color="orange", alpha=0.18)
     plot_path3d(path, ax, zorder=5)
     plot_trajectory3d(car, ax, color="magenta", poses=SIMULATION4_POSES, lw=2.4)  # under the blue one
     plot_trajectory3d(point, ax, color="tab:blue", poses=SIMULATION4_POSES)
-    low, high = SIMULATION4_BOX[::2], SIMULATION4_BOX[1::2]
-    ax.set(xlim=(low[0], high[0]), ylim=(low[1], high[1]), zlim=(low[2], high[2]))
+    xlim, ylim, zlim = SIMULATION4_BOUNDS
+    ax.set(xlim=xlim, ylim=ylim, zlim=zlim)
     ax.set(xlabel="x", ylabel="y", zlabel="z")
     ax.set_aspect("equal")
 

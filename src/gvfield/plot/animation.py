@@ -1,6 +1,6 @@
 """Animations of planar runs as GIFs (matplotlib's PillowWriter): moving obstacles move, robots leave a trail.
 
-:func:`animate` draws the boundaries (:func:`gvfield.plot.planar.plot_boundaries`) and, per frame k at
+:func:`animate` draws the boundaries (:func:`gvfield.plot.boundaries.plot_boundaries`) and, per frame k at
 time t_k, redraws the level sets of the moving obstacles at t_k (their φᵢ(·, t_k) = 0 and = cᵢ, and the
 obstacle itself), each robot's trail (its positions up to t_k, the last one interpolated) and the robot:
 a triangle along its heading for a car (a unicycle's state (x, y, θ)), a dot for a single integrator.
@@ -20,8 +20,12 @@ import numpy as np
 from matplotlib.animation import FuncAnimation, PillowWriter
 
 from ..errors import ParameterError
-from .planar import Bounds, _composite, plot_boundaries, plot_trajectory, trajectory_until, update_boundaries
+from ..geometry.contours import Bounds, checked_bounds
+from ..model.components import composite_of
+from .boundaries import plot_boundaries, update_boundaries
 from .spatial import headings
+from .style import DEFAULT_BOUNDS
+from .trajectories import plot_trajectory, trajectory_until
 
 __all__ = ["Animation", "animate"]
 
@@ -40,7 +44,7 @@ class Animation:
     times
         The time of each frame, ``(frames,)``.
     artists
-        The boundaries (keys of :func:`gvfield.plot.planar.plot_boundaries`), ``"trail[j]"`` and
+        The boundaries (keys of :func:`gvfield.plot.boundaries.plot_boundaries`), ``"trail[j]"`` and
         ``"robot[j]"`` (``Line2D``) per trajectory j, and ``"clock"`` (the ``Text`` "title  t = … s" at the
         top left).
     update
@@ -73,7 +77,7 @@ def animate(
     fps: float = 15,
     t: Any = None,
     frames: int = 80,
-    bounds: Bounds = (-4, 4, -4, 4),
+    bounds: Bounds = DEFAULT_BOUNDS,
     colors: Sequence[str] | None = None,
     labels: Sequence[str] | None = None,
     trail: float | None = None,
@@ -99,13 +103,13 @@ def animate(
     t
         The frame times ``(frames,)``; default ``frames`` times evenly from 0 to the last trajectory's end.
     bounds
-        (x_min, x_max, y_min, y_max) of the view (and of the level sets).
+        The view (and the box of the level sets), ``(2, 2)``: rows (x_min, x_max), (y_min, y_max).
     colors, labels
         Per trajectory (default :data:`ROBOT_COLORS`; no labels).
     trail
         The length of the trail in seconds (None: the whole trajectory so far).
     fill
-        The obstacles as red regions (``fill`` of :func:`~gvfield.plot.planar.plot_boundaries`).
+        The obstacles as red regions (``fill`` of :func:`~gvfield.plot.boundaries.plot_boundaries`).
     resolution
         Grid points per side of the level sets redrawn per frame.
     dpi, figsize
@@ -122,10 +126,11 @@ def animate(
     if not runs:
         raise ParameterError("trajectories", "a trajectory or a non-empty sequence of them", trajectories)
     times = _frame_times(t, frames, runs)
-    composite = _composite(field)
-    width, height = bounds[1] - bounds[0], bounds[3] - bounds[2]
+    composite = composite_of(field)
+    box = checked_bounds(bounds, 2)
+    width, height = box[:, 1] - box[:, 0]
     fig, ax = plt.subplots(figsize=figsize or (7.0, max(2.5, 7.0 * height / width + 0.45)))
-    artists = plot_boundaries(field, bounds, resolution, float(times[0]), ax, fill=fill)
+    artists = plot_boundaries(field, box, resolution, float(times[0]), ax, fill=fill)
     colors = list(colors or ROBOT_COLORS)
     for j, run in enumerate(runs):
         label = labels[j] if labels else None
@@ -138,7 +143,7 @@ def animate(
     fig.tight_layout()
 
     def update(k: int) -> list:
-        changed = update_boundaries(artists, composite, bounds, float(times[k]), resolution, fill=fill)
+        changed = update_boundaries(artists, composite, box, float(times[k]), resolution, fill=fill)
         for j, run in enumerate(runs):
             changed += _move_robot(artists, j, run, composite.dim, float(times[k]), trail)
         artists["clock"].set_text(f"{title}{'  ' if title else ''}t = {times[k]:.2f} s")

@@ -2,8 +2,9 @@
 the figures and GIF of a scenario run (``gvfield run``: ``trajectories.png``, ``animation.gif``); the
 demo's reproductions of the paper's other figures are in :mod:`gvfield.paper.figures`.
 
-Re-exported by :mod:`gvfield.plot.planar`. Every function returns the matplotlib figure (the ``save_*``
-functions write it, close it and return the file; :func:`save_figure` does so for any figure).
+Every function returns the matplotlib figure (the ``save_*`` functions write it, close it and return the
+file; :func:`save_figure` does so for any figure). A view is ``bounds`` ``(n, 2)``: rows (low, high) per
+coordinate.
 """
 
 from __future__ import annotations
@@ -19,18 +20,16 @@ import numpy as np
 from matplotlib.lines import Line2D
 
 from ..errors import GvfieldError
+from ..geometry.contours import Bounds
 from ..geometry.level_curves import sublevel_box
+from ..model.components import composite_of
 from ..switching.field import SwitchingField
-from .planar import (
-    MODE_COLORS,
-    Bounds,
-    _composite,
-    legend_handles,
-    plot_boundaries,
-    plot_field,
-    plot_trajectory,
-)
+from .animation import animate
+from .boundaries import plot_boundaries
+from .fields import plot_field
 from .spatial import plot_path3d, plot_surface, plot_trajectory3d, surface_mesh
+from .style import DEFAULT_BOUNDS, MODE_COLORS, legend_handles
+from .trajectories import plot_trajectory
 
 __all__ = [
     "CONSTRUCTION_PANELS",
@@ -52,9 +51,10 @@ _MODES = {1: "the composite field χ_c", 2: "the perturbed reactive field χ_Rδ
 
 
 def field_figure(
-    field: Any, bounds: Bounds = (-4, 4, -4, 4), density: int = 31, title: str | None = None
+    field: Any, bounds: Bounds = DEFAULT_BOUNDS, density: int = 31, title: str | None = None
 ) -> Any:
-    """A figure of the field's arrows coloured by region, the boundaries and a legend; returns the figure."""
+    """A figure of the field's arrows coloured by region, the boundaries and a legend in the view
+    ``bounds`` ``(2, 2)``; returns the figure."""
     fig, ax = plt.subplots(figsize=(7, 7))
     plot_field(field, bounds, density, ax=ax)
     plot_boundaries(field, bounds, ax=ax)
@@ -83,12 +83,13 @@ def composite_construction_figure(
     """The paper's Fig. "Construction of the composite vector field" (eq. eqcompvf_single), five panels.
 
     (a) χ̂_P, (b) χ̂_R (of ``obstacle``), (c) S χ̂_P, (d) Z χ̂_R and (e) χ_c = S χ̂_P + Z χ̂_R, each with
-    the boundaries; arrows have their tails at the grid points (``density`` per side). (a), (b) are unit
-    fields; (c)–(e) are drawn at their true lengths (a unit vector 0.7 grid spacings long), so that the
-    weights S and Z show: S χ̂_P fades out from the reactive to the repulsive boundary and Z χ̂_R the other
-    way, and (e) is their sum. In (a)–(d) the path field is red and the reactive field green; in (e) the
-    arrows are coloured by region: green in the closed repulsive area, blue in the mixed area, red outside
-    the reactive area. Returns the figure (panels ``fig.axes[0:5]``, each with the artists of
+    the boundaries in the view ``bounds`` ``(2, 2)``; arrows have their tails at the grid points
+    (``density`` per side). (a), (b) are unit fields; (c)–(e) are drawn at their true lengths (a unit
+    vector 0.7 grid spacings long), so that the weights S and Z show: S χ̂_P fades out from the reactive
+    to the repulsive boundary and Z χ̂_R the other way, and (e) is their sum. In (a)–(d) the path field
+    is red and the reactive field green; in (e) the arrows are coloured by region: green in the closed
+    repulsive area, blue in the mixed area, red outside the reactive area. Returns the figure (panels
+    ``fig.axes[0:5]``, each with the artists of
     :func:`plot_field` and :func:`plot_boundaries`).
     """
     fig = plt.figure(figsize=(12, 6.4), layout="constrained")
@@ -132,11 +133,11 @@ def save_figure(fig: Any, path: Any, dpi: float = 130) -> Path:
 
 
 # -- a scenario run -------------------------------------------------------------------------------------
-def scenario_bounds(field: Any, trajectories: Sequence[Any], margin: float = 0.08) -> tuple[float, ...]:
-    """A view ``(x_min, x_max, y_min, y_max)`` (and ``z_min, z_max`` in ℝ³) holding the trajectories'
+def scenario_bounds(field: Any, trajectories: Sequence[Any], margin: float = 0.08) -> np.ndarray:
+    """A view ``bounds`` ``(n, 2)`` (rows (low, high) of x, y, and z in ℝ³) holding the trajectories'
     positions and every obstacle's reactive area (a moving one's at the first and the last time), each
     axis enlarged on both sides by ``margin`` times its extent (at least 0.3)."""
-    composite = _composite(field, planar=False)
+    composite = composite_of(field, planar=False)
     n = composite.dim
     points = [run.states[:, :n] for run in trajectories]
     end = max((float(run.t[-1]) for run in trajectories), default=0.0)
@@ -148,19 +149,18 @@ def scenario_bounds(field: Any, trajectories: Sequence[Any], margin: float = 0.0
     stack = np.vstack(points)
     low, high = np.nanmin(stack, axis=0), np.nanmax(stack, axis=0)
     pad = np.maximum(margin * (high - low), 0.3)
-    return tuple(float(v) for pair in zip(low - pad, high + pad, strict=True) for v in pair)
+    return np.column_stack([low - pad, high + pad])
 
 
 def _reactive_extent(phi: Any, n: int, t: float, points: list) -> np.ndarray:
     """Two opposite corners ``(2, n)`` of a box around the reactive area {φ < 0} (NaN if not found)."""
-    if n == 2:
-        box = sublevel_box(phi, 0.0, t=t)
-        return np.array([[box[0], box[2]], [box[1], box[3]]])
+    if n == 2:  # rows (low, high) of x and y, transposed to the corners (low, high)
+        return np.asarray(sublevel_box(phi, 0.0, t=t), dtype=float).reshape(2, 2).T
     stack = np.vstack(points) if points else np.zeros((1, 3))
     low, high = stack.min(axis=0), stack.max(axis=0)
-    grown = np.ravel(np.column_stack([low - 2 * (high - low) - 2, high + 2 * (high - low) + 2]))
+    grown = np.column_stack([low - 2 * (high - low) - 2, high + 2 * (high - low) + 2])
     try:
-        mesh = surface_mesh(phi, 0.0, box=grown, resolution=(9, 17), t=t).reshape(-1, 3)
+        mesh = surface_mesh(phi, 0.0, bounds=grown, resolution=(9, 17), t=t).reshape(-1, 3)
     except GvfieldError:  # not star-shaped from the box's lowest point, or outside the box
         return np.full((1, 3), np.nan)
     return np.array([np.nanmin(mesh, axis=0), np.nanmax(mesh, axis=0)])
@@ -175,12 +175,13 @@ def scenario_figure(field: Any, trajectories: Sequence[Any], title: str | None =
     reactive and repulsive surfaces, the path curve (traced from the first trajectory's end) and the
     trajectories with five poses each.
     """
-    composite = _composite(field, planar=False)
+    composite = composite_of(field, planar=False)
     if composite.dim == 3:
         return _scenario_figure3d(composite, trajectories, title)
     switching = isinstance(field, SwitchingField)
     bounds = scenario_bounds(field, trajectories)
-    height = min(10.0, max(2.4, 8 * (bounds[3] - bounds[2]) / (bounds[1] - bounds[0]) + 1.2))
+    width, depth = bounds[:, 1] - bounds[:, 0]
+    height = min(10.0, max(2.4, 8 * depth / width + 1.2))
     fig, ax = plt.subplots(figsize=(8, height), layout="constrained")
     plot_boundaries(
         field, bounds, ax=ax, equal_level=switching, delta_level=True if switching else None, fill=True
@@ -203,17 +204,18 @@ def scenario_figure(field: Any, trajectories: Sequence[Any], title: str | None =
 def _scenario_figure3d(composite: Any, trajectories: Sequence[Any], title: str | None) -> Any:
     fig = plt.figure(figsize=(8, 7))
     ax = fig.add_subplot(projection="3d", computed_zorder=False)
-    box = scenario_bounds(composite, trajectories)
+    bounds = scenario_bounds(composite, trajectories)
     for obstacle in composite.obstacles:
         for level, color, alpha in ((obstacle.c, "magenta", 0.3), (0.0, "orange", 0.18)):
             with suppress(GvfieldError):  # no interior point in the view: the surface is not drawn
-                plot_surface(obstacle.reactive, level, ax, box, color=color, alpha=alpha)
+                plot_surface(obstacle.reactive, level, ax, bounds, color=color, alpha=alpha)
     if trajectories:
         with suppress(GvfieldError):  # the first trajectory did not end near the path: no path curve
             plot_path3d(composite, ax, seed=trajectories[0].states[-1, :3], zorder=5)
     for run in trajectories:
         plot_trajectory3d(run, ax, color=TRAJECTORY_COLOR, poses=np.linspace(run.t[0], run.t[-1], 5))
-    ax.set(xlim=box[0:2], ylim=box[2:4], zlim=box[4:6], xlabel="x", ylabel="y", zlabel="z", title=title or "")
+    (xlim, ylim, zlim) = (tuple(row) for row in bounds)
+    ax.set(xlim=xlim, ylim=ylim, zlim=zlim, xlabel="x", ylabel="y", zlabel="z", title=title or "")
     ax.set_aspect("equal")
     return fig
 
@@ -231,8 +233,6 @@ def save_scenario_animation(field: Any, trajectories: Sequence[Any], path: Any, 
 
     ``options`` go to :func:`~gvfield.plot.animation.animate` (e.g. ``frames``, ``fps``, ``trail``).
     """
-    from .animation import animate
-
     options = {"bounds": scenario_bounds(field, trajectories), "frames": 80, **options}
     movie = animate(field, list(trajectories), Path(path), **options)
     plt.close(movie.figure)

@@ -3,8 +3,8 @@
 :func:`surface_mesh` finds a level surface φ = L of an implicit function of ℝ³ as a (polar angle ×
 azimuth) grid of vertices, by bisection along rays from an interior point; :func:`plot_surface` draws it
 as a mesh, :func:`plot_path3d` the path curve φ₁ = φ₂ = 0 (red) and :func:`plot_trajectory3d` a trajectory
-with pose triangles. ``ax=None`` creates a 3D axes; every function returns its artists. Re-exported by
-:mod:`gvfield.plot.planar`.
+with pose triangles. ``ax=None`` creates a 3D axes; every function returns its artists. A box is
+``bounds`` ``(3, 2)``: rows (low, high) of x, y and z.
 """
 
 from __future__ import annotations
@@ -16,13 +16,14 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from ..errors import ParameterError
+from ..geometry.contours import Bounds, checked_bounds
 from ..geometry.space_curves import SpaceCurve, trace_curve
 from ..model.composite import CompositeField
 from ..model.curve_path import CurvePath
+from .style import PATH_COLOR
 
 __all__ = [
-    "BOX3D",
-    "PATH_COLOR",
+    "BOUNDS3D",
     "headings",
     "plot_path3d",
     "plot_surface",
@@ -30,11 +31,8 @@ __all__ = [
     "surface_mesh",
 ]
 
-#: The desired path's colour, in the plane and in ℝ³ (re-exported by :mod:`gvfield.plot.planar`).
-PATH_COLOR = "red"
-
-#: The default box (xmin, xmax, ymin, ymax, zmin, zmax) of the 3D functions.
-BOX3D = (-4.0, 4.0, -4.0, 4.0, -4.0, 4.0)
+#: The default box of the 3D functions: ``bounds`` ``(3, 2)``, rows (low, high) of x, y and z.
+BOUNDS3D = ((-4.0, 4.0), (-4.0, 4.0), (-4.0, 4.0))
 TRAJECTORY3D_COLOR = "tab:blue"
 
 
@@ -43,14 +41,6 @@ def _axes3d(ax: Any) -> Any:
         fig = plt.figure(figsize=(7, 6))
         ax = fig.add_subplot(projection="3d")
     return ax
-
-
-def _box(box: Any) -> np.ndarray:
-    """The box as ``(3, 2)`` rows (low, high) from (xmin, xmax, ymin, ymax, zmin, zmax)."""
-    rows = np.asarray(box, dtype=float).reshape(-1)
-    if rows.shape != (6,) or not np.all(np.isfinite(rows)) or np.any(rows[1::2] <= rows[::2]):
-        raise ParameterError("box", "(xmin, xmax, ymin, ymax, zmin, zmax) with each min < max", box)
-    return rows.reshape(3, 2)
 
 
 def _interior_point(phi: Any, box: np.ndarray, t: float) -> np.ndarray:
@@ -119,7 +109,7 @@ def surface_mesh(
     level: float = 0.0,
     *,
     center: Any = None,
-    box: Any = BOX3D,
+    bounds: Bounds = BOUNDS3D,
     resolution: tuple[int, int] = (25, 49),
     t: float = 0.0,
 ) -> np.ndarray:
@@ -140,8 +130,8 @@ def surface_mesh(
         The level of the surface.
     center
         The interior point; default: the point of a 21³ grid of the box where φ is smallest.
-    box
-        (xmin, xmax, ymin, ymax, zmin, zmax): the rays end at its boundary.
+    bounds
+        The box ``(3, 2)`` (rows (low, high) of x, y, z): the rays end at its boundary.
     resolution
         Number of polar angles in [0, π] and of azimuths in [0, 2π] (the last repeats the first, so
         the mesh is closed).
@@ -158,12 +148,12 @@ def surface_mesh(
     ParameterError
         For a bad box or resolution, or a ``center`` where φ is not below ``level``.
     """
-    bounds = _box(box)
+    box = checked_bounds(bounds, 3)
     polar, azimuth = (int(n) for n in resolution)
     if polar < 2 or azimuth < 3:
         raise ParameterError("resolution", "(polar ≥ 2, azimuth ≥ 3)", resolution)
-    c = _interior_point(phi, bounds, t) if center is None else np.asarray(center, dtype=float)
-    inside = c.shape == (3,) and bool(np.all((bounds[:, 0] < c) & (c < bounds[:, 1])))
+    c = _interior_point(phi, box, t) if center is None else np.asarray(center, dtype=float)
+    inside = c.shape == (3,) and bool(np.all((box[:, 0] < c) & (c < box[:, 1])))
     if not inside or not float(phi.value(c, t)) < level:
         raise ParameterError("center", f"a point inside the box where φ < level = {level:g}", c.tolist())
     theta, psi = np.meshgrid(
@@ -171,7 +161,7 @@ def surface_mesh(
     )
     directions = np.stack([np.sin(theta) * np.cos(psi), np.sin(theta) * np.sin(psi), np.cos(theta)], axis=-1)
     flat = directions.reshape(-1, 3)
-    low, high = _first_crossing(phi, level, c, flat, _ray_lengths(c, flat, bounds), t)
+    low, high = _first_crossing(phi, level, c, flat, _ray_lengths(c, flat, box), t)
     best = _bisect(phi, level, c, flat, low, high, t)
     return best.reshape(polar, azimuth, 3)
 
@@ -180,7 +170,7 @@ def plot_surface(
     phi: Any,
     level: float = 0.0,
     ax: Any = None,
-    box: Any = BOX3D,
+    bounds: Bounds = BOUNDS3D,
     *,
     center: Any = None,
     resolution: tuple[int, int] = (25, 49),
@@ -189,28 +179,31 @@ def plot_surface(
     alpha: float = 0.25,
     **style: Any,
 ) -> Any:
-    """The level surface φ = ``level`` as a mesh (:func:`surface_mesh`), one face per grid cell.
+    """The level surface φ = ``level`` in the box ``bounds`` ``(3, 2)`` as a mesh (:func:`surface_mesh`),
+    one face per grid cell.
 
     ``style`` goes to :meth:`~mpl_toolkits.mplot3d.axes3d.Axes3D.plot_surface` (e.g. ``shade``,
     ``zorder``). Returns the :class:`~mpl_toolkits.mplot3d.art3d.Poly3DCollection`.
     """
     ax = _axes3d(ax)
-    mesh = surface_mesh(phi, level, center=center, box=box, resolution=resolution, t=t)
+    mesh = surface_mesh(phi, level, center=center, bounds=bounds, resolution=resolution, t=t)
     style = {"linewidth": 0.0, "edgecolor": "none", "antialiased": True, **style}
     return ax.plot_surface(*np.moveaxis(mesh, -1, 0), rstride=1, cstride=1, color=color, alpha=alpha, **style)
 
 
-def plot_path3d(path: Any, ax: Any = None, *, seed: Any = None, box: Any = None, **style: Any) -> list[Any]:
+def plot_path3d(
+    path: Any, ax: Any = None, *, seed: Any = None, bounds: Bounds | None = None, **style: Any
+) -> list[Any]:
     """The path curve φ₁ = φ₂ = 0 through (a point near) ``seed``, in red (:func:`trace_curve`).
 
     ``path`` is a :class:`~gvfield.model.curve_path.CurvePath` in ℝ³ or a composite field with one (then
-    ``seed`` is required; ``box`` is the search box ``(3, 2)`` of
+    ``seed`` is required; ``bounds`` is the search box ``(3, 2)`` of
     :func:`~gvfield.geometry.space_curves.trace_curve`), or a curve it traced already (a
     :class:`~gvfield.geometry.space_curves.SpaceCurve`, to draw it on several axes). A closed curve is drawn
     closed; ``style`` goes to ``ax.plot``. Returns the artists (one line).
     """
     ax = _axes3d(ax)
-    curve = path if isinstance(path, SpaceCurve) else trace_curve(_curve_path3d(path, seed), seed, box=box)
+    curve = path if isinstance(path, SpaceCurve) else trace_curve(_curve_path3d(path, seed), seed, box=bounds)
     points = np.vstack([curve.points, curve.points[:1]]) if curve.closed else curve.points
     return ax.plot(*points.T, **{"color": PATH_COLOR, "lw": 1.6, **style})
 
