@@ -32,9 +32,12 @@ from gvfield import (
     zero_in,
     zero_out,
 )
+from gvfield.baselines import BarrierFilter
+from gvfield.model.components import composite_of
 from gvfield.model.curve_path import CurvePath
 from gvfield.model.guiding import GuidingField, normalize
 from gvfield.model.primitives import circle, ellipse
+from gvfield.paper import simulation2_switching, simulation4
 
 BACKENDS = ("numpy", "compiled")
 #: Simulation I: obstacle centres (the critical points of the ellipses; the Cassini saddle) and min φᵢ.
@@ -675,3 +678,17 @@ def test_constructor_validation(kwargs: dict, name: str, rule: str) -> None:
 def test_dimension_message_gives_the_dimension() -> None:
     with pytest.raises(ParameterError, match=r"got 3$"):
         CompositeField(circle((0, 0), 2), [Obstacle("x**2 + y**2 + z**2 - 1", c=-0.5, v=(1, 0, 0))])
+
+
+def test_composite_of_finds_the_composite_field_behind_a_system() -> None:
+    switching = simulation2_switching()
+    assert composite_of(switching.composite) is switching.composite
+    assert composite_of(switching) is switching.composite  # a switching field: its χ_c
+    baseline = BarrierFilter(switching.composite)
+    assert composite_of(baseline) is switching.composite  # a baseline: the field it wraps
+    spatial = simulation4()
+    assert composite_of(spatial, planar=False) is spatial
+    with pytest.raises(ParameterError, match="field: must be a planar CompositeField"):
+        composite_of(spatial)
+    with pytest.raises(ParameterError, match="field: must be a CompositeField"):
+        composite_of(circle((0, 0), 1), planar=False)

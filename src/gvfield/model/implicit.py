@@ -7,9 +7,9 @@ ever ask an implicit function for its value, gradient ∇φ, Hessian ∇²φ, ti
 :class:`Implicit` holds one sympy expression and derives all of these exactly.
 
 The numbers of an expression are kept apart from its structure: every number that is not an exponent
-becomes a parameter (``x**2/9 + y**2 - 1`` has the structure ``x**2*p0 + y**2 + p1`` and the numbers
-``(1/9, -1)``). Two functions that differ only in their numbers share lambdified NumPy functions and
-compiled kernels.
+becomes a parameter (``x**2/9 + y**2 - 1`` has the structure ``_p0 + _p1*x**2 + y**2`` and the numbers
+``(-1, 1/9)``). Two functions that differ only in their numbers share lambdified NumPy functions and
+compiled kernels (:mod:`gvfield.model.templates` derives them, cached by structure).
 
 >>> phi = Implicit("x**2/9 + y**2 - 1")
 >>> phi.value([[3.0, 0.0], [0.0, 0.0]])
