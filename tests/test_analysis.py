@@ -1,4 +1,5 @@
-"""Equilibria, their types and Poincaré indices (analysis.py), against closed forms and the paper."""
+"""Equilibria, their types and Poincaré indices (geometry.equilibria, geometry.poincare), against closed forms
+and the paper; every system simulate takes."""
 
 from __future__ import annotations
 
@@ -8,9 +9,19 @@ import numpy as np
 import pytest
 from helpers import lifted_simulation2, lifted_switching
 
-from gvfield import CompositeField, Implicit, Obstacle, ParameterError, find_equilibria, poincare_index
-from gvfield.geometry.equilibria import KINDS, Equilibrium, classify
+from gvfield import (
+    CompositeField,
+    Implicit,
+    Obstacle,
+    ParameterError,
+    SwitchingField,
+    find_equilibria,
+    poincare_index,
+)
+from gvfield.baselines import PotentialFieldFollower
+from gvfield.geometry.equilibria import KINDS, Equilibrium, classify, mixed_equilibria
 from gvfield.geometry.level_curves import trace_level
+from gvfield.geometry.points import checked_bounds, grid, newton, unique, unique_indices
 from gvfield.model.primitives import circle, superellipse
 from gvfield.paper import simulation1, simulation2, simulation3
 
@@ -112,8 +123,8 @@ def test_lemma_a_common_limitation_on_simulation1() -> None:
     # inside): so the mixed area holds one more saddle than nodes, foci and centres (here: one saddle)
     field = simulation1()
     for obstacle in field.obstacles[:4]:
-        (repulsive,) = trace_level(obstacle.reactive, obstacle.c, (-4, 4, -4, 4))
-        (reactive,) = trace_level(obstacle.reactive, 0.0, (-4, 4, -4, 4))
+        (repulsive,) = trace_level(obstacle.reactive, obstacle.c, ((-4, 4), (-4, 4)))
+        (reactive,) = trace_level(obstacle.reactive, 0.0, ((-4, 4), (-4, 4)))
         assert poincare_index(field, repulsive) == 1
         assert poincare_index(field, reactive) == 0
 
@@ -135,8 +146,12 @@ def test_search_arguments_are_validated() -> None:
         find_equilibria("x")
     with pytest.raises(ParameterError, match=r"^bounds: must be given for a field without obstacles"):
         find_equilibria(CompositeField(Implicit("x**2 + y**2 - 1")))
-    with pytest.raises(ParameterError, match=r"^bounds: must be finite \(low, high\) pairs"):
+    with pytest.raises(
+        ParameterError, match=r"^bounds: must be an array of shape \(2, 2\): one row \(low, high\)"
+    ):
         find_equilibria(simulation2(), bounds=[(1, 0), (0, 1)])
+    with pytest.raises(ParameterError, match=r"^bounds: must be an array of shape \(2, 2\)"):
+        find_equilibria(simulation2(), bounds=(-4, 4, -4, 4))  # a flat box is refused
     with pytest.raises(ParameterError, match=r"^resolution: must be an integer ≥ 4"):
         find_equilibria(simulation2(), resolution=2)
     path_only = find_equilibria(CompositeField(Implicit("x**2 + y**2 - 1")), bounds=[(-2, 2), (-2, 2)])
@@ -152,8 +167,8 @@ def test_a_reactive_area_holding_the_paths_singular_point_has_no_saddle() -> Non
     assert not [e for e in found if not e.singular]
     (centre,) = [e for e in found if e.singular and e.obstacle is None]
     assert centre.region == "mixed" and np.allclose(centre.point, 0.0)
-    (repulsive,) = trace_level(obstacle.reactive, obstacle.c, (-5, 5, -5, 5))
-    (reactive,) = trace_level(obstacle.reactive, 0.0, (-5, 5, -5, 5))
+    (repulsive,) = trace_level(obstacle.reactive, obstacle.c, ((-5, 5), (-5, 5)))
+    (reactive,) = trace_level(obstacle.reactive, 0.0, ((-5, 5), (-5, 5)))
     assert poincare_index(field, repulsive) == 1 and poincare_index(field, reactive) == 1
 
 
@@ -180,3 +195,60 @@ def test_a_moving_obstacle_is_searched_where_it_is_at_time_t() -> None:
         assert saddle.kind == "saddle" and abs(saddle.point[0] - (-5 + 0.5 * t)) < 2.0
         value = float(field.obstacles[0].reactive.value(saddle.point, t))
         assert value == pytest.approx(field.equal_levels[0], abs=1e-9)
+
+
+# -- every system simulate takes -----------------------------------------------------------------------
+def test_a_switching_field_has_the_equilibria_and_indices_of_its_mode_one_field(sim2: tuple) -> None:
+    # the paper's Section V: mode 1 is χ_c, so the switching field's equilibria are the composite field's
+    field, found = sim2
+    switching = SwitchingField(field)
+    assert [e.as_dict() for e in find_equilibria(switching)] == [e.as_dict() for e in found]
+    assert [e.as_dict() for e in mixed_equilibria(switching)] == [
+        e.as_dict() for e in found if not e.singular
+    ]
+    for e in (e for e in found if e.region == "mixed"):
+        ring = circle_points(e.point, 1e-3)
+        assert (
+            poincare_index(switching, ring)
+            == poincare_index(field, ring)
+            == (-1 if e.kind == "saddle" else 1)
+        )
+
+
+def test_a_baselines_equilibria_are_refused_with_the_reason_and_its_index_is_its_own() -> None:
+    field = simulation2()
+    baseline = PotentialFieldFollower(field)
+    with pytest.raises(ParameterError, match=r"^system: must be a CompositeField or a SwitchingField: a "):
+        find_equilibria(baseline)
+    with pytest.raises(ParameterError, match=r"is a field of its own, not the composite field χ_c"):
+        mixed_equilibria(baseline)
+    ring = circle_points(np.array([3.0, 3.0]), 0.5)
+    own = poincare_index(lambda p: baseline(p, on_singular="nan"), ring)
+    assert poincare_index(baseline, ring) == own
+    with pytest.raises(ParameterError, match=r"^field: must be a planar field"):
+        poincare_index(lifted_simulation2(), ring)
+    with pytest.raises(ParameterError, match=r"^field: must be a CompositeField or SwitchingField"):
+        find_equilibria(field.path)
+
+
+# -- the search's building blocks (geometry.points) ------------------------------------------------------
+def test_grid_deduplication_and_newton() -> None:
+    box = checked_bounds([(0, 1), (-1, 1)], 2)
+    seeds = grid(box, 5)
+    assert seeds.shape == (25, 2) and np.array_equal(seeds[[0, -1]], [[0, -1], [1, 1]])
+    points = np.array([[0.0, 0.0], [1e-9, 0.0], [1.0, 0.0], [1.0 + 5e-7, 0.0]])
+    assert unique(points, 1e-6).tolist() == [[0.0, 0.0], [1.0, 0.0]]
+    assert unique_indices(points, [1e-6, 1e-6, 1e-6, 1e-7]).tolist() == [0, 2, 3]  # a radius per point
+    assert unique(np.zeros((0, 3)), 1.0).shape == (0, 3)
+    # the zeros of F(x, y) = (x² − 1, y) from a grid: ±1, each to round-off, none from the line x = 0
+    found = newton(lambda x: (np.stack([x[:, 0] ** 2 - 1, x[:, 1]], -1), _jacobian(x)), seeds, reach=2.0)
+    assert sorted({round(float(p[0]), 12) for p in found}) == [1.0]  # the seeds have x ≥ 0
+    assert np.max(np.abs(found - [1.0, 0.0])) < 1e-12
+    with pytest.raises(ParameterError, match=r"^bounds: must be an array of shape \(2, 2\)"):
+        checked_bounds((0, 1, -1, 1), 2)
+
+
+def _jacobian(x: np.ndarray) -> np.ndarray:
+    jac = np.zeros((len(x), 2, 2))
+    jac[:, 0, 0], jac[:, 1, 1] = 2 * x[:, 0], 1.0
+    return jac

@@ -1,4 +1,4 @@
-"""The paper's assumptions checked on good and deliberately bad planar scenarios (conditions.py)."""
+"""The paper's assumptions checked on good and deliberately bad planar scenarios (gvfield.verify)."""
 
 from __future__ import annotations
 
@@ -9,6 +9,7 @@ import pytest
 from helpers import lifted_simulation2
 
 from gvfield import CompositeField, Implicit, Obstacle, ParameterError, find_equilibria
+from gvfield.baselines import PotentialFieldFollower
 from gvfield.model.primitives import cassini, circle, ellipse
 from gvfield.paper import (
     SIMULATION2_STARTS,
@@ -19,6 +20,8 @@ from gvfield.paper import (
     simulation3,
     simulation4,
 )
+from gvfield.verify.assumptions import ADVICE as ASSUMPTION_ADVICE
+from gvfield.verify.assumptions import path_bounds
 from gvfield.verify.checks import (
     Check,
     Report,
@@ -30,6 +33,8 @@ from gvfield.verify.checks import (
     check_theorem1,
     check_theorem2,
 )
+from gvfield.verify.report import advised
+from gvfield.verify.theorems import ADVICE as THEOREM_ADVICE
 
 
 def verdicts(checks: tuple[Check, ...]) -> dict[str, str]:
@@ -76,7 +81,7 @@ def test_a_repulsive_boundary_in_two_pieces_fails() -> None:
 
 
 def test_only_planar_fields() -> None:
-    with pytest.raises(ParameterError, match=r"^composite: must be a planar CompositeField"):
+    with pytest.raises(ParameterError, match=r"^field: must be a planar CompositeField"):
         check_assumptions(simulation4())
     with pytest.raises(ValueError, match=r"^verdict: must be one of"):
         Check("x", "maybe")
@@ -149,7 +154,7 @@ def test_a_path_through_a_critical_point_is_not_a_regular_value() -> None:
     lemniscate = CompositeField(
         cassini((1.5, 0.0), (-1.5, 0.0), 1.5**4), [Obstacle(circle((3, 0), 0.5), c=-0.2)]
     )
-    checks = {c.name: c for c in check_assumptions(lemniscate, box=(-4, 4, -3, 3))}
+    checks = {c.name: c for c in check_assumptions(lemniscate, bounds=((-4, 4), (-3, 3)))}
     assert checks["regular value, path"].verdict == "fails"
     assert "[-0.0, -0.0]" in checks["regular value, path"].figures["error"]
     assert checks["assumption 2"].verdict == "undecided"
@@ -245,3 +250,53 @@ def test_the_report_prints_and_serializes() -> None:
     assert text.splitlines()[0].startswith("check") and "stable node (equilibrium)" in text
     with pytest.raises(ValueError, match=r"^verdict: must be one of"):
         Report((), "fine", "")
+
+
+# -- one advice lookup, every system simulate takes -----------------------------------------------------
+def test_advice_is_looked_up_for_any_check_name() -> None:
+    # one function gives the assumptions' and the theorems' advice; a name without advice leaves its check
+    # as it is (one of the two copies it replaces raised StopIteration there)
+    unknown = Check("a check without advice", "fails", {"x": 1.0}, "why")
+    for table in (ASSUMPTION_ADVICE, THEOREM_ADVICE):
+        assert advised(unknown, table) == unknown
+    failed = advised(Check("assumption 2", "fails"), ASSUMPTION_ADVICE)
+    assert failed.advice == ASSUMPTION_ADVICE["assumption 2"]
+    assert advised(Check("theorem 1 C.3, obstacle 0", "undecided"), THEOREM_ADVICE).advice.startswith(
+        "simulate longer"
+    )
+    held = Check("assumption 2", "holds")
+    assert advised(held, ASSUMPTION_ADVICE) is held
+
+
+def test_the_checks_take_every_system_simulate_takes() -> None:
+    switching = simulation2_switching()
+    composite = switching.composite
+    baseline = PotentialFieldFollower(composite)
+    # the assumptions concern the path and the obstacles, which every such system shares
+    expected = [c.as_dict() for c in check_assumptions(composite)]
+    for system in (switching, baseline):
+        assert [c.as_dict() for c in check_assumptions(system)] == expected
+    yuri = [c.as_dict() for c in check_assumption_yuri(composite)]
+    assert [c.as_dict() for c in check_assumption_yuri(baseline)] == yuri
+    # the conditions of χ_c: a switching field's mode-1 field; a baseline is another method's field
+    found = find_equilibria(composite)
+    limitation = [c.as_dict() for c in check_limitation(composite, found)]
+    assert [c.as_dict() for c in check_limitation(switching, found)] == limitation
+    refused = r"^system: must be a CompositeField or a SwitchingField: a PotentialFieldFollower is a field"
+    for function in (check, lambda s: check_theorem1(s, found=found), lambda s: check_limitation(s, found)):
+        with pytest.raises(ParameterError, match=refused):
+            function(baseline)
+    with pytest.raises(ParameterError, match=r"^system: must be a SwitchingField \(Theorem 2"):
+        check_theorem2(composite)
+    with pytest.raises(ParameterError, match=r"^field: must be a CompositeField or SwitchingField"):
+        check("not a system")
+
+
+def test_the_search_box_is_bounds_of_shape_n_2() -> None:
+    field = CompositeField(circle((0, 0), 2), [Obstacle(circle((3, 0), 0.5), c=-0.2)])
+    given = {c.name: c.verdict for c in check_assumptions(field, bounds=((-4, 4), (-3, 3)))}
+    assert given == {c.name: c.verdict for c in check_assumptions(field)}
+    assert path_bounds(field).shape == (2, 2)
+    for function in (check_assumptions, check_assumption_yuri):
+        with pytest.raises(ParameterError, match=r"^bounds: must be an array of shape \(2, 2\)"):
+            function(field, bounds=(-4, 4, -3, 3))  # a flat box is refused

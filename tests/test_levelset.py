@@ -1,4 +1,4 @@
-"""Level curves as polylines and curve–curve intersections (gvfield.geometry.level_curves).
+"""Level curves as polylines and curve–curve intersections (gvfield.geometry.level_curves, curve_zeros).
 
 Every polyline vertex must lie on its level to 1e-10, closed curves must close, the number of
 components in a search box must be right, and intersections must satisfy both equations — checked
@@ -16,16 +16,12 @@ import pytest
 from numpy.testing import assert_allclose
 
 from gvfield import Implicit, ParameterError
-from gvfield.geometry.level_curves import (
-    closed_levels,
-    curve_intersections,
-    lowest_point,
-    sublevel_box,
-    trace_level,
-    zeros_along,
-)
+from gvfield.geometry.curve_zeros import curve_intersections, zeros_along
+from gvfield.geometry.level_curves import closed_levels, sublevel_bounds, trace_level
+from gvfield.geometry.level_surfaces import lowest_point
 from gvfield.model.primitives import cassini, circle, ellipse, line
 
+BOUNDS_RULE = "an array of shape (2, 2): one row (low, high) per coordinate, finite, with low < high"
 CURVED_SQUARE = Implicit("2*x**4 + 2*(y + 1)**4 - 3*x**2*(y + 1)**2 - 2")
 
 
@@ -43,7 +39,7 @@ def closes(curve) -> None:
 
 
 def test_circle() -> None:
-    (curve,) = trace_level(circle((0.5, -1.0), 1.5), 0.0, (-3, 3, -4, 2))
+    (curve,) = trace_level(circle((0.5, -1.0), 1.5), 0.0, ((-3, 3), (-4, 2)))
     on_level(curve)
     closes(curve)
     assert_allclose(np.hypot(*(curve.points - (0.5, -1.0)).T), 1.5, atol=1e-12)
@@ -57,14 +53,14 @@ def test_circle() -> None:
 def test_levels_of_a_circle() -> None:
     phi = circle((0, 0), 1)  # x² + y² − 1 = L is the circle of radius √(1 + L)
     for level in (-0.9, -0.5, 0.5, 3.0):
-        (curve,) = trace_level(phi, level, (-3, 3, -3, 3))
+        (curve,) = trace_level(phi, level, ((-3, 3), (-3, 3)))
         on_level(curve)
         assert_allclose(curve.area, math.pi * (1 + level), rtol=2e-3)
-    assert trace_level(phi, -1.5, (-3, 3, -3, 3)) == ()
+    assert trace_level(phi, -1.5, ((-3, 3), (-3, 3))) == ()
 
 
 def test_rotated_ellipse() -> None:
-    (curve,) = trace_level(ellipse((2, 0), (1, 0.5), angle=math.pi / 4), 0.0, (0, 4, -2, 2))
+    (curve,) = trace_level(ellipse((2, 0), (1, 0.5), angle=math.pi / 4), 0.0, ((0, 4), (-2, 2)))
     on_level(curve)
     closes(curve)
     assert_allclose(curve.area, math.pi * 0.5, rtol=2e-3)
@@ -74,7 +70,7 @@ def test_rotated_ellipse() -> None:
 @pytest.mark.parametrize(("constant", "count"), [(1.5, 1), (0.9, 2), (0.5, 2), (3.0, 1)])
 def test_cassini_oval(constant: float, count: int) -> None:
     # ((x−1)² + y²)((x+1)² + y²) = C: one curve around both foci for C > 1, two for C < 1
-    curves = trace_level(cassini((1, 0), (-1, 0), constant), 0.0, (-3, 3, -3, 3))
+    curves = trace_level(cassini((1, 0), (-1, 0), constant), 0.0, ((-3, 3), (-3, 3)))
     assert len(curves) == count
     for curve in curves:
         on_level(curve)
@@ -89,55 +85,58 @@ def test_cassini_oval(constant: float, count: int) -> None:
 
 def test_the_curved_square() -> None:
     for level in (0.0, 0.5, -0.75, -1.4):
-        (curve,) = trace_level(CURVED_SQUARE, level, (-3, 3, -4, 2))
+        (curve,) = trace_level(CURVED_SQUARE, level, ((-3, 3), (-4, 2)))
         on_level(curve)
         closes(curve)
         assert curve.contains([0.0, -1.0])
     # the reactive boundary passes through the origin (φ(0, 0) = 0)
-    (boundary,) = trace_level(CURVED_SQUARE, 0.0, (-3, 3, -4, 2))
+    (boundary,) = trace_level(CURVED_SQUARE, 0.0, ((-3, 3), (-4, 2)))
     assert boundary.distance([0.0, 0.0]) < 1e-3
 
 
 def test_components_in_a_search_box() -> None:
     phi = Implicit("0.25 - (sin(x)*sin(y))**2")  # |sin x sin y| = 1/2: a closed curve in each π × π cell
-    curves = trace_level(phi, 0.0, (0.01, 6.27, 0.01, 6.27))
+    curves = trace_level(phi, 0.0, ((0.01, 6.27), (0.01, 6.27)))
     assert len(curves) == 4 and all(c.closed for c in curves)
     for curve in curves:
         on_level(curve)
     centres = np.array([(a, b) for a in (1, 3) for b in (1, 3)]) * math.pi / 2
     assert sorted(sum(c.contains(centres)) for c in curves) == [1, 1, 1, 1]
-    assert len(trace_level(phi, 0.0, (0.01, 3.13, 0.01, 3.13))) == 1
-    assert len(trace_level(phi, 0.0, (0.01, 3.13, 0.01, 9.41))) == 3
+    assert len(trace_level(phi, 0.0, ((0.01, 3.13), (0.01, 3.13)))) == 1
+    assert len(trace_level(phi, 0.0, ((0.01, 3.13), (0.01, 9.41)))) == 3
 
 
 def test_a_curve_leaving_the_box_is_open() -> None:
-    (curve,) = trace_level(line((0, 0), (1, 1)), 0.0, (-1, 1, -1, 1))
+    (curve,) = trace_level(line((0, 0), (1, 1)), 0.0, ((-1, 1), (-1, 1)))
     assert not curve.closed and curve.area == 0.0
     on_level(curve)
     # it runs from outside the box to outside the box, along E∇φ = (1, 1)/√2
     assert np.all(np.abs(curve.points[0]) > 1) and np.all(np.abs(curve.points[-1]) > 1)
     assert curve.points[-1][0] > curve.points[0][0]
-    (arc,) = trace_level(circle((1, 0), 1), 0.0, (-1, 1, -1, 1))  # half a circle in the box
+    (arc,) = trace_level(circle((1, 0), 1), 0.0, ((-1, 1), (-1, 1)))  # half a circle in the box
     assert not arc.closed
     on_level(arc)
 
 
 def test_closed_levels_grows_the_box() -> None:
-    curves, box = closed_levels(circle((0, 0), 2), 0.0, (-1, 3, -1, 1))
-    assert len(curves) == 1 and curves[0].closed and box[1] - box[0] > 4
+    curves, bounds = closed_levels(circle((0, 0), 2), 0.0, ((-1, 3), (-1, 1)))
+    assert len(curves) == 1 and curves[0].closed and bounds.shape == (2, 2)
+    assert bounds[0, 1] - bounds[0, 0] > 4 and np.all(bounds[:, 0] < -1) and np.all(bounds[:, 1] > [3, 1])
     with pytest.raises(ParameterError, match=r"^level: must be a level whose set \{φ = level\} is bounded"):
-        closed_levels(line((0, 0), (1, 0)), 0.0, (-1, 1, -1, 1))
+        closed_levels(line((0, 0), (1, 0)), 0.0, ((-1, 1), (-1, 1)))
 
 
-def test_sublevel_box() -> None:
+def test_sublevel_bounds() -> None:
     assert_allclose(lowest_point(CURVED_SQUARE), (0.0, -1.0), atol=1e-3)
-    x0, x1, y0, y1 = sublevel_box(CURVED_SQUARE)
-    (curve,) = trace_level(CURVED_SQUARE, 0.0, (x0, x1, y0, y1))
+    bounds = sublevel_bounds(CURVED_SQUARE)
+    assert bounds.shape == (2, 2)
+    (x0, x1), (y0, y1) = bounds
+    (curve,) = trace_level(CURVED_SQUARE, 0.0, bounds)
     assert curve.closed
     assert x0 < curve.points[:, 0].min() and curve.points[:, 0].max() < x1
     assert y0 < curve.points[:, 1].min() and curve.points[:, 1].max() < y1
     with pytest.raises(ParameterError, match=r"^phi: must be below -5"):
-        sublevel_box(circle((0, 0), 1), -5.0)
+        sublevel_bounds(circle((0, 0), 1), -5.0)
 
 
 def test_a_critical_level() -> None:
@@ -145,9 +144,9 @@ def test_a_critical_level() -> None:
     with pytest.raises(
         ParameterError, match=r"^level: must be a regular value of φ \(the level curve cannot"
     ):
-        trace_level(Implicit("x**2 + y**2"), 0.0, (-1, 1, -1, 1))
+        trace_level(Implicit("x**2 + y**2"), 0.0, ((-1, 1), (-1, 1)))
     # the lemniscate (C = 1, ∇φ = 0 at the origin on the level) is followed through its crossing
-    (curve,) = trace_level(cassini((1, 0), (-1, 0), 1.0), 0.0, (-2, 2, -2, 2))
+    (curve,) = trace_level(cassini((1, 0), (-1, 0), 1.0), 0.0, ((-2, 2), (-2, 2)))
     on_level(curve)
     assert_allclose(curve.area, 2.0, rtol=1e-3)
 
@@ -159,7 +158,7 @@ def both_hold(curve, other, points: np.ndarray, level: float = 0.0) -> None:
 
 
 def test_circle_and_ellipse_meet_four_times() -> None:
-    (curve,) = trace_level(circle((0, 0), 1), 0.0, (-2, 2, -2, 2))
+    (curve,) = trace_level(circle((0, 0), 1), 0.0, ((-2, 2), (-2, 2)))
     other = ellipse((0, 0), (2, 0.5))  # x²/4 + 4y² = 1 and x² + y² = 1: x² = 4/5, y² = 1/5
     points = curve_intersections(curve, other)
     both_hold(curve, other, points)
@@ -183,7 +182,7 @@ def test_circle_and_ellipse_meet_four_times() -> None:
     ],
 )
 def test_number_of_intersections(other, count: int) -> None:
-    (curve,) = trace_level(circle((0, 0), 1), 0.0, (-2, 2, -2, 2))
+    (curve,) = trace_level(circle((0, 0), 1), 0.0, ((-2, 2), (-2, 2)))
     points = curve_intersections(curve, other)
     assert len(points) == count
     both_hold(curve, other, points)
@@ -192,7 +191,7 @@ def test_number_of_intersections(other, count: int) -> None:
 @pytest.mark.parametrize("gap", [1e-3, 1e-6, 1e-9])
 def test_near_tangent_pairs_are_found(gap: float) -> None:
     # the line y = 1 − gap meets the unit circle at x = ±√(1 − (1 − gap)²), within one segment
-    (curve,) = trace_level(circle((0, 0), 1), 0.0, (-2, 2, -2, 2))
+    (curve,) = trace_level(circle((0, 0), 1), 0.0, ((-2, 2), (-2, 2)))
     other = line((0, 1 - gap), (1, 0))
     points = curve_intersections(curve, other)
     x = math.sqrt(1 - (1 - gap) ** 2)
@@ -207,14 +206,14 @@ def test_near_tangent_pairs_are_found(gap: float) -> None:
 
 
 def test_exact_tangency_gives_at_most_one_point() -> None:
-    (curve,) = trace_level(circle((0, 0), 1), 0.0, (-2, 2, -2, 2))
+    (curve,) = trace_level(circle((0, 0), 1), 0.0, ((-2, 2), (-2, 2)))
     points = curve_intersections(curve, line((0, 1), (1, 0)))
     assert len(points) <= 1
     assert_allclose(points, np.tile([0.0, 1.0], (len(points), 1)), atol=1e-6)
 
 
 def test_intersections_with_a_level_of_the_other_function() -> None:
-    (curve,) = trace_level(CURVED_SQUARE, 0.5, (-3, 3, -4, 2))
+    (curve,) = trace_level(CURVED_SQUARE, 0.5, ((-3, 3), (-4, 2)))
     path = Implicit("x**2/9 + y**2 - 1")
     points = curve_intersections(curve, path, 0.0)
     both_hold(curve, path, points)
@@ -227,7 +226,7 @@ def test_intersections_with_a_level_of_the_other_function() -> None:
 
 
 def test_zeros_along_a_curve() -> None:
-    (curve,) = trace_level(circle((0, 0), 2), 0.0, (-3, 3, -3, 3))
+    (curve,) = trace_level(circle((0, 0), 2), 0.0, ((-3, 3), (-3, 3)))
     zeros = zeros_along(curve, lambda p: p[:, 0] * p[:, 1])  # the four axis points
     assert len(zeros) == 4
     assert_allclose(np.sort(np.abs(zeros).max(axis=1)), [2, 2, 2, 2], atol=1e-12)
@@ -237,7 +236,7 @@ def test_zeros_along_a_curve() -> None:
 
 
 def test_curve_geometry() -> None:
-    (curve,) = trace_level(circle((0, 0), 1), 0.0, (-2, 2, -2, 2))
+    (curve,) = trace_level(circle((0, 0), 1), 0.0, ((-2, 2), (-2, 2)))
     assert_allclose(curve.distance([[0.0, 0.0], [3.0, 0.0]]), [1.0, 2.0], atol=1e-3)
     assert curve.contains([[0.0, 0.0], [0.9, 0.0], [1.1, 0.0]]).tolist() == [True, True, False]
     assert_allclose(curve.project([[2.0, 0.0], [0.0, -0.5]]), [[1.0, 0.0], [0.0, -1.0]], atol=1e-14)
@@ -248,8 +247,10 @@ def test_curve_geometry() -> None:
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"box": (1, -1, -1, 1)}, "box: must be (x_min, x_max, y_min, y_max) with x_min < x_max"),
-        ({"box": (0, 1, 0)}, "box: must be a sequence of 4 numbers"),
+        ({"bounds": ((1, -1), (-1, 1))}, f"bounds: must be {BOUNDS_RULE}; got ((1, -1), (-1, 1))"),
+        ({"bounds": (0, 1, 0)}, f"bounds: must be {BOUNDS_RULE}; got (0, 1, 0)"),
+        ({"bounds": (-2, 2, -2, 2)}, f"bounds: must be {BOUNDS_RULE}; got (-2, 2, -2, 2)"),  # flat: refused
+        ({"bounds": ((0, 1), (0, float("inf")))}, f"bounds: must be {BOUNDS_RULE}"),
         ({"resolution": 4}, "resolution: must be an integer >= 8; got 4"),
         ({"resolution": 10.0}, "resolution: must be an integer >= 8; got 10.0"),
         ({"max_angle": 1.0}, "max_angle: must be at most 0.5 (radians); got 1.0"),
@@ -261,7 +262,7 @@ def test_curve_geometry() -> None:
     ],
 )
 def test_validation(kwargs: dict, message: str) -> None:
-    arguments = {"phi": circle((0, 0), 1), "level": 0.0, "box": (-2, 2, -2, 2)} | kwargs
-    phi, level, box = arguments.pop("phi"), arguments.pop("level"), arguments.pop("box")
+    arguments = {"phi": circle((0, 0), 1), "level": 0.0, "bounds": ((-2, 2), (-2, 2))} | kwargs
+    phi, level, bounds = arguments.pop("phi"), arguments.pop("level"), arguments.pop("bounds")
     with pytest.raises(ParameterError, match="^" + re.escape(message)):
-        trace_level(phi, level, box, **arguments)
+        trace_level(phi, level, bounds, **arguments)

@@ -1,4 +1,4 @@
-"""Tracing path curves in ℝⁿ (spacecurve), and the shared continuation of planar level curves."""
+"""Tracing path curves in ℝⁿ (geometry.space_curves), and the shared continuation of planar level curves."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from gvfield import ParameterError
-from gvfield.geometry.level_curves import curve_intersections, zeros_along
+from gvfield.geometry.curve_zeros import curve_intersections, zeros_along
 from gvfield.geometry.space_curves import trace_curve
 from gvfield.model.curve_path import CurvePath
 from gvfield.model.primitives import plane, sphere
@@ -46,7 +46,7 @@ def test_the_curve_runs_in_the_paths_direction_of_travel() -> None:
 
 def test_an_open_curve_is_clipped_at_the_box_and_followed_both_ways() -> None:
     line = CurvePath(["y", "z"])  # the x axis, travelled along ∇y × ∇z = +x
-    curve = trace_curve(line, [0.0, 0.1, 0.0], box=[(-2, 3), (-1, 1), (-1, 1)])
+    curve = trace_curve(line, [0.0, 0.1, 0.0], bounds=[(-2, 3), (-1, 1), (-1, 1)])
     assert not curve.closed
     assert curve.points[0, 0] < -2 and curve.points[-1, 0] > 3
     assert np.all(np.diff(curve.points[:, 0]) > 0)
@@ -83,8 +83,10 @@ def test_a_curve_in_four_dimensions() -> None:
         ({"path": "z"}, "path", "a CurvePath"),
         ({"seed": [1.0, 0.0]}, "seed", ""),
         ({"seed": [0.0, 0.0, 0.0]}, "seed", "a point close enough to the curve"),
-        ({"box": [(0, 1)]}, "box", "finite \\(low, high\\) bounds"),
-        ({"box": [(2, 3), (-1, 1), (-1, 1)]}, "box", "low < high per coordinate, with the seed inside"),
+        ({"bounds": [(0, 1)]}, "bounds", "an array of shape \\(3, 2\\): one row \\(low, high\\)"),
+        ({"bounds": [(1, 0), (-1, 1), (-1, 1)]}, "bounds", "an array of shape \\(3, 2\\)"),
+        ({"bounds": (-2, 2, -1, 1, -1, 1)}, "bounds", "an array of shape \\(3, 2\\)"),
+        ({"bounds": [(2, 3), (-1, 1), (-1, 1)]}, "bounds", "a box that holds the seed"),
         ({"max_angle": 1.0}, "max_angle", "at most 0.5"),
         ({"max_step": 0.0}, "max_step", "positive"),
         ({"tol": -1.0}, "tol", "positive"),

@@ -14,7 +14,7 @@ from functools import cache
 
 import numpy as np
 import pytest
-from helpers import central_jacobian, newton_to_level
+from helpers import central_jacobian, lifted_simulation2, newton_to_level
 from numpy.testing import assert_allclose
 from scipy.integrate import solve_ivp
 
@@ -22,7 +22,9 @@ from gvfield import CompositeField, Implicit, Obstacle, ParameterError, Singular
 from gvfield.model.hybrid import COMPOSITE, HybridField, Mode
 from gvfield.model.primitives import circle, ellipse
 from gvfield.paper import simulation1
+from gvfield.switching import planar, spatial
 from gvfield.switching.field import SwitchingField
+from gvfield.switching.setup import ObstacleSwitching, geometry_module, obstacle_switching
 
 SQUARE = "2*x**4 + 2*(y + 1)**4 - 3*x**2*(y + 1)**2 - 2"
 #: Simulation I: ε below |c|/2 for the obstacles with c = −0.2, −0.23
@@ -435,3 +437,21 @@ def test_exit_balls_stay_out_of_the_other_reactive_areas():
                     assert np.all(obstacle.reactive.value(disk) > 0.0)
             checked += 1
     assert checked > 0
+
+
+def test_the_construction_is_one_entry_point_per_obstacle() -> None:
+    # SwitchingField builds each obstacle's ObstacleSwitching with setup.obstacle_switching, on the geometry
+    # of the plane (traced curves) or of ℝⁿ (sampled surfaces), chosen by dimension
+    field = sim1()
+    composite = field.composite
+    side = geometry_module(composite)
+    assert side is planar and geometry_module(lifted_simulation2()) is spatial
+    geometry = tuple(side.obstacle_geometry(composite, i) for i in range(len(composite.obstacles)))
+    for i, s in enumerate(field.switching):
+        again = obstacle_switching(composite, geometry, i, EPS1[i], 0.5, 0.4, None)
+        assert isinstance(again, ObstacleSwitching) and again.reason == s.reason
+        assert (again.delta, again.eps_o, again.enabled) == (s.delta, s.eps_o, s.enabled)
+        assert np.array_equal(again.exits, s.exits) and np.array_equal(again.normals, s.normals)
+        assert again.boundary.points.shape == s.boundary.points.shape
+    with pytest.raises(ParameterError, match=r"^epsilon\[0\]: must be below min"):
+        obstacle_switching(composite, geometry, 0, 1.0, 0.5, 0.4, None)

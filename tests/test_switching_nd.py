@@ -7,8 +7,8 @@ import pytest
 from helpers import lifted_simulation2, lifted_switching, simulation4_switching
 
 from gvfield import Implicit, SwitchingField, simulate
+from gvfield.geometry.level_surfaces import ball_sample, sample_level
 from gvfield.paper import SIMULATION2_STARTS, simulation2, simulation4
-from gvfield.switching.spatial import ball_sample, sample_level
 
 LIFTED = lifted_simulation2()
 SQUARE = LIFTED.obstacles[0]

@@ -13,12 +13,12 @@ from .errors import GvfieldError as GvfieldError
 from .errors import ParameterError as ParameterError
 from .errors import ScenarioError as ScenarioError
 from .errors import SingularPointError as SingularPointError
+from .geometry.curve_zeros import curve_intersections as curve_intersections
 from .geometry.equilibria import Equilibrium as Equilibrium
 from .geometry.equilibria import find_equilibria as find_equilibria
-from .geometry.equilibria import poincare_index as poincare_index
 from .geometry.level_curves import LevelCurve as LevelCurve
-from .geometry.level_curves import curve_intersections as curve_intersections
 from .geometry.level_curves import trace_level as trace_level
+from .geometry.poincare import poincare_index as poincare_index
 from .geometry.space_curves import SpaceCurve as SpaceCurve
 from .geometry.space_curves import trace_curve as trace_curve
 from .geometry.tangent_zeros import TangentZeros as TangentZeros
@@ -68,8 +68,8 @@ from .simulation.robots import Unicycle as Unicycle
 from .simulation.simulator import Event as Event
 from .simulation.simulator import Trajectory as Trajectory
 from .simulation.simulator import simulate as simulate
-from .switching.field import ObstacleSwitching as ObstacleSwitching
 from .switching.field import SwitchingField as SwitchingField
+from .switching.setup import ObstacleSwitching as ObstacleSwitching
 from .verify.checks import Report as Report
 from .verify.checks import check as check
 

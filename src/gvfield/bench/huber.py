@@ -123,7 +123,7 @@ def huber_protocol(
 def _figures(composite: CompositeField, positions: np.ndarray, norms: np.ndarray, dt: float) -> dict:
     from ..geometry.level_curves import trace_level
 
-    (path,) = trace_level(composite.path, 0.0, (-5.0, 5.0, -5.0, 5.0))  # the circle, traced
+    (path,) = trace_level(composite.path, 0.0, ((-5.0, 5.0), (-5.0, 5.0)))  # the circle, traced
     distance = path.distance(positions.reshape(-1, 2)).reshape(positions.shape[:2])
     velocity = np.diff(positions, axis=0) / dt  # u_k (unit, or 0 where the field vanished)
     acceleration = np.diff(velocity, axis=0) / dt

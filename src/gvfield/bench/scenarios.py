@@ -195,7 +195,7 @@ def draw_scenario(family: str, seed: int, index: int) -> BenchScenario | str:
 
 def _first_failure(composite: CompositeField, t_final: float) -> str:
     if composite.moving:
-        checks = check_assumptions_over(composite, np.linspace(0.0, t_final, 11), box=None)
+        checks = check_assumptions_over(composite, np.linspace(0.0, t_final, 11))
     else:
         checks = check_assumptions(composite)
     for check in checks:

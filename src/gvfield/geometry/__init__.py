@@ -1,5 +1,9 @@
-"""Geometry of the model's sets and fields: predictor–corrector continuation, planar level curves, path
-curves in ℝⁿ, tangent zeros of reactive fields, and the equilibria and Poincaré indices of a field.
+"""Geometry of the model's sets and fields: search boxes, seed grids and Newton's method (``points``);
+predictor–corrector continuation (``continuation``); planar level curves (``level_curves``), zeros along
+traced curves (``curve_zeros``), path curves in ℝⁿ (``space_curves``), ray samples of level surfaces
+(``level_surfaces``); tangent zeros of reactive fields (``tangent_zeros``); the equilibria of a field
+(``equilibria``) and Poincaré indices (``poincare``), for every system the simulator takes (``systems``);
+level lines on a grid for the figures (``contours``).
 
 Imports :mod:`gvfield.model` and :mod:`gvfield.kernels`.
 """

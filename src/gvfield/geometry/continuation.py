@@ -1,4 +1,4 @@
-"""Predictor–corrector continuation of a curve {φ₁ = L₁, …, φₘ = Lₘ} in ℝⁿ, m = n − 1 (internal).
+"""Predictor–corrector continuation of a curve {φ₁ = L₁, …, φₘ = Lₘ} in ℝⁿ, m = n − 1.
 
 The curve is followed along its unit tangent τ = ⊗(∇φ₁, …, ∇φₘ)/‖⊗‖ (E∇φ/‖∇φ‖ in the plane, counter-
 clockwise around {φ < L}): a step h along τ, then Gauss–Newton back onto the curve with the minimum-norm
@@ -6,6 +6,12 @@ update ξ ← ξ − Jᵀ(JJᵀ)⁻¹(φ(ξ) − L), J = [∇φᵢᵀ] (for one 
 The step adapts so that τ turns by at most the given angle per step and the corrector stays close to
 the prediction. Used by :mod:`gvfield.geometry.level_curves` (planar level curves) and
 :mod:`gvfield.geometry.space_curves` (paths in ℝⁿ).
+
+Of the package's curve types, two live here: :class:`CurveEquations`, the equations being continued (with
+the tracing tolerances; not a curve's points), and :class:`Polyline`, what a traced curve offers. The
+traced curves themselves are :class:`~gvfield.geometry.level_curves.LevelCurve` (planar) and
+:class:`~gvfield.geometry.space_curves.SpaceCurve` (ℝⁿ); a path given as an intersection of
+hypersurfaces, the model's object, is a :class:`~gvfield.model.curve_path.CurvePath`.
 """
 
 from __future__ import annotations
@@ -21,15 +27,29 @@ from ..errors import ParameterError
 from ..model.cross_product import cross
 from ..model.implicit import ImplicitFunction
 
-__all__ = ["Curve", "Polyline", "march", "polyline_distance", "polyline_segments", "project_onto"]
+__all__ = ["CurveEquations", "Polyline", "march", "polyline_distance", "polyline_segments", "project_onto"]
 
 _MAX_POINTS = 200_000
 _NEWTON = 12
 
 
 @dataclass(frozen=True)
-class Curve:
-    """The functions and levels of a curve, how closely to follow it and where to stop."""
+class CurveEquations:
+    """The equations {φ₁ = L₁, …, φₘ = Lₘ} (at time t) of a curve being continued, how closely to follow
+    it and where to stop.
+
+    Attributes
+    ----------
+    functions, levels
+        φ₁, …, φₘ and L ``(m,)``.
+    t
+        The time at which the functions are evaluated.
+    max_step, cos_angle, tol
+        The longest step; the cosine of the largest turn of the tangent per step; the largest residual
+        ‖φ(ξ) − L‖∞ of a vertex.
+    inside
+        Whether a point ``(n,)`` lies in the search box (the continuation stops at the first outside).
+    """
 
     functions: Sequence[ImplicitFunction]
     levels: np.ndarray
@@ -40,9 +60,11 @@ class Curve:
     inside: Callable[[np.ndarray], bool]
 
     def residual(self, x: np.ndarray) -> np.ndarray:
+        """φ(x) − L, ``(m,)``, at one point ``(n,)``."""
         return np.array([float(f.value(x, self.t)) for f in self.functions]) - self.levels
 
     def gradients(self, x: np.ndarray) -> np.ndarray:
+        """J = [∇φᵢᵀ], ``(m, n)``, at one point ``(n,)``."""
         return np.stack([f.gradient(x, self.t) for f in self.functions])
 
     def tangent(self, x: np.ndarray) -> np.ndarray | None:
@@ -54,7 +76,7 @@ class Curve:
         return w / norm
 
 
-def project_onto(curve: Curve, x: np.ndarray) -> np.ndarray | None:
+def project_onto(curve: CurveEquations, x: np.ndarray) -> np.ndarray | None:
     """Gauss–Newton (minimum-norm steps) from x to the curve; None if it fails to reach ``tol``."""
     y = np.array(x, dtype=float)
     for _ in range(_NEWTON):
@@ -72,7 +94,9 @@ def project_onto(curve: Curve, x: np.ndarray) -> np.ndarray | None:
     return y if np.max(np.abs(curve.residual(y))) <= curve.tol else None
 
 
-def march(curve: Curve, start: np.ndarray, sign: float, critical: Callable[[np.ndarray], None]) -> tuple:
+def march(
+    curve: CurveEquations, start: np.ndarray, sign: float, critical: Callable[[np.ndarray], None]
+) -> tuple:
     """Follow the curve from ``start`` along sign·τ until it closes or leaves ``inside``.
 
     Returns ``(points, closed)``: the list of vertices (the first outside point last for an open
@@ -115,7 +139,7 @@ def _passes(start: np.ndarray, x: np.ndarray, y: np.ndarray) -> bool:
     return 0.0 <= s <= 1.0 and float(np.linalg.norm(start - x - s * d)) <= 0.1 * np.sqrt(dd)
 
 
-def _step(curve: Curve, x: np.ndarray, tau: np.ndarray, h: float, sign: float) -> tuple | None:
+def _step(curve: CurveEquations, x: np.ndarray, tau: np.ndarray, h: float, sign: float) -> tuple | None:
     """Predictor x + hτ, corrector onto the curve; None if it fails, lands far away or turns too much."""
     predicted = x + h * tau
     y = project_onto(curve, predicted)

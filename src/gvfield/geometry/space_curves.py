@@ -3,10 +3,13 @@
 :func:`trace_curve` follows the path from a seed by predictor–corrector continuation
 (:mod:`gvfield.geometry.continuation`): steps along the unit tangent γ⊗(∇φ₁, …, ∇φₙ₋₁)/‖⊗‖ — the path's
 direction of travel — each corrected back onto the curve by minimum-norm Gauss–Newton to round-off. A closed
-curve is returned closed; a curve that leaves the search box is returned open, clipped at the box (and
-followed in both directions from the seed). The result works with
-:func:`gvfield.geometry.level_curves.zeros_along` and
-:func:`gvfield.geometry.level_curves.curve_intersections` as planar level curves do.
+curve is returned closed; a curve that leaves the search box ``bounds`` ``(n, 2)`` is returned open,
+clipped at the box (and followed in both directions from the seed). The result, a :class:`SpaceCurve`,
+is the traced curve of the model's :class:`~gvfield.model.curve_path.CurvePath` (the equations); it works
+with :func:`gvfield.geometry.curve_zeros.zeros_along` and
+:func:`gvfield.geometry.curve_zeros.curve_intersections` as planar level curves do.
+:func:`path_equations` gives the equations continued, for a projection onto the path curve
+(:func:`~gvfield.geometry.continuation.project_onto`).
 
 >>> from gvfield.model.curve_path import CurvePath
 >>> curve = trace_curve(CurvePath(["z", "x**2 + y**2 - 1"]), [1.0, 0.0, 0.1])
@@ -25,14 +28,18 @@ import numpy as np
 from .. import validation
 from ..errors import ParameterError
 from ..model.curve_path import CurvePath
-from .continuation import Curve, Polyline, march, project_onto
+from .continuation import CurveEquations, Polyline, march, project_onto
+from .points import checked_bounds
 
-__all__ = ["SpaceCurve", "trace_curve"]
+__all__ = ["SpaceCurve", "path_equations", "trace_curve"]
 
 
 @dataclass(frozen=True, eq=False)
 class SpaceCurve(Polyline):
-    """One component of a path curve in ℝⁿ: a polyline whose vertices lie on the curve.
+    """One component of a path curve in ℝⁿ, traced: a polyline whose vertices lie on the curve.
+
+    The traced counterpart of a :class:`~gvfield.model.curve_path.CurvePath` (the surfaces whose common
+    zero set the curve is), as :class:`~gvfield.geometry.level_curves.LevelCurve` is of a planar level.
 
     Attributes
     ----------
@@ -43,6 +50,8 @@ class SpaceCurve(Polyline):
         False if the curve leaves the search box (it then ends at its first vertices outside).
     path
         The :class:`~gvfield.model.curve_path.CurvePath`.
+    t
+        The time of the surfaces (they are static: 0).
     """
 
     points: np.ndarray
@@ -68,7 +77,7 @@ class SpaceCurve(Polyline):
     def project(self, points: Any) -> np.ndarray:
         """Points ``(..., n)`` moved onto the curve by minimum-norm Gauss–Newton (unmoved if it fails)."""
         p = np.array(points, dtype=float)
-        curve = _curve(self.path, self.t, 1.0, 0.5, 1e-13, lambda x: True)
+        curve = path_equations(self.path, self.t, tol=1e-13)
         flat = p.reshape(-1, p.shape[-1])
         for k, x in enumerate(flat):
             y = project_onto(curve, x)
@@ -77,16 +86,33 @@ class SpaceCurve(Polyline):
         return flat.reshape(p.shape)
 
 
-def _curve(path: CurvePath, t: float, max_step: float, max_angle: float, tol: float, inside: Any) -> Curve:
+def _anywhere(x: np.ndarray) -> bool:
+    return True
+
+
+def path_equations(
+    path: CurvePath,
+    t: float = 0.0,
+    *,
+    max_step: float = 1.0,
+    max_angle: float = 0.5,
+    tol: float = 1e-12,
+    inside: Any = _anywhere,
+) -> CurveEquations:
+    """The equations φ₁ = … = φₙ₋₁ = 0 of the path curve, to be continued or projected onto.
+
+    ``max_step``, ``max_angle`` (radians) and ``tol`` as for :func:`trace_curve`; ``inside`` the search box
+    as a predicate on points ``(n,)`` (default: everywhere).
+    """
     levels = np.zeros(len(path.surfaces))
-    return Curve(tuple(path.surfaces), levels, t, max_step, math.cos(max_angle), tol, inside)
+    return CurveEquations(tuple(path.surfaces), levels, t, max_step, math.cos(max_angle), tol, inside)
 
 
 def trace_curve(
     path: CurvePath,
     seed: Any,
     *,
-    box: Any = None,
+    bounds: Any = None,
     max_step: float | None = None,
     max_angle: float = 0.05,
     tol: float = 1e-12,
@@ -99,9 +125,9 @@ def trace_curve(
         The path, a :class:`~gvfield.model.curve_path.CurvePath` in ℝⁿ.
     seed
         A point near the curve, ``(n,)``: it is first moved onto the curve.
-    box
-        The search box ``(n, 2)`` of (low, high) per coordinate, default a cube of half-side
-        100 (1 + ‖seed‖) around the seed.
+    bounds
+        The search box ``(n, 2)`` of (low, high) per coordinate, holding the seed; default a cube of
+        half-side 100 (1 + ‖seed‖) around the seed.
     max_step
         The longest segment (default 0.025 (1 + ‖seed‖)).
     max_angle
@@ -120,7 +146,7 @@ def trace_curve(
     n = path.dim
     x0 = np.asarray(validation.vector("seed", seed, n), dtype=float)
     scale = 1.0 + float(np.linalg.norm(x0))
-    bounds = _box(box, x0, scale, n)
+    box = _bounds(bounds, x0, scale, n)
     step = 0.025 * scale if max_step is None else validation.positive_float("max_step", max_step)
     angle = validation.positive_float("max_angle", max_angle)
     if angle > 0.5:
@@ -128,9 +154,9 @@ def trace_curve(
     accuracy = validation.positive_float("tol", tol)
 
     def inside(x: np.ndarray) -> bool:
-        return bool(np.all(x >= bounds[:, 0]) and np.all(x <= bounds[:, 1]))
+        return bool(np.all(x >= box[:, 0]) and np.all(x <= box[:, 1]))
 
-    curve = _curve(path, 0.0, step, angle, accuracy, inside)
+    curve = path_equations(path, max_step=step, max_angle=angle, tol=accuracy, inside=inside)
     start = project_onto(curve, x0)
     if start is None:
         raise ParameterError("seed", "a point close enough to the curve to be moved onto it", x0.tolist())
@@ -151,16 +177,11 @@ def trace_curve(
     return SpaceCurve(np.array(backward[:0:-1] + forward), False, path)
 
 
-def _box(box: Any, seed: np.ndarray, scale: float, n: int) -> np.ndarray:
-    if box is None:
+def _bounds(bounds: Any, seed: np.ndarray, scale: float, n: int) -> np.ndarray:
+    """The search box ``(n, 2)``: the given one, which must hold the seed, or the default cube."""
+    if bounds is None:
         return np.stack([seed - 100 * scale, seed + 100 * scale], axis=-1)
-    try:
-        bounds = np.asarray(box, dtype=float)
-    except (TypeError, ValueError):
-        bounds = None
-    if bounds is None or bounds.shape != (n, 2) or not np.all(np.isfinite(bounds)):
-        rule = f"finite (low, high) bounds for each of the {n} coordinates, shape ({n}, 2)"
-        raise ParameterError("box", rule, box)
-    if not np.all(bounds[:, 0] < bounds[:, 1]) or not np.all((bounds[:, 0] <= seed) & (seed <= bounds[:, 1])):
-        raise ParameterError("box", "low < high per coordinate, with the seed inside", box)
-    return bounds
+    box = checked_bounds(bounds, n)
+    if not np.all((box[:, 0] <= seed) & (seed <= box[:, 1])):
+        raise ParameterError("bounds", "a box that holds the seed", bounds)
+    return box

@@ -36,13 +36,14 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.optimize import minimize
 
 from .. import validation
 from ..errors import ParameterError
 from ..model.cross_product import cross
 from ..model.implicit import ImplicitFunction
 from ..model.obstacle import Obstacle
+from .level_surfaces import fibonacci_sphere, interior_points, ray_crossings
+from .points import unique_indices
 
 __all__ = ["TangentZeros", "tangent_zeros"]
 
@@ -54,10 +55,7 @@ DEGENERACY = 1e-7
 _ITERATIONS = 80
 _HALVINGS = 30
 _PROGRESS = 1e-3
-_BISECTIONS = 64
-_RAY_SAMPLES = 96
 _MAX_INTERIOR = 8
-_UNBOUNDED = -1e12
 
 
 @dataclass(frozen=True)
@@ -205,7 +203,7 @@ def tangent_zeros(
     points = _solve(system, np.vstack([starts, extra]), scale, tol)
     residuals = system.residual(points)
     keep = residuals < tol
-    points, residuals = _unique(points[keep], residuals[keep], DEDUPLICATION * scale)
+    points, residuals = _best_of_clusters(points[keep], residuals[keep], DEDUPLICATION * scale)
     order = np.lexsort(np.round(points / scale, 9).T[::-1])
     points, residuals = points[order], residuals[order]
     kinds = tuple(system.kind(p) for p in points) if n == 3 else ()
@@ -302,8 +300,8 @@ class _System:
 # -- seeds on the level surface ----------------------------------------------------------------------------
 def _surface_seeds(system: _System, rays: int) -> tuple[np.ndarray, float]:
     """Points of φ = ℓ on rays from interior points, shape ``(k, n)``, and the surface's size."""
-    directions = _directions(system.phi.dim, rays, system)
-    crossings = np.vstack([_ray_crossings(system, p, directions) for p in _interior_points(system)])
+    units = _directions(system.phi.dim, rays, system)
+    crossings = np.vstack([ray_crossings(system.value, p, units) for p in _interior_points(system)])
     if not len(crossings):
         return crossings, 1.0
     size = float(np.linalg.norm(np.ptp(crossings, axis=0)))
@@ -311,95 +309,24 @@ def _surface_seeds(system: _System, rays: int) -> tuple[np.ndarray, float]:
 
 
 def _interior_points(system: _System) -> list[np.ndarray]:
-    """Local minima of φ(·, t) below ℓ (BFGS from the origin and ±eⱼ at distances 1 and 5), at most 8.
+    """Interior points of {φ(·, t) < ℓ} to cast rays from (:func:`~.level_surfaces.interior_points`)."""
 
-    A minimum is skipped when the segment to one already kept lies inside {φ < ℓ} (the rays from that
-    one already see what it sees).
-    """
-    n, found, lowest = system.phi.dim, [], np.inf
-    for seed in [np.zeros(n), *(s * e for s in (1.0, -1.0, 5.0, -5.0) for e in np.eye(n))]:
-        point, value = _minimize(system, seed)
-        lowest = min(lowest, value)
-        if value < 0.0 and len(found) < _MAX_INTERIOR and not any(_visible(system, point, p) for p in found):
-            found.append(point)
+    def gradient(x: np.ndarray) -> np.ndarray:
+        return system.phi.gradient(x, system.t)
+
+    found, lowest = interior_points(system.value, gradient, system.phi.dim, _MAX_INTERIOR)
     if not found:
         rule = f"above the minimum of φ(·, t = {system.t:g}) (the lowest φ − ℓ found is {lowest:.4g})"
         raise ParameterError("level", rule, system.level)
     return found
 
 
-def _visible(system: _System, a: np.ndarray, b: np.ndarray) -> bool:
-    """Whether the segment from a to b stays in {φ < ℓ} (checked at 32 points)."""
-    s = np.linspace(0.0, 1.0, 32)[:, None]
-    return bool(np.all(system.value((1.0 - s) * a + s * b) < 0.0))
-
-
-class _Diverged(Exception):
-    """The minimization left the finite numbers or descended without bound."""
-
-
-def _minimize(system: _System, seed: np.ndarray) -> tuple[np.ndarray, float]:
-    """A local minimum of φ(·, t) − ℓ from ``seed`` (value +inf if the descent diverges)."""
-
-    def objective(x: np.ndarray) -> float:
-        value = float(system.value(x[None, :])[0])
-        if not np.isfinite(value) or value < _UNBOUNDED:
-            raise _Diverged
-        return value
-
-    def gradient(x: np.ndarray) -> np.ndarray:
-        with np.errstate(all="ignore"):
-            return system.phi.gradient(x, system.t)
-
-    try:
-        result = minimize(objective, seed, jac=gradient, method="BFGS", options={"gtol": 1e-10})
-    except _Diverged:
-        return seed, np.inf
-    return np.asarray(result.x, dtype=float), float(result.fun)
-
-
 def _directions(n: int, count: int, system: _System) -> np.ndarray:
     """``count`` unit directions spread over S^(n−1) (a Fibonacci sphere in ℝ³), plus ±eⱼ, ±vᵢ, ±qᵢ."""
-    if n == 3:
-        k = np.arange(count) + 0.5
-        z, angle = 1.0 - 2.0 * k / count, np.pi * (1.0 + 5.0**0.5) * k
-        r = np.sqrt(1.0 - z**2)
-        spread = np.stack([r * np.cos(angle), r * np.sin(angle), z], axis=1)
-    else:
-        spread = np.random.default_rng(0).standard_normal((count, n))
+    spread = fibonacci_sphere(count) if n == 3 else np.random.default_rng(0).standard_normal((count, n))
     special = np.vstack([np.eye(n), system.v, system.q.T])
-    directions = np.vstack([spread, special, -special])
-    return directions / np.linalg.norm(directions, axis=1, keepdims=True)
-
-
-def _ray_crossings(system: _System, origin: np.ndarray, directions: np.ndarray) -> np.ndarray:
-    """Every crossing of φ = ℓ along the rays origin + r d, r ∈ (0, 2 r₁], r₁ the farthest first exit."""
-    scale = 1e-6 * (1.0 + float(np.linalg.norm(origin)))
-    reach = 2.0 * float(np.max(_first_exits(system, origin, directions, scale)))
-    radii = reach * np.arange(_RAY_SAMPLES + 1) / _RAY_SAMPLES
-    samples = origin + radii[None, :, None] * directions[:, None, :]
-    outside = system.value(samples.reshape(-1, len(origin))).reshape(samples.shape[:2]) > 0.0
-    ray, step = np.nonzero(outside[:, 1:] != outside[:, :-1])
-    first, second = samples[ray, step], samples[ray, step + 1]
-    swap = outside[ray, step][:, None]
-    return _bisect(system, np.where(swap, second, first), np.where(swap, first, second))
-
-
-def _first_exits(system: _System, origin: np.ndarray, directions: np.ndarray, scale: float) -> np.ndarray:
-    """For each ray, the first radius r = scale · 2^j (j < 60) with φ(origin + r d) > ℓ (or 0 if none)."""
-    radii = scale * 2.0 ** np.arange(60)
-    samples = origin + radii[None, :, None] * directions[:, None, :]
-    outside = system.value(samples.reshape(-1, len(origin))).reshape(samples.shape[:2]) > 0.0
-    return np.where(outside.any(axis=1), radii[np.argmax(outside, axis=1)], 0.0)
-
-
-def _bisect(system: _System, inside: np.ndarray, outside: np.ndarray) -> np.ndarray:
-    """Points of φ = ℓ between ``inside`` (φ ≤ ℓ) and ``outside`` (φ > ℓ), both ``(k, n)``, by bisection."""
-    for _ in range(_BISECTIONS):
-        middle = 0.5 * (inside + outside)
-        out = (system.value(middle) > 0.0)[:, None]
-        inside, outside = np.where(out, inside, middle), np.where(out, middle, outside)
-    return 0.5 * (inside + outside)
+    units = np.vstack([spread, special, -special])
+    return units / np.linalg.norm(units, axis=1, keepdims=True)
 
 
 # -- Gauss–Newton ----------------------------------------------------------------------------------------
@@ -447,10 +374,10 @@ def _backtrack(
     return out, moved & ~(stalled & (start >= tol))
 
 
-def _unique(points: np.ndarray, residuals: np.ndarray, distance: float) -> tuple[np.ndarray, np.ndarray]:
-    """Greedy deduplication: the best-residual point of every cluster of radius ``distance``."""
-    kept: list[int] = []
-    for i in np.argsort(residuals, kind="stable"):
-        if not kept or np.min(np.linalg.norm(points[kept] - points[i], axis=1)) > distance:
-            kept.append(int(i))
+def _best_of_clusters(
+    points: np.ndarray, residuals: np.ndarray, distance: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Greedy deduplication in order of residual: the best point of every cluster of radius ``distance``."""
+    order = np.argsort(residuals, kind="stable")
+    kept = order[unique_indices(points[order], distance)]
     return points[kept].reshape(-1, points.shape[1]), residuals[kept]

@@ -21,7 +21,7 @@ from matplotlib.lines import Line2D
 
 from ..errors import GvfieldError
 from ..geometry.contours import Bounds
-from ..geometry.level_curves import sublevel_box
+from ..geometry.level_curves import sublevel_bounds
 from ..model.components import composite_of
 from ..switching.field import SwitchingField
 from .animation import animate
@@ -155,7 +155,7 @@ def scenario_bounds(field: Any, trajectories: Sequence[Any], margin: float = 0.0
 def _reactive_extent(phi: Any, n: int, t: float, points: list) -> np.ndarray:
     """Two opposite corners ``(2, n)`` of a box around the reactive area {φ < 0} (NaN if not found)."""
     if n == 2:  # rows (low, high) of x and y, transposed to the corners (low, high)
-        return np.asarray(sublevel_box(phi, 0.0, t=t), dtype=float).reshape(2, 2).T
+        return np.asarray(sublevel_bounds(phi, 0.0, t=t), dtype=float).T
     stack = np.vstack(points) if points else np.zeros((1, 3))
     low, high = stack.min(axis=0), stack.max(axis=0)
     grown = np.column_stack([low - 2 * (high - low) - 2, high + 2 * (high - low) + 2])

@@ -203,7 +203,10 @@ def plot_path3d(
     closed; ``style`` goes to ``ax.plot``. Returns the artists (one line).
     """
     ax = _axes3d(ax)
-    curve = path if isinstance(path, SpaceCurve) else trace_curve(_curve_path3d(path, seed), seed, box=bounds)
+    if isinstance(path, SpaceCurve):
+        curve = path
+    else:
+        curve = trace_curve(_curve_path3d(path, seed), seed, bounds=bounds)
     points = np.vstack([curve.points, curve.points[:1]]) if curve.closed else curve.points
     return ax.plot(*points.T, **{"color": PATH_COLOR, "lw": 1.6, **style})
 

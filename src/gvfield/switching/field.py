@@ -15,6 +15,10 @@ and returns to χ_c where the path leaves 𝓡_δ (Theorem thm2). Where 𝓡_δ 
 point (J_int^o = ∅) a switched trajectory would orbit 𝓡_δ for ever, so δ is raised until J_int^o ≠ ∅;
 if no δ that keeps 𝓡_δ clear of the other reactive areas works, switching is turned off for an
 obstacle without a stable equilibrium on 𝓔ᵢ, and construction fails for one with such an equilibrium.
+
+The construction, per obstacle, is :func:`gvfield.switching.setup.obstacle_switching` (on the plane's
+traced curves, :mod:`gvfield.switching.planar`, or ℝⁿ's sampled surfaces, :mod:`gvfield.switching.spatial`);
+the automaton's guards are in :mod:`gvfield.switching.guards`.
 """
 
 from __future__ import annotations
@@ -27,15 +31,13 @@ import numpy as np
 
 from .. import validation
 from ..errors import ParameterError, SingularPointError
-from ..geometry.equilibria import Equilibrium as Equilibrium
 from ..model.composite import CompositeField
 from ..model.guiding import guiding_jacobian, guiding_vector, normalize
 from ..model.hybrid import COMPOSITE, Guard, Mode
-from .planar import ObstacleSwitching as ObstacleSwitching
-from .planar import check_composite, enter_guards, leave_guards, obstacle_setup, per_obstacle
-from .planar import geometry as obstacle_geometry
+from .guards import enter_guards, leave_guards
+from .setup import ObstacleSwitching, build_switching, check_composite, per_obstacle
 
-__all__ = ["Equilibrium", "ObstacleSwitching", "SwitchingField"]
+__all__ = ["SwitchingField"]
 
 
 @dataclass(frozen=True)
@@ -46,7 +48,8 @@ class SwitchingField:
     ----------
     composite
         The composite field χ_c (static obstacles; planar, or in ℝⁿ with the sampled construction of
-        :mod:`gvfield.switching.spatial`).
+        :mod:`gvfield.switching.spatial`). Its equilibria are the switching field's for the analysis
+        (:func:`gvfield.find_equilibria`, :func:`gvfield.check`): see :mod:`gvfield.geometry.systems`.
     epsilon
         ε > 0, the half-width of the band E^ε = {|φᵢ − l₂cᵢ/(l₁+l₂)| ≤ ε}; below
         min(|l₂cᵢ/(l₁+l₂)|, |cᵢ − l₂cᵢ/(l₁+l₂)|) so that the band lies inside the mixed area.
@@ -63,7 +66,8 @@ class SwitchingField:
         Whether χ_Rδ is normalized (the paper's is not).
 
     Each of ``epsilon``, ``delta``, ``k_delta``, ``eps_o`` is one value or one per obstacle.
-    ``switching`` holds the construction of every obstacle (:class:`ObstacleSwitching`).
+    ``switching`` holds the construction of every obstacle
+    (:class:`~gvfield.switching.setup.ObstacleSwitching`).
     """
 
     composite: CompositeField
@@ -86,10 +90,7 @@ class SwitchingField:
         }
         for name, value in values.items():
             object.__setattr__(self, name, value)
-        geometry = tuple(obstacle_geometry(composite, i) for i in range(m))
-        setups = tuple(
-            obstacle_setup(composite, geometry, i, *(values[n][i] for n in values)) for i in range(m)
-        )
+        setups = build_switching(composite, *values.values())
         object.__setattr__(self, "switching", setups)
         guards = {COMPOSITE: tuple(g for s in setups if s.enabled for g in enter_guards(composite, s))}
         guards.update({Mode(2, s.index): leave_guards(composite, s) for s in setups if s.enabled})

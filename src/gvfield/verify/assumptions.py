@@ -25,14 +25,25 @@ import numpy as np
 from .. import validation
 from ..errors import ParameterError
 from ..geometry.continuation import polyline_distance
-from ..geometry.level_curves import LevelCurve, closed_levels, lowest_point, sublevel_box, trace_level
+from ..geometry.level_curves import LevelCurve, closed_levels, sublevel_bounds, trace_level
+from ..geometry.level_surfaces import lowest_point
+from ..geometry.points import checked_bounds
+from ..model.components import composite_of
 from ..model.composite import CompositeField
-from .report import Check, severity
+from .report import Check, advised, severity
 
-__all__ = ["check_assumption_yuri", "check_assumptions", "check_assumptions_over", "path_box"]
+__all__ = [
+    "ADVICE",
+    "boundaries",
+    "check_assumption_yuri",
+    "check_assumptions",
+    "check_assumptions_over",
+    "path_bounds",
+]
 
 _REGULAR = 1e-8  # ‖∇φ‖ below this (relative to its largest value on the curve) is a critical point
 
+#: What to change when an assumption fails, by the start of the check's name.
 ADVICE = {
     "boundaries": "choose cᵢ (or reshape φᵢ) so that φᵢ = 0 and φᵢ = cᵢ are single closed curves, or split "
     "the obstacle into several",
@@ -45,20 +56,16 @@ ADVICE = {
 }
 
 
-def _planar(composite: Any) -> CompositeField:
-    if not isinstance(composite, CompositeField) or composite.dim != 2:
-        raise ParameterError("composite", "a planar CompositeField (the assumptions are planar)", composite)
-    return composite
+def check_assumptions(system: Any, *, t: float = 0.0, bounds: Any = None) -> tuple[Check, ...]:
+    """The checks of the boundaries, Assumptions 1–3 and the regular values of a planar system.
 
-
-def check_assumptions(composite: CompositeField, *, t: float = 0.0, box: Any = None) -> tuple[Check, ...]:
-    """The checks of the boundaries, Assumptions 1–3 and the regular values of a planar composite field.
-
-    ``box`` ``(x_min, x_max, y_min, y_max)`` is where the path is traced (default :func:`path_box`);
-    moving obstacles are checked at time ``t``.
+    ``system`` is a planar system :func:`gvfield.simulate` takes (its composite field's path and obstacles
+    are checked, :func:`~gvfield.model.components.composite_of`); ``bounds`` ``(2, 2)`` is where the path
+    is traced (default :func:`path_bounds`); moving obstacles are checked at time ``t``.
     """
-    _planar(composite)
+    composite = composite_of(system)
     time = validation.finite_float("t", t)
+    bounds = None if bounds is None else checked_bounds(bounds, 2)
     curves = [boundaries(o, time) for o in composite.obstacles]
     checks: list[Check] = []
     for i, (obstacle, (reactive, repulsive)) in enumerate(zip(composite.obstacles, curves, strict=True)):
@@ -69,28 +76,21 @@ def check_assumptions(composite: CompositeField, *, t: float = 0.0, box: Any = N
             checks.append(_regular(f"regular value, reactive boundary {i}", reactive, phi, time, 0.0))
             checks.append(_regular(f"regular value, repulsive boundary {i}", repulsive, phi, time, c))
     checks += _assumption3(curves)
-    path, error = _path_curves(composite, curves, box)
+    path, error = _path_curves(composite, curves, bounds)
     checks.append(_assumption2(composite, path, time))
     if path:
         checks.append(_regular("regular value, path", path, composite.path, 0.0))
     elif error is not None and "regular value" in str(error):
         bad = "the path cannot be traced through a critical point of φ (0 is not a regular value)"
         checks.append(Check("regular value, path", "fails", {"error": str(error)}, bad))
-    return tuple(_advised(c) for c in checks)
-
-
-def _advised(check: Check) -> Check:
-    if check.holds:
-        return check
-    key = next(k for k in ADVICE if check.name.startswith(k))
-    return Check(check.name, check.verdict, check.figures, check.explanation, ADVICE[key])
+    return tuple(advised(c, ADVICE) for c in checks)
 
 
 def boundaries(obstacle: Any, t: float) -> tuple:
     """The reactive and repulsive curves of an obstacle at time t (empty tuples if not traced closed)."""
     phi = obstacle.reactive
     try:
-        box = sublevel_box(phi, 0.0, t=t, start=lowest_point(phi, t=t))
+        box = sublevel_bounds(phi, 0.0, t=t, start=lowest_point(phi, t=t))
         reactive, _ = closed_levels(phi, 0.0, box, t=t)
         repulsive, _ = closed_levels(phi, obstacle.c, box, t=t)
     except ParameterError:
@@ -144,22 +144,24 @@ def _assumption3(curves: list) -> list[Check]:
     return checks
 
 
-def path_box(composite: CompositeField, curves: list | None = None, t: float = 0.0) -> tuple[float, ...]:
-    """The box ``(x_min, x_max, y_min, y_max)`` around the reactive areas at t, enlarged by their size."""
+def path_bounds(composite: CompositeField, curves: list | None = None, t: float = 0.0) -> np.ndarray:
+    """The box ``(2, 2)`` around the reactive areas at t (of the reactive ``curves`` of :func:`boundaries`,
+    if traced already), enlarged by their size on every side."""
     curves = [boundaries(o, t) for o in composite.obstacles] if curves is None else curves
     points = [c.points for reactive, _ in curves for c in reactive]
     if not points:
-        raise ParameterError("box", "given for a field without traceable obstacles", None)
+        raise ParameterError("bounds", "given for a field without traceable obstacles", None)
     stacked = np.vstack(points)
     low, high = stacked.min(axis=0), stacked.max(axis=0)
     pad = np.max(high - low)
-    return (low[0] - pad, high[0] + pad, low[1] - pad, high[1] + pad)
+    return np.stack([low - pad, high + pad], axis=-1)
 
 
-def _path_curves(composite: CompositeField, curves: list, box: Any) -> tuple[tuple, Exception | None]:
+def _path_curves(composite: CompositeField, curves: list, bounds: Any) -> tuple[tuple, Exception | None]:
     """The path's components in the box, and the tracing error if it failed."""
     try:
-        return trace_level(composite.path, 0.0, path_box(composite, curves) if box is None else box), None
+        box = path_bounds(composite, curves) if bounds is None else bounds
+        return trace_level(composite.path, 0.0, box), None
     except ParameterError as error:
         return (), error
 
@@ -216,16 +218,14 @@ def _critical_near(phi: Any, t: float, curves: tuple, count: int = 8) -> list[np
 
 
 # -- moving obstacles: the worst time of a grid -------------------------------------------------------
-def check_assumptions_over(
-    composite: CompositeField, times: Sequence[float], *, box: Any = None
-) -> tuple[Check, ...]:
+def check_assumptions_over(system: Any, times: Sequence[float], *, bounds: Any = None) -> tuple[Check, ...]:
     """:func:`check_assumptions` at every time of ``times``; per check the worst time is kept.
 
     For equal verdicts the time with the smallest distance (or gradient norm) is the worst; the figures
     gain ``"t"`` (that time) and ``"times checked"``, and the explanation says over which interval.
     """
     grid = _times(times)
-    per_time = [check_assumptions(composite, t=t, box=box) for t in grid]
+    per_time = [check_assumptions(system, t=t, bounds=bounds) for t in grid]
     names = list(dict.fromkeys(c.name for checks in per_time for c in checks))
     result = []
     for name in names:
@@ -253,43 +253,44 @@ def _margin(check: Check) -> float:
 
 # -- Assumption yuri ----------------------------------------------------------------------------------
 def check_assumption_yuri(
-    composite: CompositeField, *, box: Any = None, singular: Sequence[Any] = ()
+    system: Any, *, bounds: Any = None, singular: Sequence[Any] = ()
 ) -> tuple[Check, ...]:
     """Numerical evidence for Assumption assump_yuri: for every κ > 0,
     inf{|φ(ξ)| : dist(ξ, 𝒫) ≥ κ} > 0 and inf{‖∇φ(ξ)‖ : dist(ξ, 𝒞_P) ≥ κ} > 0.
 
-    Inside ``box`` (default :func:`path_box`) the minimum of |φ| (of ‖∇φ‖) over a 101 × 101 grid, at the
-    points at least κ = 2 % of the box from the traced path (from the ``singular`` points 𝒞_P), must be
-    positive. Beyond it, along 72 rays from the box's centre at radii R·2ᵏ (R its half-diagonal,
-    k = 0 … 10): the assumption fails if |φ| (‖∇φ‖) decreases at every step to below 10⁻³ of its first
-    value along a ray whose far points Newton's method does not bring within κ·2ᵏ of 𝒫 (of 𝒞_P) — the
-    values decay to zero away from the set. This is evidence, not a proof: a decay beyond 1024 R, or
-    between the rays, is not seen.
+    Inside the box ``bounds`` ``(2, 2)`` (default :func:`path_bounds`) the minimum of |φ| (of ‖∇φ‖) over
+    a 101 × 101 grid, at the points at least κ = 2 % of the box from the traced path (from the
+    ``singular`` points 𝒞_P), must be positive. Beyond it, along 72 rays from the box's centre at radii
+    R·2ᵏ (R its half-diagonal, k = 0 … 10): the assumption fails if |φ| (‖∇φ‖) decreases at every step
+    to below 10⁻³ of its first value along a ray whose far points Newton's method does not bring within
+    κ·2ᵏ of 𝒫 (of 𝒞_P) — the values decay to zero away from the set. This is evidence, not a proof: a
+    decay beyond 1024 R, or between the rays, is not seen. ``system``: as for :func:`check_assumptions`.
     """
-    _planar(composite)
+    composite = composite_of(system)
     phi = composite.path
-    box = path_box(composite) if box is None else tuple(float(v) for v in box)
+    box = path_bounds(composite) if bounds is None else checked_bounds(bounds, 2)
     try:
         path = trace_level(phi, 0.0, box)
     except ParameterError:
         path = ()
     points = [np.asarray(p, dtype=float) for p in singular]
     return (
-        _advised(_yuri(False, phi, box, _near_path(path), _value_newton(phi))),
-        _advised(_yuri(True, phi, box, _near_points(points), _gradient_newton(phi))),
+        advised(_yuri(False, phi, box, _near_path(path), _value_newton(phi)), ADVICE),
+        advised(_yuri(True, phi, box, _near_points(points), _gradient_newton(phi)), ADVICE),
     )
 
 
-def _yuri(gradient: bool, phi: Any, box: tuple, near: Any, newton: Any) -> Check:
-    """The part of Assumption yuri on ‖∇φ‖ (``gradient``) or on |φ|."""
+def _yuri(gradient: bool, phi: Any, box: np.ndarray, near: Any, newton: Any) -> Check:
+    """The part of Assumption yuri on ‖∇φ‖ (``gradient``) or on |φ|, in the box ``(2, 2)``."""
     name = "assumption yuri, ‖∇φ‖" if gradient else "assumption yuri, |φ|"
-    size = float(np.hypot(box[1] - box[0], box[3] - box[2]))
+    (x0, x1), (y0, y1) = box
+    size = float(np.hypot(x1 - x0, y1 - y0))
     kappa = 0.02 * size
 
     def measure(x: np.ndarray) -> np.ndarray:
         return np.linalg.norm(phi.gradient(x), axis=-1) if gradient else np.abs(phi.value(x))
 
-    xs, ys = np.meshgrid(np.linspace(box[0], box[1], 101), np.linspace(box[2], box[3], 101))
+    xs, ys = np.meshgrid(np.linspace(x0, x1, 101), np.linspace(y0, y1, 101))
     grid = np.stack([xs.ravel(), ys.ravel()], axis=-1)
     far = near(grid) >= kappa
     inside = float(measure(grid[far]).min()) if far.any() else float("inf")
@@ -305,9 +306,12 @@ def _yuri(gradient: bool, phi: Any, box: tuple, near: Any, newton: Any) -> Check
     return Check(name, "holds", figures, f"{what} stays away from zero away from {away} (box and 72 rays)")
 
 
-def _decaying_ray(measure: Any, newton: Any, box: tuple, kappa: float) -> list[float] | None:
-    centre = np.array([0.5 * (box[0] + box[1]), 0.5 * (box[2] + box[3])])
-    radius = 0.5 * float(np.hypot(box[1] - box[0], box[3] - box[2]))
+def _decaying_ray(measure: Any, newton: Any, box: np.ndarray, kappa: float) -> list[float] | None:
+    """A far point of a ray from the box's centre along which the measure decays to zero away from the
+    set (Newton's method does not bring it near), or None."""
+    (x0, x1), (y0, y1) = box
+    centre = np.array([0.5 * (x0 + x1), 0.5 * (y0 + y1)])
+    radius = 0.5 * float(np.hypot(x1 - x0, y1 - y0))
     angles = np.linspace(0.0, 2 * np.pi, 72, endpoint=False)
     units = np.stack([np.cos(angles), np.sin(angles)], axis=-1)
     scales = radius * 2.0 ** np.arange(11)

@@ -18,7 +18,10 @@ import numpy as np
 
 from .. import validation
 from ..errors import ParameterError
+from ..geometry.equilibria import find_equilibria
+from ..geometry.systems import analysed_field
 from ..model.composite import CompositeField
+from ..switching.field import SwitchingField
 from .assumptions import check_assumption_yuri, check_assumptions, check_assumptions_over
 from .report import VERDICTS, Check, Report, worst
 from .theorems import check_limitation, check_theorem1, check_theorem2
@@ -48,7 +51,9 @@ def check(system: Any, *, x0: Any = None, t: Any = None, t_final: float = 50.0) 
     ----------
     system
         A :class:`~gvfield.model.composite.CompositeField` (any dimension) or a planar
-        :class:`~gvfield.switching.field.SwitchingField`.
+        :class:`~gvfield.switching.field.SwitchingField`. A baseline (which :func:`gvfield.simulate` also
+        takes) is refused with the reason: the paper's conditions are about χ_c and the switching field,
+        not another method's field (its ``.composite`` can be checked).
     x0
         The initial state ``(n_state,)`` or states ``(k, n_state)``, if any (checked against the path's
         singular points and, for a switching field, the reactive areas; a car's heading is ignored).
@@ -65,22 +70,20 @@ def check(system: Any, *, x0: Any = None, t: Any = None, t_final: float = 50.0) 
         suffices"`` (``"switching field suffices"``) when every check holds, ``"conditions not met"`` with
         the failed checks and what to change otherwise.
     """
-    from ..geometry.equilibria import find_equilibria
-    from ..switching.field import SwitchingField
-
     if isinstance(system, SwitchingField):
         return _switching_report(system, x0)
-    if not isinstance(system, CompositeField):
+    composite = analysed_field(system, "assumptions and theorem conditions")  # a baseline: why not
+    if composite is not system:
         raise ParameterError("system", "a CompositeField or a SwitchingField", type(system).__name__)
-    if system.dim != 2:
-        return _nd_report(system)
-    if system.moving:
-        return _moving_report(system, x0, t, t_final)
-    found = find_equilibria(system)
-    checks = check_assumptions(system)
-    checks += check_assumption_yuri(system, singular=_path_singular(found))
-    checks += check_theorem1(system, x0=x0, found=found, t_final=t_final)
-    checks += check_limitation(system, found)
+    if composite.dim != 2:
+        return _nd_report(composite)
+    if composite.moving:
+        return _moving_report(composite, x0, t, t_final)
+    found = find_equilibria(composite)
+    checks = check_assumptions(composite)
+    checks += check_assumption_yuri(composite, singular=_path_singular(found))
+    checks += check_theorem1(composite, x0=x0, found=found, t_final=t_final)
+    checks += check_limitation(composite, found)
     return _verdict(checks, found, "every assumption and condition of Theorem 1 holds")
 
 
@@ -117,9 +120,7 @@ def _verdict(
     return Report(checks, suffices, success, _equilibria(found))
 
 
-def _switching_report(system: Any, x0: Any) -> Report:
-    from ..geometry.equilibria import find_equilibria
-
+def _switching_report(system: SwitchingField, x0: Any) -> Report:
     composite = system.composite
     if composite.dim != 2 or composite.moving:
         raise ParameterError("system", "a planar SwitchingField of static obstacles (Theorem 2)", composite)
@@ -138,11 +139,9 @@ def _switching_report(system: Any, x0: Any) -> Report:
 
 # -- moving obstacles ---------------------------------------------------------------------------------
 def _moving_report(composite: CompositeField, x0: Any, t: Any, t_final: float) -> Report:
-    from ..geometry.equilibria import find_equilibria
-
     if t is None:
         raise ParameterError("t", "the horizon (or the times) over which moving obstacles are checked", t)
-    times = _grid(t)
+    times = _time_grid(t)
     frozen = sorted({times[0], times[len(times) // 2], times[-1]}) if len(times) > 3 else times
     checks = check_assumptions_over(composite, times)
     found_at = {s: find_equilibria(composite, t=s) for s in frozen}
@@ -159,7 +158,8 @@ def _moving_report(composite: CompositeField, x0: Any, t: Any, t_final: float) -
     )
 
 
-def _grid(t: Any) -> list[float]:
+def _time_grid(t: Any) -> list[float]:
+    """The times at which moving obstacles are checked: 11 of [0, t] for a horizon, else the given ones."""
     if np.ndim(t) == 0:
         horizon = validation.positive_float("t", t)
         return [float(s) for s in np.linspace(0.0, horizon, GRID_TIMES)]
@@ -186,13 +186,16 @@ def _frozen(per_time: list[tuple[Check, ...]], times: list[float]) -> tuple[Chec
 
 
 # -- ℝⁿ -----------------------------------------------------------------------------------------------
-def check_hessian(composite: CompositeField, found: list) -> tuple[Check, ...]:
+def check_hessian(system: Any, found: list) -> tuple[Check, ...]:
     """The Hessian conditions in any dimension (Lemma lemma_inset, Corollary 3).
 
     Per obstacle: φᵢ(q)H(q) negative definite at every critical point q of φᵢ (its inset is then {q});
     the other singular points of χ_Rᵢ (in ℝⁿ, the tangent zeros where ⊗(∇φᵢ, v…) = 0 on a level) are
     listed with their type. The path: no singular point of χ_P is stable (its inset has measure zero).
+    ``system``: a composite field or a switching field (its χ_c); ``found``: its
+    :func:`~gvfield.geometry.equilibria.find_equilibria`.
     """
+    composite = analysed_field(system, "Hessian conditions")
     checks = []
     for i, obstacle in enumerate(composite.obstacles):
         phi = obstacle.reactive
@@ -239,8 +242,6 @@ def check_hessian(composite: CompositeField, found: list) -> tuple[Check, ...]:
 
 
 def _nd_report(composite: CompositeField) -> Report:
-    from ..geometry.equilibria import find_equilibria
-
     if composite.moving:
         raise ParameterError("system", "static obstacles in ℝⁿ (n ≥ 3)", "a moving obstacle")
     found = find_equilibria(composite)

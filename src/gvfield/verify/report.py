@@ -10,12 +10,12 @@ JSON-ready values, one sentence of explanation and, when it does not hold, what 
 from __future__ import annotations
 
 import json
-from collections.abc import Iterable
-from dataclasses import dataclass, field
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field, replace
 
 from .. import validation
 
-__all__ = ["REPORT_VERDICTS", "VERDICTS", "Check", "Report", "severity", "worst"]
+__all__ = ["REPORT_VERDICTS", "VERDICTS", "Check", "Report", "advised", "severity", "worst"]
 
 VERDICTS = ("holds", "fails", "undecided")
 REPORT_VERDICTS = (
@@ -71,6 +71,23 @@ class Check:
         if self.advice:
             result["advice"] = self.advice
         return result
+
+
+def advised(check: Check, advice: Mapping[str, str]) -> Check:
+    """The check with the advice of the first key of ``advice`` its name starts with, when it does not hold.
+
+    A check that holds, or whose name starts with none of the keys, is returned as it is (with the advice
+    it already has).
+
+    >>> advised(Check("assumption 2", "fails"), {"assumption 2": "shrink the areas"}).advice
+    'shrink the areas'
+    >>> advised(Check("a new check", "fails"), {"assumption 2": "shrink the areas"}).advice
+    ''
+    """
+    if check.holds:
+        return check
+    key = next((k for k in advice if check.name.startswith(k)), None)
+    return check if key is None else replace(check, advice=advice[key])
 
 
 def severity(check: Check) -> int:

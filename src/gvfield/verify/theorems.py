@@ -20,13 +20,22 @@ from typing import Any
 import numpy as np
 
 from ..errors import ParameterError
-from ..geometry.equilibria import AtTime
+from ..geometry.equilibria import Equilibrium, find_equilibria, search_bounds
+from ..geometry.level_curves import closed_levels, project, sublevel_bounds
+from ..geometry.level_surfaces import AtTime
+from ..geometry.poincare import poincare_index
+from ..geometry.points import grid, newton, unique
+from ..geometry.systems import analysed_field
 from ..model.composite import CompositeField
+from ..model.hybrid import COMPOSITE
+from ..simulation.simulator import simulate
+from ..switching.field import SwitchingField
 from .assumptions import boundaries
-from .report import Check
+from .report import Check, advised
 
-__all__ = ["check_limitation", "check_theorem1", "check_theorem2"]
+__all__ = ["ADVICE", "check_limitation", "check_theorem1", "check_theorem2", "starts"]
 
+#: What to change when a condition of a theorem (or the lemma's bookkeeping) fails, by the check's name.
 ADVICE = {
     "theorem 1 C.1": "reshape φᵢ (or move cᵢ) so the insets of χ_Rᵢ's singular points miss the repulsive "
     "boundary, and do not start on the path's singular points",
@@ -42,13 +51,6 @@ ADVICE = {
 }
 
 
-def _advised(check: Check) -> Check:
-    if check.holds:
-        return check
-    key = next((k for k in ADVICE if check.name.startswith(k)), None)
-    return replace(check, advice=ADVICE[key]) if key else check
-
-
 def starts(x0: Any, dim: int = 2) -> list[np.ndarray]:
     """The initial positions of ``x0``: None (none), one state ``(n_state,)`` or several ``(k, n_state)``;
     a car's heading (after the ``dim`` coordinates) is dropped."""
@@ -61,14 +63,17 @@ def starts(x0: Any, dim: int = 2) -> list[np.ndarray]:
     return list(rows[:, :dim])
 
 
-def _planar(composite: Any) -> CompositeField:
-    if not isinstance(composite, CompositeField) or composite.dim != 2:
-        raise ParameterError("composite", "a planar CompositeField (the theorems are planar)", composite)
+def _planar(system: Any, what: str) -> CompositeField:
+    """The planar composite field χ_c whose ``what`` are checked (a switching field's mode-1 field)."""
+    composite = analysed_field(system, what)
+    if composite.dim != 2:
+        rule = "a planar field (the theorems are planar; in ℝⁿ check() reports the Hessian conditions)"
+        raise ParameterError("system", rule, f"a field in ℝ{composite.dim}")
     return composite
 
 
 def check_theorem1(
-    composite: CompositeField,
+    system: Any,
     *,
     x0: Any = None,
     t_final: float = 50.0,
@@ -89,19 +94,18 @@ def check_theorem1(
     - C.3: a trajectory of χ_c from the repulsive boundary reaches the reactive boundary (simulated from
       points of 𝒬ᵢ at t = 0 for ``t_final``; undecided if none does).
 
-    ``found`` is the result of :func:`gvfield.geometry.equilibria.find_equilibria` on the field at time t, if
-    known.
+    ``system`` is a planar composite field, or a switching field (the conditions of its mode-1 field χ_c;
+    a baseline is refused: its field is not χ_c). ``found`` is the result of
+    :func:`gvfield.geometry.equilibria.find_equilibria` on the field at time t, if known.
     """
-    from ..geometry.equilibria import find_equilibria
-
-    _planar(composite)
+    composite = _planar(system, "Theorem 1 conditions")
     found = find_equilibria(composite, t=t) if found is None else found
     path_points = [e.point for e in found if e.singular and e.obstacle is None]
     count = len(composite.obstacles)
     checks = [_condition1(composite, i, found, path_points, x0, t) for i in range(count)]
     checks += [_condition2(composite, i, found, path_points, t) for i in range(count)]
     checks += [_condition3(composite, i, t_final) for i in range(count)]
-    return tuple(_advised(c) for c in checks)
+    return tuple(advised(c, ADVICE) for c in checks)
 
 
 def _negative_definite(phi: Any, point: np.ndarray) -> list[float]:
@@ -110,15 +114,12 @@ def _negative_definite(phi: Any, point: np.ndarray) -> list[float]:
     return sorted(float(v) for v in np.linalg.eigvalsh(matrix))
 
 
-def _critical_points(phi: Any, box: np.ndarray) -> list[Any]:
-    """The critical points of a (frozen) φᵢ in the box, as equilibria of its gradient (Newton)."""
-    from ..geometry.equilibria import Equilibrium, _grid, _newton, _unique
-
-    grid = _grid(box, 32)
+def _critical_points(phi: Any, box: np.ndarray) -> list[Equilibrium]:
+    """The critical points of a (frozen) φᵢ in the box ``(2, 2)``, as equilibria of its gradient (Newton)."""
     size = float(np.max(box[:, 1] - box[:, 0]))
-    points = _newton(lambda x: (phi.gradient(x), phi.hessian(x)), grid, reach=0.25 * size)
+    points = newton(lambda x: (phi.gradient(x), phi.hessian(x)), grid(box, 32), reach=0.25 * size)
     inside = points[np.all((points >= box[:, 0]) & (points <= box[:, 1]), axis=-1)]
-    return [Equilibrium.classify(p, phi.hessian(p)) for p in _unique(inside, 1e-7 * size)]
+    return [Equilibrium.classify(p, phi.hessian(p)) for p in unique(inside, 1e-7 * size)]
 
 
 def _condition1(
@@ -127,9 +128,7 @@ def _condition1(
     obstacle = composite.obstacles[i]
     phi = AtTime(obstacle.reactive, t)
     if obstacle.moving:
-        from ..geometry.equilibria import _bounds
-
-        own = _critical_points(phi, _bounds(replace(composite, obstacles=(obstacle,)), None, t))
+        own = _critical_points(phi, search_bounds(replace(composite, obstacles=(obstacle,)), None, t))
     else:
         own = [e for e in found if e.singular and e.obstacle == i]
     spectra = {tuple(e.point.tolist()): _negative_definite(phi, e.point) for e in own}
@@ -219,9 +218,6 @@ def _condition2(composite: CompositeField, i: int, found: list, path_points: lis
 
 
 def _condition3(composite: CompositeField, i: int, t_final: float) -> Check:
-    from ..geometry.level_curves import project
-    from ..simulation.simulator import simulate
-
     obstacle = composite.obstacles[i]
     alone = replace(composite, obstacles=(obstacle,))
     (_, repulsive) = boundaries(obstacle, 0.0)
@@ -250,17 +246,15 @@ def _values_along(phi: Any, run: Any) -> np.ndarray:
 
 
 # -- Lemma "A common limitation" ----------------------------------------------------------------------
-def check_limitation(composite: CompositeField, found: list) -> tuple[Check, ...]:
+def check_limitation(system: Any, found: list) -> tuple[Check, ...]:
     """Lemma lem_limitation's index bookkeeping per static obstacle (consistency of the search).
 
     ind(𝓡ᵢ) − ind(𝒬ᵢ) must equal the sum of the indices of the zeros of χ_c found in the mixed area
     (equilibria, and path singular points there, each measured on a small circle around it); with no path
     singular point in the reactive area the lemma gives ind(𝒬ᵢ) = 1, ind(𝓡ᵢ) = 0 and one saddle more than
-    nodes, foci and centres.
+    nodes, foci and centres. ``system``: a planar composite field or a switching field (its χ_c).
     """
-    from ..geometry.equilibria import poincare_index
-
-    _planar(composite)
+    composite = _planar(system, "indices")
     checks = []
     for i, obstacle in enumerate(composite.obstacles):
         name = f"lemma limitation, obstacle {i}"
@@ -300,17 +294,13 @@ def check_limitation(composite: CompositeField, found: list) -> tuple[Check, ...
             )
             checks.append(Check(name, "holds", figures, why))
         else:
-            checks.append(
-                _advised(
-                    Check(name, "fails", figures, "the zeros found do not add up to the boundaries' indices")
-                )
-            )
+            failed = Check(name, "fails", figures, "the zeros found do not add up to the boundaries' indices")
+            checks.append(advised(failed, ADVICE))
     return tuple(checks)
 
 
 def _local_index(composite: CompositeField, point: np.ndarray, found: list) -> int:
-    from ..geometry.equilibria import poincare_index
-
+    """The index of the zero ``point`` on a circle around it, clear of the other zeros ``found``."""
     others = [np.linalg.norm(e.point - point) for e in found if np.linalg.norm(e.point - point) > 0.0]
     radius = min([1e-3, *(0.25 * d for d in others)])
     angles = np.linspace(0.0, 2 * np.pi, 64, endpoint=False)
@@ -329,17 +319,18 @@ def check_theorem2(system: Any, *, x0: Any = None, found: list | None = None) ->
     - C.3: ξ(0) (if given) outside the reactive areas and σ(0) = 1;
     - the ε_o balls: radius and the points of J_int^o of the construction (which checked them).
     """
-    from ..geometry.equilibria import find_equilibria
-    from ..geometry.level_curves import closed_levels, sublevel_box
-    from ..model.hybrid import COMPOSITE
-
-    composite = _planar(system.composite)
+    if not isinstance(system, SwitchingField):
+        rule = (
+            "a SwitchingField (Theorem 2 is about the switching field; check_theorem1 for a composite field)"
+        )
+        raise ParameterError("system", rule, type(system).__name__)
+    composite = _planar(system, "Theorem 2 conditions")
     found = find_equilibria(composite) if found is None else found
     path_points = [e.point for e in found if e.singular and e.obstacle is None]
     checks = []
     for s in system.switching:
         i, obstacle = s.index, composite.obstacles[s.index]
-        curves, _ = closed_levels(obstacle.reactive, s.level, sublevel_box(obstacle.reactive, s.level))
+        curves, _ = closed_levels(obstacle.reactive, s.level, sublevel_bounds(obstacle.reactive, s.level))
         ok = len(curves) == 1
         checks.append(
             Check(
@@ -367,7 +358,7 @@ def check_theorem2(system: Any, *, x0: Any = None, found: list | None = None) ->
         )
         name = "theorem 2 C.3" if len(points) == 1 else f"theorem 2 C.3, start {k}"
         checks.append(Check(name, verdict, {"x0": point.tolist()}, why))
-    return tuple(_advised(c) for c in checks)
+    return tuple(advised(c, ADVICE) for c in checks)
 
 
 def _perturbed_insets(system: Any, s: Any, singular: list) -> Check:

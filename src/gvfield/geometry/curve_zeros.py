@@ -1,0 +1,147 @@
+"""The zeros of a function along a traced curve, and the intersections of a traced curve with a level.
+
+A traced curve is a planar :class:`~gvfield.geometry.level_curves.LevelCurve` or a
+:class:`~gvfield.geometry.space_curves.SpaceCurve` in ℝⁿ — anything with ``points`` ``(m, n)``,
+``closed``, ``project``, and (for :func:`curve_intersections`) the ``functions``, ``levels`` and time ``t``
+whose levels define it.
+
+:func:`zeros_along` finds every zero of a function g along the curve: each sign change of g between
+consecutive vertices, and each pair of zeros hidden between vertices of equal sign (a local minimum of
+|g| over the vertices whose refined minimum along the curve has the other sign, e.g. a near-tangency),
+each refined on the curve itself. :func:`curve_intersections` uses it for the points of
+{f = L₁} ∩ {g = L₂}, refined by Newton's method on (f − L₁, g − L₂) = 0. Completeness holds when g has at
+most one extremum per polyline segment along the curve (the tracers' ``max_step`` bounds the segments).
+
+>>> from gvfield import circle, line
+>>> from gvfield.geometry.level_curves import trace_level
+>>> (curve,) = trace_level(circle((0, 0), 1), 0.0, [(-2, 2), (-2, 2)])
+>>> np.round(curve_intersections(curve, line((0, 0), (1, 0))), 12) + 0.0
+array([[ 1.,  0.],
+       [-1.,  0.]])
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from scipy.optimize import brentq, minimize_scalar
+
+from .. import validation
+from ..errors import ParameterError
+from ..model.implicit import ImplicitFunction
+
+__all__ = ["curve_intersections", "zeros_along"]
+
+_NEWTON = 12  # steps of Newton's method refining an intersection
+
+
+def zeros_along(curve: Any, function: Callable[[np.ndarray], np.ndarray]) -> np.ndarray:
+    """Every point of the curve where ``function`` (points ``(m, n)`` → ``(m,)``) vanishes, ``(k, n)``.
+
+    ``curve`` is a traced curve, a :class:`~gvfield.geometry.level_curves.LevelCurve` or a
+    :class:`~gvfield.geometry.space_curves.SpaceCurve` (anything with ``points``, ``closed`` and ``project``).
+
+    Sign changes between consecutive vertices are refined by Brent's method along the curve (each
+    trial point projected onto the level); at a local minimum of |g| over the vertices without a
+    sign change, the minimum of sign(g)·g along the two neighbouring segments is found, and a
+    crossing pair (or a touching point, where it is 0) is refined on either side. In curve order.
+    """
+    pts = curve.points
+    m = len(pts)
+    values = np.asarray(function(pts), dtype=float)
+    if values.shape != (m,) or not np.all(np.isfinite(values)):
+        raise ParameterError(
+            "function", "finite values of shape (m,) at the curve's m vertices", values.shape
+        )
+    count = m if curve.closed else m - 1
+
+    def at(j: int, u: float) -> np.ndarray:
+        """The curve point at u ∈ [−1, 1] around vertex j (linear on the segments, then projected)."""
+        k = (j + (1 if u >= 0 else -1)) % m
+        return curve.project(pts[j] + abs(u) * (pts[k] - pts[j]))
+
+    def g(j: int, u: float) -> float:
+        return float(function(at(j, u)[None])[0])
+
+    found: list[tuple[float, np.ndarray]] = []
+    for j in range(count):
+        k = (j + 1) % m
+        if (values[j] > 0.0) != (values[k] > 0.0):
+            u = brentq(lambda u, j=j: g(j, u), 0.0, 1.0, xtol=1e-15)
+            found.append((j + u, at(j, u)))
+    for j in range(m) if curve.closed else range(1, m - 1):
+        found += _hidden_pair(j, values, m, at, g)
+    return _ordered(found, curve, m)
+
+
+def _hidden_pair(j: int, values: np.ndarray, m: int, at: Callable, g: Callable) -> list:
+    before, here, after = values[(j - 1) % m], values[j], values[(j + 1) % m]
+    sign = 1.0 if here > 0.0 else -1.0
+    if sign * before <= 0 or sign * after <= 0 or not (abs(here) < abs(before) and abs(here) <= abs(after)):
+        return []
+    best = minimize_scalar(
+        lambda u: sign * g(j, u), bounds=(-1.0, 1.0), method="bounded", options={"xatol": 1e-12}
+    )
+    u0, lowest = float(best.x), float(best.fun)
+    touch = 1e-10 * max(abs(before), abs(after))
+    if lowest > touch:
+        return []
+    if lowest >= -touch:
+        return [(j + u0, at(j, u0))]
+    roots = [brentq(lambda u: g(j, u), a, b, xtol=1e-15) for a, b in ((-1.0, u0), (u0, 1.0))]
+    return [(j + u, at(j, u)) for u in roots]
+
+
+def _ordered(found: list, curve: Any, m: int) -> np.ndarray:
+    """Sort by position along the curve and merge duplicates (a zero exactly at a vertex)."""
+    found.sort(key=lambda item: item[0] % m)
+    scale = 1e-9 * max(1.0, float(np.max(np.abs(curve.points))))
+    points: list[np.ndarray] = []
+    for _, point in found:
+        distinct = (
+            not points or min(np.linalg.norm(point - points[-1]), np.linalg.norm(point - points[0])) > scale
+        )
+        if distinct:
+            points.append(point)
+    return np.array(points).reshape(-1, curve.points.shape[-1])
+
+
+def curve_intersections(curve: Any, other: ImplicitFunction, level: float = 0.0) -> np.ndarray:
+    """The points of the curve {f₁ = L₁, …} where ``other`` g = L, ``(k, n)``, in curve order.
+
+    ``curve`` is a planar :class:`~gvfield.geometry.level_curves.LevelCurve` or a
+    :class:`~gvfield.geometry.space_curves.SpaceCurve` in ℝⁿ.
+    Each zero of g − L along the curve (:func:`zeros_along`) is refined by Newton's method on the
+    square system F(ξ) = (f₁(ξ) − L₁, …, g(ξ) − L) = 0 with ∂F/∂ξ = [∇f₁ᵀ; …; ∇gᵀ] (kept unrefined if
+    Newton does not improve it, e.g. at a tangency).
+    """
+    target = validation.finite_float("level", level)
+    zeros = zeros_along(curve, lambda p: other.value(p, curve.t) - target)
+    refined = [_newton_pair(curve, other, target, z) for z in zeros]
+    return np.array(refined).reshape(-1, curve.points.shape[-1])
+
+
+def _newton_pair(curve: Any, other: ImplicitFunction, target: float, x: np.ndarray) -> np.ndarray:
+    functions, levels = (*curve.functions, other), np.append(curve.levels, target)
+
+    def residual(y: np.ndarray) -> np.ndarray:
+        return np.array([float(f.value(y, curve.t)) for f in functions]) - levels
+
+    best, best_norm = x, float(np.max(np.abs(residual(x))))
+    y = x
+    for _ in range(_NEWTON):
+        jac = np.stack([f.gradient(y, curve.t) for f in functions])
+        try:
+            y = y - np.linalg.solve(jac, residual(y))
+        except np.linalg.LinAlgError:
+            break
+        norm = float(np.max(np.abs(residual(y))))
+        if not np.all(np.isfinite(y)) or np.linalg.norm(y - x) > 1e-6 * (1.0 + np.linalg.norm(x)):
+            break
+        if norm < best_norm:
+            best, best_norm = y, norm
+        if norm == 0.0:
+            break
+    return best

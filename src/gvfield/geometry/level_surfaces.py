@@ -1,0 +1,254 @@
+"""Level hypersurfaces {φ = L} in ℝⁿ sampled along rays from an interior point, and the interior point.
+
+In the plane a level set is traced exactly as curves (:mod:`gvfield.geometry.level_curves`); in ℝⁿ,
+n ≥ 3, it is a hypersurface, represented by a ray sample: from an interior point o (a local minimum of
+φ, :func:`lowest_point`), rays in many directions (:func:`directions`) are followed to their first point
+with φ = L, by bisection to round-off (:func:`sample_level`). The sample is valid for a surface that is
+star-shaped about o — each ray meets it once — which is checked on a grid of radii along every ray
+(:attr:`LevelSurface.star`). :func:`ray_crossings` finds every crossing along the rays instead (any
+surface), :func:`ball_sample` is a dense sample of a closed ball. Used by the equilibrium search, the
+tangent zeros and the switching construction in ℝⁿ.
+
+>>> from gvfield import sphere
+>>> surface = sample_level(sphere((0, 0, 0), 1.0), 0.0, np.zeros(3), 100)
+>>> surface.star, bool(np.allclose(np.linalg.norm(surface.points, axis=-1), 1.0))
+(True, True)
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.optimize import minimize
+
+from ..errors import ParameterError
+
+__all__ = [
+    "AtTime",
+    "LevelSurface",
+    "ball_sample",
+    "directions",
+    "fibonacci_sphere",
+    "interior_points",
+    "lowest_point",
+    "ray_crossings",
+    "sample_level",
+]
+
+_RADII = 1e-3 * 1.08 ** np.arange(200)  # the grid of radii along each ray (1e-3 … ~4.5e3)
+_BISECTIONS = 64
+_UNBOUNDED = -1e12  # a descent below this diverges
+
+
+@dataclass(frozen=True)
+class AtTime:
+    """φ(·, t) as a function of the point only (the ray sampler; the Hessian conditions at a frozen t).
+
+    ``value``, ``gradient`` and ``hessian`` take points ``(..., n)`` and give ``(...)``, ``(..., n)``,
+    ``(..., n, n)``.
+    """
+
+    phi: Any
+    t: float
+
+    @property
+    def dim(self) -> int:
+        """The dimension n of φ's space."""
+        return self.phi.dim
+
+    def value(self, points: Any) -> np.ndarray:
+        """φ(points, t)."""
+        return self.phi.value(points, self.t)
+
+    def gradient(self, points: Any) -> np.ndarray:
+        """∇φ(points, t)."""
+        return self.phi.gradient(points, self.t)
+
+    def hessian(self, points: Any) -> np.ndarray:
+        """∇²φ(points, t)."""
+        return self.phi.hessian(points, self.t)
+
+
+@dataclass(frozen=True, eq=False)
+class LevelSurface:
+    """A ray sample of a level surface {φ = level} about an interior point (n ≥ 3).
+
+    ``points`` ``(k, n)`` lie on the surface (one per ray, in the order of :func:`directions`); ``star``
+    says whether every ray crosses the level once on the grid of radii.
+    """
+
+    points: np.ndarray = field(repr=False)
+    level: float
+    origin: np.ndarray = field(repr=False)
+    star: bool
+
+    def distance(self, points: Any) -> np.ndarray:
+        """Distance ``(...)`` from points ``(..., n)`` to the nearest sample point (an upper bound)."""
+        p = np.asarray(points, dtype=float)
+        d = np.linalg.norm(p[..., None, :] - self.points, axis=-1)
+        return d.min(axis=-1)
+
+
+def lowest_point(phi: Any, *, t: float = 0.0) -> np.ndarray:
+    """A local minimum of φ(·, t) in ℝⁿ, ``(n,)``: the lowest that BFGS reaches from the origin and the
+    points ±1, ±5 on the axes (an interior point of a bounded sublevel set)."""
+    n = phi.dim
+    seeds = [np.zeros(n), *(s * np.eye(n)[k] for s in (1.0, -1.0, 5.0, -5.0) for k in range(n))]
+
+    def value(x: np.ndarray) -> float:
+        return float(phi.value(x, t))
+
+    with np.errstate(all="ignore"):
+        found = [minimize(value, s, jac=lambda x: phi.gradient(x, t)) for s in seeds]
+    return min((r for r in found if np.isfinite(r.fun)), key=lambda r: r.fun).x
+
+
+def interior_points(
+    value: Callable[[np.ndarray], np.ndarray],
+    gradient: Callable[[np.ndarray], np.ndarray],
+    n: int,
+    limit: int = 8,
+) -> tuple[list[np.ndarray], float]:
+    """Local minima ``(n,)`` of a function below 0 (e.g. φ − ℓ: interior points of {φ < ℓ}), and the
+    lowest value reached.
+
+    BFGS (gradient tolerance 1e-10) from the origin and ±eⱼ at distances 1 and 5; a descent that leaves
+    the finite numbers or passes below −1e12 is dropped. At most ``limit`` minima are kept, and one is
+    skipped when the segment to one kept before stays inside {value < 0} (checked at 32 points: the rays
+    from that one already see what it sees). ``value`` maps points ``(m, n)`` to ``(m,)``, ``gradient`` one
+    point ``(n,)`` to ``(n,)``.
+    """
+    found: list[np.ndarray] = []
+    lowest = np.inf
+    for seed in [np.zeros(n), *(s * e for s in (1.0, -1.0, 5.0, -5.0) for e in np.eye(n))]:
+        point, low = _minimize(value, gradient, seed)
+        lowest = min(lowest, low)
+        if low < 0.0 and len(found) < limit and not any(_visible(value, point, p) for p in found):
+            found.append(point)
+    return found, lowest
+
+
+def _visible(value: Callable, a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether the segment from a to b stays in {value < 0} (checked at 32 points)."""
+    s = np.linspace(0.0, 1.0, 32)[:, None]
+    return bool(np.all(value((1.0 - s) * a + s * b) < 0.0))
+
+
+class _Diverged(Exception):
+    """The minimization left the finite numbers or descended without bound."""
+
+
+def _minimize(value: Callable, gradient: Callable, seed: np.ndarray) -> tuple[np.ndarray, float]:
+    """A local minimum of ``value`` from ``seed`` (value +inf if the descent diverges)."""
+
+    def objective(x: np.ndarray) -> float:
+        low = float(value(x[None, :])[0])
+        if not np.isfinite(low) or low < _UNBOUNDED:
+            raise _Diverged
+        return low
+
+    def slope(x: np.ndarray) -> np.ndarray:
+        with np.errstate(all="ignore"):
+            return gradient(x)
+
+    try:
+        result = minimize(objective, seed, jac=slope, method="BFGS", options={"gtol": 1e-10})
+    except _Diverged:
+        return seed, np.inf
+    return np.asarray(result.x, dtype=float), float(result.fun)
+
+
+def fibonacci_sphere(count: int) -> np.ndarray:
+    """``count`` unit vectors ``(count, 3)`` spread evenly over the sphere S² (a Fibonacci lattice:
+    zₖ = 1 − 2(k + ½)/count, azimuth π(1 + √5)(k + ½))."""
+    k = np.arange(count) + 0.5
+    z = 1.0 - 2.0 * k / count
+    angle = math.pi * (1.0 + 5.0**0.5) * k
+    r = np.sqrt(1.0 - z * z)
+    return np.stack([r * np.cos(angle), r * np.sin(angle), z], axis=-1)
+
+
+def directions(n: int, count: int) -> np.ndarray:
+    """``count`` unit vectors spread over the sphere Sⁿ⁻¹ (:func:`fibonacci_sphere` in ℝ³, normalized
+    Gaussian draws of a fixed seed beyond), plus ±eⱼ: shape ``(count + 2n, n)``."""
+    if n == 3:
+        spread = fibonacci_sphere(count)
+    else:
+        raw = np.random.default_rng(12345).normal(size=(count, n))
+        spread = raw / np.linalg.norm(raw, axis=-1, keepdims=True)
+    return np.vstack([spread, np.eye(n), -np.eye(n)])
+
+
+def sample_level(phi: Any, level: float, origin: np.ndarray, count: int) -> LevelSurface:
+    """The ray sample of {φ = level} about ``origin`` ``(n,)`` (where φ < level), along the ``count + 2n``
+    rays of :func:`directions`.
+
+    ``phi`` is evaluated as ``phi.value(points)`` (wrap a moving obstacle's function in :class:`AtTime`).
+    Raises :class:`ParameterError` if a ray never reaches the level (an unbounded sublevel set).
+    """
+    d = directions(len(origin), count)
+    rays = origin + _RADII[:, None, None] * d  # (radii, rays, n)
+    above = phi.value(rays) >= level
+    if not np.all(above.any(axis=0)):
+        raise ParameterError("phi", f"above {level} far away along every ray (a bounded level surface)", phi)
+    first = np.argmax(above, axis=0)
+    beyond = np.arange(len(_RADII))[:, None] >= first[None, :]
+    star = bool(np.all(above | ~beyond))  # on the grid: once above the level, a ray stays above
+    low = np.where(first > 0, _RADII[np.maximum(first - 1, 0)], 0.0)
+    high = _RADII[first]
+    for _ in range(60):
+        mid = 0.5 * (low + high)
+        up = phi.value(origin + mid[:, None] * d) >= level
+        low, high = np.where(up, low, mid), np.where(up, mid, high)
+    return LevelSurface(origin + high[:, None] * d, level, np.array(origin, dtype=float), star)
+
+
+def ball_sample(radius: float, n: int) -> np.ndarray:
+    """Offsets of a dense sample of the closed n-ball of ``radius``: its centre and 8 shells × the
+    directions of :func:`directions` (256 in ℝ³, 128 (n − 2) beyond), shape ``(k, n)``."""
+    d = directions(n, 256 if n == 3 else 128 * (n - 2))
+    shells = radius * np.arange(1, 9) / 8
+    return np.vstack([np.zeros((1, n)), (shells[:, None, None] * d).reshape(-1, n)])
+
+
+# -- every crossing along the rays ------------------------------------------------------------------------
+def ray_crossings(
+    value: Callable[[np.ndarray], np.ndarray], origin: np.ndarray, units: np.ndarray, samples: int = 96
+) -> np.ndarray:
+    """Every crossing of the zero level of ``value`` (points ``(m, n)`` → ``(m,)``, e.g. φ − ℓ) along the
+    rays origin + r d (d the rows of ``units`` ``(m, n)``), r ∈ (0, 2 r₁], r₁ the farthest first exit,
+    shape ``(k, n)``.
+
+    Each ray is sampled at ``samples`` + 1 equally spaced radii; each sign change between neighbours is
+    refined by 64 bisections (a surface that a ray crosses several times gives several points).
+    """
+    scale = 1e-6 * (1.0 + float(np.linalg.norm(origin)))
+    reach = 2.0 * float(np.max(_first_exits(value, origin, units, scale)))
+    radii = reach * np.arange(samples + 1) / samples
+    points = origin + radii[None, :, None] * units[:, None, :]
+    outside = value(points.reshape(-1, len(origin))).reshape(points.shape[:2]) > 0.0
+    ray, step = np.nonzero(outside[:, 1:] != outside[:, :-1])
+    first, second = points[ray, step], points[ray, step + 1]
+    swap = outside[ray, step][:, None]
+    return _bisect(value, np.where(swap, second, first), np.where(swap, first, second))
+
+
+def _first_exits(value: Callable, origin: np.ndarray, units: np.ndarray, scale: float) -> np.ndarray:
+    """For each ray, the first radius r = scale · 2^j (j < 60) with value(origin + r d) > 0 (or 0 if none)."""
+    radii = scale * 2.0 ** np.arange(60)
+    points = origin + radii[None, :, None] * units[:, None, :]
+    outside = value(points.reshape(-1, len(origin))).reshape(points.shape[:2]) > 0.0
+    return np.where(outside.any(axis=1), radii[np.argmax(outside, axis=1)], 0.0)
+
+
+def _bisect(value: Callable, inside: np.ndarray, outside: np.ndarray) -> np.ndarray:
+    """Points of the zero level between ``inside`` (value ≤ 0) and ``outside`` (value > 0), ``(k, n)``."""
+    for _ in range(_BISECTIONS):
+        middle = 0.5 * (inside + outside)
+        out = (value(middle) > 0.0)[:, None]
+        inside, outside = np.where(out, inside, middle), np.where(out, middle, outside)
+    return 0.5 * (inside + outside)
