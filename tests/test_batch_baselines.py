@@ -19,7 +19,8 @@ import gvfield as gv
 from gvfield.baselines import BarrierFilter, PotentialFieldFollower, WeightedBlend, solve_qp
 from gvfield.baselines.kernels import kernel_source
 from gvfield.batch.loops import batch_module
-from gvfield.kernels import compiler, library
+from gvfield.kernels import library
+from gvfield.kernels.cache import cache_info
 from gvfield.model.hybrid import COMPOSITE
 from gvfield.paper import simulation3, simulation4
 from gvfield.simulation.laws import unicycle_turn_rate
@@ -91,7 +92,7 @@ def test_compiled_velocity_and_jacobian_equal_the_reference(name: str) -> None:
     ref_value, ref_jac = baseline.value_and_jacobian(p, on_singular="nan")
     assert_same(value, ref_value)
     # exact to rounding; the first-order APF's central difference to the rounding of its values / 10⁻⁶
-    assert_same(jac, ref_jac, 1e-12 if baseline._analytic_jacobian else 1e-8)
+    assert_same(jac, ref_jac, 1e-12 if baseline.analytic_jacobian else 1e-8)
     # one point, as the batch loops and the controller call it
     x = p[np.flatnonzero(special)[0]]
     *out, flag = baseline.compiled.point_derivatives(*x, 0.0, baseline.compiled.params)
@@ -155,7 +156,7 @@ def test_compiled_in_three_dimensions_and_with_a_moving_obstacle(make, scenario)
 def kernel_qp(u_ref: np.ndarray, A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The kernel library's ``qp_solve`` at each point: (u ``(N, n)``, λ ``(N, m)``)."""
     count, m, n = A.shape
-    b_at, ref_at, u_at, lam_at = library._qp_offsets(m, n)[:4]
+    b_at, ref_at, u_at, lam_at = library.qp_offsets(m, n)[:4]
     u, lam = np.empty((count, n)), np.empty((count, m))
     for i in range(count):
         w = np.empty(library.qp_size(m, n))
@@ -260,7 +261,7 @@ def test_a_second_scenario_of_the_structure_reuses_the_kernels(make, other) -> N
     car = gv.Unicycle(speed=1.0, k_theta=3.0)
     gv.simulate_batch(first, starts, 0.1)
     gv.simulate_batch(first, [(*s, 0.0) for s in starts], 0.1, robot=car)
-    info = compiler.cache_info()
+    info = cache_info()
     # other centres, axes, levels, gains, directions and baseline parameters: the same structure
     second = make(shifted_simulation1(), **other)
     assert kernel_source(second)[0] == kernel_source(first)[0]
@@ -268,7 +269,7 @@ def test_a_second_scenario_of_the_structure_reuses_the_kernels(make, other) -> N
     assert not np.array_equal(second.compiled.params, first.compiled.params)
     batch = gv.simulate_batch(second, starts, 2.0, dt=2e-3)
     cars = gv.simulate_batch(second, [(*s, 0.0) for s in starts], 2.0, dt=2e-3, robot=car)
-    after = compiler.cache_info()
+    after = cache_info()
     assert (after["written"], after["imported"]) == (info["written"], info["imported"])  # nothing compiled
     assert after["reused"] >= info["reused"] + 3  # the baseline's module, the batch and the car modules
     assert batch.final_states.shape == (2, 2) and cars.final_states.shape == (2, 3)

@@ -22,8 +22,9 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from gvfield import CompositeField, Obstacle, Region
-from gvfield.kernels import compiler
+from gvfield.kernels import cache as kernel_cache
 from gvfield.kernels.compiler import FLAG_NONFINITE, FLAG_SINGULAR, PARALLEL_THRESHOLD, kernel_source
+from gvfield.kernels.parts import structure_hash
 from gvfield.model.primitives import cassini, circle, ellipse
 from gvfield.paper import simulation1
 
@@ -240,13 +241,13 @@ def test_numbers_are_kernel_parameters() -> None:
     exercise(first)  # everything compiled (or loaded from the disk cache) for this structure
     module = first.compiled.module
     signatures = {name: len(getattr(module, name).signatures) for name in DISPATCHERS}
-    info = compiler.cache_info()
+    info = kernel_cache.cache_info()
 
     second = shifted_simulation1()
     values, jac = exercise(second)
 
     assert second.compiled.module is module
-    after = compiler.cache_info()
+    after = kernel_cache.cache_info()
     assert after["written"] == info["written"] and after["imported"] == info["imported"]
     assert after["reused"] > info["reused"]
     assert {name: len(getattr(module, name).signatures) for name in DISPATCHERS} == signatures
@@ -288,7 +289,7 @@ def test_kernel_files_are_in_the_cache_directory() -> None:
     exercise(field)
     module = field.compiled.module
     path = Path(module.__file__)
-    assert path.parent == compiler.cache_dir() / "kernels"
+    assert path.parent == kernel_cache.cache_dir() / "kernels"
     assert re.fullmatch(r"gvk_[0-9a-f]{16}\.py", path.name)
     assert path.read_text() == kernel_source(field)[0]
     # numba's machine-code cache sits beside it (unless NUMBA_CACHE_DIR moves it), one index per function
@@ -309,34 +310,34 @@ def test_kernel_files_are_in_the_cache_directory() -> None:
 
 def test_cache_directory_setting(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
     monkeypatch.setenv("GVFIELD_CACHE_DIR", str(tmp_path / "mine"))
-    assert compiler.cache_dir() == tmp_path / "mine"
+    assert kernel_cache.cache_dir() == tmp_path / "mine"
     monkeypatch.delenv("GVFIELD_CACHE_DIR")
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
-    assert compiler.cache_dir() == tmp_path / "xdg" / "gvfield"
+    assert kernel_cache.cache_dir() == tmp_path / "xdg" / "gvfield"
     monkeypatch.delenv("XDG_CACHE_HOME")
-    assert compiler.cache_dir() == Path.home() / ".cache" / "gvfield"
+    assert kernel_cache.cache_dir() == Path.home() / ".cache" / "gvfield"
 
 
 def test_a_new_cache_directory_gets_the_kernel_file(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
-    # compiler._MODULES remembers the modules of this process: start with an empty memo (restored after)
+    # kernel_cache._MODULES remembers the modules of this process: start with an empty memo (restored after)
     monkeypatch.setenv("GVFIELD_CACHE_DIR", str(tmp_path))
-    monkeypatch.setattr(compiler, "_MODULES", {})
+    monkeypatch.setattr(kernel_cache, "_MODULES", {})
     source, _ = kernel_source(sim())
-    name = f"gvfield_kernels.gvk_{compiler.structure_hash(source)}"
+    name = f"gvfield_kernels.gvk_{structure_hash(source)}"
     monkeypatch.delitem(sys.modules, name, raising=False)
-    before = compiler.cache_info()
+    before = kernel_cache.cache_info()
 
     field = simulation1()
     module = field.compiled.module
     files = list((tmp_path / "kernels").glob("gvk_*.py"))
     assert files == [Path(module.__file__)]
     assert files[0].read_text() == source
-    after = compiler.cache_info()
+    after = kernel_cache.cache_info()
     assert (after["written"], after["imported"]) == (before["written"] + 1, before["imported"] + 1)
 
     # a second scenario of the same structure: no file written, nothing imported
     assert shifted_simulation1().compiled.module is module
-    again = compiler.cache_info()
+    again = kernel_cache.cache_info()
     assert (again["written"], again["imported"]) == (after["written"], after["imported"])
     assert again["reused"] == after["reused"] + 1
     assert list((tmp_path / "kernels").glob("gvk_*.py")) == files

@@ -11,7 +11,6 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from gvfield.kernels import library
 from gvfield.kernels.formulas import guiding_source, normalize_source, upper, varpi_source
 from gvfield.model.guiding import (
     curve_jacobian,
@@ -27,13 +26,9 @@ SHAPES = [(2, 1), (3, 1), (3, 2), (4, 1), (4, 3)]  # (n, m): m surfaces, n − 1
 
 @functools.cache
 def generated(n: int, m: int) -> dict:
-    """The generated functions of dimension n (m surfaces), compiled in a namespace of their own."""
-    namespace = {
-        "math": math,
-        "numba": numba,
-        "_jit": numba.njit(error_model="numpy"),
-        "_sign": library._sign,
-    }
+    """The generated functions of dimension n (m surfaces), compiled in a namespace of their own (they are
+    straight-line arithmetic and call nothing of the kernel library: a call would fail here)."""
+    namespace = {"math": math, "numba": numba, "_jit": numba.njit(error_model="numpy")}
     source = "\n\n".join([guiding_source(n, m, time=m == 1), normalize_source(n), varpi_source(n)])
     exec(compile(source, f"<generated {n} {m}>", "exec"), namespace)
     return namespace

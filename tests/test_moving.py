@@ -31,7 +31,7 @@ from gvfield import (
     Region,
     SingularPointError,
 )
-from gvfield.kernels import compiler
+from gvfield.kernels.cache import cache_info
 from gvfield.kernels.compiler import PARALLEL_THRESHOLD, kernel_source
 from gvfield.kernels.parts import KernelPart
 from gvfield.model.guiding import GuidingField
@@ -685,10 +685,10 @@ def test_moving_scenarios_of_one_structure_share_their_kernels() -> None:
     names = [f"{m}_{k}" for m in ("field", "jacobian", "derivatives") for k in ("serial", "parallel")]
     names += ["point_field", "point_jacobian", "point_derivatives"]
     signatures = {name: len(getattr(module, name).signatures) for name in names}
-    info = compiler.cache_info()
+    info = cache_info()
     values, jac, dt = exercise(second)
     assert second.compiled.module is module
-    after = compiler.cache_info()
+    after = cache_info()
     assert (after["written"], after["imported"]) == (info["written"], info["imported"])
     assert {name: len(getattr(module, name).signatures) for name in names} == signatures
     # the shared module computes the second scenario with its own numbers

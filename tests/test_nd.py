@@ -32,7 +32,7 @@ from hypothesis.extra.numpy import arrays
 from numpy.testing import assert_allclose, assert_array_equal
 
 from gvfield import CompositeField, Obstacle, ParameterError, Region, SingularPointError
-from gvfield.kernels import compiler
+from gvfield.kernels.cache import cache_info
 from gvfield.model.blending import zero_in, zero_out
 from gvfield.model.cross_product import cross
 from gvfield.model.curve_path import CurvePath
@@ -995,7 +995,7 @@ def test_composites_of_one_structure_share_one_module() -> None:
     module = first.compiled.module
     dispatchers = ("field_serial", "jacobian_serial", "point_field", "point_jacobian")
     signatures = {name: len(getattr(module, name).signatures) for name in dispatchers}
-    info = compiler.cache_info()
+    info = cache_info()
     ball = Obstacle(sphere((1.5, 1.0, 0.3), 0.8), c=-0.4, k=0.7, direction=-1, v=(0.2, 0.5, 1.0))
     egg = Obstacle(
         ellipsoid((-1.0, -2.0, 0.0), (0.9, 0.6, 0.5), rotation_matrix((0.0, 0.0, 1.0), 1.1)),
@@ -1008,7 +1008,7 @@ def test_composites_of_one_structure_share_one_module() -> None:
     assert second.compiled.module is module
     second_values, second_jac = second.value_and_jacobian(points, on_singular="zero")
     second.at(points[1])
-    after = compiler.cache_info()
+    after = cache_info()
     assert after["written"] == info["written"] and after["imported"] == info["imported"]
     assert after["reused"] > info["reused"]
     assert {name: len(getattr(module, name).signatures) for name in dispatchers} == signatures

@@ -21,7 +21,11 @@ import numpy as np
 
 from .. import validation
 from ..errors import ParameterError
+from ..kernels import library
+from ..kernels.compiler import FLAG_SINGULAR
+from ..kernels.formulas import symmetric_names
 from .base import Baseline, positive
+from .kernels import KernelStructure, indented, obstacle_lines, path_lines, summed
 from .terms import ObstacleData, obstacle_data, path_term
 
 __all__ = ["BarrierFilter", "solve_qp"]
@@ -230,3 +234,48 @@ class BarrierFilter(Baseline):
             lam_dot = np.linalg.solve(A @ np.swapaxes(A, -1, -2), R)
             jac[rows] = ref_jac[rows] + M + np.einsum("nki,nkj->nij", A, lam_dot)
         return jac
+
+    # -- the compiled kernel (gvfield.baselines.kernels) ------------------------------------------------
+    def kernel_numbers(self) -> list[float]:
+        """[α, m], read by the kernel lines as ``p[…]``."""
+        return [self.alpha, self.margin]
+
+    def kernel_lines(self, s: KernelStructure, jac: bool) -> list[str]:
+        """v = u* = argmin ‖u − u_P‖² s.t. ∇φᵢᵀu ≥ −α(φᵢ − cᵢ − m) − ∂φᵢ/∂t, by ``qp_solve`` (the kernel
+        library's :func:`solve_qp` at one point) where u_P is not feasible; the Jacobian by ``qp_jacobian``
+        (J_P where no constraint is active), as :meth:`_jacobian`."""
+        n, m, alpha, margin = s.n, len(s.slots), s.number(0), s.number(1)
+        lines = [*path_lines(s, self.normalized, jac), "if pbad:", f"    flag |= {FLAG_SINGULAR}", "act = 0"]
+        lines += [f"v{a} = u{a}" for a in range(n)]
+        lines += [f"vj{a}_{b} = uj{a}_{b}" for a in range(n) for b in range(n)] if jac else []
+        if not m:
+            return lines
+        for i, slot in enumerate(s.slots):
+            lines += obstacle_lines(slot, i, s, "h" if jac else "g", time=True)
+            rate = f" - ft{i}" if slot.moving else ""
+            lines.append(f"b{i} = -{alpha} * (f{i} - p[{slot.offset}] - {margin}){rate}")
+        feasible = [f"{summed([f'g{i}_{a} * u{a}' for a in range(n)])} >= b{i}" for i in range(m)]
+        solve = _qp_lines(s, jac, alpha)
+        return [*lines, f"if not ({' and '.join(feasible)}):", *indented(solve)]
+
+
+def _qp_lines(s: KernelStructure, jac: bool, alpha: str) -> list[str]:
+    """The kernel lines filling the QP's work array (A = ∇φᵢ ``g{i}_a``, b ``b{i}``, u_ref ``u{a}``),
+    solving it into v (and, with ``jac``, its Jacobian ``vj``, from the Hessians and ∂∇φᵢ/∂t)."""
+    n, m = s.n, len(s.slots)
+    b, ref, u = library.qp_offsets.py_func(m, n)[:3]
+    solve = [f"qw = np.empty({library.qp_size.py_func(m, n)})"]
+    solve += [f"qw[{i * n + a}] = g{i}_{a}" for i in range(m) for a in range(n)]
+    solve += [f"qw[{b + i}] = b{i}" for i in range(m)] + [f"qw[{ref + a}] = u{a}" for a in range(n)]
+    solve += [f"act = qp_solve(qw, {m}, {n})"] + [f"v{a} = qw[{u + a}]" for a in range(n)]
+    if jac:
+        solve += [f"qh = np.empty(({m}, {n}, {n}))", f"qt = np.zeros(({m}, {n}))"]
+        solve.append(f"qj = np.empty(({n}, {n}))")
+        for i, slot in enumerate(s.slots):
+            h = symmetric_names(n, f"h{i}_")
+            solve += [f"qh[{i}, {a}, {c}] = {h[a][c]}" for a in range(n) for c in range(n)]
+            solve += [f"qt[{i}, {a}] = fb{i}_{a}" for a in range(n)] if slot.moving else []
+        solve += [f"qj[{a}, {c}] = uj{a}_{c}" for a in range(n) for c in range(n)]
+        solve.append(f"qp_jacobian(qw, {m}, {n}, qh, qt, {alpha}, qj)")
+        solve += [f"vj{a}_{c} = qj[{a}, {c}]" for a in range(n) for c in range(n)]
+    return solve

@@ -1,5 +1,6 @@
 """What the three baselines share: the wrapped composite field, the one-mode HybridField protocol, the
-output's speed, central differences (the terms they are built from are in :mod:`._terms`).
+output's speed, central differences (the terms they are built from are in :mod:`.terms`, their compiled
+kernels are assembled by :mod:`.kernels`).
 
 A baseline evaluates, at points ξ of shape ``(N, n)``, a *raw* field v(ξ) (its formula, from the unit
 fields χ̂_P, χ̂_Rᵢ when ``normalized``) with the mask of the points where an obstacle contributes; the
@@ -22,7 +23,8 @@ from ..kernels.compiler import FLAG_NONFINITE, FLAG_SINGULAR, CompiledField
 from ..model.composite import CompositeField
 from ..model.guiding import normalize, vector_norm
 from ..model.hybrid import COMPOSITE, Guard, Mode
-from .terms import compiled_functions
+from .kernels import compiled_baseline
+from .terms import FD_STEP, compiled_functions
 
 __all__ = ["SPEEDS", "Baseline", "positive", "scale_speed"]
 
@@ -30,8 +32,6 @@ __all__ = ["SPEEDS", "Baseline", "positive", "scale_speed"]
 SPEEDS = ("saturate", "unit", "raw")
 _ON_SINGULAR = ("raise", "zero", "nan")
 _BACKENDS = ("numpy", "compiled")
-#: Relative step of the central differences (in ξ: times max(1, |ξⱼ|); in t: times max(1, |t|)).
-FD_STEP = 1e-6
 
 
 def scale_speed(vectors: np.ndarray, jacobians: np.ndarray | None, speed: str) -> tuple:
@@ -73,7 +73,8 @@ class Baseline:
 
     Subclasses define ``normalized`` (whether the path and reactive terms are the unit fields χ̂_P,
     χ̂_Rᵢ), ``speed`` (one of :data:`SPEEDS`) and :meth:`_raw`, the raw field v at validated points
-    ``(N, n)``.
+    ``(N, n)``; for the compiled backend also ``kernel_lines`` and ``kernel_numbers``, the same formula
+    as generated source (:class:`~gvfield.baselines.kernels.KernelBaseline`).
     """
 
     composite: CompositeField = field(repr=False)
@@ -89,7 +90,7 @@ class Baseline:
         validation.choice("speed", self.speed, SPEEDS)
 
     @property
-    def _analytic_jacobian(self) -> bool:
+    def analytic_jacobian(self) -> bool:
         """Whether :meth:`_raw` gives the Jacobian (else a central difference of the output is used)."""
         return True
 
@@ -117,8 +118,6 @@ class Baseline:
         """The baseline's compiled kernels (:mod:`gvfield.baselines.kernels`; generated, or loaded from the
         cache, on first use): ``point_field``, ``point_jacobian``, ``point_derivatives`` and the loops over
         points, with a composite field's signatures (what ``simulate_batch`` and ``Controller`` run)."""
-        from .kernels import compiled_baseline
-
         return compiled_baseline(self)
 
     @cached_property
@@ -219,7 +218,7 @@ class Baseline:
 
     def _evaluate(self, p: np.ndarray, t: float, jacobian: bool) -> tuple:
         """(output, Jacobian or None, singular mask) at validated points ``(N, n)``."""
-        analytic = jacobian and self._analytic_jacobian
+        analytic = jacobian and self.analytic_jacobian
         with np.errstate(all="ignore"):
             raw, raw_jac, active, singular, u_path, path_jac = self._raw(p, t, analytic)
             values, jac, zero = scale_speed(raw, raw_jac, self.speed)

@@ -17,7 +17,12 @@ from typing import ClassVar
 import numpy as np
 
 from .. import validation
+from ..kernels.compiler import FLAG_SINGULAR, moving_lines
+from ..kernels.formulas import upper
+from ..kernels.layout import Slot
+from ..kernels.source import joined, numbered, numbered_matrix
 from .base import Baseline, positive
+from .kernels import KernelStructure, clearance_lines, indented, obstacle_lines, path_lines
 from .terms import DISTANCES, clearance, obstacle_data, path_term, reactive_term
 
 __all__ = ["WeightedBlend"]
@@ -126,3 +131,67 @@ class WeightedBlend(Baseline):
                 jac = jac - others[:, None, None] * u_path[:, :, None] * grad_w[:, None, :]
         active = np.any(w > 0.0, axis=-1)
         return raw, jac, active, singular, u_path, path_jac
+
+    # -- the compiled kernel (gvfield.baselines.kernels) ------------------------------------------------
+    def kernel_numbers(self) -> list[float]:
+        """[λ], read by the kernel lines as ``p[…]``."""
+        return [self.decay]
+
+    def kernel_lines(self, s: KernelStructure, jac: bool) -> list[str]:
+        """v = ∏(1 − wᵢ)u_P + Σwᵢu_Rᵢ, wᵢ = exp(−max(dᵢ, 0)/λ) (0 beyond 40λ), as :meth:`_raw`; the Jacobian
+        P J_P + Σᵢ(wᵢJ_Rᵢ + u_Rᵢ∇wᵢᵀ − ∏_{j≠i}(1 − wⱼ) u_P∇wᵢᵀ)."""
+        n, decay, first = s.n, s.number(0), self.distance == "first_order"
+        lines = [*path_lines(s, self.normalized, jac), "act = 0"]
+        for i, slot in enumerate(s.slots):
+            lines += clearance_lines(slot, i, s, first, "h" if jac else "g")
+            lines += [f"bw{i} = 0.0"] + [f"ur{i}_{a} = 0.0" for a in range(n)]
+            lines += [f"sc = max(cd{i}, 0.0) / {decay}", f"if not sc > {CUTOFF!r}:"]
+            lines.append(f"    bw{i} = math.exp(-sc)")
+            lines += [f"    if bw{i} > 0.0:", *indented(self._reactive_kernel_lines(slot, i, s, jac), 2)]
+        weights = [f"(1.0 - bw{i})" for i in range(len(s.slots))]
+        lines.append(f"pr = {' * '.join(weights) or '1.0'}")
+        lines += ["if pbad and pr > 0.0:", f"    flag |= {FLAG_SINGULAR}"]
+        lines += [f"v{a} = pr * u{a}" for a in range(n)]
+        lines += [f"v{a} = v{a} + bw{i} * ur{i}_{a}" for i in range(len(s.slots)) for a in range(n)]
+        return lines + _jacobian_kernel_lines(n, weights) if jac else lines
+
+    def _reactive_kernel_lines(self, slot: Slot, i: int, s: KernelStructure, jac: bool) -> list[str]:
+        """Where wᵢ > 0: u_Rᵢ = χ̂_Rᵢ ``ur{i}_a`` (χ′_Rᵢ for a moving obstacle; ∂u_Rᵢ/∂ξ ``urj{i}_a_b``) and
+        ∇wᵢ = −(wᵢ/λ)∇dᵢ ``gw{i}_a`` (0 where dᵢ ≤ 0)."""
+        n, first = s.n, self.distance == "first_order"
+        k, gamma, decay = f"p[{slot.offset + 1}]", f"p[{slot.offset + 2}]", s.number(0)
+        kind = "h" if jac else "g"
+        lines = ["act = 1"] + ([] if first else obstacle_lines(slot, i, s, kind))
+        lines += [f"f = f{i}"] + [f"g{a} = g{i}_{a}" for a in range(n)]
+        hess = upper(n, "h")
+        lines += [f"{h} = h{i}_{h[1:]}" for h in hess] if jac else []
+        out = numbered("v", n) + (numbered_matrix("j", n) if jac else [])
+        args = joined(["f", *numbered("g", n), *(hess if jac else [])])
+        suffix = "_jac" if jac else ""
+        lines.append(f"{joined(out)} = gvf{suffix}_{n}_1({args}, {k}, {gamma}{slot.constant_args()})")
+        if slot.moving:
+            lines += moving_lines(slot, "jacobian" if jac else "field", n, s.x)
+        if self.normalized:
+            lines.append(f"{joined(out)}, nrm = normalize{suffix}_{n}({joined(out)})")
+            lines += ["if nrm == 0.0:", f"    flag |= {FLAG_SINGULAR}"]
+        lines += [f"ur{i}_{a} = v{a}" for a in range(n)]
+        if jac:
+            grad = numbered(f"gd{i}_" if first else f"g{i}_", n)
+            lines += [f"urj{i}_{a}_{b} = j{a}_{b}" for a in range(n) for b in range(n)]
+            lines.append(f"rate = -bw{i} / {decay} if cd{i} > 0.0 else 0.0")
+            lines += [f"gw{i}_{a} = rate * {grad[a]}" for a in range(n)]
+        return lines
+
+
+def _jacobian_kernel_lines(n: int, weights: list[str]) -> list[str]:
+    """The kernel lines of ∂v/∂ξ ``vj`` = P J_P + Σᵢ(wᵢJ_Rᵢ + u_Rᵢ∇wᵢᵀ − ∏_{j≠i}(1 − wⱼ) u_P∇wᵢᵀ), from the
+    obstacles' factors ``weights`` (1 − wᵢ)."""
+    pairs = [(a, b) for a in range(n) for b in range(n)]
+    lines = [f"vj{a}_{b} = pr * uj{a}_{b}" for a, b in pairs]
+    for i in range(len(weights)):
+        others = " * ".join(w for j, w in enumerate(weights) if j != i) or "1.0"
+        block = [f"ot = {others}"]
+        block += [f"vj{a}_{b} = vj{a}_{b} + bw{i} * urj{i}_{a}_{b} + ur{i}_{a} * gw{i}_{b}" for a, b in pairs]
+        block += [f"vj{a}_{b} = vj{a}_{b} - ot * u{a} * gw{i}_{b}" for a, b in pairs]
+        lines += [f"if bw{i} > 0.0:", *indented(block)]
+    return lines

@@ -10,7 +10,7 @@ guiding fields ``gvf_{n}_{m}`` / ``gvf_{n}_1`` and normalizations of :mod:`gvfie
 ``point_derivatives`` (+ ∂χ/∂t) — so the batch loops (:mod:`gvfield.batch.simulator`,
 :mod:`gvfield.batch.cars`) and :class:`~gvfield.control.controller.Controller` run them unchanged.
 
-The parameter vector is the composite's (:func:`gvfield.kernels.compiler.parameter_layout`) followed by the
+The parameter vector is the composite's (:func:`gvfield.kernels.layout.parameter_layout`) followed by the
 baseline's own numbers — [η, ρ₀] (APF), [α, m] (CBF), [λ] (blend) — so the source depends on the structure
 only (the composite's structure, the class and its ``normalized``, ``speed`` and ``distance``): all scenarios
 of one structure and every setting of a tuning grid share one compiled module.
@@ -21,47 +21,52 @@ to rounding: u_P = χ̂_P; per obstacle φᵢ alone first, its gradient (Hessian
 speed scaling; χ̂_P itself where no obstacle contributes (``normalized``). Where the reference takes a
 central difference — the Jacobian of the APF with ``distance="first_order"`` and ∂χ/∂t with a moving
 obstacle — the kernel takes the same one of its ``point_field``.
+
+Each baseline class writes its own formula's lines next to its NumPy reference (``kernel_lines`` and
+``kernel_numbers``, see :class:`KernelBaseline`) from the terms written here; this module assembles the
+module around them and imports none of the classes.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Protocol
 
 import numpy as np
 
-from ..kernels import library
 from ..kernels.compiler import (
     FLAG_BAD_INPUT,
     FLAG_NONFINITE,
     FLAG_SINGULAR,
     CompiledField,
-    Layout,
-    Slot,
     evaluation_functions,
     inline_module,
-    joined,
     library_functions,
-    library_source,
-    moving_lines,
-    not_finite_test,
-    numbered,
-    numbered_matrix,
-    obstacle_slots,
     output_names,
+    part_sources,
 )
 from ..kernels.formulas import symmetric_names, upper
+from ..kernels.layout import Layout, Slot, obstacle_slots
 from ..kernels.parts import KernelPart
-from .barrier import BarrierFilter
-from .base import FD_STEP
-from .blend import CUTOFF, WeightedBlend
-from .potential import D_MIN_FRACTION, PotentialFieldFollower
+from ..kernels.source import joined, library_source, not_finite_test, numbered, numbered_matrix
+from ..model.composite import CompositeField
+from .terms import FD_STEP
 
-__all__ = ["compiled_baseline", "kernel_source"]
+__all__ = [
+    "KernelBaseline",
+    "KernelStructure",
+    "clearance_lines",
+    "compiled_baseline",
+    "indented",
+    "kernel_source",
+    "obstacle_lines",
+    "path_lines",
+    "summed",
+]
 
 
 @dataclass(frozen=True)
-class _Structure:
+class KernelStructure:
     """What the generated lines need: the dimension, the path's parts, the obstacles' slots, the layout
     and the offset of the baseline's own numbers in the parameter vector."""
 
@@ -73,6 +78,7 @@ class _Structure:
 
     @property
     def x(self) -> str:
+        """The point's coordinates as an argument list, ``"x0, …, x{n-1}"``."""
         return joined(numbered("x", self.n))
 
     def number(self, k: int) -> str:
@@ -80,16 +86,42 @@ class _Structure:
         return f"p[{self.own + k}]"
 
 
-def _indent(lines: list[str], depth: int = 1) -> list[str]:
+class KernelBaseline(Protocol):
+    """What :func:`kernel_source` needs of a baseline (:class:`~gvfield.baselines.base.Baseline`'s
+    subclasses): the wrapped composite, the options, and its formula's lines and numbers."""
+
+    composite: CompositeField
+    normalized: bool
+    speed: str
+
+    @property
+    def moving(self) -> bool: ...
+
+    @property
+    def analytic_jacobian(self) -> bool: ...
+
+    def kernel_lines(self, s: KernelStructure, jac: bool) -> list[str]:
+        """The lines computing the raw field v ``v0…`` (with ``jac`` its Jacobian ``vj0_0…``), ``act``
+        (whether an obstacle contributes) and ``flag`` bits, from the point ``x0…``, ``t`` and ``p``."""
+        ...
+
+    def kernel_numbers(self) -> list[float]:
+        """The baseline's own numbers, read as ``s.number(0), s.number(1), …``."""
+        ...
+
+
+def indented(lines: list[str], depth: int = 1) -> list[str]:
+    """``lines`` indented by ``depth`` levels (4 spaces each)."""
     return [" " * (4 * depth) + line for line in lines]
 
 
-def _sum(terms: list[str]) -> str:
+def summed(terms: list[str]) -> str:
+    """The expression ``t0 + t1 + …``."""
     return " + ".join(terms)
 
 
 # -- the terms ----------------------------------------------------------------------------------------
-def _path_lines(s: _Structure, normalized: bool, jac: bool) -> list[str]:
+def path_lines(s: KernelStructure, normalized: bool, jac: bool) -> list[str]:
     """u = χ̂_P (or χ_P) ``u0…`` (and ∂u/∂ξ ``uj0_0…``), ``pbad`` where χ̂_P is undefined (χ_P = 0)."""
     n, m = s.n, len(s.surfaces)
     lines = []
@@ -112,7 +144,7 @@ def _path_lines(s: _Structure, normalized: bool, jac: bool) -> list[str]:
     return [*lines, f"{joined(out)}, unrm = normalize{suffix}_{n}({joined(out)})", "pbad = unrm == 0.0"]
 
 
-def _obstacle_lines(slot: Slot, i: int, s: _Structure, kind: str, time: bool = False) -> list[str]:
+def obstacle_lines(slot: Slot, i: int, s: KernelStructure, kind: str, time: bool = False) -> list[str]:
     """φᵢ ``f{i}`` (kind ``"v"``), with ∇φᵢ ``g{i}_a`` (``"g"``), with ∇²φᵢ ``h{i}_a_b`` (``"h"``, upper
     triangle); with ``time`` and a moving obstacle also ∂φᵢ/∂t ``ft{i}`` and ∂∇φᵢ/∂t ``fb{i}_a``."""
     n, name = s.n, slot.part.name
@@ -129,149 +161,24 @@ def _first_order_lines(i: int, n: int, c: str, gradient: bool) -> list[str]:
     """dᵢ = (φᵢ − cᵢ)/‖∇φᵢ‖ ``cd{i}`` (±∞ where ∇φᵢ = 0) and, with ``gradient``, ∇dᵢ ``gd{i}_a`` =
     ∇φᵢ/‖∇φᵢ‖ − (φᵢ − cᵢ)∇²φᵢ∇φᵢ/‖∇φᵢ‖³ (0 where ∇φᵢ = 0); see :func:`~gvfield.baselines.clearance`."""
     g, gd = numbered(f"g{i}_", n), numbered(f"gd{i}_", n)
-    lines = [f"ex{i} = f{i} - {c}", f"gn{i} = math.sqrt({_sum([f'{v} * {v}' for v in g])})"]
+    lines = [f"ex{i} = f{i} - {c}", f"gn{i} = math.sqrt({summed([f'{v} * {v}' for v in g])})"]
     lines += [f"if gn{i} == 0.0:", f"    cd{i} = math.inf if ex{i} > 0.0 else -math.inf"]
-    lines += _indent([f"{v} = 0.0" for v in gd]) if gradient else []
+    lines += indented([f"{v} = 0.0" for v in gd]) if gradient else []
     lines += ["else:", f"    cd{i} = ex{i} / gn{i}"]
     if gradient:
         h = symmetric_names(n, f"h{i}_")
-        lines += _indent([f"cu{a} = {_sum([f'{h[a][b]} * {g[b]}' for b in range(n)])}" for a in range(n)])
+        lines += indented([f"cu{a} = {summed([f'{h[a][b]} * {g[b]}' for b in range(n)])}" for a in range(n)])
         cube = f"(gn{i} * gn{i} * gn{i})"
-        lines += _indent([f"{gd[a]} = {g[a]} / gn{i} - ex{i} / {cube} * cu{a}" for a in range(n)])
+        lines += indented([f"{gd[a]} = {g[a]} / gn{i} - ex{i} / {cube} * cu{a}" for a in range(n)])
     return lines
 
 
-def _clearance_lines(slot: Slot, i: int, s: _Structure, first_order: bool, kind: str) -> list[str]:
+def clearance_lines(slot: Slot, i: int, s: KernelStructure, first_order: bool, kind: str) -> list[str]:
     """dᵢ ``cd{i}``: φᵢ − cᵢ from φᵢ alone, or the first-order distance from φᵢ, ∇φᵢ (∇²φᵢ for ``"h"``)."""
     c = f"p[{slot.offset}]"
     if not first_order:
-        return [*_obstacle_lines(slot, i, s, "v"), f"cd{i} = f{i} - {c}"]
-    return _obstacle_lines(slot, i, s, kind) + _first_order_lines(i, s.n, c, kind == "h")
-
-
-# -- the three formulas: lines computing the raw field v (∂v/∂ξ ``vj``), ``act`` and flags -----------------
-def _potential_lines(baseline: PotentialFieldFollower, s: _Structure, jac: bool) -> list[str]:
-    """v = u_P + Σᵢ η(1/dᵢ − 1/ρ₀)(1/dᵢ²)∇dᵢ over dᵢ < ρ₀ (dᵢ clamped at 10⁻⁶ρ₀); the Jacobian (level
-    distance) J_P + Σᵢ η(ρ′(dᵢ)∇φᵢ∇φᵢᵀ + ρ(dᵢ)∇²φᵢ)."""
-    n, eta, r0 = s.n, s.number(0), s.number(1)
-    first = baseline.distance == "first_order"
-    floor = f"{D_MIN_FRACTION!r} * {r0}"
-    lines = [*_path_lines(s, baseline.normalized, jac), "if pbad:", f"    flag |= {FLAG_SINGULAR}", "act = 0"]
-    lines += [f"s{a} = 0.0" for a in range(n)]
-    lines += [f"s{g}{a}_{b} = 0.0" for g in "gh" for a in range(n) for b in range(n)] if jac else []
-    for i, slot in enumerate(s.slots):
-        lines += _clearance_lines(slot, i, s, first, "h")
-        grad = numbered(f"gd{i}_" if first else f"g{i}_", n)
-        branch = [] if first else _obstacle_lines(slot, i, s, "h" if jac else "g")
-        branch += ["act = 1", f"cl = max(cd{i}, {floor})"]
-        branch.append(f"co = {eta} * ((1.0 / cl - 1.0 / {r0}) / (cl * cl))")
-        branch += [f"s{a} += co * {grad[a]}" for a in range(n)]
-        if jac:
-            slope = f"{eta} * (-3.0 / (cl * cl * cl * cl) + 2.0 / ({r0} * (cl * cl * cl)))"
-            branch.append(f"sl = {slope} if cd{i} > {floor} else 0.0")
-            h = symmetric_names(n, f"h{i}_")
-            branch += [f"sg{a}_{b} += sl * {grad[a]} * {grad[b]}" for a in range(n) for b in range(n)]
-            branch += [f"sh{a}_{b} += co * {h[a][b]}" for a in range(n) for b in range(n)]
-        lines += [f"if cd{i} < {r0}:", *_indent(branch)]
-    lines += [f"v{a} = u{a} + s{a}" for a in range(n)]
-    if jac:
-        lines += [f"vj{a}_{b} = uj{a}_{b} + sg{a}_{b} + sh{a}_{b}" for a in range(n) for b in range(n)]
-    return lines
-
-
-def _barrier_lines(baseline: BarrierFilter, s: _Structure, jac: bool) -> list[str]:
-    """v = u* = argmin ‖u − u_P‖² s.t. ∇φᵢᵀu ≥ −α(φᵢ − cᵢ − m) − ∂φᵢ/∂t, by ``qp_solve`` where u_P is not
-    feasible; the Jacobian by ``qp_jacobian`` (J_P where no constraint is active)."""
-    n, m, alpha, margin = s.n, len(s.slots), s.number(0), s.number(1)
-    lines = [*_path_lines(s, baseline.normalized, jac), "if pbad:", f"    flag |= {FLAG_SINGULAR}", "act = 0"]
-    lines += [f"v{a} = u{a}" for a in range(n)]
-    lines += [f"vj{a}_{b} = uj{a}_{b}" for a in range(n) for b in range(n)] if jac else []
-    if not m:
-        return lines
-    for i, slot in enumerate(s.slots):
-        lines += _obstacle_lines(slot, i, s, "h" if jac else "g", time=True)
-        rate = f" - ft{i}" if slot.moving else ""
-        lines.append(f"b{i} = -{alpha} * (f{i} - p[{slot.offset}] - {margin}){rate}")
-    feasible = [f"{_sum([f'g{i}_{a} * u{a}' for a in range(n)])} >= b{i}" for i in range(m)]
-    b, ref, u = library._qp_offsets.py_func(m, n)[:3]
-    solve = [f"qw = np.empty({library.qp_size.py_func(m, n)})"]
-    solve += [f"qw[{i * n + a}] = g{i}_{a}" for i in range(m) for a in range(n)]
-    solve += [f"qw[{b + i}] = b{i}" for i in range(m)] + [f"qw[{ref + a}] = u{a}" for a in range(n)]
-    solve += [f"act = qp_solve(qw, {m}, {n})"] + [f"v{a} = qw[{u + a}]" for a in range(n)]
-    if jac:
-        solve += [f"qh = np.empty(({m}, {n}, {n}))", f"qt = np.zeros(({m}, {n}))"]
-        solve.append(f"qj = np.empty(({n}, {n}))")
-        for i, slot in enumerate(s.slots):
-            h = symmetric_names(n, f"h{i}_")
-            solve += [f"qh[{i}, {a}, {c}] = {h[a][c]}" for a in range(n) for c in range(n)]
-            solve += [f"qt[{i}, {a}] = fb{i}_{a}" for a in range(n)] if slot.moving else []
-        solve += [f"qj[{a}, {c}] = uj{a}_{c}" for a in range(n) for c in range(n)]
-        solve.append(f"qp_jacobian(qw, {m}, {n}, qh, qt, {alpha}, qj)")
-        solve += [f"vj{a}_{c} = qj[{a}, {c}]" for a in range(n) for c in range(n)]
-    return [*lines, f"if not ({' and '.join(feasible)}):", *_indent(solve)]
-
-
-def _reactive_lines(baseline: WeightedBlend, slot: Slot, i: int, s: _Structure, jac: bool) -> list[str]:
-    """Where wᵢ > 0: u_Rᵢ = χ̂_Rᵢ ``ur{i}_a`` (χ′_Rᵢ for a moving obstacle; ∂u_Rᵢ/∂ξ ``urj{i}_a_b``) and
-    ∇wᵢ = −(wᵢ/λ)∇dᵢ ``gw{i}_a`` (0 where dᵢ ≤ 0)."""
-    n, first = s.n, baseline.distance == "first_order"
-    k, gamma, decay = f"p[{slot.offset + 1}]", f"p[{slot.offset + 2}]", s.number(0)
-    kind = "h" if jac else "g"
-    lines = ["act = 1"] + ([] if first else _obstacle_lines(slot, i, s, kind))
-    lines += [f"f = f{i}"] + [f"g{a} = g{i}_{a}" for a in range(n)]
-    hess = upper(n, "h")
-    lines += [f"{h} = h{i}_{h[1:]}" for h in hess] if jac else []
-    constants = "".join(f", p[{slot.offset + 3 + int(slot.moving) + j}]" for j in range(slot.constants * n))
-    out = numbered("v", n) + (numbered_matrix("j", n) if jac else [])
-    args = joined(["f", *numbered("g", n), *(hess if jac else [])])
-    lines.append(f"{joined(out)} = gvf{'_jac' if jac else ''}_{n}_1({args}, {k}, {gamma}{constants})")
-    if slot.moving:
-        lines += moving_lines(slot, "jacobian" if jac else "field", n, s.x)
-    if baseline.normalized:
-        lines.append(f"{joined(out)}, nrm = normalize{'_jac' if jac else ''}_{n}({joined(out)})")
-        lines += ["if nrm == 0.0:", f"    flag |= {FLAG_SINGULAR}"]
-    lines += [f"ur{i}_{a} = v{a}" for a in range(n)]
-    if jac:
-        grad = numbered(f"gd{i}_" if first else f"g{i}_", n)
-        lines += [f"urj{i}_{a}_{b} = j{a}_{b}" for a in range(n) for b in range(n)]
-        lines.append(f"rate = -bw{i} / {decay} if cd{i} > 0.0 else 0.0")
-        lines += [f"gw{i}_{a} = rate * {grad[a]}" for a in range(n)]
-    return lines
-
-
-def _blend_lines(baseline: WeightedBlend, s: _Structure, jac: bool) -> list[str]:
-    """v = ∏(1 − wᵢ)u_P + Σwᵢu_Rᵢ, wᵢ = exp(−max(dᵢ, 0)/λ) (0 beyond 40λ); the Jacobian
-    P J_P + Σᵢ(wᵢJ_Rᵢ + u_Rᵢ∇wᵢᵀ − ∏_{j≠i}(1 − wⱼ) u_P∇wᵢᵀ)."""
-    n, decay, first = s.n, s.number(0), baseline.distance == "first_order"
-    lines = [*_path_lines(s, baseline.normalized, jac), "act = 0"]
-    for i, slot in enumerate(s.slots):
-        lines += _clearance_lines(slot, i, s, first, "h" if jac else "g")
-        lines += [f"bw{i} = 0.0"] + [f"ur{i}_{a} = 0.0" for a in range(n)]
-        lines += [f"sc = max(cd{i}, 0.0) / {decay}", f"if not sc > {CUTOFF!r}:", f"    bw{i} = math.exp(-sc)"]
-        lines += [f"    if bw{i} > 0.0:", *_indent(_reactive_lines(baseline, slot, i, s, jac), 2)]
-    weights = [f"(1.0 - bw{i})" for i in range(len(s.slots))]
-    lines.append(f"pr = {' * '.join(weights) or '1.0'}")
-    lines += ["if pbad and pr > 0.0:", f"    flag |= {FLAG_SINGULAR}"]
-    lines += [f"v{a} = pr * u{a}" for a in range(n)]
-    lines += [f"v{a} = v{a} + bw{i} * ur{i}_{a}" for i in range(len(s.slots)) for a in range(n)]
-    if not jac:
-        return lines
-    pairs = [(a, b) for a in range(n) for b in range(n)]
-    lines += [f"vj{a}_{b} = pr * uj{a}_{b}" for a, b in pairs]
-    for i in range(len(s.slots)):
-        others = " * ".join(w for j, w in enumerate(weights) if j != i) or "1.0"
-        block = [f"ot = {others}"]
-        block += [f"vj{a}_{b} = vj{a}_{b} + bw{i} * urj{i}_{a}_{b} + ur{i}_{a} * gw{i}_{b}" for a, b in pairs]
-        block += [f"vj{a}_{b} = vj{a}_{b} - ot * u{a} * gw{i}_{b}" for a, b in pairs]
-        lines += [f"if bw{i} > 0.0:", *_indent(block)]
-    return lines
-
-
-_FORMULAS = {
-    PotentialFieldFollower: (_potential_lines, lambda b: [b.eta, b.rho0]),
-    BarrierFilter: (_barrier_lines, lambda b: [b.alpha, b.margin]),
-    WeightedBlend: (_blend_lines, lambda b: [b.decay]),
-}
+        return [*obstacle_lines(slot, i, s, "v"), f"cd{i} = f{i} - {c}"]
+    return obstacle_lines(slot, i, s, kind) + _first_order_lines(i, s.n, c, kind == "h")
 
 
 # -- the point functions --------------------------------------------------------------------------------
@@ -285,27 +192,26 @@ def _speed_lines(speed: str, n: int, jac: bool) -> list[str]:
     lines = [f"{joined(out)}, snrm = normalize{'_jac' if jac else ''}_{n}({joined(raw)})"]
     if speed == "unit":
         return [*lines, "if snrm == 0.0:", f"    flag |= {FLAG_SINGULAR}"]
-    return [*lines, "if not snrm > 1.0:", *_indent(copy)]
+    return [*lines, "if not snrm > 1.0:", *indented(copy)]
 
 
-def _command_body(baseline: Any, s: _Structure, mode: str) -> list[str]:
+def _command_body(baseline: KernelBaseline, s: KernelStructure, mode: str) -> list[str]:
     """The outputs of ``mode`` (``"field"`` or an analytic ``"jacobian"``) and ``flag`` at ``x``."""
     jac, n = mode == "jacobian", s.n
-    formula, _ = _FORMULAS[type(baseline)]
-    body = ["flag = 0", *formula(baseline, s, jac)]
+    body = ["flag = 0", *baseline.kernel_lines(s, jac)]
     speed = _speed_lines(baseline.speed, n, jac)
     if baseline.normalized:  # no obstacle contributes: χ̂_P itself
         path = numbered("u", n) + (numbered_matrix("uj", n) if jac else [])
         out = output_names(mode, n)
         copy = [f"{o} = {u}" for o, u in zip(out, path, strict=True)]
-        body += ["if act:", *_indent(speed), "else:", *_indent(copy)]
+        body += ["if act:", *indented(speed), "else:", *indented(copy)]
     else:
         body += speed
     checked = output_names(mode, n) + [f"f{i}" for i in range(len(s.slots))]
     body += [f"if {not_finite_test(checked)}:", f"    flag |= {FLAG_NONFINITE}"]
     guard = [f"if {not_finite_test(numbered('x', n))}:"]
     guard += [f"    {v} = 0.0" for v in output_names(mode, n)] + [f"    flag = {FLAG_BAD_INPUT}"]
-    return [*guard, "else:", *_indent(body)]
+    return [*guard, "else:", *indented(body)]
 
 
 def _central_jacobian_body(n: int) -> list[str]:
@@ -335,27 +241,28 @@ def _derivatives_body(n: int, moving: bool) -> list[str]:
     return [*lines, f"if {not_finite_test(numbered('d', n))}:", f"    flag |= {FLAG_NONFINITE}"]
 
 
-def _point_body(baseline: Any, s: _Structure, mode: str) -> list[str]:
+def _point_body(baseline: KernelBaseline, s: KernelStructure, mode: str) -> list[str]:
+    """The point body of ``mode``: the command, its Jacobian (analytic or a central difference) or, for
+    ``"derivatives"``, the Jacobian's and ∂χ/∂t."""
     if mode == "derivatives":
         return _derivatives_body(s.n, baseline.moving)
-    if mode == "jacobian" and not baseline._analytic_jacobian:
+    if mode == "jacobian" and not baseline.analytic_jacobian:
         return _central_jacobian_body(s.n)
     return _command_body(baseline, s, mode)
 
 
-def kernel_source(baseline: Any) -> tuple[str, np.ndarray]:
-    """The kernel module's source of a baseline (structure only) and its parameter vector."""
-    if type(baseline) not in _FORMULAS:
+def kernel_source(baseline: KernelBaseline) -> tuple[str, np.ndarray]:
+    """The kernel module's source of a baseline (structure only) and its parameter vector: the composite's
+    (:func:`~gvfield.kernels.layout.parameter_layout`) followed by ``baseline.kernel_numbers()``.
+
+    :class:`TypeError` for an object that does not write kernel lines (see :class:`KernelBaseline`).
+    """
+    if not callable(getattr(baseline, "kernel_lines", None)):
         raise TypeError(f"no kernel generator for {type(baseline).__name__}")
     composite = baseline.composite
     surfaces, slots, layout = obstacle_slots(composite)
     n = composite.dim
-    s = _Structure(n, surfaces, slots, layout, len(layout.params))
-    distinct = {part.name: part.source for part in surfaces}
-    for slot in slots:
-        distinct[slot.part.name] = slot.part.source
-        if slot.error is not None:
-            distinct[slot.error.name] = slot.error.source
+    s = KernelStructure(n, surfaces, slots, layout, len(layout.params))
     options = f"normalized={baseline.normalized}, speed={baseline.speed!r}"
     options += f", distance={baseline.distance!r}" if hasattr(baseline, "distance") else ""
     pieces = [
@@ -363,13 +270,13 @@ def kernel_source(baseline: Any) -> tuple[str, np.ndarray]:
         library_source(),
         library_source("baseline"),
         *library_functions(n, len(surfaces), slots),
-        *distinct.values(),
+        *part_sources(surfaces, slots),
         *evaluation_functions(lambda mode: _point_body(baseline, s, mode), n),
     ]
-    numbers = np.array(_FORMULAS[type(baseline)][1](baseline), dtype=float)
+    numbers = np.array(baseline.kernel_numbers(), dtype=float)
     return inline_module(pieces), np.concatenate([layout.params, numbers])
 
 
-def compiled_baseline(baseline: Any) -> CompiledField:
+def compiled_baseline(baseline: KernelBaseline) -> CompiledField:
     """The compiled evaluation of a baseline (its module generated, or loaded from the cache)."""
     return CompiledField.from_source(*kernel_source(baseline))

@@ -16,7 +16,11 @@ from typing import ClassVar
 import numpy as np
 
 from .. import validation
+from ..kernels.compiler import FLAG_SINGULAR
+from ..kernels.formulas import symmetric_names
+from ..kernels.source import numbered
 from .base import Baseline, positive
+from .kernels import KernelStructure, clearance_lines, indented, obstacle_lines, path_lines
 from .terms import DISTANCES, clearance, obstacle_data, path_term
 
 __all__ = ["PotentialFieldFollower"]
@@ -90,7 +94,9 @@ class PotentialFieldFollower(Baseline):
         validation.choice("distance", self.distance, DISTANCES)
 
     @property
-    def _analytic_jacobian(self) -> bool:
+    def analytic_jacobian(self) -> bool:
+        """Analytic with ``distance="level"``; the first-order distance's would need third derivatives of φᵢ
+        (a central difference of the output is used then)."""
         return self.distance == "level"
 
     def repulsion_coefficient(self, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -121,3 +127,36 @@ class PotentialFieldFollower(Baseline):
             jac = jac + np.einsum("nm,nmij->nij", coefficient, data.hessians)
         active = np.any(dist.d < self.rho0, axis=-1)
         return raw, jac, active, singular, u_path, path_jac
+
+    # -- the compiled kernel (gvfield.baselines.kernels) ------------------------------------------------
+    def kernel_numbers(self) -> list[float]:
+        """[η, ρ₀], read by the kernel lines as ``p[…]``."""
+        return [self.eta, self.rho0]
+
+    def kernel_lines(self, s: KernelStructure, jac: bool) -> list[str]:
+        """v = u_P + Σᵢ η(1/dᵢ − 1/ρ₀)(1/dᵢ²)∇dᵢ over dᵢ < ρ₀ (dᵢ clamped at 10⁻⁶ρ₀), as :meth:`_raw`; the
+        Jacobian (level distance) J_P + Σᵢ η(ρ′(dᵢ)∇φᵢ∇φᵢᵀ + ρ(dᵢ)∇²φᵢ)."""
+        n, eta, r0 = s.n, s.number(0), s.number(1)
+        first = self.distance == "first_order"
+        floor = f"{D_MIN_FRACTION!r} * {r0}"
+        lines = [*path_lines(s, self.normalized, jac), "if pbad:", f"    flag |= {FLAG_SINGULAR}", "act = 0"]
+        lines += [f"s{a} = 0.0" for a in range(n)]
+        lines += [f"s{g}{a}_{b} = 0.0" for g in "gh" for a in range(n) for b in range(n)] if jac else []
+        for i, slot in enumerate(s.slots):
+            lines += clearance_lines(slot, i, s, first, "h")
+            grad = numbered(f"gd{i}_" if first else f"g{i}_", n)
+            branch = [] if first else obstacle_lines(slot, i, s, "h" if jac else "g")
+            branch += ["act = 1", f"cl = max(cd{i}, {floor})"]
+            branch.append(f"co = {eta} * ((1.0 / cl - 1.0 / {r0}) / (cl * cl))")
+            branch += [f"s{a} += co * {grad[a]}" for a in range(n)]
+            if jac:
+                slope = f"{eta} * (-3.0 / (cl * cl * cl * cl) + 2.0 / ({r0} * (cl * cl * cl)))"
+                branch.append(f"sl = {slope} if cd{i} > {floor} else 0.0")
+                h = symmetric_names(n, f"h{i}_")
+                branch += [f"sg{a}_{b} += sl * {grad[a]} * {grad[b]}" for a in range(n) for b in range(n)]
+                branch += [f"sh{a}_{b} += co * {h[a][b]}" for a in range(n) for b in range(n)]
+            lines += [f"if cd{i} < {r0}:", *indented(branch)]
+        lines += [f"v{a} = u{a} + s{a}" for a in range(n)]
+        if jac:
+            lines += [f"vj{a}_{b} = uj{a}_{b} + sg{a}_{b} + sh{a}_{b}" for a in range(n) for b in range(n)]
+        return lines

@@ -16,6 +16,7 @@ from ..model.guiding import curve_jacobian, curve_vector, guiding_jacobian, guid
 
 __all__ = [
     "DISTANCES",
+    "FD_STEP",
     "Clearance",
     "ObstacleData",
     "PointFunctions",
@@ -28,6 +29,9 @@ __all__ = [
 
 #: The clearance measures dᵢ of an obstacle (see :func:`clearance`).
 DISTANCES = ("level", "first_order")
+#: Relative step of the baselines' central differences, in NumPy and in their kernels (in ξ: times
+#: max(1, |ξⱼ|); in t: times max(1, |t|)).
+FD_STEP = 1e-6
 
 
 @dataclass(frozen=True)

@@ -10,15 +10,15 @@ an error term ρᵢ brings its own kernel part. Each obstacle first evaluates φ
 gradient, Hessian and reactive field where φᵢ < 0, so the cost of a point reflects the obstacles whose
 reactive area contains it (Remark "localobs"). Loops over points run in parallel (``numba.prange``).
 
-All numbers (gains, c, l₁, l₂, centres, axes, ...) are read from one parameter vector at run time: the
-module's source depends on the structure only. Its file name is the hash of its source, in
-``$GVFIELD_CACHE_DIR`` (default ``~/.cache/gvfield``), and numba caches the machine code beside it, so
-a second run — or a second scenario of the same structure — compiles nothing.
+All numbers (gains, c, l₁, l₂, centres, axes, ...) are read from one parameter vector at run time
+(:mod:`gvfield.kernels.layout`): the module's source depends on the structure only. Its file name is the
+hash of its source, in ``$GVFIELD_CACHE_DIR`` (default ``~/.cache/gvfield``), and numba caches the machine
+code beside it (:mod:`gvfield.kernels.cache`), so a second run — or a second scenario of the same
+structure — compiles nothing.
 
-Layout of the parameter vector: ``[l1, l2, k_p, γ_p, path numbers..., then per obstacle
-c_i, k_i, γ_i, (l_i if it moves), its numbers..., (the numbers of ρ_i)]``. Flags per point: bit 1 — a
-singular point (a normalized field needed there vanishes, or ∇φᵢ = 0 in the reactive area of a moving
-obstacle, where ϖᵢ is undefined); bit 2 — a non-finite result; bit 4 — a non-finite input point.
+Flags per point: bit 1 — a singular point (a normalized field needed there vanishes, or ∇φᵢ = 0 in the
+reactive area of a moving obstacle, where ϖᵢ is undefined); bit 2 — a non-finite result; bit 4 — a
+non-finite input point.
 
 Calls to straight-line functions are inlined into the point functions at the source level
 (:mod:`gvfield.kernels.inline`), which gives LLVM one flat function to optimize. The baselines' kernels
@@ -29,26 +29,33 @@ Calls to straight-line functions are inlined into the point functions at the sou
 from __future__ import annotations
 
 import functools
-import importlib.util
-import inspect
-import os
-import sys
-import threading
 from collections.abc import Callable
-from dataclasses import dataclass
-from pathlib import Path
 from types import ModuleType
 from typing import Any
 
 import numpy as np
 
-from ..errors import ParameterError
-from . import library
+from .cache import load_module
 from .formulas import guiding_source, normalize_source, upper, varpi_source
 from .inline import inline_calls
-from .parts import KernelPart, structure_hash
+from .layout import Layout, Slot, obstacle_slots
+from .parts import KernelPart
+from .source import joined, library_source, not_finite_test, numbered, numbered_matrix
 
-__all__ = ["FLAG_BAD_INPUT", "FLAG_NONFINITE", "FLAG_SINGULAR", "CompiledField", "cache_dir", "cache_info"]
+__all__ = [
+    "FLAG_BAD_INPUT",
+    "FLAG_NONFINITE",
+    "FLAG_SINGULAR",
+    "PARALLEL_THRESHOLD",
+    "CompiledField",
+    "evaluation_functions",
+    "inline_module",
+    "kernel_source",
+    "library_functions",
+    "moving_lines",
+    "output_names",
+    "part_sources",
+]
 
 FLAG_SINGULAR = 1
 FLAG_NONFINITE = 2
@@ -56,130 +63,7 @@ FLAG_BAD_INPUT = 4
 #: Below this many points the serial loop is used (thread start-up would dominate).
 PARALLEL_THRESHOLD = 2048
 
-_MODULES: dict[str, ModuleType] = {}
-_STATS = {"written": 0, "imported": 0, "reused": 0}
-_LOCK = threading.Lock()
-
-
-def cache_dir() -> Path:
-    """Where generated kernel modules (and numba's cache of them) live."""
-    root = os.environ.get("GVFIELD_CACHE_DIR")
-    if root:
-        return Path(root)
-    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
-    return Path(base) / "gvfield"
-
-
-def cache_info() -> dict[str, int]:
-    """Counts since start-up: kernel files ``written``, modules ``imported``, in-process ``reused``."""
-    return dict(_STATS)
-
-
-def library_source(section: str = "kernel") -> str:
-    """The source of one section of :mod:`gvfield.kernels.library`: from its marker line ``# --- <section>
-    library ---`` to the next marker (``"kernel"``: the building blocks of every kernel; ``"baseline"``: the
-    baselines' exact QP, copied only into their kernels)."""
-    text = inspect.getsource(library)
-    start = text.index(f"\n# --- {section} library ---\n") + 1
-    end = text.find("\n# --- ", start)
-    return text[start:] if end < 0 else text[start:end].rstrip("\n") + "\n"
-
-
-def load_module(source: str) -> ModuleType:
-    """Import the module with this source (writing it to the cache the first time)."""
-    key = structure_hash(source)
-    with _LOCK:
-        if key in _MODULES:
-            _STATS["reused"] += 1
-            return _MODULES[key]
-        directory = cache_dir() / "kernels"
-        directory.mkdir(parents=True, exist_ok=True)
-        path = directory / f"gvk_{key}.py"
-        if not path.exists() or path.read_text() != source:
-            tmp = path.with_suffix(f".{os.getpid()}.tmp")
-            tmp.write_text(source)
-            tmp.replace(path)
-            _STATS["written"] += 1
-        name = f"gvfield_kernels.gvk_{key}"
-        spec = importlib.util.spec_from_file_location(name, path)
-        module = importlib.util.module_from_spec(spec)
-        sys.modules[name] = module
-        spec.loader.exec_module(module)
-        _STATS["imported"] += 1
-        _MODULES[key] = module
-        return module
-
-
-@dataclass(frozen=True)
-class Layout:
-    """Where each implicit function's numbers and each gain sit in the parameter vector."""
-
-    params: np.ndarray
-    path_offset: int  # offset of the first surface's numbers (the gains k_1..k_m and γ_p precede)
-    obstacle_offsets: tuple[int, ...]  # offset of c_i; k_i, γ_i (l_i if moving), v_i, then the numbers
-    error_offsets: tuple[int | None, ...] = ()  # offset of the numbers of ρ_i (None: no error term)
-    surface_offsets: tuple[int, ...] = ()  # offset of the numbers of each path surface
-
-
-@dataclass(frozen=True)
-class Slot:
-    """One obstacle in the generated code: its parts, whether it moves, where its numbers are."""
-
-    part: KernelPart
-    offset: int
-    moving: bool
-    error: KernelPart | None
-    error_offset: int | None
-    constants: int = 0  # how many bypass vectors v (n − 2)
-    dim: int = 2
-
-    @property
-    def numbers(self) -> int:
-        """Offset of the function's numbers: after c, k, γ, (l) and the vectors v."""
-        return self.offset + 3 + int(self.moving) + self.constants * self.dim
-
-
-def parameter_layout(field: Any, parts: list[KernelPart], errors: list[KernelPart | None]) -> Layout:
-    path = field.path_field
-    values = [field.l1, field.l2, *path.k, float(path.direction)]
-    path_offset = len(values)
-    surface_offsets = []
-    for part in parts[: len(path.surfaces)]:
-        surface_offsets.append(len(values))
-        values.extend(part.params)
-    offsets, error_offsets = [], []
-    for obstacle, part, error in zip(field.obstacles, parts[len(path.surfaces) :], errors, strict=True):
-        offsets.append(len(values))
-        values.extend([obstacle.c, obstacle.k, float(obstacle.direction)])
-        if obstacle.moving:
-            values.append(obstacle.l)
-        values.extend(c for row in obstacle.v for c in row)
-        values.extend(part.params)
-        error_offsets.append(None if error is None else len(values))
-        if error is not None:
-            values.extend(error.params)
-    return Layout(
-        np.array(values, dtype=float),
-        path_offset,
-        tuple(offsets),
-        tuple(error_offsets),
-        tuple(surface_offsets),
-    )
-
-
 _MODES = ("field", "jacobian", "derivatives")
-
-
-def numbered(prefix: str, n: int) -> list[str]:
-    return [f"{prefix}{a}" for a in range(n)]
-
-
-def numbered_matrix(prefix: str, n: int) -> list[str]:
-    return [f"{prefix}{a}_{b}" for a in range(n) for b in range(n)]
-
-
-def joined(names: list[str]) -> str:
-    return ", ".join(names)
 
 
 def moving_lines(slot: Slot, mode: str, n: int, x: str) -> list[str]:
@@ -215,18 +99,12 @@ def moving_lines(slot: Slot, mode: str, n: int, x: str) -> list[str]:
             lines += [f"et, {joined(numbered('etg', n))} = {ename}_t({x}, t, p, {offset})", "wt = wt + et"]
         lines.append(
             f"{joined(numbered('e', n))} = gvf_dt_{n}_1(f, {joined(grads)}, ft, {joined(fb)}, {k}, {g}"
-            f"{_constant_args(slot, n)})"
+            f"{slot.constant_args()})"
         )
         lines.append(f"{joined(numbered('y', n))} = varpi_dt_{n}({joined(grads)}, w, wt, {joined(fb)})")
         lines += [f"e{a} = e{a} + y{a}" for a in range(n)]
     lines += [f"v{a} = v{a} + w{a}" for a in range(n)]
     return [*lines, "if q == 0.0:", f"    flag |= {FLAG_SINGULAR}"]
-
-
-def _constant_args(slot: Slot, n: int) -> str:
-    """``, p[..], ...``: the bypass vectors v of an obstacle, read from the parameter vector."""
-    start = slot.offset + 3 + int(slot.moving)
-    return "".join(f", p[{start + j}]" for j in range(slot.constants * n))
 
 
 def _obstacle_block(slot: Slot, normalized: bool, mode: str, n: int) -> list[str]:
@@ -236,7 +114,7 @@ def _obstacle_block(slot: Slot, normalized: bool, mode: str, n: int) -> list[str
     o = slot.numbers
     jac, dt = mode != "field", mode == "derivatives"
     grads, vs, js = numbered("g", n), numbered("v", n), numbered_matrix("j", n)
-    consts = _constant_args(slot, n)
+    consts = slot.constant_args()
     # `not f >= 0.0` also lets a NaN φᵢ (a formula outside its domain) through, to be flagged non-finite
     lines = [f"f = {name}_v({x}, t, p, {o})", "if not f >= 0.0:", f"    s, z, ds = bump(f, {c}, l1, l2)"]
     body = []
@@ -338,14 +216,6 @@ def _point_body(
     return [guard, *bad, "else:", *(f"    {line}" for line in body)]
 
 
-def not_finite_test(names: list[str]) -> str:
-    """A test true iff one of ``names`` is NaN or ±∞: Σ (v − v) is 0 for finite v, NaN otherwise.
-
-    One comparison instead of one ``isfinite`` per value (no fast-math, so v − v is not folded).
-    """
-    return "(" + " + ".join(f"({v} - {v})" for v in names) + ") != 0.0"
-
-
 def _indent(lines: list[str], depth: int) -> str:
     return "".join(" " * (4 * depth) + line + "\n" for line in lines)
 
@@ -407,28 +277,6 @@ def evaluation_functions(point_body: Callable[[str], list[str]], n: int) -> list
     return [*pieces, _JIT_LOOPS]
 
 
-def obstacle_slots(field: Any) -> tuple[list[KernelPart], list[Slot], Layout]:
-    surfaces = [s.kernel_part() for s in field.path_field.surfaces]
-    parts = [o.reactive.kernel_part() for o in field.obstacles]
-    errors = [None if o.dt_error is None else o.dt_error.kernel_part() for o in field.obstacles]
-    for i, (obstacle, part) in enumerate(zip(field.obstacles, parts, strict=True)):
-        if obstacle.moving and f"def {part.name}_tt(" not in part.source:
-            raise ParameterError(
-                f"obstacles[{i}].reactive",
-                f"a function whose kernel part defines {part.name}_tt (∂²φ/∂t², needed for a time-varying φ)",
-                part.name,
-            )
-    layout = parameter_layout(field, [*surfaces, *parts], errors)
-    n = field.dim
-    slots = [
-        Slot(part, offset, obstacle.moving, error, error_offset, n - 2, n)
-        for obstacle, part, error, offset, error_offset in zip(
-            field.obstacles, parts, errors, layout.obstacle_offsets, layout.error_offsets, strict=True
-        )
-    ]
-    return surfaces, slots, layout
-
-
 def library_functions(n: int, m: int, slots: list[Slot]) -> list[str]:
     """The generated dimension-specific functions this structure calls (path: m surfaces, obstacles: 1)."""
     moving = any(s.moving for s in slots)
@@ -437,14 +285,20 @@ def library_functions(n: int, m: int, slots: list[Slot]) -> list[str]:
     return [*guiding, normalize_source(n), varpi_source(n)]
 
 
-def kernel_source(field: Any) -> tuple[str, Layout]:
-    """The kernel module's source for a composite field (structure only) and its parameter layout."""
-    surfaces, slots, layout = obstacle_slots(field)
+def part_sources(surfaces: list[KernelPart], slots: list[Slot]) -> list[str]:
+    """The sources of the distinct kernel parts a module needs: the path surfaces', then per obstacle its
+    function's and its error term's (each structure once, in order of first use)."""
     distinct = {part.name: part.source for part in surfaces}
     for slot in slots:
         distinct[slot.part.name] = slot.part.source
         if slot.error is not None:
             distinct[slot.error.name] = slot.error.source
+    return list(distinct.values())
+
+
+def kernel_source(field: Any) -> tuple[str, Layout]:
+    """The kernel module's source for a composite field (structure only) and its parameter layout."""
+    surfaces, slots, layout = obstacle_slots(field)
     n = field.dim
 
     def body(mode: str) -> list[str]:
@@ -454,7 +308,7 @@ def kernel_source(field: Any) -> tuple[str, Layout]:
         "# Generated by gvfield.kernels.compiler: do not edit. The file name is the hash of this text.",
         library_source(),
         *library_functions(n, len(surfaces), slots),
-        *distinct.values(),
+        *part_sources(surfaces, slots),
         *evaluation_functions(body, n),
     ]
     return inline_module(pieces), layout

@@ -53,7 +53,7 @@ def bump(f, c, l1, l2):
 
 # --- baseline library ---
 # The exact QP of gvfield.baselines.BarrierFilter, copied only into the baselines' kernels. A problem of m
-# constraints in ℝⁿ lives in one flat work array (one allocation per point), at the offsets of _qp_offsets:
+# constraints in ℝⁿ lives in one flat work array (one allocation per point), at the offsets of qp_offsets:
 # A row-major (m·n), b (m), u_ref (n) set by the caller; u (n) and λ (m) written by qp_solve; then the
 # scratch: ‖aⱼ‖ (m), aⱼᵀu_ref (m), the right-hand side (K = min(n, m)), the Gram matrix (K²), the active
 # set's indices (K), the candidate (n + m) and the best candidate of a size (n + m).
@@ -64,7 +64,7 @@ INDEPENDENT = 1e-12
 
 
 @_jit
-def _qp_offsets(m, n):
+def qp_offsets(m, n):
     """(b, u_ref, u, λ, ‖a‖, rhs, Gram, indices, candidate, best, length) of the work array (aⱼᵀu_ref
     follows ‖a‖)."""
     k = min(n, m)
@@ -84,7 +84,7 @@ def _qp_offsets(m, n):
 @_jit
 def qp_size(m, n):
     """The length of the work array of :func:`qp_solve` for m constraints in ℝⁿ."""
-    return _qp_offsets(m, n)[10]
+    return qp_offsets(m, n)[10]
 
 
 @_jit
@@ -162,7 +162,7 @@ def _qp_candidate(w, m, n, k, out, ref_norm, size_best):
     dependent normals: det G_S ≤ 10⁻¹² ∏(G_S)ᵢᵢ). Once the residual is known to exceed both 10⁻¹⁰ and
     ``size_best`` the candidate can be neither the answer nor kept: a lower bound of it is returned then
     (and u is not computed when λ_S alone shows it)."""
-    b, ref, _, _, norms, rhs, gram, index, _, _, _ = _qp_offsets(m, n)
+    b, ref, _, _, norms, rhs, gram, index, _, _, _ = qp_offsets(m, n)
     diagonal = 1.0
     for a in range(k):
         ja = int(w[index + a])
@@ -210,7 +210,7 @@ def qp_solve(w, m, n):
     its residual is smaller (second passes: the first gives up on a candidate as soon as it fails).
     Returns the number of active constraints (λⱼ > 0).
     """
-    b, ref, u, _, norms, _, _, _, _, _, _ = _qp_offsets(m, n)
+    b, ref, u, _, norms, _, _, _, _, _, _ = qp_offsets(m, n)
     feasible = True
     for j in range(m):
         w[norms + j] = math.sqrt(_dot(w, j * n, j * n, n))
@@ -237,7 +237,7 @@ def _qp_single(w, m, n, ref_norm):
     """The first pass over the sets S = {j} (as :func:`_qp_size_pass`, with the closed form
     λⱼ = (bⱼ − aⱼᵀu_ref)/‖aⱼ‖², u = u_ref + λⱼaⱼ from the dot products already at hand): whether one
     passes (its u, λ written)."""
-    b, ref, u, _, norms, _, _, _, trial, _, _ = _qp_offsets(m, n)
+    b, ref, u, _, norms, _, _, _, trial, _, _ = qp_offsets(m, n)
     for j in range(m):
         gram = _dot(w, j * n, j * n, n)
         if not gram > 0.0:
@@ -266,7 +266,7 @@ def _qp_size_pass(w, m, n, k, ref_norm, kept):
     """One pass over the active sets of size k. ``kept`` = −∞: look for the first passing candidate (into
     u, λ; returns its residual, else ∞); else keep the best candidate of the size in u, λ if its residual
     is below ``kept``, and return the residual kept."""
-    _, _, u, _, _, _, _, index, trial, best, _ = _qp_offsets(m, n)
+    _, _, u, _, _, _, _, index, trial, best, _ = qp_offsets(m, n)
     for j in range(k):
         w[index + j] = j
     size_best = math.inf
@@ -289,7 +289,7 @@ def _qp_size_pass(w, m, n, k, ref_norm, kept):
 @_jit
 def qp_active(w, m, n):
     """The number of active constraints λⱼ > 0 of a solved work array."""
-    lam, count = _qp_offsets(m, n)[3], 0
+    lam, count = qp_offsets(m, n)[3], 0
     for j in range(m):
         if w[lam + j] > 0.0:
             count += 1
@@ -302,7 +302,7 @@ def qp_jacobian(w, m, n, H, B, alpha, J):
     becomes J_ref + M + A_Sᵀ G_S⁻¹ R for the active set S = {λⱼ > 0} of the solved work array ``w``, with
     M = Σ_S λⱼ∇²φⱼ, R = −αA_S − [∂∇φⱼ/∂t]_S − [∇²φⱼ u*]_S − A_S(J_ref + M), G_S = A_S A_Sᵀ; ``H``
     ``(m, n, n)`` the Hessians ∇²φⱼ, ``B`` ``(m, n)`` the ∂∇φⱼ/∂t (zeros for static obstacles)."""
-    _, _, u, lam, _, _, _, _, _, _, _ = _qp_offsets(m, n)
+    _, _, u, lam, _, _, _, _, _, _, _ = qp_offsets(m, n)
     k = qp_active(w, m, n)
     if k == 0:
         return
