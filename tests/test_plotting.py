@@ -398,7 +398,7 @@ def _same_curve(lines, traced, tol=2e-3):
 def test_level_lines_agree_with_the_traced_level_set(field):
     cassini = field.obstacles[4].reactive
     lines = level_lines(cassini, -0.23, ((-4, 4), (-4, 4)))
-    (traced,) = trace_level(cassini, -0.23, (-4, 4, -4, 4))
+    (traced,) = trace_level(cassini, -0.23, ((-4, 4), (-4, 4)))
     _same_curve(lines, traced)
     assert level_lines(cassini, -5.0, ((-4, 4), (-4, 4))).shape == (0, 2)  # below its minimum: empty
     two = level_lines(cassini, -0.53, ((-4, 4), (-4, 4)))  # the published obstacle level: two ovals
@@ -578,7 +578,7 @@ def test_animation_moves_the_obstacle_and_the_robots(runs3):
         for key, level in (("reactive[0]", 0.0), ("repulsive[0]", -0.72)):
             drawn = np.column_stack(movie.artists[key].get_data())
             np.testing.assert_array_equal(drawn, level_lines(phi, level, bounds, t=time, resolution=200))
-            (traced,) = trace_level(phi, level, np.ravel(bounds), t=time)
+            (traced,) = trace_level(phi, level, bounds, t=time)
             _same_curve(drawn, traced)  # the level set traced at t_k
         fill = movie.artists["obstacle[0]"].get_path().vertices
         np.testing.assert_allclose(phi.value(fill, time), -0.72, atol=1e-12)
@@ -625,7 +625,7 @@ def test_scenario_figure_of_a_switching_run_frames_it_and_colours_by_mode(escape
     assert bounds.shape == (2, 2)  # rows (low, high) of x and y
     assert bounds[0, 0] < positions[:, 0].min() and positions[:, 0].max() < bounds[0, 1]
     assert bounds[1, 0] < positions[:, 1].min() and positions[:, 1].max() < bounds[1, 1]
-    (curve,) = trace_level(switching.composite.obstacles[0].reactive, 0.0, (-4, 4, -4, 4))
+    (curve,) = trace_level(switching.composite.obstacles[0].reactive, 0.0, ((-4, 4), (-4, 4)))
     assert bounds[1, 0] < curve.points[:, 1].min()  # the reactive area is in view
     fig = scenario_figure(switching, [escape], "Simulation II")
     ax = fig.axes[0]

@@ -6,8 +6,8 @@ follows each component by continuation instead (adaptive steps, a component that
 error): about ten times slower, and its vertices differ, so the figures keep this tracer; both lie on the
 same curves (within the chords' sagitta, ≲ 10⁻³ on the demo's views).
 
-A box is ``bounds``: an array ``(n, 2)`` of rows (low, high), one per coordinate (:func:`checked_bounds`),
-as everywhere in gvfield.
+A box is ``bounds``: an array ``(n, 2)`` of rows (low, high), one per coordinate
+(:func:`~gvfield.geometry.points.checked_bounds`), as everywhere in gvfield.
 
 >>> from gvfield.model.primitives import circle
 >>> lines = level_lines(circle((0, 0), 1), 0.0, ((-2, 2), (-2, 2)))
@@ -18,36 +18,18 @@ as everywhere in gvfield.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
 
 import numpy as np
 from contourpy import contour_generator
 
-from ..errors import ParameterError
 from ..model.implicit import ImplicitFunction
 from .level_curves import project
+from .points import checked_bounds
 
-__all__ = ["Bounds", "checked_bounds", "level_lines", "plane_grid"]
+__all__ = ["Bounds", "level_lines", "plane_grid"]
 
 #: A box: rows (low, high), one per coordinate, shape ``(n, 2)`` (an array or nested sequences).
 Bounds = np.ndarray | Sequence[Sequence[float]]
-
-
-def checked_bounds(value: Any, dim: int, name: str = "bounds") -> np.ndarray:
-    """``value`` as a box ``(dim, 2)``: rows (low, high) per coordinate, finite, low < high.
-
-    Raises :class:`~gvfield.errors.ParameterError` naming ``name``, the rule and the value otherwise —
-    a flat ``(x_min, x_max, y_min, y_max)`` included (one shape everywhere: ``((x_min, x_max),
-    (y_min, y_max))``).
-    """
-    rule = f"an array of shape ({dim}, 2): one row (low, high) per coordinate, finite, with low < high"
-    try:
-        box = np.array(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ParameterError(name, rule, value) from None
-    if box.shape != (dim, 2) or not np.all(np.isfinite(box)) or not np.all(box[:, 0] < box[:, 1]):
-        raise ParameterError(name, rule, value)
-    return box
 
 
 def plane_grid(bounds: Bounds, count: int) -> tuple[np.ndarray, np.ndarray]:

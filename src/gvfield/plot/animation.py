@@ -20,7 +20,8 @@ import numpy as np
 from matplotlib.animation import FuncAnimation, PillowWriter
 
 from ..errors import ParameterError
-from ..geometry.contours import Bounds, checked_bounds
+from ..geometry.contours import Bounds
+from ..geometry.points import checked_bounds
 from ..model.components import composite_of
 from .boundaries import plot_boundaries, update_boundaries
 from .spatial import headings

@@ -16,7 +16,8 @@ from matplotlib.patches import Circle, PathPatch
 from matplotlib.path import Path
 
 from ..errors import ParameterError
-from ..geometry.contours import Bounds, checked_bounds, level_lines
+from ..geometry.contours import Bounds, level_lines
+from ..geometry.points import checked_bounds
 from ..model.components import composite_of
 from ..model.composite import CompositeField
 from ..switching.field import SwitchingField

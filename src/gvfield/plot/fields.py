@@ -13,7 +13,8 @@ import numpy as np
 from matplotlib.colors import BoundaryNorm, ListedColormap
 
 from ..errors import ParameterError
-from ..geometry.contours import Bounds, checked_bounds, plane_grid
+from ..geometry.contours import Bounds, plane_grid
+from ..geometry.points import checked_bounds
 from ..model.components import composite_of, field_component
 from ..model.composite import CompositeField, Region
 from .style import COMPONENT_COLORS, DEFAULT_BOUNDS, REGION_COLORS, frame, new_axes
@@ -99,7 +100,19 @@ def plot_field(
     return artists
 
 
-def _arrows(ax, field, xs, ys, values, t, color_by, color, unit, length, style) -> dict[Any, Any]:
+def _arrows(
+    ax: Any,
+    field: Any,
+    xs: np.ndarray,
+    ys: np.ndarray,
+    values: np.ndarray,
+    t: float,
+    color_by: str | None,
+    color: str,
+    unit: bool,
+    length: float,
+    style: dict[str, Any],
+) -> dict[Any, Any]:
     """One quiver per colour: tails at the grid points, vectors v or v/‖v‖ (a unit one ``length`` long)."""
     points, vectors = np.stack([xs, ys], axis=-1).reshape(-1, 2), values.reshape(-1, 2)
     norm = np.linalg.norm(vectors, axis=-1)
@@ -127,7 +140,18 @@ _REGION_CMAP = ListedColormap([REGION_COLORS[r] for r in Region])
 _REGION_NORM = BoundaryNorm([-0.5, 0.5, 1.5, 2.5], len(Region))
 
 
-def _streamlines(ax, field, xs, ys, values, t, color_by, color, density, style) -> dict[str, Any]:
+def _streamlines(
+    ax: Any,
+    field: Any,
+    xs: np.ndarray,
+    ys: np.ndarray,
+    values: np.ndarray,
+    t: float,
+    color_by: str | None,
+    color: str,
+    density: float,
+    style: dict[str, Any],
+) -> dict[str, Any]:
     """Streamlines, as two-point segments (a colour array makes streamplot split them), then recoloured:
     each segment by its midpoint's region (or all ``color``); zero vectors are masked out."""
     speed = np.linalg.norm(values, axis=-1)

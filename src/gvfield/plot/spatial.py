@@ -16,7 +16,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from ..errors import ParameterError
-from ..geometry.contours import Bounds, checked_bounds
+from ..geometry.contours import Bounds
+from ..geometry.points import checked_bounds
 from ..geometry.space_curves import SpaceCurve, trace_curve
 from ..model.composite import CompositeField
 from ..model.curve_path import CurvePath
