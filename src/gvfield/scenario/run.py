@@ -267,7 +267,7 @@ def _write_batch(batch: BatchResult, folder: Path) -> Path:
 
 
 def _write_figures(result: RunResult, folder: Path, animate: bool) -> list[Path]:
-    from ..plot.planar import save_scenario_animation, save_scenario_figure
+    from ..plot.figures import save_scenario_animation, save_scenario_figure
 
     scenario = result.scenario
     if scenario.dimension > 3:
