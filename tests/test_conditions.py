@@ -33,7 +33,7 @@ from gvfield.verify.checks import (
     check_theorem1,
     check_theorem2,
 )
-from gvfield.verify.report import advised
+from gvfield.verify.report import ReportVerdict, Verdict, advised
 from gvfield.verify.theorems import ADVICE as THEOREM_ADVICE
 
 
@@ -189,7 +189,7 @@ def test_moving_obstacles_that_meet_fail_assumption_3_at_the_time_they_overlap()
 
 
 def test_simulation3_is_checked_over_its_horizon() -> None:
-    report = check(simulation3(), t=12.0, x0=SIMULATION3_START[:2])
+    report = check(simulation3(), times=np.linspace(0.0, 12.0, 11), x0=SIMULATION3_START[:2])
     names = {c.name: c for c in report.checks}
     assert names["assumption 2"].verdict == "holds" and names["assumption 2"].figures["times checked"] == 11
     assert names["theorem 1 C.1, obstacle 0"].verdict == "holds"  # the ellipse's centre: φH = −H < 0
@@ -198,8 +198,9 @@ def test_simulation3_is_checked_over_its_horizon() -> None:
     c2 = names["theorem 1 C.2, obstacle 0"]
     assert c2.verdict == "fails" and c2.figures["t"] == 6.0
     assert report.verdict == "conditions not met"
-    with pytest.raises(ParameterError, match=r"^t: must be the horizon"):
-        check(simulation3())
+    with pytest.raises(ParameterError, match=r"^times: must be a non-empty sequence of finite times; got 12"):
+        check(simulation3(), times=12.0)
+    assert isinstance(report.verdict, ReportVerdict) and isinstance(c2.verdict, Verdict)
 
 
 # -- Lemma "A common limitation", ℝⁿ and the report ---------------------------------------------------

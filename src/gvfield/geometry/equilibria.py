@@ -14,12 +14,13 @@
 The Poincaré index is in :mod:`gvfield.geometry.poincare`.
 
 >>> from gvfield.paper import simulation2
->>> sorted(e.kind for e in find_equilibria(simulation2()) if e.region == "mixed")
+>>> sorted(str(e.kind) for e in find_equilibria(simulation2()) if e.region == "mixed")
 ['saddle', 'saddle', 'stable node']
 """
 
 from __future__ import annotations
 
+import enum
 from dataclasses import dataclass
 from typing import Any
 
@@ -34,14 +35,32 @@ from .level_surfaces import AtTime, lowest_point, sample_level
 from .points import checked_bounds, grid, newton, unique
 from .systems import analysed_field
 
-__all__ = ["KINDS", "Equilibrium", "classify", "find_equilibria", "mixed_equilibria", "search_bounds"]
+__all__ = [
+    "KINDS", "Equilibrium", "EquilibriumKind", "classify", "find_equilibria", "mixed_equilibria",
+    "search_bounds",
+]  # fmt: skip
 
-#: The types of an equilibrium, from the eigenvalues of the Jacobian.
-KINDS = ("saddle", "stable node", "unstable node", "stable focus", "unstable focus", "center", "degenerate")
+
+@enum.unique
+class EquilibriumKind(enum.StrEnum):
+    """The type of an equilibrium, from the eigenvalues of the Jacobian (equal to its value, e.g.
+    ``"saddle"``)."""
+
+    SADDLE = "saddle"
+    STABLE_NODE = "stable node"
+    UNSTABLE_NODE = "unstable node"
+    STABLE_FOCUS = "stable focus"
+    UNSTABLE_FOCUS = "unstable focus"
+    CENTER = "center"
+    DEGENERATE = "degenerate"
+
+
+#: The types of an equilibrium, in the order of :class:`EquilibriumKind`.
+KINDS = tuple(EquilibriumKind)
 _REGIONS = {Region.OUTSIDE: "outside", Region.MIXED: "mixed", Region.REPULSIVE: "repulsive"}
 
 
-def classify(eigenvalues: np.ndarray) -> str:
+def classify(eigenvalues: np.ndarray) -> EquilibriumKind:
     """The type of an equilibrium from the eigenvalues of its Jacobian (any dimension).
 
     A zero real part (relative to the largest eigenvalue, 1e-9) is degenerate unless every real part is
@@ -52,13 +71,13 @@ def classify(eigenvalues: np.ndarray) -> str:
     zero = 1e-9 * max(1.0, float(np.max(np.abs(eig))))
     real, imag = eig.real, eig.imag
     if np.all(np.abs(real) <= zero) and np.all(np.abs(imag) > zero):
-        return "center"
+        return EquilibriumKind.CENTER
     if np.any(np.abs(real) <= zero):
-        return "degenerate"
+        return EquilibriumKind.DEGENERATE
     if np.any(real > 0) and np.any(real < 0):
-        return "saddle"
+        return EquilibriumKind.SADDLE
     focus = np.any(np.abs(imag) > zero)
-    return ("stable " if real[0] < 0 else "unstable ") + ("focus" if focus else "node")
+    return EquilibriumKind(("stable " if real[0] < 0 else "unstable ") + ("focus" if focus else "node"))
 
 
 @dataclass(frozen=True, eq=False)
@@ -72,7 +91,7 @@ class Equilibrium:
     eigenvalues
         Of the Jacobian there (of the composite field; of the raw field χ_P or χ_Rᵢ at a singular point).
     kind
-        One of :data:`KINDS`.
+        An :class:`EquilibriumKind` (a string is converted).
     obstacle
         The obstacle whose mixed area (or whose χ_Rᵢ singular set) holds it; None for the path's own
         singular points.
@@ -85,7 +104,7 @@ class Equilibrium:
 
     point: np.ndarray
     eigenvalues: np.ndarray
-    kind: str
+    kind: EquilibriumKind
     obstacle: int | None = None
     region: str | None = None
     singular: bool = False
@@ -95,6 +114,8 @@ class Equilibrium:
             array = np.array(getattr(self, name))
             array.setflags(write=False)
             object.__setattr__(self, name, array)
+        validation.choice("kind", self.kind, KINDS)
+        object.__setattr__(self, "kind", EquilibriumKind(self.kind))
 
     @classmethod
     def classify(cls, point: np.ndarray, jacobian: np.ndarray, **where: Any) -> Equilibrium:

@@ -26,11 +26,11 @@ from ..model.composite import CompositeField
 from ..model.hybrid import Guard, HybridField, Mode, SingleMode
 from .metrics import Metrics, compute_metrics
 from .robots import Robot, SingleIntegrator
+from .status import STATUSES, Status
 from .stepper import Crossing, EventFunction, Segment, integrate_segment
 
-__all__ = ["STATUSES", "Event", "Trajectory", "simulate"]
+__all__ = ["STATUSES", "Event", "Status", "Trajectory", "simulate"]
 
-STATUSES = ("completed", "reached_singular_set", "entered_repulsive_area", "stalled", "max_steps")
 _MAX_SEGMENTS = 100_000
 #: Inner points of each step where guards are also looked at: a step can pass through an ε_o ball.
 _GUARD_SAMPLES = 4
@@ -63,7 +63,8 @@ class Trajectory:
     events
         Every located event in time order (boundary crossings, switches, the stop).
     status, message
-        The outcome, one of :data:`STATUSES`, and what happened and what to try.
+        The outcome, a :class:`~gvfield.simulation.status.Status` of :data:`STATUSES`, and what happened
+        and what to try.
     metrics
         The trajectory's figures (:class:`~gvfield.simulation.metrics.Metrics`).
     """
@@ -72,7 +73,7 @@ class Trajectory:
     states: np.ndarray
     sigma: np.ndarray
     events: tuple[Event, ...]
-    status: str
+    status: Status
     message: str
     metrics: Metrics
 
@@ -85,7 +86,7 @@ class Trajectory:
 class _Stop(Exception):
     """Raised inside the right-hand side to end the integration with a status."""
 
-    def __init__(self, status: str, t: float, state: np.ndarray, detail: str = "") -> None:
+    def __init__(self, status: Status, t: float, state: np.ndarray, detail: str = "") -> None:
         super().__init__(status)
         self.status, self.t, self.state, self.detail = status, t, state, detail
 
@@ -108,7 +109,7 @@ class _Run:
             try:
                 return self.robot.derivative(self.system, mode, t, y)
             except SingularPointError as error:
-                raise _Stop("reached_singular_set", t, y, str(error)) from None
+                raise _Stop(Status.REACHED_SINGULAR_SET, t, y, str(error)) from None
 
         return derivative
 
@@ -223,7 +224,7 @@ def simulate(
     return _finish(run, status, message, t_end, stall_speed, stall_time)
 
 
-def _integrate(run: _Run, state: np.ndarray, t_end: float, mode: Mode) -> tuple[str, str]:
+def _integrate(run: _Run, state: np.ndarray, t_end: float, mode: Mode) -> tuple[Status, str]:
     t, boundary = 0.0, _boundary_events(run)
     for _ in range(_MAX_SEGMENTS):
         segment = Segment()
@@ -236,10 +237,10 @@ def _integrate(run: _Run, state: np.ndarray, t_end: float, mode: Mode) -> tuple[
             return _stopped(run, stop)
         _record(run, segment, mode)
         if segment.end == "t_end":
-            return "completed", f"integrated to t = {t_end:g}"
+            return Status.COMPLETED, f"integrated to t = {t_end:g}"
         if segment.end == "max_steps":
             return (
-                "max_steps",
+                Status.MAX_STEPS,
                 f"stopped after {run.options['max_steps']} steps at t = {segment.times[-1]:.6g}; "
                 "raise max_steps, or loosen rtol",
             )
@@ -253,12 +254,12 @@ def _integrate(run: _Run, state: np.ndarray, t_end: float, mode: Mode) -> tuple[
         kind, i = crossing.event.label
         if kind == "field_vanishes":
             return _vanished(run, t, run.robot.position(state), _ZERO_FIELD)
-        return "entered_repulsive_area", (
+        return Status.ENTERED_REPULSIVE_AREA, (
             f"at t = {t:.6g} the trajectory entered the closed repulsive area of obstacle {i} at "
             f"{np.round(run.robot.position(state), 6).tolist()}; check the paper's conditions for this "
             "scenario (Theorem 1), or use a switching field"
         )
-    return "max_steps", f"more than {_MAX_SEGMENTS} integration segments: the switching does not settle"
+    return Status.MAX_STEPS, f"more than {_MAX_SEGMENTS} integration segments: the switching does not settle"
 
 
 def _heading_events(run: _Run, mode: Mode) -> list[EventFunction]:
@@ -282,7 +283,7 @@ def _heading_norm(run: _Run, mode: Mode, t: float, position: np.ndarray) -> floa
     return float(np.linalg.norm(chi))
 
 
-def _failed(run: _Run, segment: Segment, mode: Mode) -> tuple[str, str]:
+def _failed(run: _Run, segment: Segment, mode: Mode) -> tuple[Status, str]:
     """The solver could not go on: at a zero of the field (a heading that is undefined) or otherwise."""
     t, state = segment.times[-1], segment.states[-1]
     position = run.robot.position(state)
@@ -290,18 +291,19 @@ def _failed(run: _Run, segment: Segment, mode: Mode) -> tuple[str, str]:
     if speed <= _ZERO_FIELD:
         return _vanished(run, t, position, speed)
     where = np.round(position, 6).tolist()
-    return "max_steps", f"the solver failed at t = {t:.6g} at {where}: {segment.message}; try a larger rtol"
+    message = f"the solver failed at t = {t:.6g} at {where}: {segment.message}; try a larger rtol"
+    return Status.MAX_STEPS, message
 
 
-def _vanished(run: _Run, t: float, position: np.ndarray, speed: float) -> tuple[str, str]:
+def _vanished(run: _Run, t: float, position: np.ndarray, speed: float) -> tuple[Status, str]:
     where = np.round(position, 6).tolist()
     if getattr(run.robot, "constant_speed", False) and len(position) > 2:  # the 3D car: (χ_x, χ_y) vanishes
-        return "reached_singular_set", (
+        return Status.REACHED_SINGULAR_SET, (
             f"at t = {t:.6g} the horizontal part of the field vanishes at {where} (‖(χ_x, χ_y)‖ = "
             f"{speed:.1e}: the field is vertical or zero), where a constant-speed car's desired heading "
             "atan2(χ_y, χ_x) is undefined; a single integrator can follow a vertical field"
         )
-    return "reached_singular_set", (
+    return Status.REACHED_SINGULAR_SET, (
         f"at t = {t:.6g} the field vanishes at {where} (|χ| = {speed:.1e}), "
         "where a constant-speed robot's desired heading is undefined; the unnormalized composite field "
         "has zeros in mixed areas — try normalized=True (as the paper's published runs), or a single "
@@ -316,7 +318,7 @@ def _switch(run: _Run, crossing: Crossing) -> Mode:
     return guard.target
 
 
-def _stopped(run: _Run, stop: _Stop) -> tuple[str, str]:
+def _stopped(run: _Run, stop: _Stop) -> tuple[Status, str]:
     """Log the stop (the samples end at the last accepted step before it)."""
     run.events.append(Event(stop.t, np.array(stop.state), stop.status, None))
     position = np.round(run.robot.position(np.asarray(stop.state)), 6).tolist()
@@ -345,15 +347,15 @@ def _duplicate(events: list, t: float, kind: str, obstacle: int | None) -> bool:
 
 
 def _finish(
-    run: _Run, status: str, message: str, t_end: float, stall_speed: float, stall_time: float
+    run: _Run, status: Status, message: str, t_end: float, stall_speed: float, stall_time: float
 ) -> Trajectory:
     times = np.concatenate([p[0] for p in run.pieces])
     states = np.concatenate([p[1] for p in run.pieces])
     sigma = np.concatenate([np.full(len(p[0]), p[2].sigma) for p in run.pieces])
     positions = np.array([run.robot.position(s) for s in states])
-    stalled = status == "completed" and _stalled(run, stall_speed, stall_time)
+    stalled = status == Status.COMPLETED and _stalled(run, stall_speed, stall_time)
     if stalled:
-        status = "stalled"
+        status = Status.STALLED
         message = (
             f"the speed stayed below {stall_speed:g} from t = {t_end - stall_time:g} on, near "
             f"{np.round(positions[-1], 6).tolist()}: the trajectory is stuck at an equilibrium; a switching "

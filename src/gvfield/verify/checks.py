@@ -44,7 +44,7 @@ __all__ = [
 GRID_TIMES, FROZEN_TIMES = 11, 3
 
 
-def check(system: Any, *, x0: Any = None, t: Any = None, t_final: float = 50.0) -> Report:
+def check(system: Any, *, x0: Any = None, times: Any = None, t_final: float = 50.0) -> Report:
     """The assumptions and theorem conditions of a scenario, and the verdict.
 
     Parameters
@@ -57,11 +57,12 @@ def check(system: Any, *, x0: Any = None, t: Any = None, t_final: float = 50.0) 
     x0
         The initial state ``(n_state,)`` or states ``(k, n_state)``, if any (checked against the path's
         singular points and, for a switching field, the reactive areas; a car's heading is ignored).
-    t
-        For moving obstacles: the horizon T (the assumptions are checked at 11 times of [0, T], Theorem 1
-        at 0, T/2, T) or the sequence of times to check; ignored for static obstacles.
+    times
+        For moving obstacles: the times ``(k,)`` at which the assumptions are checked (Theorem 1 at the
+        first, middle and last of them); default: 11 times of [0, ``t_final``]. Ignored for static
+        obstacles.
     t_final
-        The horizon of the simulations of Theorem 1's C.3.
+        The horizon: of the simulations of Theorem 1's C.3, and of the default ``times``.
 
     Returns
     -------
@@ -78,7 +79,7 @@ def check(system: Any, *, x0: Any = None, t: Any = None, t_final: float = 50.0) 
     if composite.dim != 2:
         return _nd_report(composite)
     if composite.moving:
-        return _moving_report(composite, x0, t, t_final)
+        return _moving_report(composite, x0, times, t_final)
     found = find_equilibria(composite)
     checks = check_assumptions(composite)
     checks += check_assumption_yuri(composite, singular=_path_singular(found))
@@ -138,10 +139,8 @@ def _switching_report(system: SwitchingField, x0: Any) -> Report:
 
 
 # -- moving obstacles ---------------------------------------------------------------------------------
-def _moving_report(composite: CompositeField, x0: Any, t: Any, t_final: float) -> Report:
-    if t is None:
-        raise ParameterError("t", "the horizon (or the times) over which moving obstacles are checked", t)
-    times = _time_grid(t)
+def _moving_report(composite: CompositeField, x0: Any, times: Any, t_final: float) -> Report:
+    times = _time_grid(times, t_final)
     frozen = sorted({times[0], times[len(times) // 2], times[-1]}) if len(times) > 3 else times
     checks = check_assumptions_over(composite, times)
     found_at = {s: find_equilibria(composite, t=s) for s in frozen}
@@ -158,15 +157,15 @@ def _moving_report(composite: CompositeField, x0: Any, t: Any, t_final: float) -
     )
 
 
-def _time_grid(t: Any) -> list[float]:
-    """The times at which moving obstacles are checked: 11 of [0, t] for a horizon, else the given ones."""
-    if np.ndim(t) == 0:
-        horizon = validation.positive_float("t", t)
+def _time_grid(times: Any, t_final: float) -> list[float]:
+    """The times at which moving obstacles are checked: the given ones, or 11 of [0, t_final]."""
+    if times is None:
+        horizon = validation.positive_float("t_final", t_final)
         return [float(s) for s in np.linspace(0.0, horizon, GRID_TIMES)]
-    times = np.asarray(t, dtype=float)
-    if times.ndim != 1 or len(times) == 0 or not np.all(np.isfinite(times)):
-        raise ParameterError("t", "a positive horizon or a non-empty sequence of finite times", t)
-    return sorted(float(s) for s in times)
+    grid = np.asarray(times, dtype=float) if np.ndim(times) == 1 else None
+    if grid is None or len(grid) == 0 or not np.all(np.isfinite(grid)):
+        raise ParameterError("times", "a non-empty sequence of finite times", times)
+    return sorted(float(s) for s in grid)
 
 
 def _frozen(per_time: list[tuple[Check, ...]], times: list[float]) -> tuple[Check, ...]:

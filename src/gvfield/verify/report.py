@@ -12,19 +12,38 @@ from __future__ import annotations
 import json
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field, replace
+from enum import StrEnum, unique
 
 from .. import validation
 
-__all__ = ["REPORT_VERDICTS", "VERDICTS", "Check", "Report", "advised", "severity", "worst"]
+__all__ = [
+    "REPORT_VERDICTS", "VERDICTS", "Check", "Report", "ReportVerdict", "Verdict", "advised", "severity",
+    "worst",
+]  # fmt: skip
 
-VERDICTS = ("holds", "fails", "undecided")
-REPORT_VERDICTS = (
-    "composite field suffices",
-    "switching needed",
-    "switching field suffices",
-    "conditions not met",
-)
-_SEVERITY = {"holds": 0, "undecided": 1, "fails": 2}
+
+@unique
+class Verdict(StrEnum):
+    """The verdict of one :class:`Check` (a :class:`~enum.StrEnum`: equal to its value, e.g. ``"holds"``)."""
+
+    HOLDS = "holds"
+    FAILS = "fails"
+    UNDECIDED = "undecided"
+
+
+@unique
+class ReportVerdict(StrEnum):
+    """The verdict of a :class:`Report` on a scenario (equal to its value, e.g. ``"switching needed"``)."""
+
+    COMPOSITE_SUFFICES = "composite field suffices"
+    SWITCHING_NEEDED = "switching needed"
+    SWITCHING_SUFFICES = "switching field suffices"
+    CONDITIONS_NOT_MET = "conditions not met"
+
+
+VERDICTS = tuple(Verdict)
+REPORT_VERDICTS = tuple(ReportVerdict)
+_SEVERITY = {Verdict.HOLDS: 0, Verdict.UNDECIDED: 1, Verdict.FAILS: 2}
 _LISTED = 20  # equilibria printed by str(report)
 
 
@@ -37,7 +56,7 @@ class Check:
     name
         E.g. ``"assumption 1, obstacle 0"``.
     verdict
-        ``"holds"``, ``"fails"`` or ``"undecided"``.
+        A :class:`Verdict`: ``"holds"``, ``"fails"`` or ``"undecided"`` (a string is converted).
     figures
         Named numbers (distances, gradients, points) as plain Python values (JSON-ready).
     explanation
@@ -47,13 +66,14 @@ class Check:
     """
 
     name: str
-    verdict: str
+    verdict: Verdict
     figures: dict = field(default_factory=dict)
     explanation: str = ""
     advice: str = ""
 
     def __post_init__(self) -> None:
         validation.choice("verdict", self.verdict, VERDICTS)
+        object.__setattr__(self, "verdict", Verdict(self.verdict))
 
     @property
     def holds(self) -> bool:
@@ -109,10 +129,10 @@ class Report:
     checks
         Every check, in the order assumptions, conditions of the theorem, consistency checks.
     verdict
-        One of :data:`REPORT_VERDICTS`: ``"composite field suffices"``, ``"switching needed"`` (a stable
-        equilibrium in a mixed area: ``explanation`` says where), ``"switching field suffices"`` (a
-        :class:`~gvfield.switching.field.SwitchingField` meeting Theorem 2) or ``"conditions not met"``
-        (``explanation`` says which, and what to change).
+        A :class:`ReportVerdict` (a string is converted): ``"composite field suffices"``,
+        ``"switching needed"`` (a stable equilibrium in a mixed area: ``explanation`` says where),
+        ``"switching field suffices"`` (a :class:`~gvfield.switching.field.SwitchingField` meeting Theorem 2)
+        or ``"conditions not met"`` (``explanation`` says which, and what to change).
     explanation
         One sentence (with the advice of the failed checks, if any).
     equilibria
@@ -121,12 +141,13 @@ class Report:
     """
 
     checks: tuple[Check, ...]
-    verdict: str
+    verdict: ReportVerdict
     explanation: str
     equilibria: tuple[dict, ...] = ()
 
     def __post_init__(self) -> None:
         validation.choice("verdict", self.verdict, REPORT_VERDICTS)
+        object.__setattr__(self, "verdict", ReportVerdict(self.verdict))
 
     @property
     def failed(self) -> tuple[Check, ...]:
