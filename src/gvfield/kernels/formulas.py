@@ -23,6 +23,7 @@ import functools
 import sympy as sp
 
 from .parts import KernelPrinter
+from .source import joined
 
 __all__ = ["guiding_source", "normalize_source", "upper", "varpi_source"]
 
@@ -91,21 +92,17 @@ def guiding_source(n: int, m: int, time: bool = False) -> str:
     return "\n\n".join(pieces)
 
 
-def _join(names: list[str]) -> str:
-    return ", ".join(names)
-
-
 def _norm_lines(n: int, v: list[str]) -> list[str]:
     """Lines computing ``nrm`` = ‖v‖ without spurious underflow or overflow."""
     s = " + ".join(f"{x} * {x}" for x in v)
-    fallback = f"math.hypot({v[0]}, {v[1]})" if n == 2 else f"_norm_{n}({_join(v)})"
+    fallback = f"math.hypot({v[0]}, {v[1]})" if n == 2 else f"_norm_{n}({joined(v)})"
     return [f"    s = {s}", f"    nrm = math.sqrt(s) if 1e-290 < s < 1e290 else {fallback}"]
 
 
 def _scaled_norm(n: int) -> str:
     """``_norm_{n}``: ‖v‖ scaled by max |vᵢ| (only reached when Σvᵢ² under- or overflows)."""
     v = [f"v{a}" for a in range(n)]
-    lines = [f"@_jit\ndef _norm_{n}({_join(v)}):", "    big = 0.0"]
+    lines = [f"@_jit\ndef _norm_{n}({joined(v)}):", "    big = 0.0"]
     for x in v:
         lines += [
             f"    e = abs({x})",
@@ -127,22 +124,22 @@ def normalize_source(n: int) -> str:
     u = [f"u{a}" for a in range(n)]
     j = [f"j{a}_{b}" for a in range(n) for b in range(n)]
     units = [f"    u{a} = v{a} / nrm if nrm != 0.0 else 0.0" for a in range(n)]
-    plain = [f"@_jit\ndef normalize_{n}({_join(v)}):", *_norm_lines(n, v), *units]
-    plain.append(f"    return {_join(u)}, nrm")
-    jac = [f"@_jit\ndef normalize_jac_{n}({_join(v + j)}):", *_norm_lines(n, v), *units]
+    plain = [f"@_jit\ndef normalize_{n}({joined(v)}):", *_norm_lines(n, v), *units]
+    plain.append(f"    return {joined(u)}, nrm")
+    jac = [f"@_jit\ndef normalize_jac_{n}({joined(v + j)}):", *_norm_lines(n, v), *units]
     jac.append("    inv = 1.0 / nrm if nrm != 0.0 else 0.0")
     for b in range(n):
         jac.append(f"    t{b} = " + " + ".join(f"u{a} * j{a}_{b}" for a in range(n)))
     out = [f"a{a}_{b}" for a in range(n) for b in range(n)]
     jac += [f"    a{a}_{b} = (j{a}_{b} - u{a} * t{b}) * inv" for a in range(n) for b in range(n)]
-    jac.append(f"    return {_join(u + out)}, nrm")
+    jac.append(f"    return {joined(u + out)}, nrm")
     d = [f"d{a}" for a in range(n)]
-    dt = [f"@_jit\ndef normalize_dt_{n}({_join(u)}, nrm, {_join(d)}):"]
+    dt = [f"@_jit\ndef normalize_dt_{n}({joined(u)}, nrm, {joined(d)}):"]
     dt += [
         "    inv = 1.0 / nrm if nrm != 0.0 else 0.0",
         "    dot = " + " + ".join(f"u{a} * d{a}" for a in range(n)),
     ]
-    dt.append("    return " + _join([f"(d{a} - u{a} * dot) * inv" for a in range(n)]))
+    dt.append("    return " + joined([f"(d{a} - u{a} * dot) * inv" for a in range(n)]))
     pieces = ["\n".join(plain) + "\n", "\n".join(jac) + "\n", "\n".join(dt) + "\n"]
     return "\n\n".join(pieces + ([] if n == 2 else [_scaled_norm(n)]))
 
@@ -152,10 +149,10 @@ def varpi_source(n: int) -> str:
     """Source of ``varpi_{n}``, ``varpi_jac_{n}``, ``varpi_dt_{n}`` (ϖ = w∇φ/‖∇φ‖² and its derivatives)."""
     g = [f"g{a}" for a in range(n)]
     head = ["    q = " + " + ".join(f"{x} * {x}" for x in g), "    inv = 1.0 / q if q != 0.0 else 0.0"]
-    plain = [f"@_jit\ndef varpi_{n}({_join(g)}, w):", *head]
-    plain.append("    return " + _join([f"w * inv * {x}" for x in g]) + ", q")
+    plain = [f"@_jit\ndef varpi_{n}({joined(g)}, w):", *head]
+    plain.append("    return " + joined([f"w * inv * {x}" for x in g]) + ", q")
     h, wg = symmetric_names(n, "h"), [f"wg{a}" for a in range(n)]
-    jac = [f"@_jit\ndef varpi_jac_{n}({_join(g + upper(n, 'h'))}, w, {_join(wg)}):", *head]
+    jac = [f"@_jit\ndef varpi_jac_{n}({joined(g + upper(n, 'h'))}, w, {joined(wg)}):", *head]
     jac += [f"    m{b} = " + " + ".join(f"{h[b][c]} * g{c}" for c in range(n)) for b in range(n)]
     jac.append("    c = 2.0 * w * inv")
     jac += [
@@ -165,11 +162,11 @@ def varpi_source(n: int) -> str:
     ]
     jac.append(
         "    return "
-        + _join([f"w * inv * {x}" for x in g] + [f"e{a}_{b}" for a in range(n) for b in range(n)])
+        + joined([f"w * inv * {x}" for x in g] + [f"e{a}_{b}" for a in range(n) for b in range(n)])
         + ", q"
     )
     b = [f"b{a}" for a in range(n)]
-    dt = [f"@_jit\ndef varpi_dt_{n}({_join(g)}, w, wt, {_join(b)}):", *head]
+    dt = [f"@_jit\ndef varpi_dt_{n}({joined(g)}, w, wt, {joined(b)}):", *head]
     dt.append("    c = 2.0 * w * inv * (" + " + ".join(f"g{a} * b{a}" for a in range(n)) + ")")
-    dt.append("    return " + _join([f"inv * (g{a} * wt + w * b{a} - c * g{a})" for a in range(n)]))
+    dt.append("    return " + joined([f"inv * (g{a} * wt + w * b{a} - c * g{a})" for a in range(n)]))
     return "\n\n".join("\n".join(p) + "\n" for p in (plain, jac, dt))
