@@ -95,10 +95,14 @@ class KernelBaseline(Protocol):
     speed: str
 
     @property
-    def moving(self) -> bool: ...
+    def moving(self) -> bool:
+        """Whether an obstacle moves (∂χ/∂t is then a central difference in t)."""
+        ...
 
     @property
-    def analytic_jacobian(self) -> bool: ...
+    def analytic_jacobian(self) -> bool:
+        """Whether :meth:`kernel_lines` writes the Jacobian (else a central difference in ξ)."""
+        ...
 
     def kernel_lines(self, s: KernelStructure, jac: bool) -> list[str]:
         """The lines computing the raw field v ``v0…`` (with ``jac`` its Jacobian ``vj0_0…``), ``act``
