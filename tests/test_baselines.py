@@ -129,7 +129,7 @@ def test_far_from_every_obstacle_each_baseline_is_the_normalized_path_field() ->
     for baseline in (PotentialFieldFollower(field), cbf, WeightedBlend(field)):
         assert np.array_equal(baseline(far), expected), type(baseline).__name__
         point = far[7]  # one point: the compiled path, the same field to rounding
-        assert_allclose(baseline.vector(COMPOSITE, 0.0, point), expected[7], rtol=1e-14)
+        assert_allclose(baseline.vector(point, 0.0, COMPOSITE), expected[7], rtol=1e-14)
     # where only the CBF's constraints are all inactive, it is χ̂_P there too
     inactive = np.all(lam == 0.0, axis=-1) & (field.regions(grid).kind == 0)
     loose = grid[inactive & (np.abs(grid) < 3).all(axis=-1)]
@@ -158,7 +158,7 @@ def test_jacobian_against_central_differences(make) -> None:
     # exact but at the kinks (an active set or ‖v‖ = 1 changing within a step of the difference)
     assert np.quantile(error, 0.97) < 1e-6 and np.median(error) < 1e-8
     one = points[3]
-    assert_allclose(baseline.jacobian(COMPOSITE, 0.0, one), jac[3], rtol=1e-9, atol=1e-12)
+    assert_allclose(baseline.jacobian(one, 0.0, COMPOSITE), jac[3], rtol=1e-9, atol=1e-12)
 
 
 # -- the exact QP -----------------------------------------------------------------------------------
@@ -307,10 +307,10 @@ def test_moving_obstacle_enters_the_barrier_condition_and_the_time_derivative() 
     assert lam[0] > 0
     assert_allclose(a @ u, -1.0 * h - rate, rtol=1e-12)  # ḣ = ∇φᵀu + ∂φ/∂t = −αh
     expected = (cbf(x, t + 1e-5) - cbf(x, t - 1e-5)) / 2e-5
-    assert_allclose(cbf.time_derivative(COMPOSITE, t, x), expected, rtol=1e-5)
+    assert_allclose(cbf.time_derivative(x, t, COMPOSITE), expected, rtol=1e-5)
     assert np.any(cbf.time_derivative_at(x, t) != 0)
     static = BarrierFilter(sim())
-    assert np.array_equal(static.time_derivative(COMPOSITE, 0.0, np.array([1.0, 1.0])), np.zeros(2))
+    assert np.array_equal(static.time_derivative(np.array([1.0, 1.0]), 0.0, COMPOSITE), np.zeros(2))
 
 
 # -- the interface, the grids, validation ---------------------------------------------------------
@@ -319,12 +319,12 @@ def test_one_mode_hybrid_field_interface() -> None:
     for cls in BASELINES.values():
         baseline = cls(field)
         assert isinstance(baseline, HybridField) and baseline.composite is field
-        assert baseline.initial_mode(0.0, np.zeros(2)) == COMPOSITE and baseline.guards(COMPOSITE) == ()
+        assert baseline.initial_mode(np.zeros(2), 0.0) == COMPOSITE and baseline.guards(COMPOSITE) == ()
         assert baseline.regions([[0.0, -2.0]]).kind.tolist() == [2]
-        value, jac, dt = baseline.derivatives(COMPOSITE, 0.0, np.array([1.0, -1.0]))
+        value, jac, dt = baseline.derivatives(np.array([1.0, -1.0]), 0.0, COMPOSITE)
         assert value.shape == (2,) and jac.shape == (2, 2) and not dt.any()
         with pytest.raises(gv.ParameterError, match="mode"):
-            baseline.vector(Mode(2, 0), 0.0, np.zeros(2))
+            baseline.vector(np.zeros(2), 0.0, Mode(2, 0))
         with pytest.raises(gv.SingularPointError, match="undefined"):
             baseline(np.zeros(2))  # χ̂_P is undefined at the circle's centre
         assert np.isnan(baseline(np.zeros((1, 2)), on_singular="nan")).all()

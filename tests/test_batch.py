@@ -147,7 +147,7 @@ def test_unicycle_batch_on_the_moving_obstacle_and_its_zero():
 
 
 def test_unicycle_batch_arguments():
-    with pytest.raises(ParameterError, match=r"^X0: must be an array of shape \(\.\.\., 3\)"):
+    with pytest.raises(ParameterError, match=r"^x0: must be an array of shape \(\.\.\., 3\)"):
         simulate_batch(sim(), [[1.0, 2.0]], 1.0, robot=Unicycle())
     with pytest.raises(ParameterError, match=r"^robot: must be a SingleIntegrator or a Unicycle"):
         simulate_batch(sim(), [[1.0, 2.0]], 1.0, robot="car")

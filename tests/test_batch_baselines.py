@@ -97,7 +97,7 @@ def test_compiled_velocity_and_jacobian_equal_the_reference(name: str) -> None:
     x = p[np.flatnonzero(special)[0]]
     *out, flag = baseline.compiled.point_derivatives(*x, 0.0, baseline.compiled.params)
     assert flag == 0
-    reference_all = baseline.derivatives(COMPOSITE, 0.0, x)
+    reference_all = baseline.derivatives(x, 0.0, COMPOSITE)
     assert_same(np.array(out), np.concatenate([r.ravel() for r in reference_all]), 1e-8)
 
 
@@ -146,7 +146,7 @@ def test_compiled_in_three_dimensions_and_with_a_moving_obstacle(make, scenario)
     # (χ, ∂χ/∂ξ, ∂χ/∂t) at one point, as the cars' batch loops call it (∂χ/∂t: the reference's central
     # difference, 0 for static obstacles)
     ours = np.array([compiled.point_derivatives(*x, t, compiled.params)[:-1] for x in p[near]])
-    reference = [baseline.derivatives(COMPOSITE, t, x) for x in p[near]]
+    reference = [baseline.derivatives(x, t, COMPOSITE) for x in p[near]]
     assert_same(ours[:, :n], np.array([r[0] for r in reference]))
     assert_same(ours[:, n : n + n * n], np.array([r[1].ravel() for r in reference]), 1e-11)
     assert_same(ours[:, n + n * n :], np.array([r[2] for r in reference]), 1e-7)
@@ -310,10 +310,10 @@ def test_controller_on_the_baselines() -> None:
     robot = gv.Unicycle(speed=1.0, k_theta=3.0)
     for make in (PotentialFieldFollower, BarrierFilter, WeightedBlend):
         baseline = make(field)
-        assert_same(gv.Controller(baseline)(0.0, x), baseline(x))
-        value, jac, dt = baseline.derivatives(COMPOSITE, 0.0, x)
+        assert_same(gv.Controller(baseline)(x, 0.0), baseline(x))
+        value, jac, dt = baseline.derivatives(x, 0.0, COMPOSITE)
         theta = 0.3
         expected = unicycle_turn_rate(*value, *jac.ravel(), *dt, theta, robot.speed, robot.k_theta, math.inf)
-        assert gv.Controller(baseline, robot)(0.0, (*x, theta)) == pytest.approx(expected, rel=1e-9)
+        assert gv.Controller(baseline, robot)((*x, theta), 0.0) == pytest.approx(expected, rel=1e-9)
     with pytest.raises(gv.SingularPointError, match="undefined"):
-        gv.Controller(BarrierFilter(field))(0.0, (0.0, 0.0))
+        gv.Controller(BarrierFilter(field))((0.0, 0.0), 0.0)

@@ -195,7 +195,7 @@ def test_nd_statuses(field3, field4):
 
 
 def test_nd_arguments(field3):
-    with pytest.raises(ParameterError, match=r"^X0: must be an array of shape \(\.\.\., 3\)"):
+    with pytest.raises(ParameterError, match=r"^x0: must be an array of shape \(\.\.\., 3\)"):
         simulate_batch(field3, [[1.0, 2.0]], 1.0)
     with pytest.raises(ParameterError, match=r"^robot: "):
         simulate_batch(field3, [[1.0, 2.0, 3.0, 0.0]], 1.0, robot=Unicycle())
@@ -242,7 +242,7 @@ def test_dubins3d_batch_statuses(field3):
     np.testing.assert_allclose(
         obstacle.reactive.value(batch.final_states[entered, :3]), obstacle.c, atol=1e-9
     )
-    with pytest.raises(ParameterError, match=r"^X0: must be an array of shape \(\.\.\., 4\)"):
+    with pytest.raises(ParameterError, match=r"^x0: must be an array of shape \(\.\.\., 4\)"):
         simulate_batch(field3, [[1.0, 2.0, 3.0]], 1.0, robot=Dubins3D())
     with pytest.raises(ParameterError, match=r"^robot: must be a 3D field for a Dubins3D"):
         simulate_batch(CompositeField("x**2 + y**2 - 1"), [[1.0, 2.0, 3.0, 0.0]], 1.0, robot=Dubins3D())

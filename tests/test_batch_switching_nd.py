@@ -138,7 +138,7 @@ def _mode(sigma: int, obstacle: int) -> Mode:
 
 
 def _vector(system, mode: Mode, t: float, x: np.ndarray) -> np.ndarray:
-    return system.vector(mode, t, x)
+    return system.vector(x, t, mode)
 
 
 def _replay(system, robot, control, reference, law, stride: int = 1) -> int:
@@ -155,10 +155,10 @@ def _replay(system, robot, control, reference, law, stride: int = 1) -> int:
         state = states[k]
         if k + 1 < len(t) and t[k + 1] == t[k] and sigma[k + 1] != sigma[k]:
             mode = _mode(sigma[k], control.mode)
-            command = control(t[k], state + 1e-6 * robot.derivative(system, mode, t[k], state))
+            command = control(state + 1e-6 * robot.derivative(system, state, t[k], mode), t[k])
             assert control.mode == (-1 if sigma[k + 1] == 1 else 0)
             continue
-        command = control(t[k], state)
+        command = control(state, t[k])
         assert control.mode == (-1 if sigma[k] == 1 else 0)
         if k % stride == 0:
             expected = law(system, _mode(sigma[k], 0), t[k], state)
@@ -170,7 +170,7 @@ def _replay(system, robot, control, reference, law, stride: int = 1) -> int:
 def test_controller_on_the_lifted_switching_field(lifted, lifted_runs):
     _, references = lifted_runs
     control = Controller(lifted)
-    command = control(0.0, LIFTED_STARTS[0])
+    command = control(LIFTED_STARTS[0], 0.0)
     assert isinstance(command, np.ndarray) and command.shape == (3,)
     for reference in references:
         control.reset()
@@ -191,7 +191,7 @@ def test_dubins3d_controller_on_a_switching_field(lifted):
     reference = simulate(lifted, pose, 25.0, robot=CAR, **REFERENCE)
     assert len(_switch_times(reference)) >= 2
     control = Controller(lifted, CAR)
-    u_theta, u_z = control(0.0, pose)
+    u_theta, u_z = control(pose, 0.0)
     assert isinstance(u_theta, float) and isinstance(u_z, float)
     control.reset()
     assert _replay(lifted, CAR, control, reference, CAR.commands, stride=5) > 100
@@ -201,7 +201,7 @@ def test_closed_loop_controller_switches_as_simulate(lifted):
     # explicit Euler at 1 kHz with the controller: a control loop; the switch times are the simulated ones
     control, state, t, switches, mode = Controller(lifted), LIFTED_STARTS[0].copy(), 0.0, [], -1
     while t < 25.0:
-        command = control(t, state)
+        command = control(state, t)
         if control.mode != mode:
             switches.append(t)
             mode = control.mode

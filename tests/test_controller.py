@@ -19,7 +19,7 @@ from gvfield.simulation.simulator import simulate
 def test_single_integrator_command_is_the_field():
     control = Controller(sim())
     for point in np.random.default_rng(0).uniform(-3, 3, (50, 2)):
-        np.testing.assert_allclose(control(0.0, point), sim()(point, on_singular="zero"), atol=1e-15)
+        np.testing.assert_allclose(control(point, 0.0), sim()(point, on_singular="zero"), atol=1e-15)
 
 
 @pytest.mark.parametrize("field", [sim(), simulation3(normalized=True), simulation3()])
@@ -31,19 +31,19 @@ def test_unicycle_turn_rate_matches_the_robot_model(field):
         state = np.array([x, y, theta])
         if field.singular(state[:2], t):
             continue
-        assert control(t, state) == pytest.approx(robot.turn_rate(hybrid, COMPOSITE, t, state), abs=1e-12)
+        assert control(state, t) == pytest.approx(robot.turn_rate(hybrid, state, t, COMPOSITE), abs=1e-12)
 
 
 def test_on_the_path_and_aligned_the_unicycle_turns_with_the_path_curvature():
     control = Controller(CompositeField(circle((0, 0), 2)), Unicycle(speed=1.0, k_theta=3.0))
-    assert control(0.0, (2.0, 0.0, math.pi / 2)) == pytest.approx(0.5)  # s / R
+    assert control((2.0, 0.0, math.pi / 2), 0.0) == pytest.approx(0.5)  # s / R
 
 
 def test_errors():
     with pytest.raises(SingularPointError):
-        Controller(sim())(0.0, (0.0, 0.0))
+        Controller(sim())((0.0, 0.0), 0.0)
     with pytest.raises(ParameterError, match=r"^state: must be a state of 3 numbers"):
-        Controller(sim(), Unicycle())(0.0, (1.0, 1.0))
+        Controller(sim(), Unicycle())((1.0, 1.0), 0.0)
     with pytest.raises(ParameterError, match=r"^field: must be a CompositeField or a SwitchingField"):
         Controller("field")
     with pytest.raises(ParameterError, match=r"^robot: must be a SingleIntegrator, a Unicycle or a Dubins3D"):
@@ -53,9 +53,9 @@ def test_errors():
 
 
 def test_commands_have_the_documented_types():
-    point = Controller(sim())(0.0, (1.0, -1.0))
+    point = Controller(sim())((1.0, -1.0), 0.0)
     assert isinstance(point, np.ndarray) and point.shape == (2,)
-    assert isinstance(Controller(sim(), Unicycle())(0.0, (1.0, -1.0, 0.3)), float)
+    assert isinstance(Controller(sim(), Unicycle())((1.0, -1.0, 0.3), 0.0), float)
 
 
 def test_switching_controller_reproduces_the_automaton_between_ticks():
@@ -63,7 +63,7 @@ def test_switching_controller_reproduces_the_automaton_between_ticks():
     control = Controller(field)
     state, t, dt, switches, mode = np.array([2.0, 0.0]), 0.0, 1e-3, [], -1
     while t < 25.0:
-        command = control(t, state)
+        command = control(state, t)
         if control.mode != mode:
             switches.append(t)
             mode = control.mode
@@ -82,16 +82,16 @@ def test_switching_controller_commands_and_reset():
     assert (
         abs(float(field.composite.obstacles[0].reactive.value(band_point)) - field.switching[0].level) < 0.1
     )
-    np.testing.assert_allclose(control(0.0, band_point), field.perturbed(0, band_point), atol=1e-12)
+    np.testing.assert_allclose(control(band_point, 0.0), field.perturbed(0, band_point), atol=1e-12)
     assert control.mode == 0
     control.reset()
     assert control.mode == -1
     far = np.array([3.0, 1.0])
-    np.testing.assert_allclose(control(0.0, far), field.composite.at(far), atol=1e-15)
+    np.testing.assert_allclose(control(far, 0.0), field.composite.at(far), atol=1e-15)
     car, hybrid = Controller(field, Unicycle(1.0, 3.0)), field
     for state in ([-1.0, -1.6, 0.3], [3.0, 1.0, 2.0]):
         car.reset()
         expected = Unicycle(1.0, 3.0).turn_rate(
-            hybrid, hybrid.initial_mode(0.0, np.array(state[:2])), 0.0, np.array(state)
+            hybrid, np.array(state), 0.0, hybrid.initial_mode(np.array(state[:2]), 0.0)
         )
-        assert car(0.0, state) == pytest.approx(expected, abs=1e-10)
+        assert car(state, 0.0) == pytest.approx(expected, abs=1e-10)

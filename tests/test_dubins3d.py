@@ -37,23 +37,23 @@ class NumpyField:
     def dim(self) -> int:
         return self.composite.dim
 
-    def initial_mode(self, t: float, x: np.ndarray) -> Mode:
+    def initial_mode(self, x: np.ndarray, t: float) -> Mode:
         return COMPOSITE
 
-    def vector(self, mode: Mode, t: float, x: np.ndarray) -> np.ndarray:
+    def vector(self, x: np.ndarray, t: float, mode: Mode) -> np.ndarray:
         return self.composite(x, t, backend="numpy")
 
-    def jacobian(self, mode: Mode, t: float, x: np.ndarray) -> np.ndarray:
+    def jacobian(self, x: np.ndarray, t: float, mode: Mode) -> np.ndarray:
         return self.composite.jacobian(x, t, backend="numpy")
 
-    def time_derivative(self, mode: Mode, t: float, x: np.ndarray) -> np.ndarray:
+    def time_derivative(self, x: np.ndarray, t: float, mode: Mode) -> np.ndarray:
         if not self.composite.moving:
             return np.zeros(self.dim)
         return self.composite.time_derivative(x, t, backend="numpy")
 
-    def derivatives(self, mode: Mode, t: float, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def derivatives(self, x: np.ndarray, t: float, mode: Mode) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         chi, jacobian = self.composite.value_and_jacobian(x, t, backend="numpy")
-        return chi, jacobian, self.time_derivative(mode, t, x)
+        return chi, jacobian, self.time_derivative(x, t, mode)
 
     def guards(self, mode: Mode) -> tuple[Guard, ...]:
         return ()
@@ -68,13 +68,13 @@ class FixedField:
     chi_t: np.ndarray
     dim: int = 3
 
-    def vector(self, mode: Mode, t: float, x: np.ndarray) -> np.ndarray:
+    def vector(self, x: np.ndarray, t: float, mode: Mode) -> np.ndarray:
         return self.chi
 
-    def jacobian(self, mode: Mode, t: float, x: np.ndarray) -> np.ndarray:
+    def jacobian(self, x: np.ndarray, t: float, mode: Mode) -> np.ndarray:
         return self.jac
 
-    def time_derivative(self, mode: Mode, t: float, x: np.ndarray) -> np.ndarray:
+    def time_derivative(self, x: np.ndarray, t: float, mode: Mode) -> np.ndarray:
         return self.chi_t
 
 
@@ -193,24 +193,24 @@ def test_commands_match_a_hand_computation(max_climb):
     k, point, theta = (2.0, 3.0), np.array([1.2, 0.3, 0.4]), 0.5
     field = NumpyField(CompositeField(CurvePath(["z", "x**2 + y**2 - 1"], k=k), normalized=False))
     chi, jac, u_theta, u_z = hand_commands(point, theta, k, 1.5, 2.0, max_climb)
-    np.testing.assert_allclose(field.vector(COMPOSITE, 0.0, point), chi, rtol=1e-14)
-    np.testing.assert_allclose(field.jacobian(COMPOSITE, 0.0, point), jac, rtol=1e-14)
+    np.testing.assert_allclose(field.vector(point, 0.0, COMPOSITE), chi, rtol=1e-14)
+    np.testing.assert_allclose(field.jacobian(point, 0.0, COMPOSITE), jac, rtol=1e-14)
     robot = Dubins3D(speed=1.5, k_theta=2.0, max_climb_rate=max_climb)
     state = np.array([*point, theta])
-    commands = robot.commands(field, COMPOSITE, 0.0, state)
+    commands = robot.commands(field, state, 0.0, COMPOSITE)
     assert commands == pytest.approx((u_theta, u_z), abs=1e-12)
     if max_climb is not None:
         assert commands[1] == -max_climb  # saturated: s χ_z/‖(χ_x, χ_y)‖ ≈ −0.26
     expected = [1.5 * math.cos(theta), 1.5 * math.sin(theta), u_z, u_theta]
-    np.testing.assert_allclose(robot.derivative(field, COMPOSITE, 0.0, state), expected, atol=1e-12)
+    np.testing.assert_allclose(robot.derivative(field, state, 0.0, COMPOSITE), expected, atol=1e-12)
 
 
 def test_turn_rate_limit_clips_u_theta():
     field = NumpyField(CompositeField(circle_path(), normalized=False))
     state = np.array([2.5, 0.0, 0.2, -2.0])  # far from the desired heading: a large turn rate
-    free = Dubins3D().commands(field, COMPOSITE, 0.0, state)[0]
+    free = Dubins3D().commands(field, state, 0.0, COMPOSITE)[0]
     assert abs(free) > 0.5
-    assert Dubins3D(max_turn_rate=0.5).commands(field, COMPOSITE, 0.0, state)[0] == math.copysign(0.5, free)
+    assert Dubins3D(max_turn_rate=0.5).commands(field, state, 0.0, COMPOSITE)[0] == math.copysign(0.5, free)
 
 
 def test_heading_rate_is_the_derivative_of_the_desired_heading_along_the_motion():
@@ -220,11 +220,11 @@ def test_heading_rate_is_the_derivative_of_the_desired_heading_along_the_motion(
     for state, t in (([2.05, -0.3, 0.15, 1.2], 1.0), ([1.75, 0.25, -0.1, 0.3], 2.0)):
         state = np.array(state)
         assert float(ring_with_moving_ball().obstacles[0].reactive.value(state[:3], t)) < 0.0
-        u_theta, u_z = robot.commands(field, COMPOSITE, t, state)
+        u_theta, u_z = robot.commands(field, state, t, COMPOSITE)
         velocity = np.array([1.2 * math.cos(state[3]), 1.2 * math.sin(state[3]), u_z])
 
         def theta_d(s, state=state, velocity=velocity, t=t):
-            chi = field.vector(COMPOSITE, t + s, state[:3] + s * velocity)
+            chi = field.vector(state[:3] + s * velocity, t + s, COMPOSITE)
             return math.atan2(chi[1], chi[0])
 
         rate = wrapped(theta_d(h) - theta_d(-h)) / (2 * h)
@@ -235,12 +235,12 @@ def test_vertical_field_commands():
     # on the z-axis the circle's field is vertical: χ = (0, 0, −k₁z)
     field = NumpyField(CompositeField(circle_path(), normalized=False))
     state = np.array([0.0, 0.0, 0.5, 1.0])
-    u_theta, u_z = Dubins3D(max_climb_rate=0.7).commands(field, COMPOSITE, 0.0, state)
+    u_theta, u_z = Dubins3D(max_climb_rate=0.7).commands(field, state, 0.0, COMPOSITE)
     assert (u_theta, u_z) == pytest.approx((3.0 * math.sin(-1.0), -0.7))  # θ̇_d = 0, u_z = −u_max
     with pytest.raises(SingularPointError, match="set max_climb_rate"):
-        Dubins3D().commands(field, COMPOSITE, 0.0, state)
+        Dubins3D().commands(field, state, 0.0, COMPOSITE)
     # where χ = 0 (the origin) there is no climb direction: u_z = 0
-    assert Dubins3D().commands(field, COMPOSITE, 0.0, np.array([0.0, 0.0, 0.0, 1.0]))[1] == 0.0
+    assert Dubins3D().commands(field, np.array([0.0, 0.0, 0.0, 1.0]), 0.0, COMPOSITE)[1] == 0.0
 
 
 def climb_along(field: CompositeField, ys: np.ndarray, limit: float | None) -> np.ndarray:
@@ -274,7 +274,7 @@ def test_compiled_law_matches_the_model_law():
         theta, speed, k_theta = rng.uniform(-4, 4), rng.uniform(0.1, 3), rng.uniform(0.1, 5)
         turn, climb = rng.choice([None, 0.5]), rng.choice([None, 0.3, 2.0])
         robot = Dubins3D(speed, k_theta, turn, climb)
-        expected = robot.commands(FixedField(chi, jac, chi_t), COMPOSITE, 0.0, np.array([0, 0, 0, theta]))
+        expected = robot.commands(FixedField(chi, jac, chi_t), np.array([0, 0, 0, theta]), 0.0, COMPOSITE)
         limits = (math.inf if turn is None else turn, math.inf if climb is None else climb)
         got = dubins3d_commands(*chi, *jac.ravel(), *chi_t, theta, speed, k_theta, *limits)
         assert got == pytest.approx(expected, abs=1e-12)
@@ -287,16 +287,16 @@ def alignment(field: Any, robot: Dubins3D, trajectory, after: float) -> tuple[fl
     for t, state in zip(trajectory.t, trajectory.states, strict=True):
         if t < after:
             continue
-        chi = field.vector(COMPOSITE, float(t), state[:3])
+        chi = field.vector(state[:3], float(t), COMPOSITE)
         heading = max(heading, abs(wrapped(math.atan2(chi[1], chi[0]) - state[3])))
-        velocity = robot.derivative(field, COMPOSITE, float(t), state)[:3]
+        velocity = robot.derivative(field, state, float(t), COMPOSITE)[:3]
         cosine = velocity @ chi / (np.linalg.norm(velocity) * np.linalg.norm(chi))
         parallel = max(parallel, math.acos(min(1.0, cosine)))
     return heading, parallel
 
 
 def misaligned_start(field: Any, point) -> tuple[float, float, float, float]:
-    chi = field.vector(COMPOSITE, 0.0, np.array(point))
+    chi = field.vector(np.array(point), 0.0, COMPOSITE)
     return (*point, math.atan2(chi[1], chi[0]) + 2.0)  # θ − θ_d = 2 rad
 
 
@@ -400,28 +400,28 @@ def test_controller_gives_the_robot_law_at_random_states(field):
     low, high = (-3, -3, -1, -np.pi, 0), (3, 3, 1, np.pi, 5)
     for *state, t in rng.uniform(low, high, (60, 5)):
         state = np.array(state)
-        command = control(t, state)
-        assert command == pytest.approx(robot.commands(hybrid, COMPOSITE, t, state), abs=1e-12)
-        assert command == pytest.approx(robot.commands(reference, COMPOSITE, t, state), abs=1e-9)
+        command = control(state, t)
+        assert command == pytest.approx(robot.commands(hybrid, state, t, COMPOSITE), abs=1e-12)
+        assert command == pytest.approx(robot.commands(reference, state, t, COMPOSITE), abs=1e-9)
 
 
 def test_controller_single_integrator_in_3d_returns_the_field():
     control = Controller(ring_with_ball())
     for point in np.random.default_rng(6).uniform(-3, 3, (30, 3)):
-        command = control(0.0, point)
+        command = control(point, 0.0)
         assert command.shape == (3,)
         np.testing.assert_allclose(command, ring_with_ball()(point, backend="numpy"), atol=1e-12)
 
 
 def test_controller_on_the_vertical_set_and_errors():
     field = CompositeField(circle_path(), normalized=False)
-    assert Controller(field, Dubins3D(max_climb_rate=0.7))(0.0, (0.0, 0.0, 0.5, 1.0)) == pytest.approx(
+    assert Controller(field, Dubins3D(max_climb_rate=0.7))((0.0, 0.0, 0.5, 1.0), 0.0) == pytest.approx(
         (3.0 * math.sin(-1.0), -0.7)
     )
     with pytest.raises(SingularPointError, match="vertical"):
-        Controller(field, Dubins3D())(0.0, (0.0, 0.0, 0.5, 1.0))
+        Controller(field, Dubins3D())((0.0, 0.0, 0.5, 1.0), 0.0)
     with pytest.raises(ParameterError, match=r"^state: must be a state of 4 numbers"):
-        Controller(field, Dubins3D())(0.0, (1.0, 0.0, 0.0))
+        Controller(field, Dubins3D())((1.0, 0.0, 0.0), 0.0)
     with pytest.raises(ParameterError) as error:
         Controller(field, Unicycle())
     assert error.value.name == "robot"
@@ -431,6 +431,6 @@ def test_controller_tick_takes_microseconds():
     import timeit
 
     control, state = Controller(ring_with_ball(), Dubins3D()), (1.9, -0.4, 0.1, 1.5)
-    control(0.0, state)
-    seconds = min(timeit.repeat(lambda: control(0.0, state), number=2000, repeat=3)) / 2000
+    control(state, 0.0)
+    seconds = min(timeit.repeat(lambda: control(state, 0.0), number=2000, repeat=3)) / 2000
     assert seconds < 50e-6

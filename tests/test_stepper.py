@@ -59,22 +59,22 @@ class Shuttle:
     composite: CompositeField
     dim: int = 2
 
-    def initial_mode(self, t, x):
+    def initial_mode(self, x, t):
         return Mode(1)
 
-    def vector(self, mode, t, x):
+    def vector(self, x, t, mode):
         return np.array([1.0, 0.0]) if mode.sigma == 1 else np.array([-1.0, 0.0])
 
-    def jacobian(self, mode, t, x):
+    def jacobian(self, x, t, mode):
         return np.zeros((2, 2))
 
-    def time_derivative(self, mode, t, x):
+    def time_derivative(self, x, t, mode):
         return np.zeros(2)
 
     def guards(self, mode):
         if mode.sigma == 1:
-            return (Guard("turn_back", 0, lambda t, x: x[0] - 1.0, +1, Mode(2, 0)),)
-        return (Guard("turn_again", 0, lambda t, x: x[0], -1, Mode(1)),)
+            return (Guard("turn_back", 0, lambda x, t: x[0] - 1.0, +1, Mode(2, 0)),)
+        return (Guard("turn_again", 0, lambda x, t: x[0], -1, Mode(1)),)
 
 
 def test_simulate_switches_at_the_located_guards_with_exact_dwell_times():

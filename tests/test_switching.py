@@ -188,9 +188,9 @@ def test_without_exits_and_stable_equilibria_switching_is_off() -> None:
     assert field.switching[2].delta == field.switching[2].delta_requested == 0.2
     assert field.guards(COMPOSITE) == ()
     point = newton_to_level(composite.obstacles[0].reactive, np.array([0.5, -2.0]), field.switching[0].level)
-    assert field.initial_mode(0.0, point) == COMPOSITE
+    assert field.initial_mode(point, 0.0) == COMPOSITE
     with pytest.raises(ParameterError, match=r"^mode: must be Mode\(1\) or Mode\(2, i\) for an obstacle i"):
-        field.vector(Mode(2, 0), 0.0, point)
+        field.vector(point, 0.0, Mode(2, 0))
 
 
 def test_delta_is_raised_until_the_path_is_met() -> None:
@@ -215,11 +215,11 @@ def test_initial_mode() -> None:
     field, s = sim2(), sim2().switching[0]
     for target, expected in [(s.level, Mode(2, 0)), (s.level + 0.99 * s.epsilon, Mode(2, 0))]:
         point = newton_to_level(composite2().obstacles[0].reactive, np.array([0.5, -0.5]), target)
-        assert field.initial_mode(0.0, point) == expected
+        assert field.initial_mode(point, 0.0) == expected
     for target in (s.level + 1.01 * s.epsilon, s.level - 1.01 * s.epsilon, 0.3):
         point = newton_to_level(composite2().obstacles[0].reactive, np.array([0.5, -0.5]), target)
-        assert field.initial_mode(0.0, point) == COMPOSITE
-    assert field.initial_mode(0.0, np.array([3.0, 3.0])) == COMPOSITE
+        assert field.initial_mode(point, 0.0) == COMPOSITE
+    assert field.initial_mode(np.array([3.0, 3.0]), 0.0) == COMPOSITE
 
 
 def test_band_guards() -> None:
@@ -241,11 +241,11 @@ def test_band_guards() -> None:
     starts = np.array([(0.5, -0.3), (-0.8, -1.4), (0.0, -1.9), (1.0, -1.0)])
     for guard, level in ((outer, s.level + s.epsilon), (inner, s.level - s.epsilon)):
         for point in newton_to_level(phi, starts, level):
-            assert abs(guard.function(0.0, point)) < 1e-12 and guard.condition(0.0, point)
+            assert abs(guard.function(point, 0.0)) < 1e-12 and guard.condition(point, 0.0)
         above = newton_to_level(phi, starts, level + 0.01)
         below = newton_to_level(phi, starts, level - 0.01)
-        assert all(guard.function(0.0, p) > 0 for p in above) and all(
-            guard.function(0.0, p) < 0 for p in below
+        assert all(guard.function(p, 0.0) > 0 for p in above) and all(
+            guard.function(p, 0.0) < 0 for p in below
         )
 
 
@@ -258,25 +258,25 @@ def test_leave_guards() -> None:
     q, r = s.exits[0], s.eps_o
     # φ = 0 crossings: the guard vanishes there; its condition holds inside the ball only
     near, far = newton_to_level(phi, np.array([q - (0.05, 0.0), (-1.0, -0.5)]), 0.0)
-    assert abs(boundary.function(0.0, near)) < 1e-12 and abs(boundary.function(0.0, far)) < 1e-12
-    assert np.linalg.norm(near - q) < r and boundary.condition(0.0, near)
-    assert not boundary.condition(0.0, far)
+    assert abs(boundary.function(near, 0.0)) < 1e-12 and abs(boundary.function(far, 0.0)) < 1e-12
+    assert np.linalg.norm(near - q) < r and boundary.condition(near, 0.0)
+    assert not boundary.condition(far, 0.0)
     # the ball's circle: the guard vanishes there; its condition is φ ≥ 0
     rim = q + r * np.stack([np.cos(np.linspace(0, 2 * np.pi, 50)), np.sin(np.linspace(0, 2 * np.pi, 50))], -1)
     for point in rim:
-        assert abs(ball.function(0.0, point)) < 1e-12
-        assert ball.condition(0.0, point) == (float(phi.value(point)) >= 0)
-    assert any(ball.condition(0.0, p) for p in rim) and not all(ball.condition(0.0, p) for p in rim)
-    assert ball.function(0.0, q) < 0 < ball.function(0.0, q + np.array([2 * r, 0.0]))
+        assert abs(ball.function(point, 0.0)) < 1e-12
+        assert ball.condition(point, 0.0) == (float(phi.value(point)) >= 0)
+    assert any(ball.condition(p, 0.0) for p in rim) and not all(ball.condition(p, 0.0) for p in rim)
+    assert ball.function(q, 0.0) < 0 < ball.function(q + np.array([2 * r, 0.0]), 0.0)
 
 
 def test_mode_one_is_the_composite_field() -> None:
     field = sim2()
     for point in ([2.0, 0.0], [0.5, -0.5], [-1.0, -1.6]):
         x = np.array(point)
-        assert_allclose(field.vector(COMPOSITE, 0.0, x), composite2().at(x))
-        assert_allclose(field.jacobian(COMPOSITE, 0.0, x), composite2().jacobian(x))
-    assert_allclose(field.time_derivative(COMPOSITE, 0.0, np.array([2.0, 0.0])), [0.0, 0.0])
+        assert_allclose(field.vector(x, 0.0, COMPOSITE), composite2().at(x))
+        assert_allclose(field.jacobian(x, 0.0, COMPOSITE), composite2().jacobian(x))
+    assert_allclose(field.time_derivative(np.array([2.0, 0.0]), 0.0, COMPOSITE), [0.0, 0.0])
 
 
 @pytest.mark.parametrize("normalized", [False, True])
@@ -288,15 +288,15 @@ def test_mode_two_is_the_perturbed_reactive_field(normalized: bool) -> None:
         expected = np.array([-grad[1], grad[0]]) - 0.4 * (value - 0.5) * grad  # γE∇φ − k_δ(φ − δ)∇φ
         if normalized:
             expected /= np.linalg.norm(expected)
-        assert_allclose(field.vector(Mode(2, 0), 0.0, x), expected, rtol=1e-12, atol=1e-12)
+        assert_allclose(field.vector(x, 0.0, Mode(2, 0)), expected, rtol=1e-12, atol=1e-12)
         fd = central_jacobian(lambda p: field.perturbed(0, p), x[None], h=1e-6)[0]
-        assert_allclose(field.jacobian(Mode(2, 0), 0.0, x), fd, rtol=1e-6, atol=1e-6)
-    assert_allclose(field.perturbed(0, points), [field.vector(Mode(2, 0), 0.0, x) for x in points])
+        assert_allclose(field.jacobian(x, 0.0, Mode(2, 0)), fd, rtol=1e-6, atol=1e-6)
+    assert_allclose(field.perturbed(0, points), [field.vector(x, 0.0, Mode(2, 0)) for x in points])
     if normalized:
         with pytest.raises(SingularPointError, match="perturbed reactive field of obstacle 0 is undefined"):
-            field.vector(Mode(2, 0), 0.0, np.array([0.0, -1.0]))  # ∇φ(0, −1) = 0
+            field.vector(np.array([0.0, -1.0]), 0.0, Mode(2, 0))  # ∇φ(0, −1) = 0
     else:
-        assert_allclose(field.vector(Mode(2, 0), 0.0, np.array([0.0, -1.0])), [0.0, 0.0])
+        assert_allclose(field.vector(np.array([0.0, -1.0]), 0.0, Mode(2, 0)), [0.0, 0.0])
 
 
 def test_a_switched_trajectory_is_not_trapped() -> None:
@@ -335,7 +335,7 @@ def test_parameters_per_obstacle() -> None:
         simulation1().obstacles[1].reactive.gradient(x),
     )
     expected = np.array([-grad[1], grad[0]]) - 1.0 * (value - s[1].delta) * grad
-    assert_allclose(field.vector(Mode(2, 1), 0.0, x), expected, rtol=1e-12)
+    assert_allclose(field.vector(x, 0.0, Mode(2, 1)), expected, rtol=1e-12)
 
 
 def message(text: str) -> str:
@@ -414,7 +414,7 @@ def test_a_switching_field_pickles() -> None:
     for mode in (COMPOSITE, Mode(2, 0)):
         for a, b in zip(copy.guards(mode), field.guards(mode), strict=True):
             assert (a.kind, a.direction, a.target) == (b.kind, b.direction, b.target)
-            assert a.function(0.0, x) == b.function(0.0, x) and a.condition(0.0, x) == b.condition(0.0, x)
+            assert a.function(x, 0.0) == b.function(x, 0.0) and a.condition(x, 0.0) == b.condition(x, 0.0)
     assert_allclose(copy.switching[0].exits, field.switching[0].exits)
     with pytest.raises(ValueError, match="read-only"):
         field.switching[0].exits[0, 0] = 0.0

@@ -180,7 +180,7 @@ class Baseline:
         return (self(p, time + h) - self(p, time - h)) / (2.0 * h)
 
     # -- the HybridField protocol (one point, shape (n,)) ------------------------------------
-    def initial_mode(self, t: float, x: np.ndarray) -> Mode:
+    def initial_mode(self, x: np.ndarray, t: float) -> Mode:
         """Mode(1): a baseline has one mode."""
         return COMPOSITE
 
@@ -189,22 +189,22 @@ class Baseline:
         self._mode(mode)
         return ()
 
-    def vector(self, mode: Mode, t: float, x: np.ndarray) -> np.ndarray:
+    def vector(self, x: np.ndarray, t: float, mode: Mode) -> np.ndarray:
         """The field at one point ``(n,)``; :class:`SingularPointError` where it is undefined."""
         self._mode(mode)
         return self(x, t)
 
-    def jacobian(self, mode: Mode, t: float, x: np.ndarray) -> np.ndarray:
+    def jacobian(self, x: np.ndarray, t: float, mode: Mode) -> np.ndarray:
         """∂χ/∂ξ at one point, ``(n, n)``."""
         self._mode(mode)
         return self.value_and_jacobian(x, t)[1]
 
-    def time_derivative(self, mode: Mode, t: float, x: np.ndarray) -> np.ndarray:
+    def time_derivative(self, x: np.ndarray, t: float, mode: Mode) -> np.ndarray:
         """∂χ/∂t at one point, ``(n,)`` (see :meth:`time_derivative_at`)."""
         self._mode(mode)
         return self.time_derivative_at(x, t)
 
-    def derivatives(self, mode: Mode, t: float, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def derivatives(self, x: np.ndarray, t: float, mode: Mode) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(χ, ∂χ/∂ξ, ∂χ/∂t) at one point (what a unicycle needs), one evaluation for the first two."""
         self._mode(mode)
         vector, jac = self.value_and_jacobian(x, t)

@@ -13,10 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["BATCH_STATUSES", "TRACK_FIGURES", "BatchResult", "batch_result"]
+from ..simulation.status import BATCH_STATUSES, Status
 
-#: The statuses of a batch trajectory; the loops write the index of one.
-BATCH_STATUSES = ("completed", "reached_singular_set", "entered_repulsive_area", "stalled", "diverged")
+__all__ = ["BATCH_STATUSES", "TRACK_FIGURES", "BatchResult", "batch_result"]
 #: The progress and rejoin figures the loops write per trajectory, in the order of their ``track`` rows.
 TRACK_FIGURES = (
     "progress", "max_idle", "passes", "passing", "last_exit", "rejoined", "rejoin_time", "last_on_path",
@@ -35,7 +34,8 @@ class BatchResult:
     t_stop
         When each trajectory ended (t_final unless it stopped), ``(N,)``.
     status
-        ``(N,)`` strings from :data:`BATCH_STATUSES`.
+        ``(N,)`` strings: the values of the :class:`~gvfield.simulation.status.Status` members of
+        :data:`BATCH_STATUSES` (``result.status == Status.STALLED`` compares them).
     min_clearance, time_in_reactive
         ``(N, m)``: min over time of φᵢ − cᵢ (at the steps), time with φᵢ < 0.
     entered_repulsive
@@ -86,9 +86,9 @@ class BatchResult:
     rejoin_time: np.ndarray
     last_on_path: np.ndarray
 
-    def counts(self) -> dict[str, int]:
+    def counts(self) -> dict[Status, int]:
         """How many trajectories ended with each status."""
-        return {name: int(np.sum(self.status == name)) for name in BATCH_STATUSES}
+        return {status: int(np.sum(self.status == status)) for status in BATCH_STATUSES}
 
 
 def batch_result(starts: np.ndarray, out: dict) -> BatchResult:
@@ -97,12 +97,12 @@ def batch_result(starts: np.ndarray, out: dict) -> BatchResult:
     ``decreasing``, ``switches``, ``dwell``, ``mode2`` and ``track`` ``(N, len(TRACK_FIGURES))``) from the
     starts ``(N, d)``."""
     track = out["track"]
-    status = np.array(BATCH_STATUSES)[out["status"]]
+    status = np.array([str(s) for s in BATCH_STATUSES])[out["status"]]
     return BatchResult(
         initial=starts, final_states=out["final"], t_stop=out["stop"], status=status,
         min_clearance=out["clearance"], time_in_reactive=out["reactive"],
-        entered_repulsive=status == "entered_repulsive_area", final_path_error=out["path_error"],
-        path_error_decreasing=out["decreasing"], stalled=status == "stalled",
+        entered_repulsive=status == Status.ENTERED_REPULSIVE_AREA, final_path_error=out["path_error"],
+        path_error_decreasing=out["decreasing"], stalled=status == Status.STALLED,
         switches=out["switches"], min_dwell_time=out["dwell"], time_in_mode2=out["mode2"],
         progress=track[:, 0], max_idle=track[:, 1], passes=track[:, 2].astype(np.int64),
         passing=track[:, 3] > 0.0, last_exit=track[:, 4], rejoined=track[:, 5] > 0.0,

@@ -44,16 +44,16 @@ def _velocity_field(system: Any) -> tuple[CompositeField, Any] | None:
     return None
 
 
-def _check(field: Any, X0: Any, t_final: Any, dt: Any, robot: Any) -> tuple[np.ndarray, int, float]:
+def _check(field: Any, x0: Any, t_final: Any, dt: Any, robot: Any) -> tuple[np.ndarray, int, float]:
     """Validated starts, the number of steps and the step that divides t_final."""
     if not isinstance(field, CompositeField | SwitchingField | Baseline):
         rule = "a CompositeField or a SwitchingField (or a baseline of gvfield.baselines)"
         raise ParameterError("system", rule, type(field).__name__)
     _check_robot(robot)
     dim = robot.state_dim(field.dim)
-    starts = validation.points(X0, dim, name="X0")
+    starts = validation.points(x0, dim, name="x0")
     if starts.ndim != 2:
-        raise ParameterError("X0", f"an array of shape (N, {dim})", f"shape {starts.shape}")
+        raise ParameterError("x0", f"an array of shape (N, {dim})", f"shape {starts.shape}")
     horizon = validation.positive_float("t_final", t_final)
     steps = max(1, math.ceil(horizon / validation.positive_float("dt", dt) - 1e-9))
     return np.ascontiguousarray(starts), steps, horizon / steps
@@ -68,15 +68,15 @@ def _check_robot(robot: Any) -> None:
 
 def simulate_batch(
     system: Any,
-    X0: Any,
+    x0: Any,
     t_final: float,
-    dt: float = 1e-3,
     *,
+    robot: Any = None,
+    dt: float = 1e-3,
     stall_speed: float = 1e-6,
     stall_time: float = 5.0,
     path_tolerance: float = 1e-2,
     progress_step: float = 0.5,
-    robot: Any = None,
     chunk: int = 4096,
     progress: bool | None = None,
 ) -> BatchResult:
@@ -90,7 +90,7 @@ def simulate_batch(
         step), or a baseline of :mod:`gvfield.baselines` (its generated kernels,
         :mod:`gvfield.baselines.kernels`, in the composite's loops; statuses and figures from the
         composite it wraps).
-    X0
+    x0
         Initial states: ``(N, n)`` positions (single integrator), ``(N, 3)`` poses (x, y, θ) (unicycle,
         n = 2), ``(N, 4)`` states (x, y, z, θ) (3D Dubins car, n = 3).
     t_final, dt
@@ -108,7 +108,7 @@ def simulate_batch(
         Trajectories per kernel call, and whether to show a progress bar (default: for > 4 chunks).
     """
     robot = SingleIntegrator() if robot is None else robot
-    starts, steps, h = _check(system, X0, t_final, dt, robot)
+    starts, steps, h = _check(system, x0, t_final, dt, robot)
     composite = getattr(system, "composite", system)
     n, m = len(starts), len(composite.obstacles)
     c = np.array([o.c for o in composite.obstacles], dtype=float)

@@ -172,16 +172,16 @@ def controller_timings(lifted: SwitchingField) -> dict[str, float]:
     switching = Controller(simulation2_switching())
     lifted_point, lifted_car = Controller(lifted), Controller(lifted, Dubins3D(1.0, 3.0))
     in_band = Controller(lifted)
-    in_band(0.0, (-1.0, -1.6, 0.0))  # inside the band: mode 2 from now on (no exit ball nearby)
+    in_band((-1.0, -1.6, 0.0), 0.0)  # inside the band: mode 2 from now on (no exit ball nearby)
     barrier = Controller(BASELINES["barrier"](simulation1()))
     return {
-        "single integrator, Simulation I": median_call_us(point, 0.0, (1.0, -1.0)),
-        "unicycle, Simulation III (moving)": median_call_us(car, 5.0, (-2.0, -0.9, 3.0)),
-        "switching field, Simulation II": median_call_us(switching, 0.0, (2.0, 0.0)),
-        "switching field, lifted to 3D": median_call_us(lifted_point, 0.0, (2.0, 0.0, 0.0)),
-        "switching field, lifted to 3D, mode 2": median_call_us(in_band, 0.0, (-1.0, -1.6, 0.0)),
-        "switching field, lifted to 3D, Dubins3D": median_call_us(lifted_car, 0.0, (2.0, 0.0, 0.0, 1.0)),
-        "BarrierFilter, Simulation I, a constraint active": median_call_us(barrier, 0.0, (0.3, -1.4)),
+        "single integrator, Simulation I": median_call_us(point, (1.0, -1.0), 0.0),
+        "unicycle, Simulation III (moving)": median_call_us(car, (-2.0, -0.9, 3.0), 5.0),
+        "switching field, Simulation II": median_call_us(switching, (2.0, 0.0), 0.0),
+        "switching field, lifted to 3D": median_call_us(lifted_point, (2.0, 0.0, 0.0), 0.0),
+        "switching field, lifted to 3D, mode 2": median_call_us(in_band, (-1.0, -1.6, 0.0), 0.0),
+        "switching field, lifted to 3D, Dubins3D": median_call_us(lifted_car, (2.0, 0.0, 0.0, 1.0), 0.0),
+        "BarrierFilter, Simulation I, a constraint active": median_call_us(barrier, (0.3, -1.4), 0.0),
     }
 
 

@@ -1,6 +1,7 @@
 """Deployment: one state in, one command out, per control tick.
 
-``Controller(field, robot)(t, state)`` returns
+``Controller(field, robot)(state, t)`` (the state first, as every field is called with ``(points, t)``)
+returns
 
 - for a :class:`~gvfield.simulation.robots.SingleIntegrator`: the velocity command χ_c(t, ξ), shape ``(n,)``,
   in any dimension n;
@@ -129,7 +130,7 @@ class Controller:
         """Forget the mode: the next tick starts the automaton afresh (σ = 1 unless inside a band)."""
         self.mode, self._started = -1, False
 
-    def __call__(self, t: float, state: Any) -> Any:
+    def __call__(self, state: Any, t: float = 0.0) -> Any:
         """The command for ``state`` at time ``t``: velocity ``(n,)``, turn rate, or ``(u_θ, u_z)``."""
         if len(state) != self._dim:
             raise ParameterError("state", f"a state of {self._dim} numbers", state)

@@ -17,7 +17,7 @@ import numpy as np
 
 __all__ = ["COMPOSITE", "Guard", "HybridField", "Mode", "SingleMode"]
 
-ScalarFunction = Callable[[float, np.ndarray], float]
+ScalarFunction = Callable[[np.ndarray, float], float]
 
 
 @dataclass(frozen=True)
@@ -32,13 +32,13 @@ class Mode:
 COMPOSITE = Mode()
 
 
-def _always(t: float, x: np.ndarray) -> bool:
+def _always(x: np.ndarray, t: float) -> bool:
     return True
 
 
 @dataclass(frozen=True)
 class Guard:
-    """A transition that fires where ``function(t, x)`` crosses 0 in ``direction`` and ``condition`` holds.
+    """A transition that fires where ``function(x, t)`` crosses 0 in ``direction`` and ``condition`` holds.
 
     Attributes
     ----------
@@ -47,7 +47,7 @@ class Guard:
     obstacle
         The obstacle the guard belongs to.
     function
-        g(t, x), scalar; continuous along trajectories.
+        g(x, t), scalar; continuous along trajectories (a point ``(n,)`` and the time, as every field).
     direction
         −1: g goes from positive to negative, +1: negative to positive, 0: either.
     target
@@ -61,7 +61,7 @@ class Guard:
     function: ScalarFunction
     direction: int
     target: Mode
-    condition: Callable[[float, np.ndarray], bool] = _always
+    condition: Callable[[np.ndarray, float], bool] = _always
 
 
 @runtime_checkable
@@ -71,13 +71,13 @@ class HybridField(Protocol):
     @property
     def dim(self) -> int: ...
 
-    def initial_mode(self, t: float, x: np.ndarray) -> Mode: ...
+    def initial_mode(self, x: np.ndarray, t: float) -> Mode: ...
 
-    def vector(self, mode: Mode, t: float, x: np.ndarray) -> np.ndarray: ...
+    def vector(self, x: np.ndarray, t: float, mode: Mode) -> np.ndarray: ...
 
-    def jacobian(self, mode: Mode, t: float, x: np.ndarray) -> np.ndarray: ...
+    def jacobian(self, x: np.ndarray, t: float, mode: Mode) -> np.ndarray: ...
 
-    def time_derivative(self, mode: Mode, t: float, x: np.ndarray) -> np.ndarray: ...
+    def time_derivative(self, x: np.ndarray, t: float, mode: Mode) -> np.ndarray: ...
 
     def guards(self, mode: Mode) -> tuple[Guard, ...]: ...
 
@@ -92,21 +92,21 @@ class SingleMode:
     def dim(self) -> int:
         return self.field.dim
 
-    def initial_mode(self, t: float, x: np.ndarray) -> Mode:
+    def initial_mode(self, x: np.ndarray, t: float) -> Mode:
         return COMPOSITE
 
-    def vector(self, mode: Mode, t: float, x: np.ndarray) -> np.ndarray:
+    def vector(self, x: np.ndarray, t: float, mode: Mode) -> np.ndarray:
         return self.field.at(x, t)
 
-    def jacobian(self, mode: Mode, t: float, x: np.ndarray) -> np.ndarray:
+    def jacobian(self, x: np.ndarray, t: float, mode: Mode) -> np.ndarray:
         return self.field.jacobian(x, t)
 
-    def time_derivative(self, mode: Mode, t: float, x: np.ndarray) -> np.ndarray:
+    def time_derivative(self, x: np.ndarray, t: float, mode: Mode) -> np.ndarray:
         """∂χ/∂t (zero for a field without a ``time_derivative`` method: a static field)."""
         method = getattr(self.field, "time_derivative", None)
         return np.zeros(self.dim) if method is None else method(x, t)
 
-    def derivatives(self, mode: Mode, t: float, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def derivatives(self, x: np.ndarray, t: float, mode: Mode) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(χ, ∂χ/∂ξ, ∂χ/∂t) at one point in one compiled call (what a unicycle controller needs)."""
         return self.field.derivatives_at(x, t)
 

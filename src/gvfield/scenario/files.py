@@ -189,7 +189,9 @@ class Scenario:
         """One :func:`~gvfield.simulation.simulator.simulate` run per initial state, with the scenario's
         options."""
         options = self.simulation.kwargs()
-        return tuple(simulate(self.system, x0, self.t_final, self.robot, **options) for x0 in self.initial)
+        return tuple(
+            simulate(self.system, x0, self.t_final, robot=self.robot, **options) for x0 in self.initial
+        )
 
     def simulate_batch(self, progress: bool | None = None) -> BatchResult:
         """:func:`~gvfield.batch.simulator.simulate_batch` over the batch grid (an error if the scenario has

@@ -37,7 +37,7 @@ class Robot(Protocol):
 
     def position(self, state: np.ndarray) -> np.ndarray: ...
 
-    def derivative(self, field: HybridField, mode: Mode, t: float, state: np.ndarray) -> np.ndarray: ...
+    def derivative(self, field: HybridField, state: np.ndarray, t: float, mode: Mode) -> np.ndarray: ...
 
 
 class Car(Robot, Protocol):
@@ -70,8 +70,8 @@ class SingleIntegrator:
     def position(self, state: np.ndarray) -> np.ndarray:
         return state
 
-    def derivative(self, field: HybridField, mode: Mode, t: float, state: np.ndarray) -> np.ndarray:
-        return field.vector(mode, t, state)
+    def derivative(self, field: HybridField, state: np.ndarray, t: float, mode: Mode) -> np.ndarray:
+        return field.vector(state, t, mode)
 
 
 def heading_rate(
@@ -172,15 +172,15 @@ class Unicycle(_HeadingCar):
     def position(self, state: np.ndarray) -> np.ndarray:
         return state[:2]
 
-    def turn_rate(self, field: HybridField, mode: Mode, t: float, state: np.ndarray) -> float:
+    def turn_rate(self, field: HybridField, state: np.ndarray, t: float, mode: Mode) -> float:
         """u_θ = θ̇_d + k_θ sin(θ_d − θ) (clipped to ±ω_max), χ̇ = J_χ s(cos θ, sin θ) + ∂χ/∂t."""
         theta = float(state[2])
-        derivatives = _derivatives(field, mode, t, state[:2])
+        derivatives = _derivatives(field, state[:2], t, mode)
         return self._turn(theta, derivatives, np.array(self._horizontal(theta)))
 
-    def derivative(self, field: HybridField, mode: Mode, t: float, state: np.ndarray) -> np.ndarray:
+    def derivative(self, field: HybridField, state: np.ndarray, t: float, mode: Mode) -> np.ndarray:
         """(ẋ, ẏ, θ̇) = (s cos θ, s sin θ, u_θ), shape ``(3,)``."""
-        u = self.turn_rate(field, mode, t, state)
+        u = self.turn_rate(field, state, t, mode)
         return np.array([*self._horizontal(float(state[2])), u])
 
 
@@ -230,17 +230,17 @@ class Dubins3D(_HeadingCar):
     def position(self, state: np.ndarray) -> np.ndarray:
         return state[:3]
 
-    def commands(self, field: HybridField, mode: Mode, t: float, state: np.ndarray) -> tuple[float, float]:
+    def commands(self, field: HybridField, state: np.ndarray, t: float, mode: Mode) -> tuple[float, float]:
         """The commands (u_θ, u_z) at ``state`` = (x, y, z, θ) (u_z first: χ̇ depends on it)."""
         theta = float(state[3])
-        derivatives = _derivatives(field, mode, t, state[:3])
+        derivatives = _derivatives(field, state[:3], t, mode)
         u_z = climb_rate(derivatives[0], self.speed, self.max_climb_rate)
         velocity = np.array([*self._horizontal(theta), u_z])
         return self._turn(theta, derivatives, velocity), u_z
 
-    def derivative(self, field: HybridField, mode: Mode, t: float, state: np.ndarray) -> np.ndarray:
+    def derivative(self, field: HybridField, state: np.ndarray, t: float, mode: Mode) -> np.ndarray:
         """(ẋ, ẏ, ż, θ̇) = (s cos θ, s sin θ, u_z, u_θ), shape ``(4,)``."""
-        u_theta, u_z = self.commands(field, mode, t, state)
+        u_theta, u_z = self.commands(field, state, t, mode)
         return np.array([*self._horizontal(float(state[3])), u_z, u_theta])
 
 
@@ -249,10 +249,10 @@ def _optional_limit(name: str, value: Any) -> float | None:
     return None if value is None else validation.positive_float(name, value)
 
 
-def _derivatives(field: Any, mode: Mode, t: float, position: np.ndarray) -> tuple:
+def _derivatives(field: Any, position: np.ndarray, t: float, mode: Mode) -> tuple:
     """(χ, ∂χ/∂ξ, ∂χ/∂t) of the active field: in one call where the field offers it."""
     together = getattr(field, "derivatives", None)
     if together is not None:
-        return together(mode, t, position)
-    chi, jacobian = field.vector(mode, t, position), field.jacobian(mode, t, position)
-    return chi, jacobian, field.time_derivative(mode, t, position)
+        return together(position, t, mode)
+    chi, jacobian = field.vector(position, t, mode), field.jacobian(position, t, mode)
+    return chi, jacobian, field.time_derivative(position, t, mode)

@@ -107,7 +107,7 @@ class _Run:
     def rhs(self, mode: Mode) -> Callable:
         def derivative(t: float, y: np.ndarray) -> np.ndarray:
             try:
-                return self.robot.derivative(self.system, mode, t, y)
+                return self.robot.derivative(self.system, y, t, mode)
             except SingularPointError as error:
                 raise _Stop(Status.REACHED_SINGULAR_SET, t, y, str(error)) from None
 
@@ -146,7 +146,7 @@ def _guard_events(run: _Run, guards: tuple[Guard, ...]) -> list[EventFunction]:
     """Terminal events of a mode's guards; a crossing where the guard's condition fails is only logged."""
 
     def on_position(function: Callable) -> Callable:
-        return lambda t, y: function(t, run.robot.position(y))
+        return lambda t, y: function(run.robot.position(y), t)
 
     return [
         EventFunction(on_position(g.function), g.direction, True, g, on_position(g.condition), _GUARD_SAMPLES)
@@ -168,8 +168,8 @@ def simulate(
     system: Any,
     x0: Any,
     t_final: float,
-    robot: Robot | None = None,
     *,
+    robot: Robot | None = None,
     rtol: float = 1e-9,
     atol: float = 1e-12,
     max_step: float = math.inf,
@@ -219,7 +219,7 @@ def simulate(
         "output_dt": output_dt,
     }
     run = _Run(hybrid, composite, robot, options)
-    mode = hybrid.initial_mode(0.0, robot.position(state))
+    mode = hybrid.initial_mode(robot.position(state), 0.0)
     status, message = _integrate(run, state, t_end, mode)
     return _finish(run, status, message, t_end, stall_speed, stall_time)
 
@@ -277,7 +277,7 @@ def _heading_events(run: _Run, mode: Mode) -> list[EventFunction]:
 
 def _heading_norm(run: _Run, mode: Mode, t: float, position: np.ndarray) -> float:
     """‖(χ_x, χ_y)‖ for a car (the robot's ``heading_norm``), ‖χ‖ for a single integrator."""
-    chi = run.system.vector(mode, t, position)
+    chi = run.system.vector(position, t, mode)
     if getattr(run.robot, "constant_speed", False):
         return run.robot.heading_norm(chi)
     return float(np.linalg.norm(chi))
@@ -375,7 +375,7 @@ def _stalled(run: _Run, speed: float, window: float) -> bool:
         for t, state in zip(times, states, strict=True):
             if t < t_last - window:
                 continue
-            velocity = run.robot.derivative(run.system, mode, float(t), state)
+            velocity = run.robot.derivative(run.system, state, float(t), mode)
             if np.linalg.norm(velocity[: run.system.dim]) >= speed:
                 return False
     return True

@@ -102,7 +102,7 @@ class SwitchingField:
         """The dimension of the space."""
         return self.composite.dim
 
-    def initial_mode(self, t: float, x: np.ndarray) -> Mode:
+    def initial_mode(self, x: np.ndarray, t: float) -> Mode:
         """σ(0) = 1, unless ``x`` already lies in a band E^ε_i (of an obstacle with switching on)."""
         p = validation.points(x, self.dim, "x")
         for s in self.switching:
@@ -111,19 +111,19 @@ class SwitchingField:
                 return Mode(2, s.index)
         return COMPOSITE
 
-    def vector(self, mode: Mode, t: float, x: np.ndarray) -> np.ndarray:
+    def vector(self, x: np.ndarray, t: float, mode: Mode) -> np.ndarray:
         """χ_σ at one point ``(n,)``: χ_c in mode 1, χ_Rδ of the active obstacle in mode 2."""
         i = self._active(mode)
         p = validation.points(x, self.dim, "x")
         return self.composite.at(p, t) if i is None else self.perturbed(i, p, t)
 
-    def jacobian(self, mode: Mode, t: float, x: np.ndarray) -> np.ndarray:
+    def jacobian(self, x: np.ndarray, t: float, mode: Mode) -> np.ndarray:
         """The exact Jacobian ∂χ_σ/∂ξ at one point, ``(n, n)``."""
         i = self._active(mode)
         p = validation.points(x, self.dim, "x")
         return self.composite.jacobian(p, t) if i is None else self.perturbed_jacobian(i, p, t)
 
-    def time_derivative(self, mode: Mode, t: float, x: np.ndarray) -> np.ndarray:
+    def time_derivative(self, x: np.ndarray, t: float, mode: Mode) -> np.ndarray:
         """∂χ_σ/∂t: zero (the path and the obstacles are static)."""
         self._active(mode)
         return np.zeros(self.dim)

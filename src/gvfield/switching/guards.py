@@ -23,23 +23,23 @@ __all__ = ["enter_guards", "leave_guards"]
 
 @dataclass(frozen=True)
 class _Level:
-    """g(t, ξ) = φ(ξ) − level."""
+    """g(ξ, t) = φ(ξ) − level."""
 
     phi: Any
     level: float
 
-    def __call__(self, t: float, x: np.ndarray) -> float:
+    def __call__(self, x: np.ndarray, t: float) -> float:
         return float(self.phi.value(x, t)) - self.level
 
 
 @dataclass(frozen=True, eq=False)
 class _Ball:
-    """g(t, ξ) = ‖ξ − q‖² − ε_o²."""
+    """g(ξ, t) = ‖ξ − q‖² − ε_o²."""
 
     centre: np.ndarray
     radius: float
 
-    def __call__(self, t: float, x: np.ndarray) -> float:
+    def __call__(self, x: np.ndarray, t: float) -> float:
         return float(np.sum((np.asarray(x) - self.centre) ** 2)) - self.radius**2
 
 
@@ -50,7 +50,7 @@ class _InBalls:
     centres: np.ndarray
     radius: float
 
-    def __call__(self, t: float, x: np.ndarray) -> bool:
+    def __call__(self, x: np.ndarray, t: float) -> bool:
         return bool(np.min(np.sum((self.centres - np.asarray(x)) ** 2, axis=-1)) <= self.radius**2)
 
 
@@ -60,7 +60,7 @@ class _Outside:
 
     phi: Any
 
-    def __call__(self, t: float, x: np.ndarray) -> bool:
+    def __call__(self, x: np.ndarray, t: float) -> bool:
         return float(self.phi.value(x, t)) >= 0.0
 
 

@@ -349,7 +349,7 @@ def check_theorem2(system: Any, *, x0: Any = None, found: list | None = None) ->
     points = starts(x0)
     for k, point in enumerate(points):
         outside = all(float(o.reactive.value(point)) >= 0.0 for o in composite.obstacles)
-        first = system.initial_mode(0.0, point) == COMPOSITE
+        first = system.initial_mode(point, 0.0) == COMPOSITE
         verdict = "holds" if outside and first else "fails"
         why = (
             "ξ(0) lies outside every reactive area and σ(0) = 1"
