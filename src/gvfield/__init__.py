@@ -15,6 +15,7 @@ from .errors import ScenarioError as ScenarioError
 from .errors import SingularPointError as SingularPointError
 from .geometry.curve_zeros import curve_intersections as curve_intersections
 from .geometry.equilibria import Equilibrium as Equilibrium
+from .geometry.equilibria import EquilibriumKind as EquilibriumKind
 from .geometry.equilibria import find_equilibria as find_equilibria
 from .geometry.level_curves import LevelCurve as LevelCurve
 from .geometry.level_curves import trace_level as trace_level
@@ -68,9 +69,12 @@ from .simulation.robots import Unicycle as Unicycle
 from .simulation.simulator import Event as Event
 from .simulation.simulator import Trajectory as Trajectory
 from .simulation.simulator import simulate as simulate
+from .simulation.status import Status as Status
 from .switching.field import SwitchingField as SwitchingField
 from .switching.setup import ObstacleSwitching as ObstacleSwitching
 from .verify.checks import Report as Report
 from .verify.checks import check as check
+from .verify.report import ReportVerdict as ReportVerdict
+from .verify.report import Verdict as Verdict
 
 __version__ = "0.1.0"

@@ -17,6 +17,8 @@ adds ∂χ/∂ξ (``backend="compiled"``: from the generated kernels). ``baselin
 baseline's generated numba module (:mod:`gvfield.baselines.kernels`), which ``gvfield.simulate_batch``
 and ``gvfield.Controller`` run. Each class has a small tuning grid, ``PARAMETER_GRID``, and
 ``settings()`` lists its combinations; :data:`BASELINES` names the classes. See ``docs/baselines.md``.
+
+Imports :mod:`gvfield.model` and :mod:`gvfield.kernels` (independent of :mod:`gvfield.switching`).
 """
 
 from .barrier import BarrierFilter as BarrierFilter
