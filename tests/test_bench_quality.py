@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from gvfield import ParameterError
-from gvfield.bench.quality import QualityConfig, build_method, run_chunk, run_quality, switching_field
+from gvfield.bench.quality import QualityConfig, build_method, run_chunk, switching_field
+from gvfield.bench.quality_run import run_quality
 from gvfield.bench.scenarios import draw_scenario
 
 SMALL = QualityConfig(

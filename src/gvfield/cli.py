@@ -8,7 +8,7 @@ Commands (``gvfield COMMAND --help`` for each):
   figures.
 - ``gvfield check SCENARIO [--json] [--out DIR]`` — the verification report and the equilibria.
 - ``gvfield show SCENARIO`` — the scenario as YAML (start your own from a built-in).
-- ``gvfield bench [field|simulate|quality] [OPTIONS]`` — the speed benchmarks, printing the ratios; the
+- ``gvfield bench [field|simulate|quality|huber] [OPTIONS]`` — the speed benchmarks, printing the ratios; the
   guidance-quality benchmark on random scenarios (``quality --scenarios N --starts M --seed S --workers N
   [--dask | --scheduler ADDRESS]``); Huber et al.'s head-to-head protocol (``huber``).
 
@@ -108,8 +108,7 @@ def _check(args: argparse.Namespace) -> int:
 
     scenario = load(args.scenario)
     x0 = scenario.initial if len(scenario.initial) else None
-    moving = scenario.composite.moving
-    report = check(scenario.system, x0=x0, t=scenario.t_final if moving else None, t_final=scenario.t_final)
+    report = check(scenario.system, x0=x0, t_final=scenario.t_final)
     if args.out:
         folder = Path(args.out)
         folder.mkdir(parents=True, exist_ok=True)
@@ -126,7 +125,7 @@ def _show(args: argparse.Namespace) -> int:
 
 
 def _bench(args: argparse.Namespace) -> int:
-    from .bench import BENCHMARKS
+    from .bench import BENCHMARKS, COMMANDS
 
     names = BENCHMARKS if args.which == "all" else (args.which,)
     if args.which == "all" and args.options:
@@ -134,7 +133,7 @@ def _bench(args: argparse.Namespace) -> int:
             "bench", "given a benchmark name (field, simulate, quality, huber) with options", args.options
         )
     for name in names:
-        module = importlib.import_module(f"gvfield.bench.{name}")
+        module = importlib.import_module(f"gvfield.bench.{COMMANDS[name]}")
         try:
             code = module.main(args.options)
         except SystemExit as exit_:  # --help or a usage error of the benchmark's own options

@@ -7,11 +7,17 @@
 
 - :mod:`gvfield.bench.quality` — the guidance-quality benchmark: the paper's fields and the baselines on
   the random scenarios of :mod:`gvfield.bench.scenarios` (``gvfield bench quality``; not part of
-  ``gvfield bench`` alone, which runs the speed benchmarks); its files and galleries in
-  :mod:`gvfield.bench.quality_files`, the tuning of the baselines in :mod:`gvfield.bench.tuning`.
+  ``gvfield bench`` alone, which runs the speed benchmarks); its runner and command line in
+  :mod:`gvfield.bench.quality_run`, its report in :mod:`gvfield.bench.quality_report`, its files and
+  galleries in :mod:`gvfield.bench.quality_files`, the tuning of the baselines in
+  :mod:`gvfield.bench.tuning`.
+- :mod:`gvfield.bench.huber` — Huber et al.'s comparison protocol on Simulation I's world
+  (``gvfield bench huber``).
 
 They are measurements, not tests: nothing here asserts a time.
 """
 
 #: The speed benchmarks that ``gvfield bench`` runs.
 BENCHMARKS = ("field", "simulate")
+#: Per ``gvfield bench NAME``, the module of this package whose ``main(argv)`` runs it.
+COMMANDS = {"field": "field", "simulate": "simulate", "quality": "quality_run", "huber": "huber"}

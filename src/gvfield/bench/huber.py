@@ -18,14 +18,20 @@ one), as :func:`gvfield.simulate` does exactly.
 
 from __future__ import annotations
 
+import argparse
+import json
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ..errors import GvfieldError, ParameterError
+from ..geometry.level_curves import trace_level
 from ..model.composite import CompositeField
+from ..model.hybrid import COMPOSITE
 from ..paper.simulations import simulation1
+from .quality import METHODS, build_method
 
 __all__ = ["CONVERGED", "huber_markdown", "huber_protocol", "huber_starts", "main", "unit_speed_paths"]
 
@@ -61,8 +67,6 @@ def unit_speed_paths(system: Any, starts: np.ndarray, dt: float = 0.01, steps: i
 
 
 def _single_mode(system: Any) -> bool:
-    from ..model.hybrid import COMPOSITE
-
     return isinstance(system, CompositeField) or not system.guards(COMPOSITE)
 
 
@@ -76,10 +80,10 @@ def _hybrid_paths(system: Any, starts: np.ndarray, dt: float, steps: int) -> tup
     norms = np.empty((steps + 1, len(starts)))
     for j, start in enumerate(np.asarray(starts, dtype=float)):
         x, t = start.copy(), 0.0
-        mode = system.initial_mode(0.0, x)
+        mode = system.initial_mode(x, 0.0)
         for k in range(steps + 1):
             try:
-                v = np.asarray(system.vector(mode, t, x), dtype=float)
+                v = np.asarray(system.vector(x, t, mode), dtype=float)
             except GvfieldError:  # undefined at a singular point: the robot stays
                 v = np.zeros_like(x)
             positions[k, j], norms[k, j] = x, float(np.linalg.norm(v))
@@ -91,25 +95,23 @@ def _hybrid_paths(system: Any, starts: np.ndarray, dt: float, steps: int) -> tup
 
 def _switch(system: Any, mode: Any, t0: float, x0: np.ndarray, t1: float, x1: np.ndarray) -> Any:
     for guard in system.guards(mode):
-        g0, g1 = float(guard.function(t0, x0)), float(guard.function(t1, x1))
+        g0, g1 = float(guard.function(x0, t0)), float(guard.function(x1, t1))
         crossed = (
             (g0 > 0 >= g1) if guard.direction < 0 else (g0 < 0 <= g1) if guard.direction > 0 else g0 * g1 <= 0
         )
-        if crossed and g0 != g1 and guard.condition(t1, x1):
+        if crossed and g0 != g1 and guard.condition(x1, t1):
             return guard.target
     return mode
 
 
 def huber_protocol(
-    methods: Sequence[str] = ("composite", "switching", "potential", "barrier", "blend"),
+    methods: Sequence[str] = METHODS,
     *,
     spacing: float = 0.25,
     dt: float = 0.01,
     steps: int = 500,
 ) -> list[dict]:
     """The protocol's figures per method on Simulation I's world (a list of JSON-ready rows)."""
-    from .quality import build_method
-
     composite = simulation1()
     starts = huber_starts(composite, spacing)
     rows = []
@@ -121,8 +123,6 @@ def huber_protocol(
 
 
 def _figures(composite: CompositeField, positions: np.ndarray, norms: np.ndarray, dt: float) -> dict:
-    from ..geometry.level_curves import trace_level
-
     (path,) = trace_level(composite.path, 0.0, ((-5.0, 5.0), (-5.0, 5.0)))  # the circle, traced
     distance = path.distance(positions.reshape(-1, 2)).reshape(positions.shape[:2])
     velocity = np.diff(positions, axis=0) / dt  # u_k (unit, or 0 where the field vanished)
@@ -154,12 +154,6 @@ def huber_markdown(rows: Sequence[dict]) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """``gvfield bench huber [--spacing S] [--methods …] [--out DIR]``: print and write the table."""
-    import argparse
-    import json
-    from pathlib import Path
-
-    from .quality import METHODS
-
     parser = argparse.ArgumentParser(prog="gvfield bench huber", description=__doc__.splitlines()[0])
     parser.add_argument("--spacing", type=float, default=0.25, help="of the grid of starts (default 0.25)")
     parser.add_argument("--methods", nargs="+", default=list(METHODS), choices=METHODS)

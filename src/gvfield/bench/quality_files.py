@@ -10,7 +10,9 @@ from typing import Any
 
 import numpy as np
 
-from .quality import QualityReport, build_method
+from ..simulation.simulator import simulate
+from .quality import build_method
+from .quality_report import QualityReport
 from .scenarios import draw_scenario
 
 __all__ = ["gallery_cases", "write_report"]
@@ -19,7 +21,7 @@ __all__ = ["gallery_cases", "write_report"]
 def write_report(report: QualityReport, out: str | Path, *, gallery: int = 6) -> list[Path]:
     """``quality.md`` (the table and the rejections), ``quality.json``, ``quality.png`` and, per method
     with failures, ``gallery_<method>.png`` (up to ``gallery`` cases, :func:`gallery_cases`) in ``out``."""
-    from ..plot.figures import gallery_figure, quality_figure, save_figure
+    from ..plot.figures import gallery_figure, quality_figure, save_figure  # matplotlib: on first use
 
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
@@ -61,8 +63,6 @@ def gallery_cases(report: QualityReport, method: str, count: int = 6) -> list[tu
     :func:`~gvfield.simulation.simulator.simulate` (event-accurate): ``(system, trajectory, title)``, the
     title naming the scenario key, the start and the outcome — enough to reproduce it. The kinds of failure
     take turns, so a rarer one is shown too."""
-    from ..simulation.simulator import simulate
-
     config = report.config
     failures = [f for f in report.failures if f["method"] == method]
     by_kind: dict[str, list[dict]] = {}

@@ -7,7 +7,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from .quality import QualityConfig, _run_scenario
+from ..baselines import BASELINES
+from .quality import QualityConfig, run_scenario
 from .scenarios import random_scenarios
 
 __all__ = ["TUNING_SEED_OFFSET", "tune_baselines"]
@@ -25,8 +26,6 @@ def tune_baselines(config: QualityConfig, scenarios: int = 2, starts: int = 20) 
 
     Returns ``{method: {"best": setting, "tried": [(setting, success, violations), …]}}``.
     """
-    from ..baselines import BASELINES
-
     tuning = replace(
         config,
         scenarios=scenarios,
@@ -40,7 +39,7 @@ def tune_baselines(config: QualityConfig, scenarios: int = 2, starts: int = 20) 
         tried = []
         for setting in BASELINES[method].settings():
             trial = replace(tuning, methods=(method,), settings={method: setting})
-            runs = [_run_scenario(trial, scenario)[method] for scenario in drawn]
+            runs = [run_scenario(trial, scenario)[method] for scenario in drawn]
             outcome = np.array([o for r in runs for o in r.get("outcome", [])], dtype=int)
             total = max(len(outcome), 1)
             tried.append((setting, float(np.sum(outcome == 0) / total), float(np.sum(outcome == 1) / total)))

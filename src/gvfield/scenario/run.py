@@ -13,12 +13,14 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from tqdm.auto import tqdm
 
 from ..batch.simulator import BatchResult
 from ..errors import ParameterError
@@ -135,20 +137,16 @@ def run_scenario(scenario: Scenario, *, batch: bool | None = None, progress: boo
 
 
 def _simulate_each(scenario: Scenario, progress: bool | None) -> Any:
-    from tqdm.auto import tqdm
-
     starts = scenario.initial
     show = _show_progress(progress, len(starts))
     options = scenario.simulation.kwargs()
     for x0 in tqdm(starts, desc="simulate", unit="trajectory", disable=not show, leave=False):
-        yield simulate(scenario.system, x0, scenario.t_final, scenario.robot, **options)
+        yield simulate(scenario.system, x0, scenario.t_final, robot=scenario.robot, **options)
 
 
 def _show_progress(progress: bool | None, count: int) -> bool:
     if progress is not None:
         return bool(progress)
-    import sys
-
     return count > 1 and sys.stderr.isatty()
 
 

@@ -1,0 +1,214 @@
+"""The quality benchmark's runner: chunks submitted to workers or Dask, resumed from their files, and the
+command line ``gvfield bench quality``.
+
+:func:`run_quality` runs the chunks of :func:`~gvfield.bench.quality.run_chunk` family by family until
+``config.scenarios`` are kept; a finished chunk is written to ``out/chunks/`` and skipped when the run is
+resumed. :func:`main` (optionally tuning the baselines first, :mod:`gvfield.bench.tuning`) prints the
+:class:`~gvfield.bench.quality_report.QualityReport` and writes its files
+(:mod:`gvfield.bench.quality_files`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from contextlib import contextmanager
+from dataclasses import dataclass, replace
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any
+
+import numba
+
+from ..errors import ParameterError
+from .quality import METHODS, QualityConfig, run_chunk
+from .quality_files import write_report
+from .quality_report import QualityReport
+from .scenarios import FAMILIES
+from .tuning import tune_baselines
+
+__all__ = ["main", "parser", "run_quality"]
+
+
+def run_quality(
+    config: QualityConfig, out: str | Path | None = None, *, workers: int = 1, client: Any = None
+) -> QualityReport:
+    """Run the benchmark: chunks of draw indices per family until ``config.scenarios`` are kept.
+
+    ``out`` keeps finished chunks (``out/chunks/<key>-<family>-<first>.json``) and resumes from them;
+    ``workers`` > 1 runs chunks in a process pool; ``client`` (a ``dask.distributed.Client``) sends them
+    to a Dask cluster instead. Chunks are submitted as workers free up, in index order, until the chunks
+    finished in order hold enough scenarios; the kept scenarios are the first ``config.scenarios`` by draw
+    index, so the report is the same for any number of workers.
+    """
+    folder = None if out is None else Path(out) / "chunks"
+    if folder is not None:
+        folder.mkdir(parents=True, exist_ok=True)
+    with _executor(workers, client) as submit:
+        chunks = {
+            family: _family_chunks(config, family, folder, submit, workers) for family in config.families
+        }
+    return QualityReport.collect(config, chunks)
+
+
+@contextmanager
+def _executor(workers: int, client: Any) -> Iterator[Callable]:
+    """``submit(config, family, indices)`` → a future of :func:`run_chunk`: on the Dask ``client``, in a
+    pool of ``workers`` spawned processes (one pool for the whole run), or inline."""
+    if client is not None:
+        yield lambda *args: client.submit(run_chunk, *args, pure=False)
+    elif workers > 1:
+        # spawn, not fork: the numba kernels' OpenMP threads do not survive a fork
+        context = get_context("spawn")
+        with ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_one_thread) as pool:
+            yield lambda *args: pool.submit(run_chunk, *args)
+    else:
+        yield _Done.of
+
+
+@dataclass(frozen=True)
+class _Done:
+    """A finished computation with a future's ``result()``."""
+
+    value: Any
+
+    @classmethod
+    def of(cls, *args: Any) -> _Done:
+        return cls(run_chunk(*args))
+
+    def result(self) -> Any:
+        return self.value
+
+
+def _family_chunks(config: QualityConfig, family: str, folder: Path | None, submit: Callable, workers: int):
+    """The chunks of a family, in order, up to the first whose prefix holds ``config.scenarios``."""
+    limit = 50 * config.scenarios  # draws: a family whose draws keep failing stops here
+    firsts = iter(range(0, limit, config.chunk))
+    running: dict[int, Any] = {}
+    done: dict[int, dict] = {}
+    while True:
+        kept, ready = 0, 0
+        for first in range(0, limit, config.chunk):  # the finished prefix
+            if first not in done:
+                break
+            kept, ready = kept + len(done[first]["scenarios"]), first + config.chunk
+        if kept >= config.scenarios or ready >= limit:
+            return [done[first] for first in range(0, ready, config.chunk)]
+        while len(running) < max(1, workers):
+            first = next(firsts, None)
+            if first is None:
+                break
+            indices = list(range(first, min(first + config.chunk, limit)))
+            saved = _load(folder, config, family, first)
+            if saved is not None:
+                done[first] = saved
+            else:
+                running[first] = submit(config, family, indices)
+        if running:  # the earliest submitted: chunks finish roughly in order
+            first = min(running)
+            done[first] = running.pop(first).result()
+            _save(folder, config, family, first, done[first])
+
+
+def _one_thread() -> None:
+    """A worker process's kernels run on one thread: the processes share the cores."""
+    numba.set_num_threads(1)
+
+
+def _chunk_path(folder: Path, config: QualityConfig, family: str, first: int) -> Path:
+    return folder / f"{config.key()}-{family}-{first:06d}.json"
+
+
+def _load(folder: Path | None, config: QualityConfig, family: str, first: int) -> dict | None:
+    if folder is None:
+        return None
+    path = _chunk_path(folder, config, family, first)
+    return json.loads(path.read_text(encoding="utf-8")) if path.exists() else None
+
+
+def _save(folder: Path | None, config: QualityConfig, family: str, first: int, result: dict) -> None:
+    if folder is not None:
+        path = _chunk_path(folder, config, family, first)
+        partial = path.with_suffix(".tmp")
+        partial.write_text(json.dumps(result), encoding="utf-8")
+        partial.replace(path)  # a chunk file is whole or absent: resuming never reads half a chunk
+
+
+# -- the command line -----------------------------------------------------------------------------
+def parser() -> argparse.ArgumentParser:
+    """The options of ``gvfield bench quality``."""
+    parser = argparse.ArgumentParser(
+        prog="gvfield bench quality", description="The guidance-quality benchmark on random scenarios."
+    )
+    parser.add_argument("--scenarios", type=int, default=10, help="scenarios kept per family (default 10)")
+    parser.add_argument("--starts", type=int, default=100, help="starts per scenario (default 100)")
+    parser.add_argument(
+        "--baseline-starts",
+        type=int,
+        default=None,
+        help="starts per scenario for the baselines (default all)",
+    )
+    parser.add_argument("--seed", type=int, default=0, help="the seed of the scenario families")
+    parser.add_argument("--families", nargs="+", default=list(QualityConfig.families), choices=FAMILIES)
+    parser.add_argument("--methods", nargs="+", default=list(QualityConfig.methods), choices=METHODS)
+    parser.add_argument("--dt", type=float, default=QualityConfig.dt, help="the batch RK4 step")
+    parser.add_argument("--out", default="out/quality", help="output folder (chunks are kept for resuming)")
+    parser.add_argument("--workers", type=int, default=1, help="local worker processes (default 1)")
+    parser.add_argument("--gallery", type=int, default=6, help="failure cases drawn per method (default 6)")
+    parser.add_argument(
+        "--tune",
+        action="store_true",
+        help="pick each baseline's best grid setting first (on other scenarios)",
+    )
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument("--scheduler", help="the address of a Dask distributed scheduler to send chunks to")
+    where.add_argument(
+        "--dask", action="store_true", help="run on a local Dask cluster (--workers processes)"
+    )
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the benchmark with the command-line arguments ``argv``; prints the table."""
+    args = parser().parse_args(argv)
+    config = QualityConfig(
+        scenarios=args.scenarios,
+        starts=args.starts,
+        seed=args.seed,
+        families=tuple(args.families),
+        methods=tuple(args.methods),
+        dt=args.dt,
+        baseline_starts=args.baseline_starts,
+    )
+    if args.workers < 1:
+        raise ParameterError("--workers", "a positive integer", args.workers)
+    if args.tune:
+        tuned = tune_baselines(config)
+        config = replace(config, settings={m: t["best"] for m, t in tuned.items()})
+        for method, t in tuned.items():
+            print(f"{method}: best setting {t['best']} of {len(t['tried'])}")
+    if args.scheduler or args.dask:
+        report = _on_dask(config, args)
+    else:
+        report = run_quality(config, args.out, workers=args.workers)
+    print(report.markdown())
+    for path in write_report(report, args.out, gallery=args.gallery):
+        print(f"wrote {path}")
+    return 0
+
+
+def _on_dask(config: QualityConfig, args: Any) -> QualityReport:
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise ParameterError("--dask", "used with Dask installed (pip install 'gvfield[dask]')", "") from None
+    if args.scheduler:
+        with Client(args.scheduler) as client:
+            return run_quality(config, args.out, client=client)
+    with (
+        LocalCluster(n_workers=args.workers, threads_per_worker=1, dashboard_address=None) as cluster,
+        Client(cluster) as client,
+    ):
+        return run_quality(config, args.out, client=client)
