@@ -7,8 +7,10 @@ import json
 import numpy as np
 import pytest
 
+from gvfield import simulate
 from gvfield.bench.huber import huber_protocol, huber_starts, unit_speed_paths
 from gvfield.bench.quality import switching_field
+from gvfield.cli import main
 from gvfield.paper import simulation1
 
 
@@ -31,11 +33,24 @@ def test_the_unit_speed_scheme_moves_at_unit_speed_and_stops_at_a_zero() -> None
 
 
 def test_the_switching_automaton_runs_in_the_scheme() -> None:
-    system = switching_field(simulation1())
+    composite = simulation1()
+    system = switching_field(composite)
     start = np.array([[1.0, -1.0]])
-    positions, _ = unit_speed_paths(system, start, dt=0.01, steps=400)
-    clearance = [o.reactive.value(positions[:, 0]) - o.c for o in simulation1().obstacles]
+    positions, _ = unit_speed_paths(system, start, dt=0.01, steps=700)
+    clearance = [o.reactive.value(positions[:, 0]) - o.c for o in composite.obstacles]
     assert np.min(clearance) > 0.0  # safe
+    # from (1, −1) the exact run switches into mode 2 and back twice (σ = 2 at 1.16–1.96 s, 3.19–4.11 s)
+    exact = simulate(system, start[0], 6.0)
+    assert exact.metrics.switches >= 4 and np.any(exact.sigma == 2)
+
+    def off(points: np.ndarray) -> float:  # the largest distance of the points to the exact run's samples
+        gaps = np.linalg.norm(points[:, None, :] - exact.states[None, :, :2], axis=-1)
+        return float(np.max(np.min(gaps, axis=1)))
+
+    # the scheme switches as the exact run does: it follows the same curve (not in time: χ_Rδ is not
+    # unit speed), while without switching (the composite field alone) it leaves that curve
+    alone, _ = unit_speed_paths(composite, start, dt=0.01, steps=700)
+    assert off(positions[:, 0]) < 0.05 and off(alone[:, 0]) > 0.3
 
 
 def test_the_protocol_figures(tmp_path, capsys) -> None:
@@ -46,8 +61,6 @@ def test_the_protocol_figures(tmp_path, capsys) -> None:
         assert 0.9 < r["smoothness"] <= 1.0 and r["mean squared distance"] > 0.0
     # the start (0, 0) is the path's singular point: a local minimum for the composite field
     assert rows[0]["local minima"] == pytest.approx(1 / rows[0]["starts"])
-    from gvfield.cli import main
-
     assert main(["bench", "huber", "--spacing", "2", "--methods", "composite", "--out", str(tmp_path)]) == 0
     assert json.loads((tmp_path / "huber.json").read_text())[0]["method"] == "composite"
     assert "| composite |" in capsys.readouterr().out

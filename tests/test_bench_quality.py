@@ -3,14 +3,33 @@
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
+from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
-from gvfield import ParameterError
-from gvfield.bench.quality import QualityConfig, build_method, run_chunk, switching_field
+from gvfield import ParameterError, simulate_batch
+from gvfield.baselines import WeightedBlend
+from gvfield.bench.quality import (
+    OUTCOMES,
+    QualityConfig,
+    build_method,
+    classify,
+    rejoined,
+    run_chunk,
+    run_scenario,
+    step,
+    switching_field,
+)
+from gvfield.bench.quality_files import gallery_cases
+from gvfield.bench.quality_report import QualityReport
 from gvfield.bench.quality_run import run_quality
-from gvfield.bench.scenarios import draw_scenario
+from gvfield.bench.scenarios import BenchScenario, draw_scenario
+from gvfield.bench.tuning import tune_baselines
+from gvfield.cli import main
+from gvfield.paper.simulations import simulation2
 
 SMALL = QualityConfig(
     scenarios=2, starts=12, seed=1, families=("circle",), methods=("composite", "switching"), chunk=2, dt=0.02
@@ -92,8 +111,6 @@ def test_a_dask_cluster_gives_the_same_report(report) -> None:
 
 
 def test_the_command_writes_the_table_the_json_and_the_figure(tmp_path, capsys) -> None:
-    from gvfield.cli import main
-
     argv = ["bench", "quality", "--scenarios", "1", "--starts", "6", "--seed", "1", "--families", "circle"]
     argv += ["--methods", "composite", "switching", "blend"]
     assert main([*argv, "--dt", "0.02", "--gallery", "2", "--out", str(tmp_path)]) == 0
@@ -113,23 +130,40 @@ def test_the_command_writes_the_table_the_json_and_the_figure(tmp_path, capsys) 
     assert main(["bench", "quality", "--workers", "0", "--out", str(tmp_path)]) == 2
 
 
-def test_a_gallery_case_is_reproduced_from_its_seed(report) -> None:
-    from gvfield.bench.quality_files import gallery_cases
+def _records(out: Path) -> dict[str, dict]:
+    """The per-scenario records of a run's chunk files, by scenario key."""
+    chunks = [json.loads(p.read_text()) for p in sorted((out / "chunks").glob("*.json"))]
+    return {s["key"]: s for c in chunks for s in c["scenarios"]}
 
-    result, _ = report
+
+def test_a_gallery_case_is_reproduced_from_its_seed(report) -> None:
+    result, out = report
     failures = [f for f in result.failures if f["method"] == "composite"]
-    if not failures:
-        pytest.skip("no failure of the composite field in this small run")
+    assert failures  # circle/1/1 traps the composite field: its starts end at an equilibrium
     ((system, run, title),) = gallery_cases(result, "composite", 1)
-    first = failures[0]
+    first, k = failures[0], failures[0]["start"]
     assert title.startswith(f"{first['scenario']} start {first['start']}")
-    assert system is not None and run.t[-1] > 0.0
+    family, seed, index = first["scenario"].split("/")
+    scenario = draw_scenario(family, int(seed), int(index))
+    start = scenario.starts(SMALL.starts)[k]
+    assert np.array_equal(run.states[0], start)  # the same start, re-drawn from the seed
+    # the event-accurate run reproduces the benchmark's figures for the case: outcome, clearance, end
+    figures = _records(out)[first["scenario"]]["composite"]
+    assert OUTCOMES[figures["outcome"][k]] == first["outcome"] == "deadlock"
+    assert run.status == "stalled" and run.metrics.stalled
+    assert min(run.metrics.min_clearance) == pytest.approx(figures["clearance"][k], abs=1e-3)
+    path = scenario.composite.path
+    x = run.final_state
+    distance = abs(float(path.value(x))) / float(np.linalg.norm(path.gradient(x)))
+    assert distance == pytest.approx(figures["distance"][k], abs=1e-6)
+    batch = simulate_batch(
+        system, start[None], scenario.t_final, dt=step(SMALL, scenario), stall_speed=SMALL.stall_speed,
+        stall_time=SMALL.stall_time, progress=False,
+    )  # fmt: skip
+    assert np.allclose(batch.final_states[0, :2], x, atol=1e-3)
 
 
 def test_tuning_picks_the_best_setting_of_the_grid_on_other_scenarios() -> None:
-    from gvfield.baselines import WeightedBlend
-    from gvfield.bench.tuning import tune_baselines
-
     config = QualityConfig(
         scenarios=1, starts=6, seed=1, families=("circle",), methods=("composite", "blend")
     )
@@ -143,8 +177,6 @@ def test_tuning_picks_the_best_setting_of_the_grid_on_other_scenarios() -> None:
 
 def _fake(**figures):
     """A BatchResult-like record of three trajectories with the given figures."""
-    from types import SimpleNamespace
-
     base = {
         "min_clearance": np.full((3, 1), 0.5), "stalled": np.zeros(3, dtype=bool),
         "status": np.array(["completed"] * 3), "max_idle": np.full(3, 1.0), "t_stop": np.full(3, 60.0),
@@ -156,8 +188,6 @@ def _fake(**figures):
 
 
 def test_each_outcome_follows_from_the_kernel_figures() -> None:
-    from gvfield.bench.quality import OUTCOMES, classify, rejoined
-
     scenario = draw_scenario("circle", 1, 0)
     cases = {
         "success": _fake(),
@@ -187,10 +217,36 @@ def test_the_baselines_can_run_on_a_subset_and_a_method_not_built_is_na() -> Non
     assert rows["composite"]["trajectories"] == 6 and rows["blend"]["trajectories"] == 3
     assert rows["switching"]["trajectories"] == 0 and "moves" in rows["switching"]["why not built"]
     assert "| moving | switching | 0 | n/a:" in report.markdown()
-    from gvfield.bench.quality import step
-
     family, seed, index = report.scenarios["moving"][0].split("/")
     assert step(config, draw_scenario(family, int(seed), int(index))) == pytest.approx(0.005)
     assert step(SMALL, draw_scenario("circle", 1, 0)) == SMALL.dt  # normalized: the configured step
     with pytest.raises(ParameterError, match=r"^baseline_starts: must be a positive integer"):
         QualityConfig(baseline_starts=0)
+
+
+@dataclass(frozen=True)
+class FixedStarts(BenchScenario):
+    """A scenario with given starts (instead of drawn ones)."""
+
+    points: tuple = ()
+
+    def starts(self, count: int, rng: np.random.Generator | None = None) -> np.ndarray:
+        return np.array(self.points[:count], dtype=float)
+
+
+def test_simulation_two_is_a_deadlock_of_the_composite_field_and_a_success_of_the_switching_one() -> None:
+    # the paper's Simulation II: from (2, 0) the composite field runs into the stable equilibrium of its
+    # mixed area; the switching field escapes it and rejoins the path
+    config = QualityConfig(scenarios=1, starts=1, methods=("composite", "switching"), dt=0.02)
+    scenario = FixedStarts("simulation2", 0, 0, simulation2(), ("square",), (-4, 4, -3, 3), 30.0, ((2, 0),))
+    record = run_scenario(config, scenario)
+    composite, switching = record["composite"], record["switching"]
+    assert [OUTCOMES[o] for o in composite["outcome"]] == ["deadlock"]
+    assert composite["idle"][0] >= config.idle_time and composite["distance"][0] > 0.1  # stuck off the path
+    assert [OUTCOMES[o] for o in switching["outcome"]] == ["success"]
+    assert switching["switches"][0] >= 2 and switching["distance"][0] < config.path_tolerance
+    chunk = {"family": "simulation2", "indices": [0], "rejected": [], "scenarios": [record]}
+    report = QualityReport.collect(config, {"simulation2": [chunk]})
+    rows = {r["method"]: r for r in report.rows}
+    assert rows["composite"]["deadlock"] == 1.0 and rows["switching"]["success"] == 1.0
+    assert [(f["method"], f["outcome"]) for f in report.failures] == [("composite", "deadlock")]

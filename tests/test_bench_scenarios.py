@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections import Counter
+
 import numpy as np
 import pytest
 
@@ -42,8 +44,10 @@ def test_every_kept_scenario_meets_the_assumptions(family: str) -> None:
 
 
 def test_rejections_are_counted_by_the_first_failing_assumption() -> None:
-    kept = random_scenarios(3, 11, "circle")
-    assert kept.drawn == len(kept.scenarios) + sum(kept.rejected.values())
+    kept = random_scenarios(2, 2, "ellipse")  # seed 2: draw 0 fails assumption 3, draws 1 and 2 are kept
+    assert [s.index for s in kept.scenarios] == [1, 2] and kept.drawn == 3
+    draws = [draw_scenario("ellipse", 2, index) for index in range(kept.drawn)]  # each draw alone
+    assert kept.rejected == dict(Counter(d for d in draws if isinstance(d, str))) == {"assumption 3": 1}
     assert set(kept.rejected) <= {
         "boundaries",
         "assumption 1",

@@ -59,9 +59,14 @@ def test_reactive_field() -> None:
 
 
 def test_obstacles_far_from_the_origin() -> None:
-    # a bounded obstacle anywhere is fine (the minimizer walks a long way from the origin seed)
+    # a bounded obstacle anywhere is fine: the minimizer walks a long way from the origin seed to the
+    # minimum φ = −1 at the centre, so a c just above it is accepted, and one below it is refused naming it
     for centre in [(50.0, 0.0), (2000.0, 0.0), (-3e4, 1e5)]:
-        Obstacle(circle(centre, 1.0), c=-0.5)
+        obstacle = Obstacle(circle(centre, 1.0), c=-0.99)
+        assert obstacle.c == -0.99 and obstacle.reactive.value(centre) == pytest.approx(-1.0)
+        lowest = re.escape(f"the lowest φ found is -1 at {list(centre)}")
+        with pytest.raises(ParameterError, match=f"^c: must be above the minimum of φ .*{lowest}"):
+            Obstacle(circle(centre, 1.0), c=-1.5)
 
 
 def test_three_dimensional_and_moving_obstacles() -> None:
