@@ -30,12 +30,13 @@ from pathlib import Path
 from typing import Any
 
 from .errors import GvfieldError, ParameterError
+from .verify.report import ReportVerdict
 
 __all__ = ["EXIT_FAILURE", "EXIT_OK", "EXIT_USAGE", "main"]
 
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
 #: The verdicts of ``gvfield check`` that exit with 0.
-PASSING = ("composite field suffices", "switching field suffices")
+PASSING = (ReportVerdict.COMPOSITE_SUFFICES, ReportVerdict.SWITCHING_SUFFICES)
 
 
 def _use_agg() -> None:

@@ -14,7 +14,8 @@
 - :mod:`gvfield.bench.huber` — Huber et al.'s comparison protocol on Simulation I's world
   (``gvfield bench huber``).
 
-They are measurements, not tests: nothing here asserts a time.
+They are measurements, not tests: nothing here asserts a time. Imports every layer below the command
+line (:mod:`gvfield.paper` and below).
 """
 
 #: The speed benchmarks that ``gvfield bench`` runs.

@@ -25,6 +25,7 @@ from tqdm.auto import tqdm
 from ..batch.simulator import BatchResult
 from ..errors import ParameterError
 from ..simulation.simulator import Trajectory, simulate
+from ..simulation.status import Status
 from .files import Scenario
 
 __all__ = ["FORMATS", "TRAJECTORY_KEYS", "RunResult", "run_scenario", "write_run"]
@@ -173,13 +174,13 @@ def _record(k: int, x0: np.ndarray, run: Trajectory) -> dict:
         "min_dwell_time": _finite(m.min_dwell_time),
         "time_in_mode2": float(m.time_in_mode2),
         "stalled": bool(m.stalled),
-        "failed": bool(m.entered_repulsive or run.status != "completed"),
+        "failed": bool(m.entered_repulsive or run.status != Status.COMPLETED),
     }
 
 
 def _batch_records(result: BatchResult) -> Any:
     for k in range(len(result.initial)):
-        status = str(result.status[k])
+        status = Status(str(result.status[k]))
         yield {
             "index": k,
             "start": result.initial[k].tolist(),
@@ -195,7 +196,7 @@ def _batch_records(result: BatchResult) -> Any:
             "min_dwell_time": _finite(float(result.min_dwell_time[k])),
             "time_in_mode2": float(result.time_in_mode2[k]),
             "stalled": bool(result.stalled[k]),
-            "failed": bool(result.entered_repulsive[k] or status != "completed"),
+            "failed": bool(result.entered_repulsive[k] or status != Status.COMPLETED),
         }
 
 
