@@ -59,15 +59,16 @@ def test_a_singular_start_is_reported():
 @pytest.mark.parametrize(
     ("args", "name"),
     [
-        (([[1.0, 2.0, 3.0]], 1.0, 0.1), "X0"),
-        (([1.0, 2.0], 1.0, 0.1), "X0"),
+        (([[1.0, 2.0, 3.0]], 1.0, 0.1), "x0"),
+        (([1.0, 2.0], 1.0, 0.1), "x0"),
         (([[1.0, 2.0]], 0.0, 0.1), "t_final"),
         (([[1.0, 2.0]], 1.0, -0.1), "dt"),
     ],
 )
 def test_bad_arguments(args, name):
+    x0, t_final, dt = args
     with pytest.raises(ParameterError) as error:
-        simulate_batch(sim(), *args)
+        simulate_batch(sim(), x0, t_final, dt=dt)
     assert error.value.name == name
 
 

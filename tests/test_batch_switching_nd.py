@@ -161,7 +161,7 @@ def _replay(system, robot, control, reference, law, stride: int = 1) -> int:
         command = control(state, t[k])
         assert control.mode == (-1 if sigma[k] == 1 else 0)
         if k % stride == 0:
-            expected = law(system, _mode(sigma[k], 0), t[k], state)
+            expected = law(system, state, t[k], _mode(sigma[k], 0))
             np.testing.assert_allclose(command, expected, rtol=1e-10, atol=1e-12)
             checked += 1
     return checked

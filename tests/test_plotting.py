@@ -5,6 +5,7 @@ moving boundaries); in ℝ³ the path curve, the level-surface meshes and the tr
 from __future__ import annotations
 
 import io
+from types import SimpleNamespace
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -453,8 +454,10 @@ def test_every_equilibrium_type_has_its_own_marker():
     artists = plot_equilibria(fake, legend=False)
     assert list(artists) == kinds
     assert len({EQUILIBRIUM_MARKERS[k] for k in kinds}) == len(kinds)
+    with pytest.raises(ParameterError, match=r"^kind: must be one of 'saddle', 'stable node'"):
+        Equilibrium(np.zeros(2), np.zeros(2), "spiral")  # an unknown type cannot be drawn: it cannot be made
     with pytest.raises(ParameterError, match="equilibria"):
-        plot_equilibria([Equilibrium(np.zeros(2), np.zeros(2), "spiral")])
+        plot_equilibria([SimpleNamespace(point=np.zeros(2), kind="spiral")])
     plt.close("all")
 
 

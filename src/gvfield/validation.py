@@ -75,6 +75,6 @@ def raise_not_finite(array: np.ndarray, bad: np.ndarray, name: str = "points") -
 def choice(name: str, value: Any, options: tuple[str, ...]) -> str:
     """Return ``value`` if it is one of ``options``, or raise naming the valid choices."""
     if value not in options:
-        listed = ", ".join(repr(o) for o in options)
+        listed = ", ".join(repr(str(o)) if isinstance(o, str) else repr(o) for o in options)  # enums by value
         raise ParameterError(name, f"one of {listed}", value)
     return value

@@ -67,7 +67,7 @@ class Controller:
     --------
     >>> from gvfield import Unicycle, circle, CompositeField
     >>> control = Controller(CompositeField(circle((0, 0), 2)), Unicycle(speed=1.0, k_theta=3.0))
-    >>> round(control(0.0, (2.0, 0.0, math.pi / 2)), 6)  # on the path, heading along it
+    >>> round(control((2.0, 0.0, math.pi / 2), 0.0), 6)  # on the path, heading along it
     0.5
     """
 
