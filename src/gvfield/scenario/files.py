@@ -2,7 +2,7 @@
 
 A scenario names the path, the obstacles, the blending, the field, an optional switching field, the
 robot, its initial states, the horizon and optionally a batch grid (reference: ``docs/scenarios.md``;
-JSON Schema: ``gvfield/scenario.schema.json``, :func:`scenario_schema`)::
+JSON Schema: ``gvfield/scenario/scenario.schema.json``, :func:`scenario_schema`)::
 
     name: Simulation II — switching to escape deadlock
     dimension: 2

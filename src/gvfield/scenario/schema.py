@@ -131,7 +131,7 @@ def plain(value: Any, keys: tuple = (), inside: frozenset[int] = frozenset()) ->
 
 @functools.cache
 def schema() -> dict:
-    """The shipped JSON Schema (``gvfield/scenario.schema.json``), read once."""
+    """The shipped JSON Schema (``gvfield/scenario/scenario.schema.json``), read once."""
     return json.loads(resources.files("gvfield.scenario").joinpath("scenario.schema.json").read_text("utf-8"))
 
 
