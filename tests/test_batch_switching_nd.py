@@ -137,7 +137,7 @@ def _mode(sigma: int, obstacle: int) -> Mode:
     return COMPOSITE if sigma == 1 else Mode(2, max(obstacle, 0))
 
 
-def _vector(system, mode: Mode, t: float, x: np.ndarray) -> np.ndarray:
+def _vector(system, x: np.ndarray, t: float, mode: Mode) -> np.ndarray:
     return system.vector(x, t, mode)
 
 
