@@ -2,7 +2,7 @@
 
 Each baseline wraps a :class:`~gvfield.model.composite.CompositeField` — its path, obstacles and gains, so
 that boundaries, regions and metrics are the composite's — and is a :class:`~gvfield.model.hybrid.HybridField`
-with one mode, so that ``gvfield.simulate(baseline, x0, t_final, robot)`` runs it as it runs a switching
+with one mode, so that ``gvfield.simulate(baseline, x0, t_final, robot=robot)`` runs it as it runs a switching
 field:
 
 - :class:`PotentialFieldFollower`: χ̂_P plus Khatib's repulsion Σᵢ η(1/dᵢ − 1/ρ₀)(1/dᵢ²)∇dᵢ (dᵢ < ρ₀);
