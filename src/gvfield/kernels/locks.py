@@ -1,8 +1,8 @@
 """One compilation per generated module across processes: a file lock per module, held while its file is
 written and while numba compiles one of its functions for a new signature.
 
-Why it works (numba 0.59–0.68, ``numba/core/dispatcher.py`` and ``caching.py``): a dispatcher compiles a
-new signature in ``Dispatcher.compile(sig)``, which first asks its on-disk cache
+Why it works (checked against numba 0.68.1, ``numba/core/dispatcher.py`` and ``caching.py``): a dispatcher
+compiles a new signature in ``Dispatcher.compile(sig)``, which first asks its on-disk cache
 (``self._cache.load_overload``, whose index is read from disk at that moment) and saves the machine code
 after compiling. So when two processes — two pytest-xdist workers, two workers of the quality benchmark —
 need the same function at the same time, the one that waits for the lock finds the other's machine code in

@@ -29,7 +29,7 @@ from .robots import Robot, SingleIntegrator
 from .status import STATUSES, Status
 from .stepper import Crossing, EventFunction, Segment, integrate_segment
 
-__all__ = ["STATUSES", "Event", "Status", "Trajectory", "simulate"]
+__all__ = ["STATUSES", "Event", "Trajectory", "simulate"]
 
 _MAX_SEGMENTS = 100_000
 #: Inner points of each step where guards are also looked at: a step can pass through an ε_o ball.
