@@ -16,6 +16,10 @@ SCENARIO is a YAML file or a built-in name (``simulation1`` … ``simulation4``)
 1 the run or check found a failure (a trajectory entered a repulsive area or did not complete; a
 condition does not hold), 2 bad input or usage (one line on stderr naming the key, the rule and the value).
 ``run --quiet`` turns its progress bars off.
+
+Every command imports what it runs when it runs: ``gvfield --help`` and ``gvfield COMMAND --help`` load
+only the standard library and :mod:`gvfield.errors` (no numpy, numba, sympy or scipy), except the
+benchmarks' own options (``gvfield bench NAME --help``), which their modules parse.
 """
 
 from __future__ import annotations
@@ -30,13 +34,10 @@ from pathlib import Path
 from typing import Any
 
 from .errors import GvfieldError, ParameterError
-from .verify.report import ReportVerdict
 
 __all__ = ["EXIT_FAILURE", "EXIT_OK", "EXIT_USAGE", "main"]
 
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
-#: The verdicts of ``gvfield check`` that exit with 0.
-PASSING = (ReportVerdict.COMPOSITE_SUFFICES, ReportVerdict.SWITCHING_SUFFICES)
 
 
 def _use_agg() -> None:
@@ -106,6 +107,9 @@ def _run_table(result: Any) -> str:
 
 def _check(args: argparse.Namespace) -> int:
     from .verify.checks import check
+    from .verify.report import ReportVerdict
+
+    passing = (ReportVerdict.COMPOSITE_SUFFICES, ReportVerdict.SWITCHING_SUFFICES)  # exit with 0
 
     scenario = load(args.scenario)
     x0 = scenario.initial if len(scenario.initial) else None
@@ -115,7 +119,7 @@ def _check(args: argparse.Namespace) -> int:
         folder.mkdir(parents=True, exist_ok=True)
         (folder / "report.json").write_text(report.to_json() + "\n", encoding="utf-8")
     print(report.to_json() if args.json else str(report))
-    return EXIT_OK if report.verdict in PASSING else EXIT_FAILURE
+    return EXIT_OK if report.verdict in passing else EXIT_FAILURE
 
 
 def _show(args: argparse.Namespace) -> int:
