@@ -11,6 +11,9 @@
   :mod:`gvfield.bench.quality_run`, its report in :mod:`gvfield.bench.quality_report`, its files and
   galleries in :mod:`gvfield.bench.quality_files`, the tuning of the baselines in
   :mod:`gvfield.bench.tuning`.
+- :mod:`gvfield.bench.interactive` — what a user waits for (issue 14): ``gvfield check``, ``gvfield run``,
+  exact simulation, a new structure's first evaluation, ``import gvfield``, the ℝ³ kernels and the batch at
+  equal accuracy, old figure and new (``gvfield bench interactive``; not part of ``gvfield bench`` alone).
 - :mod:`gvfield.bench.huber` — Huber et al.'s comparison protocol on Simulation I's world
   (``gvfield bench huber``).
 
@@ -21,4 +24,10 @@ line (:mod:`gvfield.paper` and below).
 #: The speed benchmarks that ``gvfield bench`` runs.
 BENCHMARKS = ("field", "simulate")
 #: Per ``gvfield bench NAME``, the module of this package whose ``main(argv)`` runs it.
-COMMANDS = {"field": "field", "simulate": "simulate", "quality": "quality_run", "huber": "huber"}
+COMMANDS = {
+    "field": "field",
+    "simulate": "simulate",
+    "quality": "quality_run",
+    "huber": "huber",
+    "interactive": "interactive",
+}

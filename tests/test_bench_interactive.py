@@ -1,0 +1,144 @@
+"""``gvfield bench interactive`` (issue 14): the rows' structure and the consistency of their numbers.
+
+No time is asserted: the tests check that every row carries the issue's old figure and target, that
+new / old and "met" follow from the figures, that a measurement that fails says so in its row, and that the
+unseen structure of row 5 is a valid, deterministic obstacle.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import math
+
+import numpy as np
+import pytest
+
+from gvfield.bench import COMMANDS
+from gvfield.bench import interactive as bench
+from gvfield.bench.interactive import Row, markdown, measure, table
+from gvfield.bench.interactive_rows import GROUPS, Figure, Group, Sizes
+from gvfield.bench.interactive_timers import MeasurementError, cli_seconds, unseen_formula
+from gvfield.model.implicit import Implicit
+
+
+def _row(new, target=1.0, higher=False, condition=None, old=2.0) -> Row:
+    return Row(1, "a figure", "s", old, new, target, higher, "measured", "by hand", condition)
+
+
+def test_met_follows_the_target_rule_and_its_condition() -> None:
+    assert _row(1.0).met and _row(0.5).met and not _row(1.5).met  # ≤ 1 s
+    assert _row(1.0, higher=True).met and not _row(0.5, higher=True).met  # ≥ 1×
+    assert not _row(0.5, condition=("at equal accuracy", False)).met
+    assert _row(0.5, condition=("at equal accuracy", True)).met
+    assert _row(0.5, target=None).met is None  # no target on this line
+    assert _row(None).met is False  # not measured: the target is not shown to hold
+    assert _row(0.5).ratio == 0.25 and _row(0.5, old=None).ratio is None and _row(None).ratio is None
+
+
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory) -> tuple[dict, str]:
+    """One quick run of two cheap rows (4: simulate vs solve_ivp, 6: import), its JSON and its output."""
+    folder = tmp_path_factory.mktemp("interactive")
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        assert bench.main(["--quick", "--rows", "6", "4", "--out", str(folder)]) == 0
+    report = json.loads((folder / "interactive.json").read_text())
+    assert (folder / "interactive.md").read_text().startswith("| # | what |")
+    return report, out.getvalue()
+
+
+def test_a_quick_run_reports_every_line_of_its_rows(quick) -> None:
+    report, printed = quick
+    assert report["issue"] == 14 and report["quick"] is True
+    rows = report["rows"]
+    assert [r["group"] for r in rows] == [4, 4, 4, 6]  # sorted by the issue's row
+    for r in rows:
+        assert r["status"] == "measured" and r["new"] > 0 and r["method"]
+        assert r["name"] in printed
+        assert math.isclose(r["ratio"], r["new"] / r["old"])  # every line here has an old figure
+        if r["target"] is None:
+            assert r["met"] is None and r["target_rule"] is None
+        else:
+            holds = r["new"] >= r["target"] if r["target_rule"] == ">=" else r["new"] <= r["target"]
+            assert r["met"] is holds
+
+
+def test_the_old_figures_and_targets_are_the_issues(quick) -> None:
+    rows = {r["name"]: r for r in quick[0]["rows"]}
+    speedup = rows["speed-up solve_ivp / simulate"]
+    assert (speedup["old"], speedup["target"], speedup["target_rule"]) == (0.17, 5.0, ">=")
+    assert (rows["import gvfield"]["old"], rows["import gvfield"]["target"]) == (1.8, 0.4)
+    assert rows["import gvfield"]["target_rule"] == "<="
+
+
+def test_the_speedup_is_the_ratio_of_the_two_times_of_one_trajectory(quick) -> None:
+    rows = {r["name"]: r for r in quick[0]["rows"]}
+    found = rows["simulate (exact events)"]["details"]
+    assert math.isclose(
+        rows["speed-up solve_ivp / simulate"]["new"], found["solve_ivp_s"] / found["simulate_s"]
+    )
+    assert rows["solve_ivp on field.at"]["new"] == found["solve_ivp_s"]
+    assert (found["rtol"], found["atol"]) == (1e-9, 1e-12)  # simulate's defaults, read from its signature
+    assert found["status"] == "completed" and found["difference"] < 1e-6  # the same trajectory
+
+
+def test_import_is_timed_against_the_bare_interpreter(quick) -> None:
+    found = next(r for r in quick[0]["rows"] if r["group"] == 6)["details"]
+    assert found["interpreter"] < found["wall"] and found["import"] < found["wall"]
+
+
+def test_a_row_that_cannot_be_measured_says_why(monkeypatch) -> None:
+    def timeout(sizes):
+        raise MeasurementError("timeout: no exit after 900 s")
+
+    def broken(sizes):
+        raise ValueError("no such thing")
+
+    monkeypatch.setitem(GROUPS, 2, Group(GROUPS[2].title, GROUPS[2].lines, timeout))
+    monkeypatch.setitem(GROUPS, 3, Group(GROUPS[3].title, GROUPS[3].lines, broken))
+    rows = measure([2, 3], Sizes.of(quick=True))
+    assert [r.status for r in rows] == ["timeout: no exit after 900 s"] + 2 * [
+        "failed: ValueError('no such thing')"
+    ]
+    assert [r.name for r in rows] == [line.name for g in (2, 3) for line in GROUPS[g].lines]
+    assert [r.old for r in rows] == [5.7, 7.7, 8.8] and [r.target for r in rows] == [2.0, 1.5, 1.5]
+    for r in rows:
+        assert r.new is None and r.ratio is None and r.met is False  # the issue's figures, no new one
+    assert "timeout: no exit after 900 s" in table(rows) and "no such thing" in markdown(rows)
+
+
+def test_a_line_the_measurement_does_not_return_says_so(monkeypatch) -> None:
+    def partial(sizes):
+        return [Figure("gvfield run simulation2 (warm)", 1.0, "by hand")]
+
+    monkeypatch.setitem(GROUPS, 3, Group(GROUPS[3].title, GROUPS[3].lines, partial))
+    warm, cold = measure([3], Sizes.of(quick=True))
+    assert warm.status == "measured" and warm.met and math.isclose(warm.ratio, 1.0 / 7.7)
+    assert cold.status == "failed: no figure measured" and cold.new is None and cold.met is False
+
+
+def test_a_command_line_that_fails_raises_with_its_exit_code_and_message() -> None:
+    with pytest.raises(MeasurementError, match=r"failed: exit 2: .*no-such-scenario"):
+        cli_seconds(["check", "no-such-scenario"], repeats=1, warmups=0)
+
+
+def test_the_unseen_structure_is_deterministic_and_a_bounded_obstacle() -> None:
+    assert unseen_formula(14) == unseen_formula(14)
+    assert unseen_formula(14) != unseen_formula(15)  # row 5's two structures differ in their functions
+    angles = np.linspace(0.0, 2.0 * np.pi, 64, endpoint=False)
+    ring = np.column_stack([np.cos(angles), np.sin(angles)])
+    for seed in range(14, 20):
+        phi = Implicit(unseen_formula(seed))
+        centre = phi.value(np.array([[3.0, 0.5]]))[0]
+        assert centre < -0.3  # the repulsive area {φ ≤ c = −0.3} is not empty
+        far = phi.value((3.0, 0.5) + 50.0 * ring)
+        assert np.all(far > 2000.0)  # u² + v² dominates the bounded products (|sum| ≤ 0.09)
+        near = phi.value((3.0, 0.5) + 0.7 * ring)
+        assert np.all(np.abs(near) <= 0.09 + 1e-12)  # the circle of radius 0.7, bent by at most 0.09
+
+
+def test_the_benchmark_is_a_bench_command() -> None:
+    assert COMMANDS["interactive"] == "interactive"
+    assert sorted(GROUPS) == list(range(1, 9))  # every row of the issue's table
