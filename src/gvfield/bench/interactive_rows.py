@@ -17,6 +17,7 @@ from pathlib import Path
 
 from .interactive_measures import REFERENCE_TOLERANCES, batch_accuracy, kernel_rates, simulate_vs_solve_ivp
 from .interactive_timers import (
+    cli_command,
     cli_seconds,
     fresh_caches,
     import_seconds,
@@ -89,13 +90,18 @@ class Group:
     measure: Callable[[Sizes], list[Figure]]
 
 
+def _shown() -> str:
+    """How the command line is run, as the method says it."""
+    return "python -m gvfield" if cli_command()[0] == "-m" else "python -c 'gvfield.cli:main()'"
+
+
 def _warmups(sizes: Sizes) -> int:
     return 0 if sizes.quick else 1
 
 
 def _check(scenario: str, sizes: Sizes) -> list[Figure]:
     timing = cli_seconds(["check", scenario], repeats=sizes.repeats, warmups=_warmups(sizes))
-    method = f"wall time of `gvfield check {scenario}` in a new process, median of {len(timing.seconds)}"
+    method = f"wall time of `{_shown()} check {scenario}` (a new process), median of {len(timing.seconds)}"
     method += f" after {timing.warmups} untimed warm-up run(s) (warm cache); exit code {timing.exit_code}"
     return [Figure(f"gvfield check {scenario}", timing.median, method, details={"seconds": timing.seconds})]
 
@@ -105,7 +111,7 @@ def _run(sizes: Sizes) -> list[Figure]:
         args = ["run", SWITCHING_SCENARIO, "--out", str(Path(root) / "out")]
         warm = cli_seconds(args, repeats=sizes.repeats, warmups=_warmups(sizes))
         cold = cli_seconds(args, repeats=1, warmups=0, env=fresh_caches(Path(root) / "cache"))
-    what = f"`gvfield run {SWITCHING_SCENARIO} --out TMP` (figures included) in a new process"
+    what = f"`{_shown()} run {SWITCHING_SCENARIO} --out TMP` (figures included; a new process)"
     found = []
     for label, timing in (("warm", warm), ("cold", cold)):
         method = f"wall time of {what}, median of {len(timing.seconds)}, exit code {timing.exit_code}; "

@@ -3,8 +3,8 @@
 Every figure here is the wall time, seen from the parent, of a fresh Python process (``sys.executable``),
 or a time that process measured of itself and printed:
 
-- :func:`cli_seconds` — a ``gvfield`` command line, run as its console script runs it
-  (``[project.scripts] gvfield = "gvfield.cli:main"``: ``from gvfield.cli import main; sys.exit(main())``);
+- :func:`cli_seconds` — a ``gvfield`` command line, ``python -m gvfield ARGS`` (or, without a
+  ``gvfield.__main__``, the console script's entry point ``gvfield.cli:main`` through ``python -c``);
 - :func:`import_seconds` — ``python -c "import gvfield"``, against ``python -c "pass"``;
 - :func:`new_structure_seconds` — the first field and Jacobian calls of a composite whose structure no
   cache holds (:func:`unseen_formula`).
@@ -16,6 +16,7 @@ the package's own ``cache=True`` functions), so a "cold" figure is at least as c
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import os
 import statistics
@@ -29,10 +30,11 @@ from pathlib import Path
 import numpy as np
 
 __all__ = [
-    "CLI",
+    "CONSOLE_SCRIPT",
     "TIMEOUT",
     "CliTiming",
     "MeasurementError",
+    "cli_command",
     "cli_seconds",
     "fresh_caches",
     "import_seconds",
@@ -40,9 +42,17 @@ __all__ = [
     "unseen_formula",
 ]
 
-#: The console script's entry point (pyproject ``[project.scripts]``), as ``python -c`` runs it: the package
-#: has no ``__main__`` module, so ``python -m gvfield`` is not a way to run the command line.
-CLI = ("-c", "import sys; from gvfield.cli import main; sys.exit(main())")
+#: The console script's entry point (pyproject ``[project.scripts]`` ``gvfield = "gvfield.cli:main"``), as
+#: ``python -c`` runs it: the command line where the package has no ``__main__`` module.
+CONSOLE_SCRIPT = ("-c", "import sys; from gvfield.cli import main; sys.exit(main())")
+
+
+def cli_command() -> tuple[str, ...]:
+    """The interpreter's arguments that run the ``gvfield`` command line: ``-m gvfield`` where the package
+    has a ``__main__`` module, else :data:`CONSOLE_SCRIPT` (the same entry point, ``gvfield.cli.main``)."""
+    return ("-m", "gvfield") if importlib.util.find_spec("gvfield.__main__") else CONSOLE_SCRIPT
+
+
 #: Seconds after which a measured process is stopped (and its row reports the timeout).
 TIMEOUT = 900.0
 #: Exit codes of ``gvfield`` that end a complete run: 0, and 1 (the check or the run found a failure).
@@ -114,7 +124,7 @@ def cli_seconds(
     """
     seconds, code = [], 0
     for index in range(warmups + repeats):
-        wall, done = _run([*CLI, *args], env, cwd)
+        wall, done = _run([*cli_command(), *args], env, cwd)
         if done.returncode not in _COMPLETE:
             raise _failure(done)
         code = done.returncode
