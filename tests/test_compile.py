@@ -23,7 +23,14 @@ from hypothesis import strategies as st
 
 from gvfield import CompositeField, Obstacle, Region
 from gvfield.kernels import cache as kernel_cache
-from gvfield.kernels.compiler import FLAG_NONFINITE, FLAG_SINGULAR, PARALLEL_THRESHOLD, kernel_source
+from gvfield.kernels.compiler import (
+    FLAG_NONFINITE,
+    FLAG_SINGULAR,
+    PARALLEL_THRESHOLD,
+    kernel_source,
+    shared_modules,
+)
+from gvfield.kernels.layout import obstacle_slots
 from gvfield.kernels.parts import structure_hash
 from gvfield.model.primitives import cassini, circle, ellipse
 from gvfield.paper import simulation1
@@ -302,10 +309,13 @@ def test_kernel_files_are_in_the_cache_directory() -> None:
         "_field_loop_parallel",
         "_jacobian_loop_parallel",
         "point_field",
-        "bump",
     ):
         assert any(f".{function}-" in name for name in cached), function
     assert any(machine_code.glob(f"{path.stem}.*.nbc"))
+    # what the loops call is imported from shared modules, compiled (and cached) beside their own files
+    library = sys.modules[module.bump.py_func.__module__]
+    assert library is not module and Path(library.__file__).parent == path.parent
+    assert any(machine_code.glob(f"{Path(library.__file__).stem}.bump-*.nbi"))
 
 
 def test_cache_directory_setting(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
@@ -327,11 +337,15 @@ def test_a_new_cache_directory_gets_the_kernel_file(monkeypatch: pytest.MonkeyPa
     monkeypatch.delitem(sys.modules, name, raising=False)
     before = kernel_cache.cache_info()
 
+    # rendering the source wrote and imported the shared modules it imports from (nothing else)
+    shared = {Path(m.__file__) for m in shared_modules(2, *obstacle_slots(sim())[:2])}
+    assert set((tmp_path / "kernels").glob("gvk_*.py")) == shared
+
     field = simulation1()
     module = field.compiled.module
-    files = list((tmp_path / "kernels").glob("gvk_*.py"))
-    assert files == [Path(module.__file__)]
-    assert files[0].read_text() == source
+    files = set((tmp_path / "kernels").glob("gvk_*.py"))
+    assert files == shared | {Path(module.__file__)}
+    assert Path(module.__file__).read_text() == source
     after = kernel_cache.cache_info()
     assert (after["written"], after["imported"]) == (before["written"] + 1, before["imported"] + 1)
 
@@ -339,5 +353,5 @@ def test_a_new_cache_directory_gets_the_kernel_file(monkeypatch: pytest.MonkeyPa
     assert shifted_simulation1().compiled.module is module
     again = kernel_cache.cache_info()
     assert (again["written"], again["imported"]) == (after["written"], after["imported"])
-    assert again["reused"] == after["reused"] + 1
-    assert list((tmp_path / "kernels").glob("gvk_*.py")) == files
+    assert again["reused"] > after["reused"]
+    assert set((tmp_path / "kernels").glob("gvk_*.py")) == files

@@ -85,7 +85,11 @@ def evaluate_new_structure(cache_dir: str, barrier: Any) -> tuple:
     compiled = field.compiled
     values, flags = compiled.field(points, 0.0)
     _, jacobians, _ = compiled.jacobian(points, 0.0)
-    return os.getpid(), compile_stats(compiled.module), values, flags, jacobians
+    stats = compile_stats(compiled.module)
+    for name, module in list(sys.modules.items()):  # the shared modules the kernels import from
+        if name.startswith("gvfield_kernels.") and module is not compiled.module:
+            stats |= {f"{name}.{f}": counts for f, counts in compile_stats(module).items()}
+    return os.getpid(), stats, values, flags, jacobians
 
 
 def test_two_processes_compile_a_new_structure_once(tmp_path: Path) -> None:
@@ -106,8 +110,12 @@ def test_two_processes_compile_a_new_structure_once(tmp_path: Path) -> None:
         assert sorted([first[name], second[name]]) == [(0, 1), (1, 0)], name
     # the functions they call were compiled once, by whichever process compiled the loop
     assert first["point_jacobian"][0] + second["point_jacobian"][0] == 1
+    # the shared modules' functions the loops call were compiled once too (counted above), by either process
+    shared = [name for name in first if name.startswith("gvfield_kernels.")]
+    assert any(first[name][0] + second[name][0] == 1 for name in shared)
     kernels = tmp_path / "kernels"
-    assert len(list(kernels.glob("gvk_*.py"))) == 1 and len(list(kernels.glob("gvk_*.lock"))) == 1
+    files, locks = kernels.glob("gvk_*.py"), kernels.glob("gvk_*.lock")
+    assert sorted(p.stem for p in files) == sorted(p.stem for p in locks) != []
     assert not list(kernels.glob("*.tmp"))
 
 

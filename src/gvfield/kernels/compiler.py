@@ -1,14 +1,16 @@
 """Fused numba kernels generated from the model, cached on disk.
 
-For a composite field the generator writes one Python module: the kernel library
-(:mod:`gvfield.kernels.library`), the scalar functions of each distinct implicit-function structure
-(:class:`~gvfield.kernels.parts.KernelPart`), and per-point functions for the field, for the field with its
-Jacobian, and for the field with its Jacobian and its time derivative ∂χ_c/∂t, unrolled over the
-obstacles. A moving obstacle (φᵢ depends on t) is a different structure from a static one: its block
-adds ϖᵢ = (−∂φᵢ/∂t + ρᵢ − lᵢφᵢ)∇φᵢ/‖∇φᵢ‖² (Remark "Moving obstacles") and flags ∇φᵢ = 0 as singular;
-an error term ρᵢ brings its own kernel part. Each obstacle first evaluates φᵢ alone and only computes its
-gradient, Hessian and reactive field where φᵢ < 0, so the cost of a point reflects the obstacles whose
-reactive area contains it (Remark "localobs"). Loops over points run in parallel (``numba.prange``).
+For a composite field the generator writes one Python module: per-point functions for the field, for the
+field with its Jacobian, and for the field with its Jacobian and its time derivative ∂χ_c/∂t, unrolled over
+the obstacles, and loops over points. What they call — the kernel library
+(:mod:`gvfield.kernels.library`), the guiding fields and normalizations of the dimension, the scalar
+functions of each implicit-function structure (:class:`~gvfield.kernels.parts.KernelPart`) — they import
+from shared generated modules (:mod:`gvfield.kernels.shared`), compiled once per kernel cache for every
+structure; LLVM inlines them into the loops. A moving obstacle (φᵢ depends on t) is a different structure from
+a static one: its block adds ϖᵢ = (−∂φᵢ/∂t + ρᵢ − lᵢφᵢ)∇φᵢ/‖∇φᵢ‖² (Remark "Moving obstacles") and flags ∇φᵢ =
+0 as singular; an error term ρᵢ brings its own kernel part. Each obstacle first evaluates φᵢ alone and only
+computes its gradient, Hessian and reactive field where φᵢ < 0, so the cost of a point reflects the obstacles
+whose reactive area contains it (Remark "localobs"). Loops over points run in parallel (``numba.prange``).
 
 All numbers (gains, c, l₁, l₂, centres, axes, ...) are read from one parameter vector at run time
 (:mod:`gvfield.kernels.layout`): the module's source depends on the structure only. Its file name is the
@@ -20,27 +22,25 @@ Flags per point: bit 1 — a singular point (a normalized field needed there van
 reactive area of a moving obstacle, where ϖᵢ is undefined); bit 2 — a non-finite result; bit 4 — a
 non-finite input point.
 
-Calls to straight-line functions are inlined into the point functions at the source level
-(:mod:`gvfield.kernels.inline`), which gives LLVM one flat function to optimize. The baselines' kernels
+The baselines' kernels
 (:mod:`gvfield.baselines.kernels`) are written from the same pieces, with their own point bodies
 (:func:`evaluation_functions` takes the body), and loaded by :meth:`CompiledField.from_source`.
 """
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Callable
 from types import ModuleType
 from typing import Any
 
 import numpy as np
 
+from . import shared
 from .cache import load_module
-from .formulas import guiding_source, normalize_source, upper, varpi_source
-from .inline import inline_calls
+from .formulas import upper
 from .layout import Layout, Slot, obstacle_slots
 from .parts import KernelPart
-from .source import joined, library_source, not_finite_test, numbered, numbered_matrix
+from .source import joined, not_finite_test, numbered, numbered_matrix
 
 __all__ = [
     "FLAG_BAD_INPUT",
@@ -48,13 +48,12 @@ __all__ = [
     "FLAG_SINGULAR",
     "PARALLEL_THRESHOLD",
     "CompiledField",
+    "distinct_parts",
     "evaluation_functions",
-    "inline_module",
     "kernel_source",
-    "library_functions",
     "moving_lines",
     "output_names",
-    "part_sources",
+    "shared_modules",
 ]
 
 FLAG_SINGULAR = 1
@@ -277,56 +276,41 @@ def evaluation_functions(point_body: Callable[[str], list[str]], n: int) -> list
     return [*pieces, _JIT_LOOPS]
 
 
-def library_functions(n: int, m: int, slots: list[Slot]) -> list[str]:
-    """The generated dimension-specific functions this structure calls (path: m surfaces, obstacles: 1)."""
-    moving = any(s.moving for s in slots)
-    counts = {m} | ({1} if slots else set())
-    guiding = [guiding_source(n, c, time=c == 1 and moving) for c in sorted(counts)]
-    return [*guiding, normalize_source(n), varpi_source(n)]
-
-
-def part_sources(surfaces: list[KernelPart], slots: list[Slot]) -> list[str]:
-    """The sources of the distinct kernel parts a module needs: the path surfaces', then per obstacle its
-    function's and its error term's (each structure once, in order of first use)."""
-    distinct = {part.name: part.source for part in surfaces}
+def distinct_parts(surfaces: list[KernelPart], slots: list[Slot]) -> list[KernelPart]:
+    """The distinct kernel parts a module needs: the path surfaces', then per obstacle its function's and
+    its error term's (each structure once, in order of first use)."""
+    distinct = {part.name: part for part in surfaces}
     for slot in slots:
-        distinct[slot.part.name] = slot.part.source
+        distinct[slot.part.name] = slot.part
         if slot.error is not None:
-            distinct[slot.error.name] = slot.error.source
+            distinct[slot.error.name] = slot.error
     return list(distinct.values())
 
 
+def shared_modules(n: int, surfaces: list[KernelPart], slots: list[Slot]) -> list[ModuleType]:
+    """The shared modules a structure's kernels import (:mod:`gvfield.kernels.shared`): the library, the
+    normalization and ϖ in ℝⁿ, the guiding fields it calls (the path's m surfaces; obstacles: 1, with ∂/∂t
+    if one moves) and its kernel parts."""
+    moving = any(s.moving for s in slots)
+    counts = {len(surfaces)} | ({1} if slots else set())
+    modules = [shared.library_module(), shared.dimension_module(n)]
+    modules += [shared.guiding_module(n, c, time=c == 1 and moving) for c in sorted(counts)]
+    return modules + [shared.part_module(part) for part in distinct_parts(surfaces, slots)]
+
+
 def kernel_source(field: Any) -> tuple[str, Layout]:
-    """The kernel module's source for a composite field (structure only) and its parameter layout."""
+    """The kernel module's source for a composite field (structure only) and its parameter layout.
+
+    The shared modules it imports from are written and imported (nothing is compiled)."""
     surfaces, slots, layout = obstacle_slots(field)
     n = field.dim
 
     def body(mode: str) -> list[str]:
         return _point_body(surfaces, slots, layout, field.normalized, mode, n)
 
-    pieces = [
-        "# Generated by gvfield.kernels.compiler: do not edit. The file name is the hash of this text.",
-        library_source(),
-        *library_functions(n, len(surfaces), slots),
-        *part_sources(surfaces, slots),
-        *evaluation_functions(body, n),
-    ]
-    return inline_module(pieces), layout
-
-
-def inline_module(pieces: list[str]) -> str:
-    """The module's source from its pieces, calls to straight-line functions inlined into the point
-    functions and the loops."""
-    return _inlined("\n\n".join(pieces))
-
-
-@functools.lru_cache(maxsize=64)
-def _inlined(source: str) -> str:
-    """:func:`inline_module` of the joined pieces (memoized: every scenario of one structure has the same
-    source, and inlining is the slow part of building its kernels)."""
-    inline_into = {f"_{mode}_loop_{kind}" for mode in _MODES for kind in ("serial", "parallel")}
-    inline_into |= {f"point_{mode}" for mode in _MODES}
-    return inline_calls(source, inline_into)
+    header = "# Generated by gvfield.kernels.compiler: do not edit. The file name is the hash of this text."
+    uses = shared_modules(n, surfaces, slots)
+    return shared.module_source(evaluation_functions(body, n), uses, header), layout
 
 
 class CompiledField:

@@ -1,20 +1,24 @@
 """Scalar numba building blocks of the compiled kernels (internal).
 
-The source below the first marker line is copied verbatim into every generated kernel module (so a kernel
-file is self-contained and its hash covers this code); the module itself is importable so that these
-functions can be tested against the NumPy reference directly. Formulas: see :mod:`gvfield.model.blending`.
-The dimension-specific functions (guiding fields, normalization, ϖ) are generated per dimension by
-:mod:`gvfield.kernels.formulas`. The section below the second marker line (the baseline library: the exact
-QP of the barrier filter, ``qp_solve`` and ``qp_jacobian``) is copied only into the baselines' kernels
-(:mod:`gvfield.baselines.kernels`), so the composite fields' kernels do not depend on it.
+Below its imports the file has two sections, each starting at a marker line ``# --- <section> library
+---``: the *kernel library* (``bump``, ``_sign``) and the *baseline library* (the exact QP of the barrier
+filter, ``qp_solve`` and ``qp_jacobian``). Each becomes a shared generated module
+(:mod:`gvfield.kernels.shared`, which writes the imports and the same ``_jit`` decorator), compiled once per
+kernel cache and imported by the structures' modules; their file names are hashes of this code, so a change
+here gives new modules and never a stale cache. This module itself is importable so that these functions can
+be tested against the NumPy reference directly. Formulas: see :mod:`gvfield.model.blending`. The
+dimension-specific functions (guiding fields, normalization, ϖ) are generated per dimension by
+:mod:`gvfield.kernels.formulas`.
 """
 
-# --- kernel library ---
 import math
 
 import numba
+import numpy as np
 
 _jit = numba.njit(cache=True, error_model="numpy", nogil=True)
+
+# --- kernel library ---
 
 
 @_jit
@@ -52,13 +56,11 @@ def bump(f, c, l1, l2):
 
 
 # --- baseline library ---
-# The exact QP of gvfield.baselines.BarrierFilter, copied only into the baselines' kernels. A problem of m
+# The exact QP of gvfield.baselines.BarrierFilter, imported only by the baselines' kernels. A problem of m
 # constraints in ℝⁿ lives in one flat work array (one allocation per point), at the offsets of qp_offsets:
 # A row-major (m·n), b (m), u_ref (n) set by the caller; u (n) and λ (m) written by qp_solve; then the
 # scratch: ‖aⱼ‖ (m), aⱼᵀu_ref (m), the right-hand side (K = min(n, m)), the Gram matrix (K²), the active
 # set's indices (K), the candidate (n + m) and the best candidate of a size (n + m).
-import numpy as np  # noqa: E402
-
 KKT_TOLERANCE = 1e-10
 INDEPENDENT = 1e-12
 

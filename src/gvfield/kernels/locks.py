@@ -30,7 +30,7 @@ from pathlib import Path
 from types import ModuleType, TracebackType
 from typing import Any
 
-from numba.core import sigutils
+from numba.core import sigutils, types
 from numba.core.compiler_lock import global_compiler_lock
 from numba.core.dispatcher import Dispatcher
 
@@ -125,7 +125,14 @@ def module_lock(path: Path) -> ModuleLock:
 
 def serialize_compilation(module: ModuleType, lock: ModuleLock) -> None:
     """Make the first compilation of each signature of every numba dispatcher *defined* in ``module`` run
-    under ``lock`` (dispatchers imported from another module keep their own module's lock).
+    under ``lock`` (dispatchers imported from another module keep their own module's lock), and never for
+    literal argument types.
+
+    Numba types a constant argument of a call between jitted functions — the offset ``o`` of a kernel part's
+    numbers, ``imp_<hash>_g(x0, x1, t, p, 19)`` — as ``Literal[int](19)`` and would compile the callee once
+    per offset: every obstacle of a structure, and every structure, would get its own copy of a shared
+    function. Generated code never asks for literal values, so the signature is made non-literal
+    (``int64``) before compiling: one compilation serves every call site.
 
     Only ``compile`` is wrapped, which numba calls for a signature the dispatcher has not compiled yet (and
     while typing a caller): calls of compiled code do not go through it. Numba's own in-process compiler
@@ -138,13 +145,15 @@ def serialize_compilation(module: ModuleType, lock: ModuleLock) -> None:
 
 
 def _locked_compile(dispatcher: Dispatcher, compile_: Callable[[Any], Any], lock: ModuleLock) -> Callable:
-    """``compile_`` (the dispatcher's bound ``compile``) under numba's compiler lock and ``lock`` when the
-    signature is new."""
+    """``compile_`` (the dispatcher's bound ``compile``) of the non-literal signature, under numba's compiler
+    lock and ``lock`` when that signature is new."""
 
     @functools.wraps(compile_)
     def compile_locked(sig: Any) -> Any:
-        args, _ = sigutils.normalize_signature(sig)
-        if tuple(args) in dispatcher.overloads:  # compiled already: numba returns it at once
+        args, return_type = sigutils.normalize_signature(sig)
+        args = tuple(types.unliteral(a) for a in args)
+        sig = args if return_type is None else return_type(*args)
+        if args in dispatcher.overloads:  # compiled already: numba returns it at once
             return compile_(sig)
         with global_compiler_lock, lock:
             return compile_(sig)

@@ -1,5 +1,5 @@
 """Small helpers that write the source of generated kernel modules: numbered names, argument lists, the
-non-finite test, and the sections of the kernel library copied into every module.
+non-finite test, and the sections of the kernel library (which become shared generated modules).
 
 Generated code names its scalars by a prefix and an index (``x0, x1, …``; ``j0_0, j0_1, …`` for a
 matrix row-major), so the writers of :mod:`gvfield.kernels.compiler`, :mod:`gvfield.baselines.kernels`
@@ -41,7 +41,7 @@ def not_finite_test(names: list[str]) -> str:
 def library_source(section: str = "kernel") -> str:
     """The source of one section of :mod:`gvfield.kernels.library`: from its marker line ``# --- <section>
     library ---`` to the next marker (``"kernel"``: the building blocks of every kernel; ``"baseline"``: the
-    baselines' exact QP, copied only into their kernels)."""
+    baselines' exact QP), without the imports above the first marker."""
     text = inspect.getsource(library)
     start = text.index(f"\n# --- {section} library ---\n") + 1
     end = text.find("\n# --- ", start)
