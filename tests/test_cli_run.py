@@ -130,7 +130,10 @@ def test_help_everywhere(capsys) -> None:
         assert main(argv) == 0
     assert main(["bench", "field", "--help"]) == 0
     assert "--points" in capsys.readouterr().out
+    assert main(["bench", "interactive", "--help"]) == 0  # every benchmark of gvfield.bench is a choice
+    assert "--rows" in capsys.readouterr().out
     assert main(["bench", "all", "--points", "3"]) == 2
+    assert "interactive" in capsys.readouterr().err
 
 
 def test_run_draws_the_trajectories_and_animates_them(tmp_path) -> None:

@@ -8,9 +8,10 @@ Commands (``gvfield COMMAND --help`` for each):
   figures.
 - ``gvfield check SCENARIO [--json] [--out DIR]`` — the verification report and the equilibria.
 - ``gvfield show SCENARIO`` — the scenario as YAML (start your own from a built-in).
-- ``gvfield bench [field|simulate|quality|huber] [OPTIONS]`` — the speed benchmarks, printing the ratios; the
-  guidance-quality benchmark on random scenarios (``quality --scenarios N --starts M --seed S --workers N
-  [--dask | --scheduler ADDRESS]``); Huber et al.'s head-to-head protocol (``huber``).
+- ``gvfield bench [field|simulate|quality|huber|interactive] [OPTIONS]`` — the speed benchmarks, printing
+  the ratios; the guidance-quality benchmark on random scenarios (``quality --scenarios N --starts M --seed
+  S --workers N [--dask | --scheduler ADDRESS]``); Huber et al.'s head-to-head protocol (``huber``); what a
+  user waits for, old figure and new (``interactive``).
 
 SCENARIO is a YAML file or a built-in name (``simulation1`` … ``simulation4``). Exit codes: 0 success,
 1 the run or check found a failure (a trajectory entered a repulsive area or did not complete; a
@@ -135,7 +136,7 @@ def _bench(args: argparse.Namespace) -> int:
     names = BENCHMARKS if args.which == "all" else (args.which,)
     if args.which == "all" and args.options:
         raise ParameterError(
-            "bench", "given a benchmark name (field, simulate, quality, huber) with options", args.options
+            "bench", f"given a benchmark name ({', '.join(COMMANDS)}) with options", args.options
         )
     for name in names:
         module = importlib.import_module(f"gvfield.bench.{COMMANDS[name]}")
@@ -191,9 +192,9 @@ def _parser() -> argparse.ArgumentParser:
         help="the field and simulation benchmarks (ratios measured in one run)",
         description="Run the benchmarks; options after the name go to it (gvfield bench field --help).",
     )
-    bench.add_argument(
-        "which", nargs="?", default="all", choices=("all", "field", "simulate", "quality", "huber")
-    )
+    from .bench import COMMANDS  # constants only: --help stays light
+
+    bench.add_argument("which", nargs="?", default="all", choices=("all", *COMMANDS))
     bench.add_argument("options", nargs=argparse.REMAINDER, help="options of the benchmark")
     bench.set_defaults(run=_bench)
     return parser
