@@ -18,13 +18,19 @@ with ``t`` a float and ``y``, ``p``, ``q``, ``out`` contiguous float64 vectors (
 numbers of a structure's generated functions). :mod:`gvfield.simulation.dop853_callbacks` writes them for a
 composite field from its generated kernels.
 
-Why first-class functions (measured on Simulation I, 2 cores, numba 0.68.1): the integrator is compiled
-*once* for every structure, cached on disk (numba ``cache=True``: ~13 s the first time on a machine,
-0.03 s to load afterwards), and a new structure compiles only its two small callbacks (~0.3 s). A source
-template per structure, with the field inlined, would compile the whole integrator again for each one (it
-is the same ~13 s of code). The price is an indirect call: ~25 ns per right-hand side evaluation against
-~135 ns for the field itself; calling it 15 times per step from compiled code instead of from Python is
-what makes the segment fast.
+Why first-class functions — measured on Simulation I from (2, 2) over 100 s at rtol 1e-9, atol 1e-12, with
+its 20 boundary events, on this project's 2-core machine (shared, so medians), numba 0.68.1:
+
+- first-class (this module): the integrator compiles once per machine (14 – 16 s), then loads from numba's
+  cache in 0.04 s; a new structure compiles only its two callbacks (0.8 s); the run takes 9.6 ms;
+- a source template per structure (the field inlined): 22.5 s of compilation for each structure; 8.5 ms.
+
+The integrator takes the callbacks as arguments of a numba ``FunctionType`` (passed as their addresses, a
+``WrapperAddressProtocol`` looked up once per function), so its one machine code serves every structure and
+is cached on disk (``cache=True``); a template would pay the integrator's compilation for each structure.
+The price is an indirect call that LLVM cannot inline, ~30 ns for each of the ~33 000 right-hand side
+evaluations (~12 % of the run). The same trajectory through ``solve_ivp(method="DOP853")`` with the compiled
+``field.at`` takes 370 – 430 ms (30 – 40× longer), the stepper of :mod:`gvfield.simulation.stepper` ~3 s.
 """
 
 from __future__ import annotations
@@ -125,7 +131,7 @@ class EventSet:
         object.__setattr__(self, "samples", samples)
         object.__setattr__(self, "params", _vector("events.params", self.params))
         _compiled("events.function", self.function)  # compiles it, or says why it cannot be compiled
-        _compiled("events.condition", self.condition, core.CONDITION_TYPE)
+        _compiled("events.condition", self.condition, "condition")
 
     @property
     def count(self) -> int:
@@ -229,38 +235,43 @@ def _vector(name: str, value: Any) -> np.ndarray:
 
 
 class _Address(WrapperAddressProtocol):
-    """A compiled function as a first-class function of one signature, its address looked up once (numba
-    would look it up at every call of the integrator: ~60 µs for each function passed as a dispatcher)."""
+    """A compiled function as a first-class function of the type ``kind``, its address looked up once and
+    its numba type given (``_numba_type_``): numba would otherwise look the address up, and build the type,
+    at every call of the integrator (~60 µs for each function passed as a dispatcher)."""
 
-    def __init__(self, function: Dispatcher, signature: Any) -> None:
+    def __init__(self, function: Dispatcher, kind: Any) -> None:
         self.function = function  # keeps the machine code alive
-        self._signature = signature
-        result = function.get_compile_result(signature)
+        self._numba_type_ = kind
+        result = function.get_compile_result(kind.signature)
         self._address = result.library.get_pointer_to_function(result.fndesc.llvm_cfunc_wrapper_name)
 
     def __wrapper_address__(self) -> int:
         return self._address
 
     def signature(self) -> Any:
-        return self._signature
+        return self._numba_type_.signature
 
 
-@functools.lru_cache(maxsize=1024)
-def _address(function: Dispatcher, signature: Any) -> _Address:
-    return _Address(function, signature)
+_ADDRESSES: dict[tuple[Dispatcher, str], _Address] = {}
+_KINDS = {"function": core.FUNCTION_TYPE, "condition": core.CONDITION_TYPE}
 
 
-def _compiled(name: str, function: Any, kind: Any = core.FUNCTION_TYPE) -> Any:
-    """``function`` (a numba-compiled function) as a first-class function of the type ``kind``."""
+def _compiled(name: str, function: Any, kind: str = "function") -> Any:
+    """``function`` (a numba-compiled function) as a first-class function of the type ``_KINDS[kind]``."""
     if isinstance(function, _Address | CFunc):
         return function
     if not isinstance(function, Dispatcher):
         raise ParameterError(name, "a numba-compiled function (numba.njit)", function)
-    try:
-        return _address(function, kind.signature)
-    except (NumbaError, TypeError) as error:  # a type error, or a signature of another arity
-        message = str(error).strip().splitlines()[0]
-        raise ParameterError(name, f"compilable as {kind.signature} ({message})", function) from None
+    address = _ADDRESSES.get((function, kind))
+    if address is None:
+        try:
+            address = _ADDRESSES[function, kind] = _Address(function, _KINDS[kind])
+        except (NumbaError, TypeError) as error:  # a type error, or a signature of another arity
+            message = str(error).strip().splitlines()[0]
+            raise ParameterError(
+                name, f"compilable as {_KINDS[kind].signature} ({message})", function
+            ) from None
+    return address
 
 
 def _number(name: str, value: Any, low: float, high: float = math.inf, closed: bool = False) -> float:
@@ -356,7 +367,7 @@ def integrate(
         raise ParameterError("events", "an EventSet or None", events)
     events = events or _no_events()
     function = _compiled("events.function", events.function)
-    condition = _compiled("events.condition", events.condition, core.CONDITION_TYPE)
+    condition = _compiled("events.condition", events.condition, "condition")
     out = core.integrate_kernel()(
         rhs, function, condition, start, state, end, _vector("params", params), events.params,
         rtol, atol, max_step, first, max_steps, events.directions, events.terminal, events.samples,

@@ -46,7 +46,10 @@ import math
 import numba
 import numpy as np
 from numba import types
+from numba.core.compiler_lock import global_compiler_lock
 
+from ..kernels.cache import cache_dir
+from ..kernels.locks import module_lock
 from .dop853_tableau import E3, E5, INTERPOLATOR_POWER, N_STAGES, N_STAGES_EXTENDED, A, B, C, D
 
 __all__ = [
@@ -95,7 +98,7 @@ CONDITION_TYPE = types.FunctionType(types.int64(_FLOAT, _VECTOR, _VECTOR, types.
 _jit = numba.njit(cache=True, error_model="numpy", nogil=True)
 #: Functions called from one place (or tiny) are inlined by numba into their caller: a separately compiled
 #: function is optimized and turned into machine code again in every caller's module, which made the first
-#: compilation 40 s; with these inlined it takes about 13 s (once per machine: numba caches it).
+#: compilation 40 s; with these inlined it takes 13 – 16 s (once per machine: numba caches it).
 _inline = numba.njit(cache=True, error_model="numpy", nogil=True, inline="always")
 
 
@@ -614,4 +617,9 @@ def integrate_kernel():
     the step size the control proposes after the last step. The functions are first-class
     (:data:`FUNCTION_TYPE`, :data:`CONDITION_TYPE`), so this one machine code serves every right-hand side.
     """
-    return numba.njit(_SIGNATURE, cache=True, error_model="numpy", nogil=True)(_integrate)
+    directory = cache_dir()
+    directory.mkdir(parents=True, exist_ok=True)
+    # as the generated kernels (gvfield.kernels.locks): processes that need it at once compile it once, the
+    # others wait and load numba's cache (numba's lock first, then the file's, the order used everywhere)
+    with global_compiler_lock, module_lock(directory / "dop853.lock"):
+        return numba.njit(_SIGNATURE, cache=True, error_model="numpy", nogil=True)(_integrate)
