@@ -337,6 +337,32 @@ def test_a_terminal_event_ends_the_segment_only_where_its_condition_holds():
     assert [(c.event.label, c.fired) for c in reference.crossings] == [(1, False), (0, True)]
 
 
+def test_the_samples_are_the_steppers_start_step_ends_grid_and_event():
+    events = EventSet(axes, [0, -1], [True, False], condition=left_half)
+    ours = integrate(linear, 0.0, (1.0, 0.0), 10.0, params=ROTATION, events=events, rtol=1e-10, atol=1e-12)
+    times, states = ours.samples(0.1)
+    grid = np.arange(1, 32) * 0.1  # below the stop at π
+    assert np.all(np.diff(times) > 0) and times[-1] == ours.end_t
+    assert set(grid) | set(ours.t[:-1]) | {ours.end_t} == set(times)
+    np.testing.assert_allclose(states, np.stack([np.cos(times), np.sin(times)], axis=1), atol=1e-9)
+    stepper = stepper_events(axes, np.zeros(0), 2, [0, -1], [True, False], left_half)
+    reference = integrate_segment(
+        python(linear, ROTATION),
+        0.0,
+        np.array([1.0, 0.0]),
+        10.0,
+        stepper,
+        {**OPTIONS, "output_dt": 0.1},
+        Segment(),
+    )
+    assert len(times) == len(reference.times)
+    np.testing.assert_allclose(times, reference.times, rtol=1e-6)  # the step ends: scipy's, to its noise
+    theirs = dict(zip(reference.times, reference.states, strict=True))
+    on_grid = [(t, y) for t, y in zip(times, states, strict=True) if t in set(grid)]
+    assert len(on_grid) == len(grid)  # the grid: the same times, the same states
+    np.testing.assert_allclose([y for _, y in on_grid], [theirs[t] for t, _ in on_grid], rtol=0, atol=1e-10)
+
+
 def test_an_event_at_zero_is_armed_only_once_it_left_zero_after_a_restart():
     start = (math.cos(1e-13), -math.sin(1e-13))  # y1 = −1e-13: crosses zero upward at once
     events = EventSet(axes, [1, 1], [True, False])

@@ -211,6 +211,26 @@ class Dop853Result:
         values += self.y[i]
         return values.reshape(*times.shape, self.y.shape[1])
 
+    def samples(self, output_dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """The segment's samples as :func:`gvfield.simulation.stepper.integrate_segment` keeps them: the
+        start, every step's end, and the grid k·``output_dt`` strictly inside the steps, on the dense output,
+        up to where the segment ends (a firing event's zero ends them, the rest of its step is left out).
+
+        Returns ``(times (N,), states (N, n))``, the times increasing.
+        """
+        dt = _number("output_dt", output_dt, 0.0)
+        fired = self.status == SegmentEnd.EVENT
+        ends, states = (self.t[:-1], self.y[:-1]) if fired else (self.t, self.y)
+        k = np.arange(math.floor(self.t[0] / dt) + 1, math.ceil(self.end_t / dt))
+        grid = k * dt
+        grid = grid[(grid > self.t[0]) & (grid < self.end_t) & ~np.isin(grid, self.t)]
+        times = np.concatenate([ends, grid, [self.end_t] if fired else []])
+        values = np.concatenate(
+            [states, self.sample(grid), [self.end_y] if fired else np.zeros((0, len(self.end_y)))]
+        )
+        order = np.argsort(times, kind="stable")
+        return times[order], values[order]
+
 
 @functools.cache
 def _no_events() -> EventSet:
