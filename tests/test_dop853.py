@@ -30,7 +30,7 @@ from gvfield.errors import ParameterError
 from gvfield.paper.simulations import simulation1
 from gvfield.simulation import dop853_tableau
 from gvfield.simulation.dop853 import EventSet, SegmentEnd, integrate
-from gvfield.simulation.dop853_callbacks import composite_callbacks
+from gvfield.simulation.dop853_callbacks import CompositeCallbacks, composite_callbacks
 from gvfield.simulation.dop853_core import integrate_kernel
 from gvfield.simulation.stepper import EventFunction, Segment, integrate_segment
 
@@ -113,10 +113,9 @@ SPIRAL = np.array([-0.1, 1.0, -1.0, -0.1])
 
 
 @pytest.fixture(scope="module")
-def simulation() -> tuple:
+def simulation() -> CompositeCallbacks:
     """Simulation I's compiled right-hand side and boundary events (the generated callbacks)."""
-    callbacks = composite_callbacks(simulation1())
-    return callbacks
+    return composite_callbacks(simulation1())
 
 
 def problems(callbacks) -> dict:
