@@ -329,9 +329,12 @@ def test_cache_directory_setting(monkeypatch: pytest.MonkeyPatch, tmp_path: Path
 
 
 def test_a_new_cache_directory_gets_the_kernel_file(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
-    # kernel_cache._MODULES remembers the modules of this process: start with an empty memo (restored after)
+    # kernel_cache._MODULES remembers the modules of this process: start with an empty memo and without the
+    # generated modules in sys.modules (all restored after, so that other tests keep one copy of each)
     monkeypatch.setenv("GVFIELD_CACHE_DIR", str(tmp_path))
     monkeypatch.setattr(kernel_cache, "_MODULES", {})
+    for generated in [key for key in sys.modules if key.startswith("gvfield_kernels.")]:
+        monkeypatch.delitem(sys.modules, generated)
     source, _ = kernel_source(sim())
     name = f"gvfield_kernels.gvk_{structure_hash(source)}"
     monkeypatch.delitem(sys.modules, name, raising=False)

@@ -5,12 +5,14 @@ from __future__ import annotations
 
 import inspect
 import sys
+from pathlib import Path
 
 import numpy as np
+import pytest
 from numba.core import types
 
 from gvfield import CompositeField, Obstacle
-from gvfield.kernels import library, shared
+from gvfield.kernels import cache, library, shared
 from gvfield.model.primitives import circle, ellipse, line
 
 
@@ -36,7 +38,16 @@ def test_a_module_imports_only_what_it_calls_and_the_imports_it_uses() -> None:
     assert module.twice_bump(-0.4) == 2.0 * s
 
 
-def test_structures_share_one_compiled_part_whatever_its_offsets() -> None:
+@pytest.fixture
+def empty_cache(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    """An empty kernel cache, memo and set of generated modules (restored after): what is called compiles."""
+    monkeypatch.setenv("GVFIELD_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(cache, "_MODULES", {})
+    for generated in [key for key in sys.modules if key.startswith("gvfield_kernels.")]:
+        monkeypatch.delitem(sys.modules, generated)
+
+
+def test_structures_share_one_compiled_part_whatever_its_offsets(empty_cache: None) -> None:
     kind = ellipse((0.0, -2.0), (0.8, 0.4))
     one = CompositeField(circle((0.0, 0.0), 2.0), [Obstacle(kind, c=-0.6)])
     # another structure: another path (the obstacle's numbers sit elsewhere in p) and the kind twice

@@ -6,7 +6,8 @@ the obstacles, and loops over points. What they call — the kernel library
 (:mod:`gvfield.kernels.library`), the guiding fields and normalizations of the dimension, the scalar
 functions of each implicit-function structure (:class:`~gvfield.kernels.parts.KernelPart`) — they import
 from shared generated modules (:mod:`gvfield.kernels.shared`), compiled once per kernel cache for every
-structure; LLVM inlines them into the loops. A moving obstacle (φᵢ depends on t) is a different structure from
+structure (the parallel loop of the field, the hot path, has the straight-line ones inlined at the source
+level: :func:`evaluation_functions`). A moving obstacle (φᵢ depends on t) is a different structure from
 a static one: its block adds ϖᵢ = (−∂φᵢ/∂t + ρᵢ − lᵢφᵢ)∇φᵢ/‖∇φᵢ‖² (Remark "Moving obstacles") and flags ∇φᵢ =
 0 as singular; an error term ρᵢ brings its own kernel part. Each obstacle first evaluates φᵢ alone and only
 computes its gradient, Hessian and reactive field where φᵢ < 0, so the cost of a point reflects the obstacles
@@ -29,6 +30,7 @@ The baselines' kernels
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from types import ModuleType
 from typing import Any
@@ -37,10 +39,11 @@ import numpy as np
 
 from . import shared
 from .cache import load_module
-from .formulas import upper
+from .formulas import guiding_source, normalize_source, upper, varpi_source
+from .inline import inlined_function
 from .layout import Layout, Slot, obstacle_slots
 from .parts import KernelPart
-from .source import joined, not_finite_test, numbered, numbered_matrix
+from .source import joined, library_source, not_finite_test, numbered, numbered_matrix
 
 __all__ = [
     "FLAG_BAD_INPUT",
@@ -53,6 +56,7 @@ __all__ = [
     "kernel_source",
     "moving_lines",
     "output_names",
+    "shared_definitions",
     "shared_modules",
 ]
 
@@ -256,24 +260,39 @@ derivatives_serial = numba.njit(**_options)(_derivatives_loop_serial)
 """
 
 
-def evaluation_functions(point_body: Callable[[str], list[str]], n: int) -> list[str]:
+def evaluation_functions(point_body: Callable[[str], list[str]], n: int, definitions: str = "") -> list[str]:
     """The point functions and the loops, from ``point_body(mode)``: the lines computing the outputs of
     ``mode`` (:func:`output_names`) and ``flag`` from ``x0, …, x{n-1}, t, p`` (a composite field's, or a
     baseline's of :mod:`gvfield.baselines.kernels`).
 
-    The field loops carry the point body inline (a call per point costs ~15% of the throughput); the
-    Jacobian and derivative loops call ``point_jacobian`` and ``point_derivatives``, which keeps their
-    compile time low.
+    The point functions call what they need from the shared modules (:mod:`gvfield.kernels.shared`,
+    compiled once for every structure), and all loops but one call the point functions, so each body is
+    compiled once for the loops, the controllers and the batch modules alike. The exception is the hot
+    path, the parallel loop of the field (large arrays: grids, batches): it carries the point body, with
+    the straight-line functions of ``definitions`` (the sources of the shared modules) inlined at the
+    source level — a call per point, or a call LLVM does not inline, costs 7–30% of its throughput. The
+    serial loop runs below :data:`PARALLEL_THRESHOLD` points, where a call per point costs nanoseconds
+    next to the microseconds of the call from Python.
     """
     pieces = []
     x = joined(numbered("x", n))
     for mode in _MODES:
         body = point_body(mode)
         pieces.append(_point_function(f"point_{mode}", body, mode, n))
-        if mode != "field":
-            body = [f"{joined(output_names(mode, n))}, flag = point_{mode}({x}, t, p)"]
-        pieces += [_loop_function(f"_{mode}_loop_{kind}", body, mode, n) for kind in ("serial", "parallel")]
+        call = [f"{joined(output_names(mode, n))}, flag = point_{mode}({x}, t, p)"]
+        pieces.append(_loop_function(f"_{mode}_loop_serial", call, mode, n))
+        if mode == "field":
+            pieces.append(_inlined(_loop_function("_field_loop_parallel", body, mode, n), definitions))
+        else:
+            pieces.append(_loop_function(f"_{mode}_loop_parallel", call, mode, n))
     return [*pieces, _JIT_LOOPS]
+
+
+@functools.lru_cache(maxsize=64)
+def _inlined(function: str, definitions: str) -> str:
+    """:func:`~gvfield.kernels.inline.inlined_function` (memoized: every scenario of one structure has the
+    same source, and inlining is the slow part of rendering it)."""
+    return inlined_function(function, definitions) if definitions else function
 
 
 def distinct_parts(surfaces: list[KernelPart], slots: list[Slot]) -> list[KernelPart]:
@@ -287,15 +306,27 @@ def distinct_parts(surfaces: list[KernelPart], slots: list[Slot]) -> list[Kernel
     return list(distinct.values())
 
 
-def shared_modules(n: int, surfaces: list[KernelPart], slots: list[Slot]) -> list[ModuleType]:
-    """The shared modules a structure's kernels import (:mod:`gvfield.kernels.shared`): the library, the
-    normalization and ϖ in ℝⁿ, the guiding fields it calls (the path's m surfaces; obstacles: 1, with ∂/∂t
-    if one moves) and its kernel parts."""
+def _guiding(surfaces: list[KernelPart], slots: list[Slot]) -> list[tuple[int, bool]]:
+    """The guiding fields a structure calls, as (number of surfaces, with ∂/∂t): the path's m surfaces;
+    the obstacles' one surface, with ∂/∂t if one moves."""
     moving = any(s.moving for s in slots)
     counts = {len(surfaces)} | ({1} if slots else set())
+    return [(c, c == 1 and moving) for c in sorted(counts)]
+
+
+def shared_modules(n: int, surfaces: list[KernelPart], slots: list[Slot]) -> list[ModuleType]:
+    """The shared modules a structure's kernels import (:mod:`gvfield.kernels.shared`): the library, the
+    normalization and ϖ in ℝⁿ, the guiding fields it calls and its kernel parts."""
     modules = [shared.library_module(), shared.dimension_module(n)]
-    modules += [shared.guiding_module(n, c, time=c == 1 and moving) for c in sorted(counts)]
+    modules += [shared.guiding_module(n, c, time) for c, time in _guiding(surfaces, slots)]
     return modules + [shared.part_module(part) for part in distinct_parts(surfaces, slots)]
+
+
+def shared_definitions(n: int, surfaces: list[KernelPart], slots: list[Slot]) -> str:
+    """The sources of the functions of :func:`shared_modules` (what the parallel field loop inlines)."""
+    pieces = [library_source(), normalize_source(n), varpi_source(n)]
+    pieces += [guiding_source(n, c, time) for c, time in _guiding(surfaces, slots)]
+    return "\n\n".join(pieces + [part.source for part in distinct_parts(surfaces, slots)])
 
 
 def kernel_source(field: Any) -> tuple[str, Layout]:
@@ -309,8 +340,8 @@ def kernel_source(field: Any) -> tuple[str, Layout]:
         return _point_body(surfaces, slots, layout, field.normalized, mode, n)
 
     header = "# Generated by gvfield.kernels.compiler: do not edit. The file name is the hash of this text."
-    uses = shared_modules(n, surfaces, slots)
-    return shared.module_source(evaluation_functions(body, n), uses, header), layout
+    functions = evaluation_functions(body, n, shared_definitions(n, surfaces, slots))
+    return shared.module_source(functions, shared_modules(n, surfaces, slots), header), layout
 
 
 class CompiledField:

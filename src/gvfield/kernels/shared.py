@@ -11,8 +11,9 @@ generated modules, each compiled once per kernel cache and reused by every struc
   shares one compiled ``imp_<hash>_v/_g/_h``.
 
 So a never-seen structure compiles only its own point functions and loops, which call compiled, cached
-functions; LLVM inlines them (numba keeps each cached function's bitcode for that), so the loops run as fast
-as with the code pasted in. Every shared module is written and imported (not compiled: numba compiles on
+functions (LLVM inlines the small ones: numba keeps each cached function's bitcode for that); its one hot
+loop, the field's parallel loop, has the straight-line ones inlined at the source level instead
+(:mod:`gvfield.kernels.inline`). Every shared module is written and imported (not compiled: numba compiles on
 first call) when a source that imports from it is rendered; its file name is the hash of its source, so an
 importing module's source — and hash — changes whenever the code it imports does, and numba's cache of the
 importing module (which holds the inlined callees) is never stale.
