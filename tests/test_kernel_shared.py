@@ -52,7 +52,8 @@ def test_structures_share_one_compiled_part_whatever_its_offsets(empty_cache: No
     one = CompositeField(circle((0.0, 0.0), 2.0), [Obstacle(kind, c=-0.6)])
     # another structure: another path (the obstacle's numbers sit elsewhere in p) and the kind twice
     two = CompositeField(
-        line((1.0, 0.3), (1.0, 0.2)), [Obstacle(kind, c=-0.6), Obstacle(ellipse((1.0, 1.0), (0.5, 0.9)), c=-0.4)]
+        line((1.0, 0.3), (1.0, 0.2)),
+        [Obstacle(kind, c=-0.6), Obstacle(ellipse((1.0, 1.0), (0.5, 0.9)), c=-0.4)],
     )
     first, second = _kernels(one), _kernels(two)
     assert first is not second
