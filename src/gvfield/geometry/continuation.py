@@ -26,11 +26,23 @@ from .. import validation
 from ..errors import ParameterError
 from ..model.cross_product import cross
 from ..model.implicit import ImplicitFunction
+from .compiled_tracing_distance import segment_distances
 
-__all__ = ["CurveEquations", "Polyline", "march", "polyline_distance", "polyline_segments", "project_onto"]
+__all__ = [
+    "MAX_POINTS",
+    "NEWTON_STEPS",
+    "CurveEquations",
+    "Polyline",
+    "march",
+    "polyline_distance",
+    "polyline_segments",
+    "project_onto",
+]
 
-_MAX_POINTS = 200_000
-_NEWTON = 12
+#: The most vertices of one march (a longer curve is refused).
+MAX_POINTS = 200_000
+#: The most Gauss–Newton steps of the corrector.
+NEWTON_STEPS = 12
 
 
 @dataclass(frozen=True)
@@ -79,7 +91,7 @@ class CurveEquations:
 def project_onto(curve: CurveEquations, x: np.ndarray) -> np.ndarray | None:
     """Gauss–Newton (minimum-norm steps) from x to the curve; None if it fails to reach ``tol``."""
     y = np.array(x, dtype=float)
-    for _ in range(_NEWTON):
+    for _ in range(NEWTON_STEPS):
         r = curve.residual(y)
         if np.max(np.abs(r)) <= curve.tol:
             return y
@@ -108,7 +120,7 @@ def march(
     tau0 = sign * tau0
     x, tau, h = start, tau0, curve.max_step / 4
     points, walked = [start], 0.0
-    while len(points) < _MAX_POINTS:
+    while len(points) < MAX_POINTS:
         ahead = start - x
         gap = float(np.linalg.norm(ahead))
         if walked > 2 * gap and gap <= h and ahead @ tau >= 0.8 * gap and tau @ tau0 > 0.5:
@@ -128,7 +140,7 @@ def march(
         walked += float(np.linalg.norm(y - x))
         points.append(y)
         x, h = y, min(1.5 * h, curve.max_step)
-    raise ParameterError("levels", f"a curve of fewer than {_MAX_POINTS} vertices", curve.levels.tolist())
+    raise ParameterError("levels", f"a curve of fewer than {MAX_POINTS} vertices", curve.levels.tolist())
 
 
 def _passes(start: np.ndarray, x: np.ndarray, y: np.ndarray) -> bool:
@@ -158,10 +170,19 @@ def polyline_segments(points: np.ndarray, closed: bool) -> tuple[np.ndarray, np.
     return (points if closed else points[:-1]), end
 
 
-def polyline_distance(points: np.ndarray, closed: bool, query: np.ndarray) -> np.ndarray:
-    """Distance ``(...)`` from the points ``query`` ``(..., n)`` to a polyline with vertices ``(m, n)``."""
+def polyline_distance(
+    points: np.ndarray, closed: bool, query: np.ndarray, *, backend: str = "compiled"
+) -> np.ndarray:
+    """Distance ``(...)`` from the points ``query`` ``(..., n)`` to a polyline with vertices ``(m, n)``.
+
+    ``backend``: ``"compiled"`` (:func:`~gvfield.geometry.compiled_tracing_distance.segment_distances`)
+    or ``"numpy"`` (the reference, vectorized in chunks of 256 points); the same distances to round-off.
+    """
+    validation.choice("backend", backend, ("compiled", "numpy"))
     flat = query.reshape(-1, query.shape[-1])
     a, b = polyline_segments(points, closed)
+    if backend == "compiled" and len(a):
+        return segment_distances(points, closed, flat).reshape(query.shape[:-1])
     d = b - a
     dd = np.maximum(np.sum(d * d, axis=-1), np.finfo(float).tiny)
     out = np.empty(len(flat))

@@ -22,7 +22,10 @@ another.
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import math
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -31,13 +34,28 @@ import numpy as np
 from .. import validation
 from ..errors import ParameterError
 from ..model.implicit import ImplicitFunction
-from .continuation import CurveEquations, Polyline, march
+from .compiled_tracing import CRITICAL, TOO_LONG, CompiledLevel, compiled_level, trace_component
+from .continuation import MAX_POINTS, CurveEquations, Polyline, march
 from .level_surfaces import lowest_point
 from .points import checked_bounds
 
-__all__ = ["LevelCurve", "closed_levels", "project", "sublevel_bounds", "trace_level"]
+__all__ = [
+    "BACKENDS",
+    "LevelCurve",
+    "closed_levels",
+    "project",
+    "shared_result",
+    "shared_traces",
+    "sublevel_bounds",
+    "trace_level",
+]
 
 _NEWTON = 12  # steps of Newton's method onto the level
+#: How :func:`trace_level` follows a component: compiled (:mod:`gvfield.geometry.compiled_tracing`, where
+#: φ has a kernel part) or in NumPy (:func:`gvfield.geometry.continuation.march`, the reference).
+BACKENDS = ("compiled", "numpy")
+#: The results shared within the active :func:`shared_traces` block, by key (φ's identity, arguments).
+_SHARED: contextvars.ContextVar[dict | None] = contextvars.ContextVar("gvfield_shared_traces", default=None)
 
 
 @dataclass(frozen=True, eq=False)
@@ -132,6 +150,7 @@ def trace_level(
     max_step: float | None = None,
     max_angle: float = 0.05,
     tol: float = 1e-12,
+    backend: str = "compiled",
 ) -> tuple[LevelCurve, ...]:
     """Every component of {ξ : φ(ξ, t) = level} met in the search box ``bounds``.
 
@@ -152,6 +171,10 @@ def trace_level(
         The largest turn of the tangent per segment (radians).
     tol
         |φ − L| at every vertex is at most ``tol``·(1 + |L|).
+    backend
+        ``"compiled"`` (the continuation in numba on φ's kernel part,
+        :mod:`~gvfield.geometry.compiled_tracing`; NumPy for a function without one) or ``"numpy"`` (the
+        reference, :func:`~gvfield.geometry.continuation.march`): the same vertices to round-off.
 
     Returns
     -------
@@ -165,16 +188,65 @@ def trace_level(
         crossing of a critical level, such as a figure-eight, it may instead pass straight through).
     """
     spec = _Spec.make(phi, level, bounds, t, resolution, max_step, max_angle, tol)
+    validation.choice("backend", backend, BACKENDS)
+    key = ("trace_level", id(phi), spec.level, spec.t, spec.bounds.tobytes(), resolution, spec.max_step)
+    key += (max_angle, tol, backend)
+    return shared_result(key, lambda: _trace(spec, backend), phi)
+
+
+def _trace(spec: _Spec, backend: str) -> tuple[LevelCurve, ...]:
+    compiled = compiled_level(spec.phi) if backend == "compiled" else None
     seeds = _seeds(spec)
     curves: list[LevelCurve] = []
     covered = np.zeros(len(seeds), dtype=bool)
     for index in range(len(seeds)):
         if covered[index]:
             continue
-        curve = _trace_component(spec, seeds[index])
+        curve = _trace_component(spec, seeds[index], compiled)
         curves.append(curve)
         covered |= curve.distance(seeds) <= 0.25 * spec.cell
     return tuple(curves)
+
+
+@contextlib.contextmanager
+def shared_traces() -> Iterator[None]:
+    """Within the block, :func:`trace_level` (and so :func:`closed_levels`) traces each level set once: a
+    second call with the same function (the same object), level, time, box and options returns the curves
+    (or raises the error) of the first. Other work keyed so can share the block (:func:`shared_result`).
+
+    The memo lives as long as the outermost block (nested blocks share it) and only in this thread or
+    task; outside every block nothing is kept. :func:`gvfield.verify.check` runs in one, so that the
+    boundaries its checks share are traced once per check.
+    """
+    if _SHARED.get() is not None:
+        yield
+        return
+    token = _SHARED.set({})
+    try:
+        yield
+    finally:
+        _SHARED.reset(token)
+
+
+def shared_result(key: tuple, compute: Callable[[], Any], *pinned: object) -> Any:
+    """``compute()``; within a :func:`shared_traces` block, the result (or the :class:`ParameterError`) of
+    its first call with this ``key``.
+
+    ``key`` must identify the result; objects that it names by ``id`` are passed as ``pinned``: the block
+    holds them, so their ids are not reused while it lasts.
+    """
+    memo = _SHARED.get()
+    if memo is None:
+        return compute()
+    if key not in memo:
+        try:
+            memo[key] = (pinned, compute(), None)
+        except ParameterError as error:
+            memo[key] = (pinned, None, error)
+    _, result, error = memo[key]
+    if error is not None:
+        raise error
+    return result
 
 
 @dataclass(frozen=True)
@@ -250,7 +322,17 @@ def _seeds(spec: _Spec) -> np.ndarray:
     return moved[ok]
 
 
-def _trace_component(spec: _Spec, seed: np.ndarray) -> LevelCurve:
+def _trace_component(spec: _Spec, seed: np.ndarray, compiled: CompiledLevel | None) -> LevelCurve:
+    if compiled is not None:
+        options = (spec.max_step, spec.cos_angle, spec.tol)
+        points, closed, status, where = trace_component(
+            compiled, spec.level, spec.t, seed, spec.bounds, options
+        )
+        if status == CRITICAL:
+            _critical(spec, where)
+        if status == TOO_LONG:
+            raise ParameterError("levels", f"a curve of fewer than {MAX_POINTS} vertices", [spec.level])
+        return LevelCurve(points, spec.level, closed, spec.phi, spec.t)
     curve = CurveEquations(
         (spec.phi,), np.array([spec.level]), spec.t, spec.max_step, spec.cos_angle, spec.tol, spec.inside
     )
@@ -276,17 +358,24 @@ def _critical(spec: _Spec, x: np.ndarray) -> None:
 
 
 def closed_levels(
-    phi: ImplicitFunction, level: float, bounds: Any, *, t: float = 0.0, attempts: int = 6
+    phi: ImplicitFunction,
+    level: float,
+    bounds: Any,
+    *,
+    t: float = 0.0,
+    attempts: int = 6,
+    backend: str = "compiled",
 ) -> tuple[tuple[LevelCurve, ...], np.ndarray]:
     """The components of {φ = level}, tracing in the box ``bounds`` ``(2, 2)`` grown twofold (about its
     centre) until none leaves it.
 
     Returns the (closed) curves and the box used ``(2, 2)``; raises :class:`ParameterError` if a component
-    is still open after ``attempts`` enlargements (an unbounded level set).
+    is still open after ``attempts`` enlargements (an unbounded level set). ``backend``: as for
+    :func:`trace_level`.
     """
     b = checked_bounds(bounds, 2)
     for _ in range(attempts):
-        curves = trace_level(phi, level, b, t=t)
+        curves = trace_level(phi, level, b, t=t, backend=backend)
         if all(c.closed for c in curves):
             return curves, b
         centre, width = (b[:, 0] + b[:, 1]) / 2, b[:, 1] - b[:, 0]

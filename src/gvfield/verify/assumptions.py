@@ -25,7 +25,7 @@ import numpy as np
 from .. import validation
 from ..errors import ParameterError
 from ..geometry.continuation import polyline_distance
-from ..geometry.level_curves import LevelCurve, closed_levels, sublevel_bounds, trace_level
+from ..geometry.level_curves import LevelCurve, closed_levels, shared_result, sublevel_bounds, trace_level
 from ..geometry.level_surfaces import lowest_point
 from ..geometry.points import checked_bounds
 from ..model.components import composite_of
@@ -87,7 +87,12 @@ def check_assumptions(system: Any, *, t: float = 0.0, bounds: Any = None) -> tup
 
 
 def boundaries(obstacle: Any, t: float) -> tuple:
-    """The reactive and repulsive curves of an obstacle at time t (empty tuples if not traced closed)."""
+    """The reactive and repulsive curves of an obstacle at time t (empty tuples if not traced closed);
+    found once per :func:`~gvfield.geometry.level_curves.shared_traces` block (once per check)."""
+    return shared_result(("boundaries", id(obstacle), float(t)), lambda: _boundaries(obstacle, t), obstacle)
+
+
+def _boundaries(obstacle: Any, t: float) -> tuple:
     phi = obstacle.reactive
     try:
         box = sublevel_bounds(phi, 0.0, t=t, start=lowest_point(phi, t=t))

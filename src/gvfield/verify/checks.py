@@ -19,6 +19,7 @@ import numpy as np
 from .. import validation
 from ..errors import ParameterError
 from ..geometry.equilibria import find_equilibria
+from ..geometry.level_curves import shared_traces
 from ..geometry.systems import analysed_field
 from ..model.composite import CompositeField
 from ..switching.field import SwitchingField
@@ -70,7 +71,15 @@ def check(system: Any, *, x0: Any = None, times: Any = None, t_final: float = 50
         ``"switching needed"`` if a stable equilibrium lies in a mixed area; else ``"composite field
         suffices"`` (``"switching field suffices"``) when every check holds, ``"conditions not met"`` with
         the failed checks and what to change otherwise.
+
+    Each level set is traced once per call (:func:`~gvfield.geometry.level_curves.shared_traces`): the
+    boundaries that the assumptions, Theorem 1's C.3 and the lemma's indices use, the path's curve.
     """
+    with shared_traces():
+        return _check(system, x0, times, t_final)
+
+
+def _check(system: Any, x0: Any, times: Any, t_final: float) -> Report:
     if isinstance(system, SwitchingField):
         return _switching_report(system, x0)
     composite = analysed_field(system, "assumptions and theorem conditions")  # a baseline: why not

@@ -14,12 +14,14 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
 from ..errors import ParameterError
+from ..geometry.compiled_tracing import compiled_level
 from ..geometry.equilibria import Equilibrium, find_equilibria, search_bounds
 from ..geometry.level_curves import closed_levels, project, sublevel_bounds
 from ..geometry.level_surfaces import AtTime
@@ -27,13 +29,14 @@ from ..geometry.poincare import poincare_index
 from ..geometry.points import grid, newton, unique
 from ..geometry.systems import analysed_field
 from ..model.composite import CompositeField
+from ..model.guiding import GuidingField
 from ..model.hybrid import COMPOSITE
 from ..simulation.simulator import simulate
 from ..switching.field import SwitchingField
 from .assumptions import boundaries
 from .report import Check, advised
 
-__all__ = ["ADVICE", "check_limitation", "check_theorem1", "check_theorem2", "starts"]
+__all__ = ["ADVICE", "backward_flow", "check_limitation", "check_theorem1", "check_theorem2", "starts"]
 
 #: What to change when a condition of a theorem (or the lemma's bookkeeping) fails, by the check's name.
 ADVICE = {
@@ -190,12 +193,37 @@ def _inset_reaches(field: Any, point: np.ndarray, bad: Any, t_final: float = 50.
 
     values, vectors = np.linalg.eig(field.jacobian(point))
     stable = np.real(vectors[:, int(np.argmin(values.real))])
+    backwards = backward_flow(field)
     for sign in (1.0, -1.0):
         start = point + sign * 1e-6 * stable
-        run = solve_ivp(lambda t, x: -field(x), (0.0, t_final), start, rtol=1e-9, atol=1e-12, max_step=0.05)
+        run = solve_ivp(backwards, (0.0, t_final), start, rtol=1e-9, atol=1e-12, max_step=0.05)
         if np.any(bad(run.y.T)):
             return True
     return False
+
+
+def backward_flow(field: Any) -> Callable[[float, np.ndarray], np.ndarray]:
+    """The right-hand side (t, ξ) ↦ −χ(ξ) of the backward flow of a static field, for ``solve_ivp``.
+
+    A static planar :class:`~gvfield.model.guiding.GuidingField` χ = γE∇φ − kφ∇φ is evaluated on φ's
+    compiled (φ, ∇φ) (its kernel part, :func:`~gvfield.geometry.compiled_tracing.compiled_level`, as the
+    level-set tracer uses): one point costs a few µs instead of ~0.1 ms through NumPy, the values agree to
+    round-off. Any other field is called as it is.
+    """
+    compiled = None
+    if isinstance(field, GuidingField) and field.dim == 2 and not field.phi.time_varying and not field.v:
+        compiled = compiled_level(field.phi)
+    if compiled is None:
+        return lambda t, x: -field(x)
+    g, p = compiled.gradient, compiled.params
+    gamma, k = float(field.direction), float(field.k)
+
+    def backwards(t: float, x: np.ndarray) -> np.ndarray:
+        f, gx, gy = g(float(x[0]), float(x[1]), 0.0, p, 0)
+        kf = k * f
+        return np.array([-(gamma * -gy - kf * gx), -(gamma * gx - kf * gy)])
+
+    return backwards
 
 
 def _condition2(composite: CompositeField, i: int, found: list, path_points: list, t: float = 0.0) -> Check:
