@@ -1,7 +1,10 @@
 """Accurate simulation of one trajectory, with exact event handling.
 
-``simulate(system, x0, t_final, robot=SingleIntegrator())`` integrates with scipy's DOP853 (an
-8th-order adaptive Runge–Kutta method with dense output), stepped by :mod:`gvfield.simulation.stepper`. Every
+``simulate(system, x0, t_final, robot=SingleIntegrator())`` integrates with DOP853 (an 8th-order adaptive
+Runge–Kutta method with dense output): scipy's, stepped by :mod:`gvfield.simulation.stepper` (the Python
+reference, ``engine="python"``), or the same algorithm compiled (:mod:`gvfield.simulation.dop853`, the
+default ``engine="compiled"``) wherever it applies — a single integrator on a composite field — with the
+same steps to rounding and the same events (:mod:`gvfield.simulation.compiled_segment`). Every
 mode switch of a hybrid field and every crossing of a reactive or repulsive boundary is an event
 function whose zero is located on the accepted step's dense output — never decided inside the
 right-hand side, never at rejected trial stages. At a switch the integration restarts from the located
@@ -24,12 +27,16 @@ from .. import validation
 from ..errors import ParameterError, SingularPointError
 from ..model.composite import CompositeField
 from ..model.hybrid import Guard, HybridField, Mode, SingleMode
+from .compiled_segment import compiled_reason, integrate_compiled
 from .metrics import Metrics, compute_metrics
 from .robots import Robot, SingleIntegrator
 from .status import STATUSES, Status
 from .stepper import Crossing, EventFunction, Segment, integrate_segment
 
-__all__ = ["STATUSES", "Event", "Trajectory", "simulate"]
+__all__ = ["ENGINES", "STATUSES", "Event", "Trajectory", "simulate"]
+
+#: The integrators of :func:`simulate`: the compiled DOP853 core and scipy's, stepped from Python.
+ENGINES = ("compiled", "python")
 
 _MAX_SEGMENTS = 100_000
 #: Inner points of each step where guards are also looked at: a step can pass through an ε_o ball.
@@ -67,6 +74,9 @@ class Trajectory:
         and what to try.
     metrics
         The trajectory's figures (:class:`~gvfield.simulation.metrics.Metrics`).
+    engine
+        The integrator that ran it, one of :data:`ENGINES` (``"python"`` where the compiled one was asked
+        for but does not apply).
     """
 
     t: np.ndarray
@@ -76,6 +86,7 @@ class Trajectory:
     status: Status
     message: str
     metrics: Metrics
+    engine: str = "python"
 
     @property
     def final_state(self) -> np.ndarray:
@@ -99,6 +110,7 @@ class _Run:
     composite: CompositeField
     robot: Robot
     options: dict
+    engine: str = "python"
     pieces: list = field(default_factory=list)  # (times, states, mode) per integration segment
     events: list = field(default_factory=list)
     switch_times: list = field(default_factory=list)
@@ -177,6 +189,7 @@ def simulate(
     stall_speed: float = 1e-6,
     stall_time: float = 5.0,
     output_dt: float = 0.01,
+    engine: str = "compiled",
 ) -> Trajectory:
     """Integrate one trajectory of a composite or switching field.
 
@@ -200,12 +213,23 @@ def simulate(
         A trajectory whose speed stays below ``stall_speed`` over the last ``stall_time`` has stalled.
     output_dt
         Spacing of the uniform output grid (added to the solver's steps and the events).
+    engine
+        ``"compiled"`` (default): the compiled DOP853 core (:mod:`gvfield.simulation.dop853`) for a
+        :class:`~gvfield.simulation.robots.SingleIntegrator` on a
+        :class:`~gvfield.model.composite.CompositeField` (static or moving obstacles, any dimension) —
+        everything else (switching fields, baselines, cars) goes through the Python stepper automatically
+        (``Trajectory.engine`` says which ran). ``"python"``: scipy's DOP853 stepped from Python
+        (:mod:`gvfield.simulation.stepper`), the reference. Both take the same steps to rounding (scipy sums
+        the stages with BLAS, so long runs drift apart within the tolerances) and locate the same events.
+        Where the field is not finite the compiled core ends with ``max_steps`` ("the solver failed"), the
+        Python stepper raises the field's ``EvaluationError``.
 
     Returns
     -------
     Trajectory
     """
     robot = SingleIntegrator() if robot is None else robot
+    validation.choice("engine", engine, ENGINES)
     hybrid, composite = _as_hybrid(system)
     state, t_end = _validate_arguments(hybrid, x0, t_final, robot)
     for name, value in (("rtol", rtol), ("atol", atol), ("max_step", max_step), ("output_dt", output_dt)):
@@ -218,7 +242,8 @@ def simulate(
         "max_steps": int(max_steps),
         "output_dt": output_dt,
     }
-    run = _Run(hybrid, composite, robot, options)
+    compiled = engine == "compiled" and compiled_reason(system, robot) is None
+    run = _Run(hybrid, composite, robot, options, "compiled" if compiled else "python")
     mode = hybrid.initial_mode(robot.position(state), 0.0)
     status, message = _integrate(run, state, t_end, mode)
     return _finish(run, status, message, t_end, stall_speed, stall_time)
@@ -231,7 +256,7 @@ def _integrate(run: _Run, state: np.ndarray, t_end: float, mode: Mode) -> tuple[
         events = boundary + _guard_events(run, run.system.guards(mode)) + _heading_events(run, mode)
         options = {**run.options, "max_steps": run.options["max_steps"] - run.steps}
         try:
-            integrate_segment(run.rhs(mode), t, state, t_end, events, options, segment, restart=t > 0.0)
+            _segment(run, mode, t, state, t_end, events, options, segment)
         except _Stop as stop:
             _record(run, segment, mode)
             return _stopped(run, stop)
@@ -260,6 +285,24 @@ def _integrate(run: _Run, state: np.ndarray, t_end: float, mode: Mode) -> tuple[
             "scenario (Theorem 1), or use a switching field"
         )
     return Status.MAX_STEPS, f"more than {_MAX_SEGMENTS} integration segments: the switching does not settle"
+
+
+def _segment(run: _Run, mode: Mode, t: float, state: np.ndarray, t_end: float, *rest: Any) -> None:
+    """One segment by the run's engine (``rest``: events, options, segment); the compiled core's stop at a
+    singular point is raised as the stepper's."""
+    events, options, segment = rest
+    if run.engine == "python":
+        integrate_segment(run.rhs(mode), t, state, t_end, events, options, segment, restart=t > 0.0)
+        return
+    integrate_compiled(run.composite, t, state, t_end, options, segment, restart=t > 0.0)
+    if segment.end == "stopped":
+        t_stop, y_stop = segment.stop
+        try:
+            run.composite.at(y_stop, t_stop)
+            detail = "the compiled field flagged a singular point"
+        except SingularPointError as error:
+            detail = str(error)
+        raise _Stop(Status.REACHED_SINGULAR_SET, t_stop, y_stop, detail)
 
 
 def _heading_events(run: _Run, mode: Mode) -> list[EventFunction]:
@@ -331,7 +374,7 @@ def _stopped(run: _Run, stop: _Stop) -> tuple[Status, str]:
 def _record(run: _Run, segment: Segment, mode: Mode) -> None:
     """Keep a segment's samples and its logged boundary crossings."""
     run.steps += segment.steps
-    if segment.times:
+    if len(segment.times):
         run.pieces.append((np.array(segment.times), np.array(segment.states), mode))
     for crossing in segment.crossings:
         label = crossing.event.label
@@ -352,7 +395,10 @@ def _finish(
     times = np.concatenate([p[0] for p in run.pieces])
     states = np.concatenate([p[1] for p in run.pieces])
     sigma = np.concatenate([np.full(len(p[0]), p[2].sigma) for p in run.pieces])
-    positions = np.array([run.robot.position(s) for s in states])
+    if isinstance(run.robot, SingleIntegrator):
+        positions = states
+    else:
+        positions = np.array([run.robot.position(s) for s in states])
     stalled = status == Status.COMPLETED and _stalled(run, stall_speed, stall_time)
     if stalled:
         status = Status.STALLED
@@ -363,7 +409,7 @@ def _finish(
         )
     metrics = _metrics(run, times, positions, sigma, stalled)
     events = tuple(sorted(run.events, key=lambda e: e.t))
-    return Trajectory(times, states, sigma, events, status, message, metrics)
+    return Trajectory(times, states, sigma, events, status, message, metrics, run.engine)
 
 
 def _stalled(run: _Run, speed: float, window: float) -> bool:

@@ -64,6 +64,7 @@ class Segment:
     end: str = "running"  # "t_end", "event", "max_steps", "failed", "stopped"
     message: str = ""
     steps: int = 0
+    stop: tuple | None = None  # "stopped" by the compiled core: (t, y) where the right-hand side stopped
 
 
 def _crossed(g_old: float, g_new: float, direction: int) -> bool:

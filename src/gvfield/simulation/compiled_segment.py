@@ -1,0 +1,125 @@
+"""One integration segment of :func:`~gvfield.simulate` on the compiled DOP853 (internal to the simulator).
+
+:func:`integrate_compiled` is :func:`gvfield.simulation.stepper.integrate_segment` for a single integrator
+on a :class:`~gvfield.model.composite.CompositeField` (static or moving obstacles, ℝⁿ): the same algorithm
+(scipy's DOP853, events located by Brent's method on the dense output of accepted steps) run by
+:func:`gvfield.simulation.dop853.integrate` on the field's compiled callbacks
+(:func:`gvfield.simulation.dop853_callbacks.composite_callbacks`: ξ̇ = χ_c(ξ, t) and the four boundary
+events of each obstacle, in the simulator's order). It fills the same
+:class:`~gvfield.simulation.stepper.Segment` — samples (start, step ends, the output grid inside the
+steps, the event), crossings labelled ``(kind, obstacle)``, steps, how it ended — so the simulator
+treats both alike.
+
+How the compiled statuses map to the stepper's ends:
+
+- ``COMPLETED`` → ``"t_end"``, ``EVENT`` (entering a closed repulsive area) → ``"event"``,
+  ``MAX_STEPS`` → ``"max_steps"``;
+- ``STOPPED`` (the right-hand side met a singular point of the field) → ``"stopped"``, with the (t, y) of
+  that evaluation in ``Segment.stop`` (the stepper raises from the right-hand side there);
+- ``STEP_TOO_SMALL`` and ``NONFINITE`` → ``"failed"`` with scipy's message. Where the field is not finite
+  the compiled path rejects the step (scipy's rule for a NaN error estimate) and ends ``"failed"``; the
+  Python path raises the field's :class:`~gvfield.errors.EvaluationError` from ``field.at`` instead.
+"""
+
+from __future__ import annotations
+
+import weakref
+from typing import Any
+
+import numpy as np
+
+from ..model.composite import CompositeField
+from .dop853 import SegmentEnd, integrate
+from .dop853_callbacks import CompositeCallbacks, composite_callbacks
+from .robots import SingleIntegrator
+from .stepper import Crossing, EventFunction, Segment
+
+__all__ = ["compiled_reason", "integrate_compiled"]
+
+#: scipy's DOP853 message when the step falls below the spacing of t (also where the field is not finite).
+TOO_SMALL_STEP = "Required step size is less than spacing between numbers."
+
+_ENDS = {
+    SegmentEnd.COMPLETED: "t_end",
+    SegmentEnd.EVENT: "event",
+    SegmentEnd.MAX_STEPS: "max_steps",
+    SegmentEnd.STEP_TOO_SMALL: "failed",
+    SegmentEnd.NONFINITE: "failed",
+    SegmentEnd.STOPPED: "stopped",
+}
+
+
+def compiled_reason(system: Any, robot: Any) -> str | None:
+    """Why ``simulate(system, …, robot=robot)`` cannot run on the compiled core (None: it can).
+
+    The compiled core runs a :class:`~gvfield.simulation.robots.SingleIntegrator` on a
+    :class:`~gvfield.model.composite.CompositeField`; switching fields, baselines and cars go through the
+    Python stepper.
+    """
+    if type(robot) is not SingleIntegrator:
+        return f"the robot {type(robot).__name__} (only a single integrator is compiled)"
+    if type(system) is not CompositeField:
+        return f"the system {type(system).__name__} (only a CompositeField is compiled: no guards)"
+    return None
+
+
+def _not_evaluated(t: float, y: np.ndarray) -> float:
+    raise AssertionError("a compiled event's label is not evaluated in Python")
+
+
+#: id(field) → its callbacks, dropped when the field is collected (a field need not be hashable).
+_CALLBACKS: dict[int, tuple[CompositeCallbacks, tuple[EventFunction, ...]]] = {}
+
+
+def _callbacks(field: CompositeField) -> tuple[CompositeCallbacks, tuple[EventFunction, ...]]:
+    """The field's compiled callbacks and one labelled :class:`EventFunction` per event (memoized)."""
+    found = _CALLBACKS.get(id(field))
+    if found is None:
+        callbacks = composite_callbacks(field)
+        events = callbacks.events
+        labels = tuple(
+            EventFunction(_not_evaluated, int(d), bool(terminal), label)
+            for d, terminal, label in zip(events.directions, events.terminal, callbacks.labels, strict=True)
+        )
+        found = _CALLBACKS[id(field)] = (callbacks, labels)
+        weakref.finalize(field, _CALLBACKS.pop, id(field), None)
+    return found
+
+
+def integrate_compiled(
+    field: CompositeField,
+    t0: float,
+    y0: np.ndarray,
+    t_end: float,
+    options: dict,
+    segment: Segment,
+    restart: bool = False,
+) -> Segment:
+    """Integrate ξ̇ = χ_c(ξ, t) from ``(t0, y0)`` as :func:`~gvfield.simulation.stepper.integrate_segment`.
+
+    ``options``: ``rtol``, ``atol``, ``max_step``, ``max_steps``, ``output_dt``. Fills ``segment``: samples
+    ``times`` ``(N,)`` and ``states`` ``(N, n)`` (arrays), ``crossings``, ``steps``, ``end`` and ``message``;
+    for ``end == "stopped"``, ``stop`` = (t, y) where the field is singular.
+    """
+    callbacks, labels = _callbacks(field)
+    result = integrate(
+        callbacks.rhs, t0, y0, t_end,
+        params=callbacks.params, events=callbacks.events, restart=restart, rtol=options["rtol"],
+        atol=options["atol"], max_step=options["max_step"], max_steps=max(int(options["max_steps"]), 0),
+    )  # fmt: skip
+    segment.times, segment.states = result.samples(options["output_dt"])
+    segment.steps = result.steps
+    segment.crossings.extend(
+        Crossing(float(t), np.array(y), labels[k], bool(fired))
+        for t, y, k, fired in zip(
+            result.event_t, result.event_y, result.event_index, result.event_fired, strict=True
+        )
+    )
+    segment.end = _ENDS[result.status]
+    if result.status == SegmentEnd.MAX_STEPS:
+        segment.message = f"{result.steps} steps"
+    elif segment.end == "failed":
+        segment.message = TOO_SMALL_STEP
+    elif result.status == SegmentEnd.STOPPED:
+        segment.stop = (result.stop_t, np.array(result.stop_y))
+    return segment
