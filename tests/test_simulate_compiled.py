@@ -129,6 +129,14 @@ def test_what_the_core_cannot_run_goes_through_the_stepper(case):
     assert (compiled.status, compiled.message) == (python.status, python.message)
 
 
+def test_read_only_inputs_are_accepted():
+    """A scenario's start can be a read-only array (another numba type than the kernel's)."""
+    x0 = np.array([2.0, 2.0])
+    x0.flags.writeable = False
+    compiled, python = runs(sim(), x0, 0.5)
+    assert_same(compiled, python)
+
+
 def test_the_default_engine_is_compiled_and_a_bad_engine_names_it():
     assert simulate(sim(), (2.0, 2.0), 0.1).engine == "compiled"
     with pytest.raises(ParameterError, match="engine"):

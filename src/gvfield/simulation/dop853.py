@@ -127,7 +127,7 @@ class EventSet:
         if samples.shape != (m,) or np.any(samples < 0):
             raise ParameterError("events.samples", f"{m} counts ≥ 0, one for each direction", self.samples)
         object.__setattr__(self, "directions", directions)
-        object.__setattr__(self, "terminal", np.ascontiguousarray(terminal, dtype=np.bool_))
+        object.__setattr__(self, "terminal", np.array(terminal, dtype=np.bool_, order="C"))
         object.__setattr__(self, "samples", samples)
         object.__setattr__(self, "params", _vector("events.params", self.params))
         _compiled("events.function", self.function)  # compiles it, or says why it cannot be compiled
@@ -241,7 +241,7 @@ def _integers(name: str, value: Any) -> np.ndarray:
     array = np.asarray(value)
     if array.ndim != 1 or (array.size and array.dtype.kind not in "iub"):
         raise ParameterError(name, "a sequence of integers", value)
-    return np.ascontiguousarray(array, dtype=np.int64)
+    return np.array(array, dtype=np.int64, order="C")  # a writable copy: the kernel takes no read-only array
 
 
 def _vector(name: str, value: Any) -> np.ndarray:
@@ -251,7 +251,7 @@ def _vector(name: str, value: Any) -> np.ndarray:
         raise ParameterError(name, "a vector of numbers", value) from None
     if array.ndim != 1:
         raise ParameterError(name, "a vector of numbers", value)
-    return np.ascontiguousarray(array)
+    return np.array(array, order="C")  # a writable copy (a read-only array has another numba type)
 
 
 class _Address(WrapperAddressProtocol):
@@ -313,7 +313,7 @@ def _options(y0: np.ndarray, t0: float, t_end: float, options: dict) -> tuple:
         raise ParameterError("atol", f"a number ≥ 0 or {len(y0)} of them", options["atol"])
     if np.any(atol < 0):
         raise ParameterError("atol", "≥ 0", options["atol"])
-    atol = np.ascontiguousarray(np.broadcast_to(atol, y0.shape), dtype=float)
+    atol = np.array(np.broadcast_to(atol, y0.shape), dtype=float, order="C")
     max_step = _number("max_step", options["max_step"], 0.0)
     first = options["first_step"]
     first_step = 0.0 if first is None else _number("first_step", first, 0.0, t_end - t0)
