@@ -16,14 +16,17 @@ formulas, evaluated in another order).
 
 (φ, ∇φ) is the function's kernel part's ``<name>_g(x0, x1, t, p, o)`` (:mod:`gvfield.kernels.parts`), from
 its shared, disk-cached module (:func:`gvfield.kernels.shared.part_module`, the one the field kernels
-import). Design, measured on this machine: the tracer is compiled **once** (and cached on disk, in the
-kernel cache, as a generated module of :mod:`gvfield.kernels.shared`) for a numba *first-class function*
-argument of the type of every planar ``_g`` — ``(float64, float64, float64, float64[::1], int64) ->
-UniTuple(float64, 3)`` — and takes the part's function at run time. A never-seen structure then compiles
-nothing for tracing beyond its own ``_g`` (which its field kernel needs anyway); the alternative, a
-generated tracer module per part importing its ``_g`` (inlined by LLVM), would compile the tracer again
-for every structure (~1 s) to save the indirect call (~8 ns of a ~50 ns evaluation: a trace of 300
-vertices takes ~0.1 ms either way). A call converts the dispatcher to a function pointer (~60 µs).
+import). Design — the tracer is compiled **once** (and cached on disk, in the kernel cache, as a generated
+module of :mod:`gvfield.kernels.shared`) for a numba *first-class function* argument of the type of every
+planar ``_g``, ``(float64, float64, float64, float64[::1], int64) -> UniTuple(float64, 3)``, and takes the
+part's function at run time. Measured on this machine (2 cores, under load), cold kernel cache: the tracer
+compiles in ~1 s once per cache, then a never-seen structure costs ~0.01 s beyond its own ``_g`` (which its
+field kernel compiles anyway). The alternative, a generated tracer module per part that imports its ``_g``
+(inlined by LLVM), compiled in ~1.2 s for *every* new structure, to save the indirect calls: a march of
+~300 vertices takes ~0.07 ms here against ~0.03 ms inlined, while a whole
+:func:`~gvfield.geometry.level_curves.trace_level` takes ~2–6 ms (its seeds) either way. The vertices are
+written to a buffer the caller allocates with room for the longest curve (untouched pages cost nothing):
+growing an array inside the compiled loop made it compile 7× slower.
 """
 
 from __future__ import annotations
@@ -97,51 +100,43 @@ def _passes(s0, s1, x0, x1, y0, y1):
 
 
 @_jit
-def _append(points, count, y0, y1):
-    if count == points.shape[0]:
-        grown = np.empty((2 * count, 2))
-        grown[:count] = points
-        points = grown
-    points[count, 0] = y0
-    points[count, 1] = y1
-    return points
-
-
-@_jit
-def march(g, p, o, t, level, s0, s1, sign, max_step, cos_angle, tol, box, max_points):
-    # (vertices (k, 2), k, closed, status, x0, x1 where critical): continuation.march compiled
-    points = np.empty((256, 2))
+def march(g, p, o, t, level, s0, s1, sign, max_step, cos_angle, tol, box, points):
+    # continuation.march compiled: the vertices go to points (its length is the most allowed); returns
+    # (their count, closed, status, x0, x1 where critical)
+    max_points = points.shape[0]
     points[0, 0] = s0
     points[0, 1] = s1
     count = 1
     f, gx, gy = g(s0, s1, t, p, o)
     ok, t00, t01 = _tangent(gx, gy, sign)
     if not ok:
-        return points, count, False, 1, s0, s1
+        return count, False, 1, s0, s1
     x0, x1, tau0, tau1, h, walked = s0, s1, t00, t01, max_step / 4, 0.0
     while count < max_points:
         a0, a1 = s0 - x0, s1 - x1
         gap = math.sqrt(a0 * a0 + a1 * a1)
         heading = a0 * tau0 + a1 * tau1 >= 0.8 * gap and tau0 * t00 + tau1 * t01 > 0.5
         if walked > 2 * gap and gap <= h and heading:
-            return points, count, True, 0, x0, x1
+            return count, True, 0, x0, x1
         ok, y0, y1, n0, n1 = _step(g, p, o, t, level, tol, cos_angle, x0, x1, tau0, tau1, h, sign)
         if not ok:
             h /= 2
             if h < 1e-9 * max_step:
-                return points, count, False, 1, x0, x1
+                return count, False, 1, x0, x1
             continue
         tau0, tau1 = n0, n1
         if not (box[0] <= y0 <= box[1] and box[2] <= y1 <= box[3]):
-            points = _append(points, count, y0, y1)
-            return points, count + 1, False, 0, x0, x1
+            points[count, 0] = y0
+            points[count, 1] = y1
+            return count + 1, False, 0, x0, x1
         if walked > 2 * h and _passes(s0, s1, x0, x1, y0, y1):
-            return points, count, True, 0, x0, x1
+            return count, True, 0, x0, x1
         walked += math.sqrt((y0 - x0) * (y0 - x0) + (y1 - x1) * (y1 - x1))
-        points = _append(points, count, y0, y1)
+        points[count, 0] = y0
+        points[count, 1] = y1
         count += 1
         x0, x1, h = y0, y1, min(1.5 * h, max_step)
-    return points, count, False, 2, x0, x1
+    return count, False, 2, x0, x1
 """.replace("NEWTON", str(NEWTON_STEPS))
 
 _ARRAY = types.Array(types.float64, 1, "C")
@@ -150,7 +145,21 @@ GRADIENT_2D = types.FunctionType(
     types.UniTuple(types.float64, 3)(types.float64, types.float64, types.float64, _ARRAY, types.int64)
 )
 _F = types.float64
-_SIGNATURE = (GRADIENT_2D, _ARRAY, types.int64, _F, _F, _F, _F, _F, _F, _F, _F, _ARRAY, types.int64)
+_SIGNATURE = (
+    GRADIENT_2D,
+    _ARRAY,
+    types.int64,
+    _F,
+    _F,
+    _F,
+    _F,
+    _F,
+    _F,
+    _F,
+    _F,
+    _ARRAY,
+    types.Array(_F, 2, "C"),
+)
 
 
 @functools.cache
@@ -210,16 +219,15 @@ def trace_component(
     march = _march()
     max_step, cos_angle, tol = (float(v) for v in options)
     box = np.ascontiguousarray(bounds, dtype=float).ravel()
-    s0, s1 = float(seed[0]), float(seed[1])
     g, p = level_function.gradient, level_function.params
-    common = (float(level), s0, s1)
-    forward, count, closed, status, w0, w1 = march(
-        g, p, 0, float(t), *common, 1.0, max_step, cos_angle, tol, box, MAX_POINTS
+    common = (float(level), float(seed[0]), float(seed[1]))
+    forward = np.empty((MAX_POINTS, 2))  # untouched pages cost nothing: room for the longest curve
+    count, closed, status, w0, w1 = march(
+        g, p, 0, float(t), *common, 1.0, max_step, cos_angle, tol, box, forward
     )
     if status != OK or closed:
-        return forward[:count], closed, status, np.array([w0, w1])
-    backward, back, _, status, w0, w1 = march(
-        g, p, 0, float(t), *common, -1.0, max_step, cos_angle, tol, box, MAX_POINTS
-    )
+        return forward[:count].copy(), closed, status, np.array([w0, w1])
+    backward = np.empty((MAX_POINTS, 2))
+    back, _, status, w0, w1 = march(g, p, 0, float(t), *common, -1.0, max_step, cos_angle, tol, box, backward)
     points = np.concatenate([backward[back - 1 : 0 : -1], forward[:count]])
     return points, False, status, np.array([w0, w1])
