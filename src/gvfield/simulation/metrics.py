@@ -81,11 +81,12 @@ def _decreasing_outside(path_error: np.ndarray, outside: np.ndarray) -> bool:
 
 def _largest_rise(path_error: np.ndarray, outside: np.ndarray) -> float:
     """max over the runs of consecutive samples outside, of |φ|(t) − min of |φ| earlier in the run."""
-    rise, lowest = 0.0, np.inf
-    for value, out in zip(path_error, outside, strict=True):
-        lowest = min(lowest, value) if out else np.inf
-        rise = max(rise, value - lowest) if out else rise
-    return float(rise)
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], np.asarray(outside, dtype=np.int8), [0]])))
+    rise = 0.0
+    for start, stop in zip(edges[::2], edges[1::2], strict=True):  # each run of samples outside
+        run = path_error[start:stop]
+        rise = max(rise, float(np.max(run - np.minimum.accumulate(run))))
+    return rise
 
 
 def _dwell(switch_times: Sequence[float]) -> float:
