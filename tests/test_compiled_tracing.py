@@ -76,6 +76,16 @@ def test_open_curves_are_followed_both_ways_and_clipped_at_the_box() -> None:
     assert not wave.closed
 
 
+def test_an_rbf_interpolant_and_a_moving_function_at_a_time() -> None:
+    angles = np.linspace(0.0, 2 * np.pi, 12, endpoint=False)
+    samples = np.stack([1.5 * np.cos(angles), np.sin(angles)], axis=-1)
+    (curve,) = same_curves(Implicit.rbf(samples), 0.0, [(-3.0, 3.0), (-3.0, 3.0)])
+    assert np.max(curve.distance(samples)) <= 1e-3  # through the samples, to a chord's sagitta
+    moving = Implicit("(x - t)**2 + y**2 - 1")
+    (curve,) = same_curves(moving, 0.0, [(-3.0, 3.0), (-3.0, 3.0)], t=0.7)
+    assert np.allclose(np.hypot(curve.points[:, 0] - 0.7, curve.points[:, 1]), 1.0)
+
+
 def test_both_backends_refuse_a_level_they_cannot_follow_alike() -> None:
     # scaled by 10⁶, |φ − L| ≤ 1e-12 is out of reach of round-off: the corrector fails everywhere
     phi = Implicit("1000000*(x**2/9 + y**2 - 1)")
