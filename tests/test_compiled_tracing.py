@@ -38,7 +38,7 @@ def same_curves(phi, level: float, bounds, **options) -> tuple:
         assert a.points.shape == b.points.shape
         scale = 1.0 + np.abs(b.points).max()
         assert np.abs(a.points - b.points).max() <= 1e-12 * scale
-        values = phi.value(a.points)
+        values = phi.value(a.points, options.get("t", 0.0))
         assert np.abs(values - level).max() <= 1e-12 * (1.0 + abs(level))  # the vertices lie on the level
     return compiled
 
