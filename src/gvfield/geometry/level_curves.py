@@ -5,11 +5,13 @@ sign changes of φ − L on a grid seed the components, and each component is fo
 continuation (:mod:`gvfield.geometry.continuation`) — a step h along the unit tangent τ = E∇φ/‖∇φ‖
 (counter-clockwise around {φ < L}), then Newton's method back onto the level,
 ξ ← ξ − (φ(ξ) − L)∇φ/‖∇φ‖², to round-off — with the step adapted so that τ turns by at most
-``max_angle`` per step. A component that leaves the box is returned open, clipped at the box.
-:func:`closed_levels` grows the box until no component leaves it, :func:`sublevel_bounds` finds a box
-around a bounded sublevel set. The result, a :class:`LevelCurve`, is a traced curve (a polyline); the
-zeros of a function along it and its intersections with another level are in
-:mod:`gvfield.geometry.curve_zeros`.
+``max_angle`` per step. A component that leaves the box is returned open, clipped at the box. The
+continuation runs compiled, on φ's kernel part (:mod:`gvfield.geometry.compiled_tracing`), or in NumPy
+(``backend="numpy"``, the reference): the same vertices to round-off. Within a :func:`shared_traces` block
+(a whole :func:`gvfield.verify.checks.check`) each level set is traced once. :func:`closed_levels` grows
+the box until no component leaves it, :func:`sublevel_bounds` finds a box around a bounded sublevel set.
+The result, a :class:`LevelCurve`, is a traced curve (a polyline); the zeros of a function along it and its
+intersections with another level are in :mod:`gvfield.geometry.curve_zeros`.
 
 Completeness holds when no component is smaller than a grid cell or closer than a quarter cell to
 another.
