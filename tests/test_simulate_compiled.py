@@ -12,12 +12,17 @@ from functools import cache
 
 import numpy as np
 import pytest
-from helpers import sim
+from helpers import lifted_switching, sim
 
-from gvfield import CompositeField, Implicit, ParameterError, circle
-from gvfield.paper import SIMULATION3_START, simulation2_switching, simulation3
+from gvfield import CompositeField, Implicit, ParameterError, SwitchingField, circle
+from gvfield.baselines import WeightedBlend
+from gvfield.model.hybrid import COMPOSITE, Mode
+from gvfield.paper import SIMULATION2_STARTS, SIMULATION3_START, simulation2, simulation3
+from gvfield.scenario import builtin_scenario
+from gvfield.simulation.dop853 import SegmentEnd, integrate
 from gvfield.simulation.robots import Unicycle
 from gvfield.simulation.simulator import Trajectory, simulate
+from gvfield.simulation.switching_callbacks import mode_callbacks, switching_module
 
 OUTPUT_DT = 0.01
 
@@ -113,10 +118,10 @@ def test_a_steep_unscaled_field_takes_the_steppers_steps():
     assert_same(compiled, python)
 
 
-@pytest.mark.parametrize("case", ["switching", "car"])
+@pytest.mark.parametrize("case", ["baseline", "car"])
 def test_what_the_core_cannot_run_goes_through_the_stepper(case):
-    if case == "switching":
-        system, x0, options = simulation2_switching(), (2.0, 0.0), {}
+    if case == "baseline":
+        system, x0, options = WeightedBlend(sim(), decay=0.3), (2.0, 2.0), {}
     else:
         system, x0, options = sim(), (2.0, 2.0, 0.0), {"robot": Unicycle(speed=1.0, k_theta=3.0)}
     compiled, python = runs(system, x0, 3.0, **options)
@@ -141,3 +146,92 @@ def test_the_default_engine_is_compiled_and_a_bad_engine_names_it():
     assert simulate(sim(), (2.0, 2.0), 0.1).engine == "compiled"
     with pytest.raises(ParameterError, match="engine"):
         simulate(sim(), (2.0, 2.0), 1.0, engine="fortran")
+
+
+# -- the switching automaton (Simulation II, eq. eqswitch) ---------------------------------------------
+def switches(run: Trajectory) -> list[tuple[float, str]]:
+    return [(e.t, e.kind) for e in run.events if e.kind.startswith("switch:")]
+
+
+@cache
+def simulation2_scenario():
+    return builtin_scenario("simulation2")
+
+
+@pytest.mark.parametrize("start", range(3))
+def test_simulation2_switching_is_the_steppers_automaton(start):
+    """The built-in scenario's starts: every lap around the path re-enters the band (mode 2) and leaves
+    into the ε_o ball, so the comparison covers several switches each way (no Zeno: as many, as spaced)."""
+    scenario = simulation2_scenario()
+    assert type(scenario.system) is SwitchingField
+    np.testing.assert_array_equal(scenario.initial[start], SIMULATION2_STARTS[start])
+    compiled, python = runs(scenario.system, scenario.initial[start], scenario.t_final)
+    assert compiled.status == "completed"
+    kinds = [kind for _, kind in switches(python)]
+    assert kinds.count("switch:enter_band_outer") >= 3 and kinds.count("switch:leave_into_ball") >= 3
+    assert len(switches(compiled)) == len(switches(python))
+    assert np.min(np.diff([t for t, _ in switches(compiled)])) > 0.1
+    assert set(compiled.sigma) == {1, 2}
+    assert_same(compiled, python)
+
+
+def test_the_lifted_switching_field_in_space_is_the_steppers_automaton():
+    """Simulation II lifted to ℝ³ (the plane z = 0 invariant; bypass vector v = e_z): mode 2 with ⊗(∇φ, v)."""
+    compiled, python = runs(lifted_switching(), (*SIMULATION2_STARTS[0], 0.0), 25.0)
+    assert compiled.status == "completed" and len(switches(python)) >= 4
+    assert_same(compiled, python)
+
+
+@cache
+def normalized_switching() -> SwitchingField:
+    return SwitchingField(simulation2(), epsilon=0.1, delta=0.5, k_delta=0.4, normalized=True)
+
+
+def test_a_normalized_perturbed_field_is_the_steppers_automaton():
+    compiled, python = runs(normalized_switching(), SIMULATION2_STARTS[1], 25.0)
+    assert compiled.status == "completed" and len(switches(python)) >= 2
+    assert_same(compiled, python)
+
+
+@pytest.mark.parametrize("case", ["planar", "normalized", "spatial"])
+def test_the_compiled_perturbed_field_is_the_switching_fields(case):
+    """perturbed_rhs is χ_Rδ = γ⊗(∇φ, v…) − k_δ(φ − δ)∇φ of SwitchingField.perturbed, in mode 2."""
+    system = {"planar": simulation2_scenario().system, "normalized": normalized_switching()}.get(case)
+    system = lifted_switching() if system is None else system
+    callbacks = mode_callbacks(system, switching_module(system), Mode(2, 0))
+    points = np.random.default_rng(3).uniform(-3, 3, (50, system.dim))
+    out = np.empty(system.dim)
+    for x in points:
+        assert callbacks.rhs(0.0, x, callbacks.params, out) == 0
+        np.testing.assert_allclose(out, system.perturbed(0, x), rtol=1e-12, atol=1e-12)
+
+
+def test_the_normalized_perturbed_field_stops_where_it_vanishes():
+    """At the critical point (0, −1) of φ, ∇φ = 0: χ_Rδ = 0, the normalized field is undefined (code 1)."""
+    system = normalized_switching()
+    with pytest.raises(Exception, match="undefined"):
+        system.perturbed(0, np.array([0.0, -1.0]))
+    callbacks = mode_callbacks(system, switching_module(system), Mode(2, 0))
+    result = integrate(callbacks.rhs, 0.0, [0.0, -1.0], 1.0, params=callbacks.params)
+    assert result.status == SegmentEnd.STOPPED and result.stop_code == 1
+
+
+def test_the_guards_are_the_modes_events_in_the_steppers_order():
+    system = simulation2_scenario().system
+    module = switching_module(system)
+    one, two = mode_callbacks(system, module, COMPOSITE), mode_callbacks(system, module, Mode(2, 0))
+    assert one.labels[4:] == system.guards(COMPOSITE) and two.labels[4:] == system.guards(Mode(2, 0))
+    s = system.switching[0]
+    q = s.exits[0] + 0.5 * s.eps_o * np.array([0.6, 0.8])  # inside the exit ball
+    out = np.empty(one.events.count)
+    one.events.function(0.0, q, one.events.params, out)
+    phi = float(system.composite.obstacles[0].reactive.value(q))
+    np.testing.assert_allclose(out[4:], [phi - s.level - s.epsilon, phi - s.level + s.epsilon], atol=1e-12)
+    out = np.empty(two.events.count)
+    two.events.function(0.0, q, two.events.params, out)
+    np.testing.assert_allclose(out[4:], [phi, 0.25 * s.eps_o**2 - s.eps_o**2], atol=1e-12)
+    condition = two.events.condition
+    assert condition(0.0, q, two.events.params, 4) == 1  # in the ball
+    assert condition(0.0, q, two.events.params, 5) == (1 if phi >= 0.0 else 0)
+    far = s.exits[0] + 2 * s.eps_o
+    assert condition(0.0, far, two.events.params, 4) == 0

@@ -1,14 +1,16 @@
 """One integration segment of :func:`~gvfield.simulate` on the compiled DOP853 (internal to the simulator).
 
 :func:`integrate_compiled` is :func:`gvfield.simulation.stepper.integrate_segment` for a single integrator
-on a :class:`~gvfield.model.composite.CompositeField` (static or moving obstacles, ℝⁿ): the same algorithm
-(scipy's DOP853, events located by Brent's method on the dense output of accepted steps) run by
-:func:`gvfield.simulation.dop853.integrate` on the field's compiled callbacks
-(:func:`gvfield.simulation.dop853_callbacks.composite_callbacks`: ξ̇ = χ_c(ξ, t) and the four boundary
-events of each obstacle, in the simulator's order). It fills the same
+on a :class:`~gvfield.model.composite.CompositeField` (static or moving obstacles, ℝⁿ) or in one mode of a
+:class:`~gvfield.switching.field.SwitchingField`: the same algorithm (scipy's DOP853, events located by
+Brent's method on the dense output of accepted steps) run by :func:`gvfield.simulation.dop853.integrate` on
+the field's compiled callbacks (:func:`gvfield.simulation.dop853_callbacks.composite_callbacks`: ξ̇ = χ_c(ξ, t)
+and the four boundary events of each obstacle, in the simulator's order;
+:func:`gvfield.simulation.switching_callbacks.mode_callbacks`: the mode's field, χ_c or χ_Rδ, and those events
+followed by the mode's guards, with their conditions and inner samples). It fills the same
 :class:`~gvfield.simulation.stepper.Segment` — samples (start, step ends, the output grid inside the
-steps, the event), crossings labelled ``(kind, obstacle)``, steps, how it ended — so the simulator
-treats both alike.
+steps, the event), crossings labelled ``(kind, obstacle)`` or by their
+:class:`~gvfield.model.hybrid.Guard`, steps, how it ended — so the simulator treats both alike.
 
 How the compiled statuses map to the stepper's ends:
 
@@ -29,10 +31,13 @@ from typing import Any
 import numpy as np
 
 from ..model.composite import CompositeField
+from ..model.hybrid import COMPOSITE, Mode
+from ..switching.field import SwitchingField
 from .dop853 import SegmentEnd, integrate
-from .dop853_callbacks import CompositeCallbacks, composite_callbacks
+from .dop853_callbacks import composite_callbacks
 from .robots import SingleIntegrator
 from .stepper import Crossing, EventFunction, Segment
+from .switching_callbacks import GUARD_KINDS, ModeCallbacks, mode_callbacks, switching_module
 
 __all__ = ["compiled_reason", "integrate_compiled"]
 
@@ -53,13 +58,18 @@ def compiled_reason(system: Any, robot: Any) -> str | None:
     """Why ``simulate(system, …, robot=robot)`` cannot run on the compiled core (None: it can).
 
     The compiled core runs a :class:`~gvfield.simulation.robots.SingleIntegrator` on a
-    :class:`~gvfield.model.composite.CompositeField`; switching fields, baselines and cars go through the
-    Python stepper.
+    :class:`~gvfield.model.composite.CompositeField` or a :class:`~gvfield.switching.field.SwitchingField`
+    (whose guards are those of :mod:`gvfield.switching.guards`); baselines and cars go through the Python
+    stepper.
     """
     if type(robot) is not SingleIntegrator:
         return f"the robot {type(robot).__name__} (only a single integrator is compiled)"
+    if type(system) is SwitchingField:
+        modes = [COMPOSITE, *(Mode(2, s.index) for s in system.switching if s.enabled)]
+        unknown = {g.kind for mode in modes for g in system.guards(mode)} - set(GUARD_KINDS)
+        return f"the guards {sorted(unknown)} (not compiled)" if unknown else None
     if type(system) is not CompositeField:
-        return f"the system {type(system).__name__} (only a CompositeField is compiled: no guards)"
+        return f"the system {type(system).__name__} (only a CompositeField or a SwitchingField is compiled)"
     return None
 
 
@@ -67,27 +77,41 @@ def _not_evaluated(t: float, y: np.ndarray) -> float:
     raise AssertionError("a compiled event's label is not evaluated in Python")
 
 
-#: id(field) → its callbacks, dropped when the field is collected (a field need not be hashable).
-_CALLBACKS: dict[int, tuple[CompositeCallbacks, tuple[EventFunction, ...]]] = {}
+#: id(field) → {mode: its callbacks and labelled events}, dropped when the field is collected (a field need
+#: not be hashable).
+_CALLBACKS: dict[int, dict[Mode, tuple[ModeCallbacks, tuple[EventFunction, ...]]]] = {}
 
 
-def _callbacks(field: CompositeField) -> tuple[CompositeCallbacks, tuple[EventFunction, ...]]:
-    """The field's compiled callbacks and one labelled :class:`EventFunction` per event (memoized)."""
-    found = _CALLBACKS.get(id(field))
+def _mode_callbacks(field: CompositeField | SwitchingField, mode: Mode) -> ModeCallbacks:
+    if type(field) is CompositeField:
+        c = composite_callbacks(field)
+        return ModeCallbacks(c.rhs, c.params, c.events, c.labels)
+    return mode_callbacks(field, switching_module(field), mode)
+
+
+def _callbacks(field: Any, mode: Mode) -> tuple[ModeCallbacks, tuple[EventFunction, ...]]:
+    """The mode's compiled callbacks and one labelled :class:`EventFunction` per event (memoized)."""
+    modes = _CALLBACKS.get(id(field))
+    if modes is None:
+        modes = _CALLBACKS[id(field)] = {}
+        weakref.finalize(field, _CALLBACKS.pop, id(field), None)
+    found = modes.get(mode)
     if found is None:
-        callbacks = composite_callbacks(field)
+        callbacks = _mode_callbacks(field, mode)
         events = callbacks.events
         labels = tuple(
-            EventFunction(_not_evaluated, int(d), bool(terminal), label)
-            for d, terminal, label in zip(events.directions, events.terminal, callbacks.labels, strict=True)
+            EventFunction(_not_evaluated, int(d), bool(terminal), label, samples=int(k))
+            for d, terminal, label, k in zip(
+                events.directions, events.terminal, callbacks.labels, events.samples, strict=True
+            )
         )
-        found = _CALLBACKS[id(field)] = (callbacks, labels)
-        weakref.finalize(field, _CALLBACKS.pop, id(field), None)
+        found = modes[mode] = (callbacks, labels)
     return found
 
 
 def integrate_compiled(
-    field: CompositeField,
+    field: CompositeField | SwitchingField,
+    mode: Mode,
     t0: float,
     y0: np.ndarray,
     t_end: float,
@@ -95,13 +119,14 @@ def integrate_compiled(
     segment: Segment,
     restart: bool = False,
 ) -> Segment:
-    """Integrate ξ̇ = χ_c(ξ, t) from ``(t0, y0)`` as :func:`~gvfield.simulation.stepper.integrate_segment`.
+    """Integrate ξ̇ = χ_σ(ξ, t) in ``mode`` from ``(t0, y0)`` as
+    :func:`~gvfield.simulation.stepper.integrate_segment` (χ_c for a composite field).
 
     ``options``: ``rtol``, ``atol``, ``max_step``, ``max_steps``, ``output_dt``. Fills ``segment``: samples
     ``times`` ``(N,)`` and ``states`` ``(N, n)`` (arrays), ``crossings``, ``steps``, ``end`` and ``message``;
     for ``end == "stopped"``, ``stop`` = (t, y) where the field is singular.
     """
-    callbacks, labels = _callbacks(field)
+    callbacks, labels = _callbacks(field, mode)
     result = integrate(
         callbacks.rhs, t0, y0, t_end,
         params=callbacks.params, events=callbacks.events, restart=restart, rtol=options["rtol"],

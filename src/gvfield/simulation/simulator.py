@@ -3,9 +3,9 @@
 ``simulate(system, x0, t_final, robot=SingleIntegrator())`` integrates with DOP853 (an 8th-order adaptive
 Runge–Kutta method with dense output): scipy's, stepped by :mod:`gvfield.simulation.stepper` (the Python
 reference, ``engine="python"``), or the same algorithm compiled (:mod:`gvfield.simulation.dop853`, the
-default ``engine="compiled"``) wherever it applies — a single integrator on a composite field — with the
-same steps to rounding and the same events (:mod:`gvfield.simulation.compiled_segment`). Every
-mode switch of a hybrid field and every crossing of a reactive or repulsive boundary is an event
+default ``engine="compiled"``) wherever it applies — a single integrator on a composite or switching
+field — with the same steps to rounding and the same events (:mod:`gvfield.simulation.compiled_segment`).
+Every mode switch of a hybrid field and every crossing of a reactive or repulsive boundary is an event
 function whose zero is located on the accepted step's dense output — never decided inside the
 right-hand side, never at rejected trial stages. At a switch the integration restarts from the located
 state in the new mode.
@@ -32,6 +32,7 @@ from .metrics import Metrics, compute_metrics
 from .robots import Robot, SingleIntegrator
 from .status import STATUSES, Status
 from .stepper import Crossing, EventFunction, Segment, integrate_segment
+from .switching_callbacks import GUARD_SAMPLES
 
 __all__ = ["ENGINES", "STATUSES", "Event", "Trajectory", "simulate"]
 
@@ -39,8 +40,6 @@ __all__ = ["ENGINES", "STATUSES", "Event", "Trajectory", "simulate"]
 ENGINES = ("compiled", "python")
 
 _MAX_SEGMENTS = 100_000
-#: Inner points of each step where guards are also looked at: a step can pass through an ε_o ball.
-_GUARD_SAMPLES = 4
 #: |χ| below this where the solver gives up counts as a zero of the field.
 _ZERO_FIELD = 1e-6
 
@@ -161,7 +160,7 @@ def _guard_events(run: _Run, guards: tuple[Guard, ...]) -> list[EventFunction]:
         return lambda t, y: function(run.robot.position(y), t)
 
     return [
-        EventFunction(on_position(g.function), g.direction, True, g, on_position(g.condition), _GUARD_SAMPLES)
+        EventFunction(on_position(g.function), g.direction, True, g, on_position(g.condition), GUARD_SAMPLES)
         for g in guards
     ]
 
@@ -216,13 +215,14 @@ def simulate(
     engine
         ``"compiled"`` (default): the compiled DOP853 core (:mod:`gvfield.simulation.dop853`) for a
         :class:`~gvfield.simulation.robots.SingleIntegrator` on a
-        :class:`~gvfield.model.composite.CompositeField` (static or moving obstacles, any dimension) —
-        everything else (switching fields, baselines, cars) goes through the Python stepper automatically
-        (``Trajectory.engine`` says which ran). ``"python"``: scipy's DOP853 stepped from Python
-        (:mod:`gvfield.simulation.stepper`), the reference. Both take the same steps to rounding (scipy sums
-        the stages with BLAS, so long runs drift apart within the tolerances) and locate the same events.
-        Where the field is not finite the compiled core ends with ``max_steps`` ("the solver failed"), the
-        Python stepper raises the field's ``EvaluationError``.
+        :class:`~gvfield.model.composite.CompositeField` (static or moving obstacles, any dimension) or a
+        :class:`~gvfield.switching.field.SwitchingField` (both modes and their guards) — everything else
+        (baselines, cars) goes through the Python stepper automatically (``Trajectory.engine`` says which).
+        ``"python"``: scipy's DOP853 stepped from Python (:mod:`gvfield.simulation.stepper`), the reference.
+        Both take the same steps to rounding (scipy sums the stages with BLAS, so long runs drift apart
+        within the tolerances) and locate the same events. Where the field is not finite the compiled core
+        ends with ``max_steps`` ("the solver failed"), the Python stepper raises the field's
+        ``EvaluationError``.
 
     Returns
     -------
@@ -294,11 +294,12 @@ def _segment(run: _Run, mode: Mode, t: float, state: np.ndarray, t_end: float, *
     if run.engine == "python":
         integrate_segment(run.rhs(mode), t, state, t_end, events, options, segment, restart=t > 0.0)
         return
-    integrate_compiled(run.composite, t, state, t_end, options, segment, restart=t > 0.0)
+    field = run.composite if isinstance(run.system, SingleMode) else run.system
+    integrate_compiled(field, mode, t, state, t_end, options, segment, restart=t > 0.0)
     if segment.end == "stopped":
         t_stop, y_stop = segment.stop
         try:
-            run.composite.at(y_stop, t_stop)
+            run.system.vector(y_stop, t_stop, mode)
             detail = "the compiled field flagged a singular point"
         except SingularPointError as error:
             detail = str(error)
