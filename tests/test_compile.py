@@ -23,10 +23,10 @@ from hypothesis import strategies as st
 
 from gvfield import CompositeField, Obstacle, Region
 from gvfield.kernels import cache as kernel_cache
+from gvfield.kernels.chunks import MIN_CHUNK
 from gvfield.kernels.compiler import (
     FLAG_NONFINITE,
     FLAG_SINGULAR,
-    PARALLEL_THRESHOLD,
     kernel_source,
     shared_modules,
 )
@@ -38,14 +38,9 @@ from gvfield.paper import simulation1
 CENTRES = np.array([(0.0, -2.0), (2.0, 0.0), (-2.6, 0.0), (-1.4, 0.0), (0.0, 2.0)])
 MINIMA = (-1.0, -1.0, -1.0, -1.0, -0.9)
 SINGULAR = np.array([(0.0, 0.0), *CENTRES, (0.9, 2.0), (-0.9, 2.0)])
-DISPATCHERS = (
-    "field_serial",
-    "field_parallel",
-    "jacobian_serial",
-    "jacobian_parallel",
-    "point_field",
-    "point_jacobian",
-)
+DISPATCHERS = ("field_loop", "jacobian_loop", "point_field", "point_jacobian")
+#: Enough points for the loops to run on several threads (two chunks or more).
+THREADED = 2 * MIN_CHUNK
 
 
 @cache
@@ -101,17 +96,17 @@ def test_points_cover_every_region_and_boundary() -> None:
         assert np.any((value > c) & (value < c * (1 - 2e-9)))  # just outside it
         assert np.any((value < 0) & (value > -2e-9)) and np.any((value >= 0) & (value < 2e-9))
     assert np.any(regions.kind == Region.OUTSIDE)
-    assert len(points) < PARALLEL_THRESHOLD
+    assert len(points) < THREADED
 
 
 @pytest.mark.parametrize("normalized", [True, False])
-@pytest.mark.parametrize("loop", ["serial", "parallel"])
-def test_compiled_agrees_with_numpy(normalized: bool, loop: str) -> None:
+@pytest.mark.parametrize("threads", ["one", "several"])
+def test_compiled_agrees_with_numpy(normalized: bool, threads: str) -> None:
     field = sim(normalized)
     points = sample_points()
-    if loop == "parallel":
-        points = np.concatenate([points] * math.ceil(PARALLEL_THRESHOLD / len(points) + 1))
-        assert len(points) >= PARALLEL_THRESHOLD
+    if threads == "several":
+        points = np.concatenate([points] * math.ceil(THREADED / len(points) + 1))
+        assert len(points) >= THREADED
     module = field.compiled.module
     assert_agree(field(points), field(points, backend="numpy"))
     assert_agree(field.jacobian(points), field.jacobian(points, backend="numpy"))
@@ -119,8 +114,7 @@ def test_compiled_agrees_with_numpy(normalized: bool, loop: str) -> None:
     reference_values, reference_jac = field.value_and_jacobian(points, backend="numpy")
     assert_agree(values, reference_values)
     assert_agree(jac, reference_jac)
-    # the loop that was asked for did run
-    assert getattr(module, f"field_{loop}").signatures and getattr(module, f"jacobian_{loop}").signatures
+    assert module.field_loop.signatures and module.jacobian_loop.signatures
 
 
 @pytest.mark.parametrize("normalized", [True, False])
@@ -141,19 +135,24 @@ def test_compiled_agrees_with_numpy_on_random_points(normalized: bool, xs: list)
     assert_jacobians_agree(field.jacobian(points[ok]), field.jacobian(points[ok], backend="numpy"))
 
 
-def test_parallel_and_serial_loops_are_distinct_compilations() -> None:
-    # numba's cache keys a function by name and bytecode, not by its options: the two loops must be
-    # different functions, or one machine code would be loaded for both
-    module = sim().compiled.module
-    points = np.concatenate([sample_points()] * math.ceil(PARALLEL_THRESHOLD / len(sample_points()) + 1))
-    sim()(points)
-    sim()(points[:10])
-    assert module.field_parallel.py_func is not module.field_serial.py_func
-    assert module.jacobian_parallel.py_func is not module.jacobian_serial.py_func
-    for name in ("field", "jacobian"):
-        serial, parallel = getattr(module, f"{name}_serial"), getattr(module, f"{name}_parallel")
-        assert serial._cache._cache_file._index_path != parallel._cache._cache_file._index_path
-    numba.threading_layer()  # raises if no parallel region has run
+def test_the_results_do_not_depend_on_the_number_of_threads() -> None:
+    # the loops run by chunks on several threads: bit for bit what one call of the loop on all points gives
+    compiled = sim().compiled
+    points = np.concatenate([sample_points()] * math.ceil(4 * THREADED / len(sample_points())))
+    params = compiled.params
+    by_chunks = compiled.field(points, 0.0), compiled.jacobian(points, 0.0)
+    whole = [np.empty_like(points), np.empty(len(points), dtype=np.uint8)]
+    compiled.module.field_loop(points, 0.0, params, *whole)
+    jac = [np.empty_like(points), np.empty((len(points), 2, 2)), np.empty(len(points), dtype=np.uint8)]
+    compiled.module.jacobian_loop(points, 0.0, params, *jac)
+    for got, expected in zip([*by_chunks[0], *by_chunks[1]], [*whole, *jac], strict=True):
+        np.testing.assert_array_equal(got, expected)
+    before = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)
+        np.testing.assert_array_equal(compiled.field(points, 0.0)[0], whole[0])
+    finally:
+        numba.set_num_threads(before)
 
 
 def test_flags() -> None:
@@ -231,9 +230,10 @@ def shifted_simulation1() -> CompositeField:
 
 
 def exercise(field: CompositeField) -> tuple[np.ndarray, np.ndarray]:
-    """Every compiled entry point: both loops, field and Jacobian, and the one-point function."""
+    """Every compiled entry point: the loops (on one thread and on several), field and Jacobian, and the
+    one-point function."""
     small = np.random.default_rng(11).uniform(-4.0, 4.0, size=(200, 2))
-    large = np.random.default_rng(12).uniform(-4.0, 4.0, size=(PARALLEL_THRESHOLD + 100, 2))
+    large = np.random.default_rng(12).uniform(-4.0, 4.0, size=(THREADED + 100, 2))
     values = field(small, on_singular="zero")
     field(large, on_singular="zero")
     jac = field.jacobian(small, on_singular="zero")
@@ -300,14 +300,13 @@ def test_kernel_files_are_in_the_cache_directory() -> None:
     assert re.fullmatch(r"gvk_[0-9a-f]{16}\.py", path.name)
     assert path.read_text() == kernel_source(field)[0]
     # numba's machine-code cache sits beside it (unless NUMBA_CACHE_DIR moves it), one index per function
-    machine_code = Path(module.field_serial._cache._cache_path)
+    machine_code = Path(module.field_loop._cache._cache_path)
     if not numba.config.CACHE_DIR:
         assert machine_code == path.parent / "__pycache__"
     cached = {p.name for p in machine_code.glob(f"{path.stem}.*.nbi")}
     for function in (
-        "_field_loop_serial",
-        "_field_loop_parallel",
-        "_jacobian_loop_parallel",
+        "field_loop",
+        "jacobian_loop",
         "point_field",
     ):
         assert any(f".{function}-" in name for name in cached), function

@@ -106,7 +106,7 @@ def test_two_processes_compile_a_new_structure_once(tmp_path: Path) -> None:
         misses = first[name][0] + second[name][0]
         assert misses <= 1, f"{name} compiled by both processes"
     # the loops both called: one process compiled each, the other loaded the machine code from the cache
-    for name in ("field_serial", "jacobian_serial"):
+    for name in ("field_loop", "jacobian_loop"):
         assert sorted([first[name], second[name]]) == [(0, 1), (1, 0)], name
     # the functions they call were compiled once, by whichever process compiled the loop
     assert first["point_jacobian"][0] + second["point_jacobian"][0] == 1

@@ -17,7 +17,9 @@ from gvfield.model.primitives import circle, ellipse, line
 
 
 def _kernels(field: CompositeField):
-    field(np.array([[0.3, -1.7], [2.5, 0.1]]))  # compiles (or loads) the field loop and what it calls
+    """The field's kernel module, after one call of its point function (which calls the shared parts; the
+    field's loop has them inlined)."""
+    field.at([0.3, -1.7])
     return field.compiled.module
 
 

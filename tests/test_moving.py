@@ -32,7 +32,8 @@ from gvfield import (
     SingularPointError,
 )
 from gvfield.kernels.cache import cache_info
-from gvfield.kernels.compiler import PARALLEL_THRESHOLD, kernel_source
+from gvfield.kernels.chunks import MIN_CHUNK
+from gvfield.kernels.compiler import kernel_source
 from gvfield.kernels.parts import KernelPart
 from gvfield.model.guiding import GuidingField
 from gvfield.model.moving import MovingReactiveField, moving_reactive
@@ -42,6 +43,9 @@ BACKENDS = ("numpy", "compiled")
 #: Simulation III (published code): φ = (x + 5 − 0.5t)²/4 + y² − 1, c = −0.72, k_r = 1, l = 10.
 SIM3_REACTIVE = "(x + 5 - 0.5*t)**2/4 + y**2 - 1"
 TIMES = (0.0, 2.5, 6.0, 10.0, 13.7)
+
+#: Enough points for the loops to run on several threads (two chunks or more).
+THREADED = 2 * MIN_CHUNK
 
 
 @cache
@@ -283,17 +287,17 @@ def test_compiled_agrees_with_numpy_on_simulation3(normalized: bool) -> None:
         assert_agree(field.time_derivative(points, t), field.time_derivative(points, t, backend="numpy"))
         # the time derivative does not vanish: the obstacle moves
         assert np.max(np.abs(field.time_derivative(points, t))) > 0.1
-    # the parallel loops (≥ 2048 points; compiled for one variant only, to save compile time) and the
+    # the loops on several threads (≥ 2 chunks; for one variant only, to save compile time) and the
     # one-point path
     t = 2.5
     points = sim3_points(t, 9)
     if not normalized:
-        many = np.concatenate([points] * math.ceil(PARALLEL_THRESHOLD / len(points) + 1))
-        assert len(many) >= PARALLEL_THRESHOLD
+        many = np.concatenate([points] * math.ceil(THREADED / len(points) + 1))
+        assert len(many) >= THREADED
         assert_agree(field(many, t), field(many, t, backend="numpy"))
         assert_agree(field.time_derivative(many, t), field.time_derivative(many, t, backend="numpy"))
         module = field.compiled.module
-        assert module.field_parallel.signatures and module.derivatives_parallel.signatures
+        assert module.field_loop.signatures and module.derivatives_loop.signatures
     for point in points[:40]:
         value, jac, dt = field.derivatives_at(point, t)
         assert value.shape == (2,) and jac.shape == (2, 2) and dt.shape == (2,)
@@ -666,7 +670,7 @@ def moving_scenario(numbers: int) -> CompositeField:
 
 def exercise(field: CompositeField) -> tuple[np.ndarray, ...]:
     small = np.random.default_rng(11).uniform([-7.0, -2.5], [5.0, 2.5], size=(200, 2))
-    large = np.random.default_rng(12).uniform([-7.0, -2.5], [5.0, 2.5], size=(PARALLEL_THRESHOLD + 10, 2))
+    large = np.random.default_rng(12).uniform([-7.0, -2.5], [5.0, 2.5], size=(THREADED + 10, 2))
     t = 1.5
     values = field(small, t, on_singular="zero")
     jac = field.jacobian(small, t, on_singular="zero")
@@ -682,7 +686,7 @@ def test_moving_scenarios_of_one_structure_share_their_kernels() -> None:
     assert first.obstacles[0].reactive.template == second.obstacles[0].reactive.template
     exercise(first)
     module = first.compiled.module
-    names = [f"{m}_{k}" for m in ("field", "jacobian", "derivatives") for k in ("serial", "parallel")]
+    names = [f"{m}_loop" for m in ("field", "jacobian", "derivatives")]
     names += ["point_field", "point_jacobian", "point_derivatives"]
     signatures = {name: len(getattr(module, name).signatures) for name in names}
     info = cache_info()

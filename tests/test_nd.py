@@ -993,7 +993,7 @@ def test_composites_of_one_structure_share_one_module() -> None:
     values, jac = first.value_and_jacobian(points)
     first.at(points[0])
     module = first.compiled.module
-    dispatchers = ("field_serial", "jacobian_serial", "point_field", "point_jacobian")
+    dispatchers = ("field_loop", "jacobian_loop", "point_field", "point_jacobian")
     signatures = {name: len(getattr(module, name).signatures) for name in dispatchers}
     info = cache_info()
     ball = Obstacle(sphere((1.5, 1.0, 0.3), 0.8), c=-0.4, k=0.7, direction=-1, v=(0.2, 0.5, 1.0))

@@ -211,8 +211,8 @@ def new_structure_seconds(seed: int, env: Mapping[str, str]) -> dict[str, float]
     """The first evaluations of a composite with the obstacle ``unseen_formula(seed)``, in a new process
     with the environment ``env`` (its caches: :func:`fresh_caches`).
 
-    Returns seconds: ``field`` (the first call on a 71 × 71 grid, the parallel loop, then on 10 points,
-    the serial loop: the time until both loops are ready), ``jacobian`` (the same, after), ``field_first``
+    Returns seconds: ``field`` (the first call on a 71 × 71 grid, then on 10 points: the time until the
+    field is ready for both sizes), ``jacobian`` (the same, after), ``field_first``
     and ``jacobian_first`` (the grid calls alone), ``import`` and ``build``; and ``new_files``, the files
     the process added to the caches (> 0: it compiled something).
     """

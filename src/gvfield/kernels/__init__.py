@@ -7,7 +7,7 @@ the model objects hand it their structure (duck-typed) and get compiled function
 (the guiding fields per dimension), :mod:`~gvfield.kernels.library` (the numba building blocks),
 :mod:`~gvfield.kernels.shared` (the generated modules every structure shares: the library, the functions of
 a dimension, each kernel part — compiled once per cache), :mod:`~gvfield.kernels.source` (small source
-writers), :mod:`~gvfield.kernels.inline` (source-level inlining, for the field's parallel loop),
+writers), :mod:`~gvfield.kernels.inline` (source-level inlining, for the field's loop),
 :mod:`~gvfield.kernels.layout` (the parameter vector), :mod:`~gvfield.kernels.compiler` (a composite field's
 kernel module, :class:`~gvfield.kernels.compiler.CompiledField`),
 :mod:`~gvfield.kernels.cache` (writing, importing and memoizing generated modules) and

@@ -6,12 +6,13 @@ the obstacles, and loops over points. What they call — the kernel library
 (:mod:`gvfield.kernels.library`), the guiding fields and normalizations of the dimension, the scalar
 functions of each implicit-function structure (:class:`~gvfield.kernels.parts.KernelPart`) — they import
 from shared generated modules (:mod:`gvfield.kernels.shared`), compiled once per kernel cache for every
-structure (the parallel loop of the field, the hot path, has the straight-line ones inlined at the source
-level: :func:`evaluation_functions`). A moving obstacle (φᵢ depends on t) is a different structure from
+structure (the loop of the field, the hot path, has the straight-line ones inlined at the source level:
+:func:`evaluation_functions`). A moving obstacle (φᵢ depends on t) is a different structure from
 a static one: its block adds ϖᵢ = (−∂φᵢ/∂t + ρᵢ − lᵢφᵢ)∇φᵢ/‖∇φᵢ‖² (Remark "Moving obstacles") and flags ∇φᵢ =
 0 as singular; an error term ρᵢ brings its own kernel part. Each obstacle first evaluates φᵢ alone and only
 computes its gradient, Hessian and reactive field where φᵢ < 0, so the cost of a point reflects the obstacles
-whose reactive area contains it (Remark "localobs"). Loops over points run in parallel (``numba.prange``).
+whose reactive area contains it (Remark "localobs"). Loops over points run on several threads, by chunks
+(:mod:`gvfield.kernels.chunks`).
 
 All numbers (gains, c, l₁, l₂, centres, axes, ...) are read from one parameter vector at run time
 (:mod:`gvfield.kernels.layout`): the module's source depends on the structure only. Its file name is the
@@ -39,6 +40,7 @@ import numpy as np
 
 from . import shared
 from .cache import load_module
+from .chunks import run_in_chunks
 from .formulas import guiding_source, normalize_source, upper, varpi_source
 from .inline import inlined_function
 from .layout import Layout, Slot, obstacle_slots
@@ -49,7 +51,6 @@ __all__ = [
     "FLAG_BAD_INPUT",
     "FLAG_NONFINITE",
     "FLAG_SINGULAR",
-    "PARALLEL_THRESHOLD",
     "CompiledField",
     "distinct_parts",
     "evaluation_functions",
@@ -63,8 +64,6 @@ __all__ = [
 FLAG_SINGULAR = 1
 FLAG_NONFINITE = 2
 FLAG_BAD_INPUT = 4
-#: Below this many points the serial loop is used (thread start-up would dominate).
-PARALLEL_THRESHOLD = 2048
 
 _MODES = ("field", "jacobian", "derivatives")
 
@@ -235,29 +234,16 @@ _ARRAYS = {"field": "out, flags", "jacobian": "out, jac, flags", "derivatives": 
 
 
 def _loop_function(name: str, body: list[str], mode: str, n: int) -> str:
-    """``name(P, t, p, out[, jac[, dt]], flags)``: the point body in a (p)range loop over points."""
+    """``name(P, t, p, out[, jac[, dt]], flags)``: the point body in a loop over points (rows of ``P``);
+    :func:`~gvfield.kernels.chunks.run_in_chunks` runs it on several threads."""
     stores = [f"out[i, {a}] = r{a}" for a in range(n)] + ["flags[i] = flag"]
     if mode != "field":
         stores += [f"jac[i, {a}, {b}] = a{a}_{b}" for a in range(n) for b in range(n)]
     if mode == "derivatives":
         stores += [f"dt[i, {a}] = d{a}" for a in range(n)]
-    loop = ["for i in numba.prange(P.shape[0]):"] + [f"    x{a} = P[i, {a}]" for a in range(n)]
+    loop = ["for i in range(P.shape[0]):"] + [f"    x{a} = P[i, {a}]" for a in range(n)]
     loop += [f"    {line}" for line in [*body, *stores]]
-    return f"def {name}(P, t, p, {_ARRAYS[mode]}):\n" + _indent(loop, 1)
-
-
-# The serial and the parallel loops are distinct functions: numba's cache keys a function by its name,
-# signature and bytecode but not by its options, so one function jitted twice (parallel and not) would
-# load one machine code for both.
-_JIT_LOOPS = """
-_options = dict(cache=True, error_model="numpy", nogil=True)
-field_parallel = numba.njit(parallel=True, **_options)(_field_loop_parallel)
-field_serial = numba.njit(**_options)(_field_loop_serial)
-jacobian_parallel = numba.njit(parallel=True, **_options)(_jacobian_loop_parallel)
-jacobian_serial = numba.njit(**_options)(_jacobian_loop_serial)
-derivatives_parallel = numba.njit(parallel=True, **_options)(_derivatives_loop_parallel)
-derivatives_serial = numba.njit(**_options)(_derivatives_loop_serial)
-"""
+    return f"@_jit\ndef {name}(P, t, p, {_ARRAYS[mode]}):\n" + _indent(loop, 1)
 
 
 def evaluation_functions(point_body: Callable[[str], list[str]], n: int, definitions: str = "") -> list[str]:
@@ -266,26 +252,23 @@ def evaluation_functions(point_body: Callable[[str], list[str]], n: int, definit
     baseline's of :mod:`gvfield.baselines.kernels`).
 
     The point functions call what they need from the shared modules (:mod:`gvfield.kernels.shared`,
-    compiled once for every structure), and all loops but one call the point functions, so each body is
-    compiled once for the loops, the controllers and the batch modules alike. The exception is the hot
-    path, the parallel loop of the field (large arrays: grids, batches): it carries the point body, with
+    compiled once for every structure); the Jacobian's and the time derivative's loops call the point
+    functions, so each of those bodies is compiled once for the loops, the controllers and the batch
+    modules alike. The field's loop, the hot path (grids, batches), carries the point body instead, with
     the straight-line functions of ``definitions`` (the sources of the shared modules) inlined at the
-    source level — a call per point, or a call LLVM does not inline, costs 7–30% of its throughput. The
-    serial loop runs below :data:`PARALLEL_THRESHOLD` points, where a call per point costs nanoseconds
-    next to the microseconds of the call from Python.
+    source level: a call per point, or a call LLVM does not inline, costs 7–30% of its throughput.
     """
     pieces = []
     x = joined(numbered("x", n))
     for mode in _MODES:
         body = point_body(mode)
         pieces.append(_point_function(f"point_{mode}", body, mode, n))
-        call = [f"{joined(output_names(mode, n))}, flag = point_{mode}({x}, t, p)"]
-        pieces.append(_loop_function(f"_{mode}_loop_serial", call, mode, n))
         if mode == "field":
-            pieces.append(_inlined(_loop_function("_field_loop_parallel", body, mode, n), definitions))
+            pieces.append(_inlined(_loop_function("field_loop", body, mode, n), definitions))
         else:
-            pieces.append(_loop_function(f"_{mode}_loop_parallel", call, mode, n))
-    return [*pieces, _JIT_LOOPS]
+            call = [f"{joined(output_names(mode, n))}, flag = point_{mode}({x}, t, p)"]
+            pieces.append(_loop_function(f"{mode}_loop", call, mode, n))
+    return pieces
 
 
 @functools.lru_cache(maxsize=64)
@@ -323,7 +306,7 @@ def shared_modules(n: int, surfaces: list[KernelPart], slots: list[Slot]) -> lis
 
 
 def shared_definitions(n: int, surfaces: list[KernelPart], slots: list[Slot]) -> str:
-    """The sources of the functions of :func:`shared_modules` (what the parallel field loop inlines)."""
+    """The sources of the functions of :func:`shared_modules` (what the field's loop inlines)."""
     pieces = [library_source(), normalize_source(n), varpi_source(n)]
     pieces += [guiding_source(n, c, time) for c, time in _guiding(surfaces, slots)]
     return "\n\n".join(pieces + [part.source for part in distinct_parts(surfaces, slots)])
@@ -377,8 +360,7 @@ class CompiledField:
         """χ_c at points ``(N, n)`` (C-contiguous float64): returns ``(values (N, n), flags (N,))``."""
         out = np.empty_like(points)
         flags = np.empty(points.shape[0], dtype=np.uint8)
-        loop = self.module.field_parallel if len(points) >= PARALLEL_THRESHOLD else self.module.field_serial
-        loop(points, float(t), self.params, out, flags)
+        run_in_chunks(self.module.field_loop, points, (float(t), self.params), (out, flags))
         return out, flags
 
     def jacobian(self, points: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -386,9 +368,7 @@ class CompiledField:
         count, n = points.shape
         out, jac = np.empty_like(points), np.empty((count, n, n))
         flags = np.empty(count, dtype=np.uint8)
-        big = count >= PARALLEL_THRESHOLD
-        loop = self.module.jacobian_parallel if big else self.module.jacobian_serial
-        loop(points, float(t), self.params, out, jac, flags)
+        run_in_chunks(self.module.jacobian_loop, points, (float(t), self.params), (out, jac, flags))
         return out, jac, flags
 
     def derivatives(self, points: np.ndarray, t: float) -> tuple[np.ndarray, ...]:
@@ -396,7 +376,5 @@ class CompiledField:
         count, n = points.shape
         out, jac, dt = np.empty_like(points), np.empty((count, n, n)), np.empty_like(points)
         flags = np.empty(count, dtype=np.uint8)
-        big = count >= PARALLEL_THRESHOLD
-        loop = self.module.derivatives_parallel if big else self.module.derivatives_serial
-        loop(points, float(t), self.params, out, jac, dt, flags)
+        run_in_chunks(self.module.derivatives_loop, points, (float(t), self.params), (out, jac, dt, flags))
         return out, jac, dt, flags

@@ -4,7 +4,7 @@ The guiding fields χ = γ⊗(∇φ₁, …, ∇φₘ, v₁, …) − Σᵢ kᵢ
 expanded symbolically (sympy: ⊗ as signed minors, the Jacobian by the chain rule through the Hessians)
 and printed as scalar code, common subexpressions shared; normalization and the term ϖ of a moving
 obstacle are written from templates. Every function is straight-line (assignments and one return), so
-:mod:`gvfield.kernels.inline` can inline it (into the field's parallel loop). Formulas:
+:mod:`gvfield.kernels.inline` can inline it (into the field's loop). Formulas:
 :mod:`gvfield.model.guiding`.
 
 Names and arguments (``m`` surfaces, ``c = n − 1 − m`` constant vectors; ``H`` upper triangles row by

@@ -5,7 +5,7 @@ generated :class:`~gvfield.kernels.parts.KernelPart` function, and the small lib
 ``a, b = f(x, y)`` that calls such a function is replaced by the function's body, with its parameters
 substituted by the call's arguments and its locals renamed with a prefix unique to the call site. LLVM
 then sees one flat function (faster than a call, and cheaper to compile than numba's IR-level
-``inline="always"``). Functions with branches or loops are left as calls. The composite fields' parallel
+``inline="always"``). Functions with branches or loops are left as calls. The composite fields' field
 loops are written this way (:func:`inlined_function`), with the definitions of the shared modules they
 import from (:mod:`gvfield.kernels.shared`).
 """

@@ -12,7 +12,7 @@ generated modules, each compiled once per kernel cache and reused by every struc
 
 So a never-seen structure compiles only its own point functions and loops, which call compiled, cached
 functions (LLVM inlines the small ones: numba keeps each cached function's bitcode for that); its one hot
-loop, the field's parallel loop, has the straight-line ones inlined at the source level instead
+loop, the field's loop over points, has the straight-line ones inlined at the source level instead
 (:mod:`gvfield.kernels.inline`). Every shared module is written and imported (not compiled: numba compiles on
 first call) when a source that imports from it is rendered; its file name is the hash of its source, so an
 importing module's source — and hash — changes whenever the code it imports does, and numba's cache of the
