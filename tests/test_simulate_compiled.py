@@ -14,13 +14,13 @@ import numpy as np
 import pytest
 from helpers import lifted_switching, sim
 
-from gvfield import CompositeField, Implicit, ParameterError, SwitchingField, circle
+from gvfield import CompositeField, CurvePath, Implicit, ParameterError, SwitchingField, circle
 from gvfield.baselines import WeightedBlend
 from gvfield.model.hybrid import COMPOSITE, Mode
-from gvfield.paper import SIMULATION2_STARTS, SIMULATION3_START, simulation2, simulation3
+from gvfield.paper import SIMULATION2_STARTS, SIMULATION3_START, simulation2, simulation3, simulation4
 from gvfield.scenario import builtin_scenario
 from gvfield.simulation.dop853 import SegmentEnd, integrate
-from gvfield.simulation.robots import Unicycle
+from gvfield.simulation.robots import Dubins3D, Unicycle
 from gvfield.simulation.simulator import Trajectory, simulate
 from gvfield.simulation.switching_callbacks import mode_callbacks, switching_module
 
@@ -33,7 +33,9 @@ def runs(system, x0, t_final, **options) -> tuple[Trajectory, Trajectory]:
     return compiled, python
 
 
-def assert_same(compiled: Trajectory, python: Trajectory, tolerance: float = 1e-6) -> None:
+def assert_same(
+    compiled: Trajectory, python: Trajectory, tolerance: float = 1e-6, sampled: float | None = None
+) -> None:
     assert (compiled.engine, python.engine) == ("compiled", "python")
     assert compiled.status == python.status
     assert compiled.message == python.message
@@ -48,14 +50,26 @@ def assert_same(compiled: Trajectory, python: Trajectory, tolerance: float = 1e-
     assert len(common) >= 0.99 * len(grid)  # the grid k·output_dt, but where a step ends on it
     np.testing.assert_allclose(compiled.states[i], python.states[j], atol=tolerance)
     np.testing.assert_array_equal(compiled.sigma[i], python.sigma[j])
-    assert_same_metrics(compiled.metrics.as_dict(), python.metrics.as_dict(), tolerance)
+    metrics = compiled.metrics.as_dict(), python.metrics.as_dict()
+    if python.status == "entered_repulsive_area":
+        # decided by the sign of φᵢ − cᵢ at the located zero that ends the run, ±1e-16 on either engine
+        for figures in metrics:
+            figures.pop("entered_repulsive")
+    assert_same_metrics(*metrics, tolerance, sampled)
 
 
-def assert_same_metrics(compiled: dict, python: dict, tolerance: float) -> None:
+#: The metrics that are extrema over the samples.
+EXTREMA = ("min_clearance", "max_path_error", "path_error_growth")
+
+
+def assert_same_metrics(compiled: dict, python: dict, tolerance: float, sampled: float | None) -> None:
+    """``sampled``: the tolerance of the extrema over the samples (None: ``tolerance``), which move with the
+    step ends between the grid points: by up to ~(v·OUTPUT_DT)²·|φ''|/8 where the step sequences differ."""
     assert compiled.keys() == python.keys()
     for key, value in python.items():
         # times in areas are sums over the samples, whose times differ by the step ends
         atol = 2 * OUTPUT_DT if key in ("time_in_reactive", "time_in_mode2") else tolerance
+        atol = sampled if sampled is not None and key in EXTREMA else atol
         if isinstance(value, bool | str) or value is None:
             assert compiled[key] == value, key
         else:
@@ -118,12 +132,13 @@ def test_a_steep_unscaled_field_takes_the_steppers_steps():
     assert_same(compiled, python)
 
 
-@pytest.mark.parametrize("case", ["baseline", "car"])
+@pytest.mark.parametrize("case", ["baseline", "car on a switching field"])
 def test_what_the_core_cannot_run_goes_through_the_stepper(case):
     if case == "baseline":
         system, x0, options = WeightedBlend(sim(), decay=0.3), (2.0, 2.0), {}
     else:
-        system, x0, options = sim(), (2.0, 2.0, 0.0), {"robot": Unicycle(speed=1.0, k_theta=3.0)}
+        system, x0 = simulation2_scenario().system, (2.0, 0.0, 0.0)
+        options = {"robot": Unicycle(speed=1.0, k_theta=3.0)}
     compiled, python = runs(system, x0, 3.0, **options)
     assert compiled.engine == python.engine == "python"
     np.testing.assert_array_equal(compiled.t, python.t)
@@ -235,3 +250,40 @@ def test_the_guards_are_the_modes_events_in_the_steppers_order():
     assert condition(0.0, q, two.events.params, 5) == (1 if phi >= 0.0 else 0)
     far = s.exits[0] + 2 * s.eps_o
     assert condition(0.0, far, two.events.params, 4) == 0
+
+
+# -- the cars (the unicycle and the 3D Dubins car) on a composite field --------------------------------
+CAR = Unicycle(speed=1.0, k_theta=3.0)
+
+
+@pytest.mark.parametrize(
+    "case", ["simulation1", "turn limit", "simulation3 normalized", "simulation3 unnormalized"]
+)
+def test_the_unicycle_is_the_steppers_trajectory(case):
+    system, x0, t_final, robot = {
+        "simulation1": (sim(), (2.0, 2.0, 0.0), 20.0, CAR),
+        "turn limit": (sim(), (2.0, 2.0, 0.0), 20.0, Unicycle(speed=1.0, k_theta=3.0, max_turn_rate=1.0)),
+        "simulation3 normalized": (simulation3(normalized=True), SIMULATION3_START, 12.0, CAR),
+        "simulation3 unnormalized": (simulation3(), SIMULATION3_START, 50.0, CAR),  # meets a zero of χ_c
+    }[case]
+    compiled, python = runs(system, x0, t_final, robot=robot)
+    expected = {"simulation3 unnormalized": "reached_singular_set", "turn limit": "entered_repulsive_area"}
+    assert compiled.status == expected.get(case, "completed")  # a turn-limited car cannot turn in time
+    if case == "simulation3 unnormalized":
+        assert compiled.events[-1].kind == "field_vanishes"
+    assert_same(compiled, python, sampled=1e-4)
+
+
+def test_the_3d_dubins_car_is_the_steppers_trajectory():
+    robot = Dubins3D(speed=1.0, k_theta=3.0, max_climb_rate=1.0)
+    compiled, python = runs(simulation4(), (2.0, 1.0, 1.0, 0.0), 20.0, robot=robot)
+    assert compiled.status == "completed"
+    assert_same(compiled, python, sampled=1e-4)
+
+
+def test_the_3d_dubins_car_stops_where_the_field_is_vertical_as_on_the_stepper():
+    """The z-axis (φ₁ = x, φ₂ = y): χ = (−x, −y, 1) is vertical on it, where the heading is undefined."""
+    field = CompositeField(CurvePath(["x", "y"]), normalized=False)
+    compiled, python = runs(field, (1.0, 0.0, 0.0, np.pi - 0.5), 3.0, robot=Dubins3D(max_climb_rate=2.0))
+    assert compiled.status == "reached_singular_set" and compiled.events[-1].kind == "field_vanishes"
+    assert_same(compiled, python)

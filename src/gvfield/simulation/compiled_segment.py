@@ -33,9 +33,10 @@ import numpy as np
 from ..model.composite import CompositeField
 from ..model.hybrid import COMPOSITE, Mode
 from ..switching.field import SwitchingField
+from .car_callbacks import car_callbacks
 from .dop853 import SegmentEnd, integrate
 from .dop853_callbacks import composite_callbacks
-from .robots import SingleIntegrator
+from .robots import Dubins3D, SingleIntegrator, Unicycle
 from .stepper import Crossing, EventFunction, Segment
 from .switching_callbacks import GUARD_KINDS, ModeCallbacks, mode_callbacks, switching_module
 
@@ -59,11 +60,16 @@ def compiled_reason(system: Any, robot: Any) -> str | None:
 
     The compiled core runs a :class:`~gvfield.simulation.robots.SingleIntegrator` on a
     :class:`~gvfield.model.composite.CompositeField` or a :class:`~gvfield.switching.field.SwitchingField`
-    (whose guards are those of :mod:`gvfield.switching.guards`); baselines and cars go through the Python
-    stepper.
+    (whose guards are those of :mod:`gvfield.switching.guards`), and a
+    :class:`~gvfield.simulation.robots.Unicycle` or :class:`~gvfield.simulation.robots.Dubins3D` on a
+    composite field; baselines, and cars on switching fields, go through the Python stepper.
     """
+    if type(robot) in (Unicycle, Dubins3D):
+        if type(system) is not CompositeField:
+            return f"the robot {type(robot).__name__} on a {type(system).__name__} (cars: a CompositeField)"
+        return None
     if type(robot) is not SingleIntegrator:
-        return f"the robot {type(robot).__name__} (only a single integrator is compiled)"
+        return f"the robot {type(robot).__name__} (not compiled)"
     if type(system) is SwitchingField:
         modes = [COMPOSITE, *(Mode(2, s.index) for s in system.switching if s.enabled)]
         unknown = {g.kind for mode in modes for g in system.guards(mode)} - set(GUARD_KINDS)
@@ -79,25 +85,28 @@ def _not_evaluated(t: float, y: np.ndarray) -> float:
 
 #: id(field) → {mode: its callbacks and labelled events}, dropped when the field is collected (a field need
 #: not be hashable).
-_CALLBACKS: dict[int, dict[Mode, tuple[ModeCallbacks, tuple[EventFunction, ...]]]] = {}
+_CALLBACKS: dict[int, dict[tuple, tuple[ModeCallbacks, tuple[EventFunction, ...]]]] = {}
 
 
-def _mode_callbacks(field: CompositeField | SwitchingField, mode: Mode) -> ModeCallbacks:
+def _mode_callbacks(field: CompositeField | SwitchingField, mode: Mode, robot: Any) -> ModeCallbacks:
+    if type(robot) is not SingleIntegrator:
+        return car_callbacks(field, robot)
     if type(field) is CompositeField:
         c = composite_callbacks(field)
         return ModeCallbacks(c.rhs, c.params, c.events, c.labels)
     return mode_callbacks(field, switching_module(field), mode)
 
 
-def _callbacks(field: Any, mode: Mode) -> tuple[ModeCallbacks, tuple[EventFunction, ...]]:
-    """The mode's compiled callbacks and one labelled :class:`EventFunction` per event (memoized)."""
+def _callbacks(field: Any, mode: Mode, robot: Any) -> tuple[ModeCallbacks, tuple[EventFunction, ...]]:
+    """The compiled callbacks of ``robot`` in ``mode`` and one labelled :class:`EventFunction` per event
+    (memoized)."""
     modes = _CALLBACKS.get(id(field))
     if modes is None:
         modes = _CALLBACKS[id(field)] = {}
         weakref.finalize(field, _CALLBACKS.pop, id(field), None)
-    found = modes.get(mode)
+    found = modes.get((mode, robot))
     if found is None:
-        callbacks = _mode_callbacks(field, mode)
+        callbacks = _mode_callbacks(field, mode, robot)
         events = callbacks.events
         labels = tuple(
             EventFunction(_not_evaluated, int(d), bool(terminal), label, samples=int(k))
@@ -105,7 +114,7 @@ def _callbacks(field: Any, mode: Mode) -> tuple[ModeCallbacks, tuple[EventFuncti
                 events.directions, events.terminal, callbacks.labels, events.samples, strict=True
             )
         )
-        found = modes[mode] = (callbacks, labels)
+        found = modes[mode, robot] = (callbacks, labels)
     return found
 
 
@@ -118,15 +127,17 @@ def integrate_compiled(
     options: dict,
     segment: Segment,
     restart: bool = False,
+    robot: Any = None,
 ) -> Segment:
-    """Integrate ξ̇ = χ_σ(ξ, t) in ``mode`` from ``(t0, y0)`` as
-    :func:`~gvfield.simulation.stepper.integrate_segment` (χ_c for a composite field).
+    """Integrate ``robot`` (a single integrator: ξ̇ = χ_σ(ξ, t), χ_c for a composite field; or a car) in
+    ``mode`` from ``(t0, y0)`` as :func:`~gvfield.simulation.stepper.integrate_segment`.
 
     ``options``: ``rtol``, ``atol``, ``max_step``, ``max_steps``, ``output_dt``. Fills ``segment``: samples
     ``times`` ``(N,)`` and ``states`` ``(N, n)`` (arrays), ``crossings``, ``steps``, ``end`` and ``message``;
     for ``end == "stopped"``, ``stop`` = (t, y) where the field is singular.
     """
-    callbacks, labels = _callbacks(field, mode)
+    robot = SingleIntegrator() if robot is None else robot
+    callbacks, labels = _callbacks(field, mode, robot)
     result = integrate(
         callbacks.rhs, t0, y0, t_end,
         params=callbacks.params, events=callbacks.events, restart=restart, rtol=options["rtol"],

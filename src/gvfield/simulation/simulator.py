@@ -4,11 +4,11 @@
 Runge–Kutta method with dense output): scipy's, stepped by :mod:`gvfield.simulation.stepper` (the Python
 reference, ``engine="python"``), or the same algorithm compiled (:mod:`gvfield.simulation.dop853`, the
 default ``engine="compiled"``) wherever it applies — a single integrator on a composite or switching
-field — with the same steps to rounding and the same events (:mod:`gvfield.simulation.compiled_segment`).
-Every mode switch of a hybrid field and every crossing of a reactive or repulsive boundary is an event
-function whose zero is located on the accepted step's dense output — never decided inside the
-right-hand side, never at rejected trial stages. At a switch the integration restarts from the located
-state in the new mode.
+field, or a car on a composite field — with the same steps to rounding and the same events
+(:mod:`gvfield.simulation.compiled_segment`). Every mode switch of a hybrid field and every crossing of
+a reactive or repulsive boundary is an event function whose zero is located on the accepted step's dense
+output — never decided inside the right-hand side, never at rejected trial stages. At a switch the
+integration restarts from the located state in the new mode.
 
 Outcomes are a status with a message, not exceptions: ``completed``, ``reached_singular_set``,
 ``entered_repulsive_area``, ``stalled``, ``max_steps``. Bad arguments are exceptions.
@@ -27,6 +27,7 @@ from .. import validation
 from ..errors import ParameterError, SingularPointError
 from ..model.composite import CompositeField
 from ..model.hybrid import Guard, HybridField, Mode, SingleMode
+from .car_callbacks import ZERO_FIELD
 from .compiled_segment import compiled_reason, integrate_compiled
 from .metrics import Metrics, compute_metrics
 from .robots import Robot, SingleIntegrator
@@ -40,8 +41,6 @@ __all__ = ["ENGINES", "STATUSES", "Event", "Trajectory", "simulate"]
 ENGINES = ("compiled", "python")
 
 _MAX_SEGMENTS = 100_000
-#: |χ| below this where the solver gives up counts as a zero of the field.
-_ZERO_FIELD = 1e-6
 
 
 @dataclass(frozen=True)
@@ -216,8 +215,9 @@ def simulate(
         ``"compiled"`` (default): the compiled DOP853 core (:mod:`gvfield.simulation.dop853`) for a
         :class:`~gvfield.simulation.robots.SingleIntegrator` on a
         :class:`~gvfield.model.composite.CompositeField` (static or moving obstacles, any dimension) or a
-        :class:`~gvfield.switching.field.SwitchingField` (both modes and their guards) — everything else
-        (baselines, cars) goes through the Python stepper automatically (``Trajectory.engine`` says which).
+        :class:`~gvfield.switching.field.SwitchingField` (both modes and their guards), and for a car on a
+        composite field — everything else (baselines, cars on switching fields) goes through the Python
+        stepper automatically (``Trajectory.engine`` says which).
         ``"python"``: scipy's DOP853 stepped from Python (:mod:`gvfield.simulation.stepper`), the reference.
         Both take the same steps to rounding (scipy sums the stages with BLAS, so long runs drift apart
         within the tolerances) and locate the same events. Where the field is not finite the compiled core
@@ -278,7 +278,7 @@ def _integrate(run: _Run, state: np.ndarray, t_end: float, mode: Mode) -> tuple[
             continue
         kind, i = crossing.event.label
         if kind == "field_vanishes":
-            return _vanished(run, t, run.robot.position(state), _ZERO_FIELD)
+            return _vanished(run, t, run.robot.position(state), ZERO_FIELD)
         return Status.ENTERED_REPULSIVE_AREA, (
             f"at t = {t:.6g} the trajectory entered the closed repulsive area of obstacle {i} at "
             f"{np.round(run.robot.position(state), 6).tolist()}; check the paper's conditions for this "
@@ -295,11 +295,11 @@ def _segment(run: _Run, mode: Mode, t: float, state: np.ndarray, t_end: float, *
         integrate_segment(run.rhs(mode), t, state, t_end, events, options, segment, restart=t > 0.0)
         return
     field = run.composite if isinstance(run.system, SingleMode) else run.system
-    integrate_compiled(field, mode, t, state, t_end, options, segment, restart=t > 0.0)
+    integrate_compiled(field, mode, t, state, t_end, options, segment, restart=t > 0.0, robot=run.robot)
     if segment.end == "stopped":
         t_stop, y_stop = segment.stop
         try:
-            run.system.vector(y_stop, t_stop, mode)
+            run.robot.derivative(run.system, y_stop, t_stop, mode)
             detail = "the compiled field flagged a singular point"
         except SingularPointError as error:
             detail = str(error)
@@ -314,7 +314,7 @@ def _heading_events(run: _Run, mode: Mode) -> list[EventFunction]:
         return []
 
     def g(t: float, y: np.ndarray) -> float:
-        return _heading_norm(run, mode, t, run.robot.position(y)) - _ZERO_FIELD
+        return _heading_norm(run, mode, t, run.robot.position(y)) - ZERO_FIELD
 
     return [EventFunction(g, -1, True, ("field_vanishes", None))]
 
@@ -332,7 +332,7 @@ def _failed(run: _Run, segment: Segment, mode: Mode) -> tuple[Status, str]:
     t, state = segment.times[-1], segment.states[-1]
     position = run.robot.position(state)
     speed = _heading_norm(run, mode, t, position)
-    if speed <= _ZERO_FIELD:
+    if speed <= ZERO_FIELD:
         return _vanished(run, t, position, speed)
     where = np.round(position, 6).tolist()
     message = f"the solver failed at t = {t:.6g} at {where}: {segment.message}; try a larger rtol"
