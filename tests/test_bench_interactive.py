@@ -17,7 +17,9 @@ import pytest
 
 from gvfield.bench import COMMANDS
 from gvfield.bench import interactive as bench
+from gvfield.bench import interactive_rows as rows_module
 from gvfield.bench.interactive import Row, markdown, measure, table
+from gvfield.bench.interactive_measures import batch_accuracy, largest_step
 from gvfield.bench.interactive_rows import GROUPS, Figure, Group, Sizes
 from gvfield.bench.interactive_timers import MeasurementError, cli_seconds, unseen_formula
 from gvfield.model.implicit import Implicit
@@ -142,3 +144,56 @@ def test_the_unseen_structure_is_deterministic_and_a_bounded_obstacle() -> None:
 def test_the_benchmark_is_a_bench_command() -> None:
     assert COMMANDS["interactive"] == "interactive"
     assert sorted(GROUPS) == list(range(1, 9))  # every row of the issue's table
+
+
+def test_the_largest_step_is_the_largest_candidate_within_the_bound_tried_from_the_largest() -> None:
+    errors = {0.02: 3.0, 0.01: 2.5, 0.008: 1.0, 0.006: 0.5, 0.004: 2.0, 0.002: 0.1}  # not monotone in dt
+    tried = []
+
+    def error(dt):
+        tried.append(dt)
+        return errors[dt]
+
+    assert largest_step(error, list(errors)[::-1], 1.0) == 0.008  # the bound itself passes
+    assert tried == [0.02, 0.01, 0.008]  # from the largest down, no further than the first that passes
+    assert largest_step(errors.__getitem__, errors, 0.6) == 0.006  # 0.004 fails, 0.002 is smaller
+    assert largest_step(errors.__getitem__, errors, 0.05) is None  # none within the bound
+
+
+def _found(step, step_error, loop_error=4.7e-6) -> dict:
+    """What batch_accuracy returns, made up: the loop 300 ms a trajectory, the batch 10 ms at dt 0.002."""
+    return {
+        "starts": 1000, "subset": 20, "per_loop_s": 0.3, "loop_error_max": loop_error,
+        "loop_error_median": 1e-7, "batch_s": 10.0, "per_batch_s": 0.01, "ratio": 30.0,
+        "batch_error_max": 2e-8, "batch_error_median": 1e-8, "completed": 1000, "step": step,
+        "equal": step is not None, "tried": [[0.02, 1e-4], [0.006, step_error]], "step_batch_s": 3.0,
+        "per_step_s": 0.003, "step_ratio": 100.0, "step_error_max": step_error, "step_error_median": 1e-7,
+        "step_completed": 1000, "status_changes": 0, "stop_difference": 0.0,
+        "step_statuses": {"completed": 1000},
+    }  # fmt: skip
+
+
+@pytest.mark.parametrize(("step", "step_error", "holds"), [(0.006, 4.1e-6, True), (None, 5e-6, False)])
+def test_row_8_reports_both_steps_and_equal_accuracy_only_for_a_chosen_step(
+    monkeypatch, step, step_error, holds
+) -> None:
+    monkeypatch.setattr(rows_module, "batch_accuracy", lambda *args: _found(step, step_error))
+    rows = measure([8], Sizes.of(quick=True))
+    assert [r.name for r in rows] == [line.name for line in GROUPS[8].lines]
+    by_name = {r.name: r for r in rows}
+    assert by_name["simulate_batch, per trajectory (dt 0.002)"].new == 10.0  # ms
+    assert by_name["solve_ivp loop / batch, per trajectory (dt 0.002)"].met is None  # the old figure's line
+    equal = by_name["solve_ivp loop / batch at equal accuracy"]
+    assert (equal.old, equal.target, equal.new) == (22.0, 100.0, 100.0)
+    assert equal.condition[1] is holds and equal.met is holds  # 100x meets the target only at equal accuracy
+    assert f"equal-accuracy dt {'none' if step is None else '0.006'}" in equal.method
+    assert "0.02: 1.0e-04" in equal.method  # the candidates tried, with their errors
+
+
+def test_the_chosen_step_is_within_the_loops_error_and_its_timed_batch_has_that_error() -> None:
+    found = batch_accuracy(6, 2.0, 0.01, 3, 1e-4, (0.01, 0.2, 0.05, 0.02))  # solve_ivp's error ~1.6e-4
+    assert [dt for dt, _ in found["tried"]][:2] == [0.2, 0.05] and found["step"] in (0.02, 0.01)
+    assert all(error > found["loop_error_max"] for dt, error in found["tried"][:-1])  # larger ones fail
+    assert found["tried"][-1] == [found["step"], found["step_error_max"]]  # the full batch's error: the same
+    assert found["step_error_max"] <= found["loop_error_max"] and found["equal"]
+    assert found["status_changes"] == 0 and found["step_completed"] == found["completed"] == 6

@@ -7,7 +7,8 @@
   point and per term of Simulation IV against Simulation I (the timers of :mod:`gvfield.bench.field`);
 - :func:`batch_accuracy` — ``simulate_batch`` on Simulation I against a ``solve_ivp`` loop on the compiled
   ``field.at``, with the final-state errors of both against a ``solve_ivp(rtol=1e-12)`` reference (the
-  starts of :func:`gvfield.bench.simulate.random_starts`).
+  starts of :func:`gvfield.bench.simulate.random_starts`), at a fixed step and at the largest step of a
+  list whose error is still the loop's or less (:func:`largest_step`).
 
 Each returns a mapping of plain numbers (seconds, rates, errors); :mod:`gvfield.bench.interactive` turns
 them into rows.
@@ -18,6 +19,8 @@ from __future__ import annotations
 import inspect
 import statistics
 import time
+from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -32,6 +35,7 @@ __all__ = [
     "REFERENCE_TOLERANCES",
     "batch_accuracy",
     "kernel_rates",
+    "largest_step",
     "simulate_vs_solve_ivp",
     "solve_ivp_final",
 ]
@@ -122,33 +126,94 @@ def kernel_rates(points: int, rounds: int) -> dict[str, float]:
     }  # fmt: skip
 
 
-def batch_accuracy(starts: int, t_final: float, dt: float, subset: int, rtol: float) -> dict[str, float]:
-    """``simulate_batch`` on Simulation I (``starts`` random starts over ``t_final``, step ``dt``) against a
-    loop of ``solve_ivp(rtol, atol = rtol/100)`` on ``field.at`` over the first ``subset`` starts.
+def largest_step(error: Callable[[float], float], candidates: Sequence[float], bound: float) -> float | None:
+    """The largest step ``dt`` of ``candidates`` with ``error(dt) ≤ bound``, or None if none has.
 
-    Returns the batch's seconds and seconds per trajectory, the loop's seconds per trajectory, their ratio
-    (loop / batch), the final-state errors ‖x(T) − x_ref(T)‖ of both on the subset (largest and median)
-    against the reference of :data:`REFERENCE_TOLERANCES`, and the batch's completed trajectories.
+    The candidates are tried from the largest down and the first that passes is returned, so ``error`` is
+    called only until then, and the choice depends on the errors alone (never on a time): deterministic
+    where ``error`` is. The error need not be monotone in ``dt``: a larger candidate that fails does not
+    exclude a smaller one.
+    """
+    for dt in sorted(candidates, reverse=True):
+        if error(dt) <= bound:
+            return dt
+    return None
+
+
+def _final_errors(finals: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    """‖x(T) − x_ref(T)‖ per trajectory: ``(k, n)`` finals against ``(k, n)`` references → ``(k,)``."""
+    return np.linalg.norm(finals - reference, axis=-1)
+
+
+def _timed_batch(field, x0: np.ndarray, t_final: float, dt: float, reference: np.ndarray) -> dict[str, Any]:
+    """One timed ``simulate_batch`` of all the starts at step ``dt``: seconds, seconds per trajectory, the
+    final-state errors on the first ``len(reference)`` starts (largest, median), the completed
+    trajectories, and (key ``"result"``, not a plain number) the :class:`BatchResult`."""
+    began = time.perf_counter()
+    batch = simulate_batch(field, x0, t_final, dt=dt, progress=False)
+    seconds = time.perf_counter() - began
+    error = _final_errors(batch.final_states[: len(reference)], reference)
+    return {
+        "s": seconds, "per_s": seconds / len(x0), "error_max": float(error.max()),
+        "error_median": float(np.median(error)), "completed": int(np.sum(batch.status == "completed")),
+        "result": batch,
+    }  # fmt: skip
+
+
+def _agreement(fixed, chosen) -> dict[str, Any]:
+    """How the batch at the chosen step ends against the batch at the fixed step, start by start: the
+    starts whose status differs, the largest difference of the stop times, the statuses' counts."""
+    counts = {str(status): count for status, count in chosen.counts().items() if count}
+    return {
+        "status_changes": int(np.sum(fixed.status != chosen.status)),
+        "stop_difference": float(np.max(np.abs(fixed.t_stop - chosen.t_stop))),
+        "step_statuses": counts,
+    }
+
+
+def batch_accuracy(
+    starts: int, t_final: float, dt: float, subset: int, rtol: float, candidates: Sequence[float]
+) -> dict[str, Any]:
+    """``simulate_batch`` on Simulation I (``starts`` random starts over ``t_final``) at the fixed step
+    ``dt`` and at the equal-accuracy step, against a loop of ``solve_ivp(rtol, atol = rtol/100)`` on
+    ``field.at`` over the first ``subset`` starts.
+
+    The equal-accuracy step (key ``"step"``) is :func:`largest_step` of ``candidates``: the largest whose
+    batch has a largest final-state error ‖x(T) − x_ref(T)‖ on the subset at most the loop's (against
+    the reference of :data:`REFERENCE_TOLERANCES`); ``None`` if none has (then the smallest candidate is
+    timed and ``"equal"`` is false). Returns, for the fixed step (keys as before: ``batch_s``,
+    ``per_batch_s``, ``ratio`` = loop / batch per trajectory, ``batch_error_max``, ``…_median``,
+    ``completed``) and for the chosen step (``step_…``), the loop's seconds per trajectory and errors, the
+    errors of the candidates tried (``tried``: [dt, error] pairs) and the statuses at the chosen step
+    against those at the fixed step (:func:`_agreement`).
     """
     field = simulation1()
     x0 = random_starts(field, starts)
     simulate_batch(field, x0[:4], 0.1, dt=dt)  # compile (or load) the kernel first
-    began = time.perf_counter()
-    batch = simulate_batch(field, x0, t_final, dt=dt, progress=False)
-    batch_s = time.perf_counter() - began
     chosen = x0[:subset]
     solve_ivp_final(field, chosen[0], 1.0, rtol, rtol / 100)
     began = time.perf_counter()
     loop = np.array([solve_ivp_final(field, x, t_final, rtol, rtol / 100) for x in chosen])
     loop_s = (time.perf_counter() - began) / len(chosen)
     reference = np.array([solve_ivp_final(field, x, t_final, *REFERENCE_TOLERANCES) for x in chosen])
-    batch_error = np.linalg.norm(batch.final_states[:subset] - reference, axis=-1)
-    loop_error = np.linalg.norm(loop - reference, axis=-1)
-    per_batch = batch_s / len(x0)
+    loop_error = _final_errors(loop, reference)
+    tried: list[list[float]] = []
+
+    def error(step: float) -> float:
+        finals = simulate_batch(field, chosen, t_final, dt=step, progress=False).final_states
+        tried.append([step, float(_final_errors(finals, reference).max())])
+        return tried[-1][1]
+
+    step = largest_step(error, candidates, float(loop_error.max()))
+    fixed = _timed_batch(field, x0, t_final, dt, reference)
+    equal = _timed_batch(field, x0, t_final, min(candidates) if step is None else step, reference)
     return {
-        "starts": len(x0), "subset": len(chosen), "batch_s": batch_s, "per_batch_s": per_batch,
-        "per_loop_s": loop_s, "ratio": loop_s / per_batch,
-        "batch_error_max": float(batch_error.max()), "batch_error_median": float(np.median(batch_error)),
+        "starts": len(x0), "subset": len(chosen), "per_loop_s": loop_s,
         "loop_error_max": float(loop_error.max()), "loop_error_median": float(np.median(loop_error)),
-        "completed": int(np.sum(batch.status == "completed")),
+        "batch_s": fixed["s"], "per_batch_s": fixed["per_s"], "ratio": loop_s / fixed["per_s"],
+        "batch_error_max": fixed["error_max"], "batch_error_median": fixed["error_median"],
+        "completed": fixed["completed"], "step": step, "equal": step is not None, "tried": tried,
+        "step_batch_s": equal["s"], "per_step_s": equal["per_s"], "step_ratio": loop_s / equal["per_s"],
+        "step_error_max": equal["error_max"], "step_error_median": equal["error_median"],
+        "step_completed": equal["completed"], **_agreement(fixed["result"], equal["result"]),
     }  # fmt: skip

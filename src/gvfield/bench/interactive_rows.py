@@ -25,14 +25,27 @@ from .interactive_timers import (
     unseen_formula,
 )
 
-__all__ = ["GROUPS", "SWITCHING_SCENARIO", "UNSEEN_SEEDS", "Figure", "Group", "Line", "Sizes"]
+__all__ = [
+    "BATCH_DT",
+    "BATCH_STEPS",
+    "GROUPS",
+    "LOOP_RTOL",
+    "SWITCHING_SCENARIO",
+    "UNSEEN_SEEDS",
+    "Figure",
+    "Group",
+    "Line",
+    "Sizes",
+]
 
 #: The built-in scenario of Simulation II's switching field (src/gvfield/scenario/scenarios/).
 SWITCHING_SCENARIO = "simulation2"
 #: Seeds of the unseen structures of row 5 (:func:`~gvfield.bench.interactive_timers.unseen_formula`).
 UNSEEN_SEEDS = (14, 15)
-#: Row 8: the batch's step, and the tolerance of the solve_ivp loop it is compared with.
+#: Row 8: the issue's step of the batch, and the tolerance of the solve_ivp loop it is compared with.
 BATCH_DT, LOOP_RTOL = 0.002, 1e-8
+#: Row 8: the candidate steps of the batch at equal accuracy (the largest whose error is the loop's or less).
+BATCH_STEPS = (0.02, 0.015, 0.0125, 0.01, 0.008, 0.007, 0.006, 0.005, 0.004, 0.003, 0.002)
 
 
 @dataclass(frozen=True)
@@ -190,24 +203,37 @@ def _kernels(sizes: Sizes) -> list[Figure]:
     ]
 
 
-def _batch(sizes: Sizes) -> list[Figure]:
-    found = batch_accuracy(sizes.starts, sizes.batch_horizon, BATCH_DT, sizes.subset, LOOP_RTOL)
-    method = (
-        f"simulate_batch(simulation1(), {found['starts']} random starts, {sizes.batch_horizon:g} s, dt "
-        f"{BATCH_DT:g}; {found['completed']} completed) against a loop of solve_ivp(DOP853, rtol "
-        f"{LOOP_RTOL:g}, atol {LOOP_RTOL / 100:g}) on field.at over {found['subset']} of the starts; max "
-        f"final-state error against solve_ivp(rtol {REFERENCE_TOLERANCES[0]:g}, atol "
-        f"{REFERENCE_TOLERANCES[1]:g}): batch {found['batch_error_max']:.1e}, solve_ivp "
-        f"{found['loop_error_max']:.1e}"
+def _batch_method(found: dict, sizes: Sizes) -> str:
+    """Row 8's method line: the sizes, the loop, the errors at both steps, the choice and the statuses."""
+    step = "none" if found["step"] is None else f"{found['step']:g}"
+    tried = ", ".join(f"{dt:g}: {error:.1e}" for dt, error in found["tried"])
+    return (
+        f"simulate_batch(simulation1(), {found['starts']} random starts, {sizes.batch_horizon:g} s) against "
+        f"a loop of solve_ivp(DOP853, rtol {LOOP_RTOL:g}, atol {LOOP_RTOL / 100:g}) on field.at over "
+        f"{found['subset']} of the starts; max final-state error against solve_ivp(rtol "
+        f"{REFERENCE_TOLERANCES[0]:g}, atol {REFERENCE_TOLERANCES[1]:g}): solve_ivp "
+        f"{found['loop_error_max']:.1e}, batch at dt {BATCH_DT:g} {found['batch_error_max']:.1e}, at the "
+        f"equal-accuracy dt {step} {found['step_error_max']:.1e} (the largest of the candidates whose max "
+        f"error on those starts <= solve_ivp's, tried from the largest: {tried}); completed "
+        f"{found['completed']} (dt {BATCH_DT:g}), {found['step_completed']} (dt {step}); statuses at dt "
+        f"{step}: {found['step_statuses']}, {found['status_changes']} differ from dt {BATCH_DT:g}'s, stop "
+        f"times within {found['stop_difference']:.1e} s"
     )
+
+
+def _batch(sizes: Sizes) -> list[Figure]:
+    found = batch_accuracy(sizes.starts, sizes.batch_horizon, BATCH_DT, sizes.subset, LOOP_RTOL, BATCH_STEPS)
+    method = _batch_method(found, sizes)
     equal = (
         "the batch's max final-state error <= solve_ivp(rtol=1e-8)'s",
-        found["batch_error_max"] <= found["loop_error_max"],
+        found["equal"] and found["step_error_max"] <= found["loop_error_max"],
     )
     return [
-        Figure("simulate_batch, total", found["batch_s"], method, details=found),
-        Figure("simulate_batch, per trajectory", 1e3 * found["per_batch_s"], method),
-        Figure("solve_ivp loop / batch, per trajectory", found["ratio"], method, condition=equal),
+        Figure(f"simulate_batch, total (dt {BATCH_DT:g})", found["batch_s"], method, details=found),
+        Figure(f"simulate_batch, per trajectory (dt {BATCH_DT:g})", 1e3 * found["per_batch_s"], method),
+        Figure(f"solve_ivp loop / batch, per trajectory (dt {BATCH_DT:g})", found["ratio"], method),
+        Figure("simulate_batch, per trajectory (equal accuracy)", 1e3 * found["per_step_s"], method),
+        Figure("solve_ivp loop / batch at equal accuracy", found["step_ratio"], method, equal),
     ]
 
 
@@ -265,14 +291,16 @@ GROUPS: dict[int, Group] = {
         ),
         _kernels,
     ),
-    # simulate_batch, 1000 × 100 s | 14.4 s, 14 ms a trajectory, 22× (unequal accuracy); ≥ 100× at equal
-    # accuracy
+    # simulate_batch, 1000 × 100 s, dt 0.002 | 14.4 s, 14 ms a trajectory, 22× (unequal accuracy); target
+    # ≥ 100× at equal accuracy (the old 22× is the figure the equal-accuracy line improves on)
     8: Group(
-        "simulate_batch, Simulation I, 1000 starts x 100 s, dt 0.002",
+        "simulate_batch, Simulation I, 1000 starts x 100 s: dt 0.002 and the equal-accuracy dt",
         (
-            Line("simulate_batch, total", "s", 14.4),
-            Line("simulate_batch, per trajectory", "ms", 14.0),
-            Line("solve_ivp loop / batch, per trajectory", "x", 22.0, 100.0, True),
+            Line(f"simulate_batch, total (dt {BATCH_DT:g})", "s", 14.4),
+            Line(f"simulate_batch, per trajectory (dt {BATCH_DT:g})", "ms", 14.0),
+            Line(f"solve_ivp loop / batch, per trajectory (dt {BATCH_DT:g})", "x", 22.0),
+            Line("simulate_batch, per trajectory (equal accuracy)", "ms", None),  # the issue gives none
+            Line("solve_ivp loop / batch at equal accuracy", "x", 22.0, 100.0, True),
         ),
         _batch,
     ),
