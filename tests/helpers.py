@@ -57,3 +57,33 @@ def lifted_switching() -> SwitchingField:
 def simulation4_switching() -> SwitchingField:
     """Simulation IV's switching field (the defaults), built once."""
     return SwitchingField(simulation4())
+
+
+class DelegatingImplicit:
+    """An implicit function that answers with another's values and derivatives: subclass it and override
+    ``kernel_part`` to test what the kernels do with an unusual part."""
+
+    def __init__(self, phi) -> None:
+        self.phi = phi
+        self.dim, self.time_varying = phi.dim, phi.time_varying
+
+    def value(self, points, t=0.0):
+        return self.phi.value(points, t)
+
+    def gradient(self, points, t=0.0):
+        return self.phi.gradient(points, t)
+
+    def hessian(self, points, t=0.0):
+        return self.phi.hessian(points, t)
+
+    def time_derivative(self, points, t=0.0):
+        return self.phi.time_derivative(points, t)
+
+    def time_gradient(self, points, t=0.0):
+        return self.phi.time_gradient(points, t)
+
+    def time_second_derivative(self, points, t=0.0):
+        return self.phi.time_second_derivative(points, t)
+
+    def kernel_part(self):
+        return self.phi.kernel_part()

@@ -16,6 +16,7 @@ import re
 
 import numpy as np
 import pytest
+from helpers import DelegatingImplicit
 
 from gvfield import Implicit, ParameterError
 from gvfield.geometry import level_curves
@@ -97,30 +98,8 @@ def test_both_backends_refuse_a_level_they_cannot_follow_alike() -> None:
     assert messages[0] == messages[1]
 
 
-class NoKernel:
+class NoKernel(DelegatingImplicit):
     """An implicit function with no compiled kernel part: traced in NumPy by either backend."""
-
-    def __init__(self, phi) -> None:
-        self.phi = phi
-        self.dim, self.time_varying = phi.dim, phi.time_varying
-
-    def value(self, points, t=0.0):
-        return self.phi.value(points, t)
-
-    def gradient(self, points, t=0.0):
-        return self.phi.gradient(points, t)
-
-    def hessian(self, points, t=0.0):
-        return self.phi.hessian(points, t)
-
-    def time_derivative(self, points, t=0.0):
-        return self.phi.time_derivative(points, t)
-
-    def time_gradient(self, points, t=0.0):
-        return self.phi.time_gradient(points, t)
-
-    def time_second_derivative(self, points, t=0.0):
-        return self.phi.time_second_derivative(points, t)
 
     def kernel_part(self):
         raise NotImplementedError

@@ -18,7 +18,7 @@ from functools import cache
 
 import numpy as np
 import pytest
-from helpers import central_jacobian
+from helpers import DelegatingImplicit, central_jacobian
 from numpy.testing import assert_allclose, assert_array_equal
 from scipy.integrate import solve_ivp
 
@@ -597,30 +597,8 @@ def test_the_sign_convention_is_checked_at_time_zero() -> None:
     assert error.value.name == "reactive"
 
 
-class _WithoutSecondTimeDerivative:
+class _WithoutSecondTimeDerivative(DelegatingImplicit):
     """An implicit function whose hand-written kernel part has no ``_tt`` function."""
-
-    def __init__(self, phi: Implicit) -> None:
-        self.phi = phi
-        self.dim, self.time_varying = phi.dim, phi.time_varying
-
-    def value(self, points, t=0.0):
-        return self.phi.value(points, t)
-
-    def gradient(self, points, t=0.0):
-        return self.phi.gradient(points, t)
-
-    def hessian(self, points, t=0.0):
-        return self.phi.hessian(points, t)
-
-    def time_derivative(self, points, t=0.0):
-        return self.phi.time_derivative(points, t)
-
-    def time_gradient(self, points, t=0.0):
-        return self.phi.time_gradient(points, t)
-
-    def time_second_derivative(self, points, t=0.0):
-        return self.phi.time_second_derivative(points, t)
 
     def kernel_part(self) -> KernelPart:
         part = self.phi.kernel_part()

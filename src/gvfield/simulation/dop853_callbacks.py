@@ -33,7 +33,13 @@ from ..kernels.source import joined, numbered
 from ..model.composite import CompositeField
 from .dop853 import EventSet
 
-__all__ = ["BOUNDARY_KINDS", "CompositeCallbacks", "composite_callbacks", "composite_callbacks_source"]
+__all__ = [
+    "BOUNDARY_KINDS",
+    "CompositeCallbacks",
+    "boundary_event_lines",
+    "composite_callbacks",
+    "composite_callbacks_source",
+]
 
 #: The four events of each obstacle, in order: (kind, direction, terminal).
 BOUNDARY_KINDS = (
@@ -98,10 +104,13 @@ def _rhs_source(n: int) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _events_source(n: int, parts: list, offsets: np.ndarray, levels: int) -> str:
+def boundary_event_lines(n: int, parts: list, offsets: Any, levels: int) -> list[str]:
+    """The body lines of an event function ``(t, y, q, out)`` that load the position from ``y`` and write
+    the four boundary events of obstacle i at ``out[4i:4i+4]``: φᵢ, φᵢ (the reactive boundary in its two
+    directions), φᵢ − cᵢ, φᵢ − cᵢ (the repulsive one); φᵢ's numbers at ``offsets[i]`` in ``q``, cᵢ at
+    ``q[levels + i]``."""
     x = numbered("x", n)
-    lines = ["@_jit", "def boundary_events(t, y, q, out):"]
-    lines += [f"    x{a} = y[{a}]" for a in range(n)]
+    lines = [f"    x{a} = y[{a}]" for a in range(n)]
     for i, part in enumerate(parts):
         lines.append(f"    f = {part.name}_v({joined(x)}, t, q, {offsets[i]})")
         lines += [f"    out[{4 * i}] = f", f"    out[{4 * i + 1}] = f"]
@@ -109,8 +118,12 @@ def _events_source(n: int, parts: list, offsets: np.ndarray, levels: int) -> str
             f"    out[{4 * i + 2}] = f - q[{levels + i}]",
             f"    out[{4 * i + 3}] = f - q[{levels + i}]",
         ]
-    lines.append("    return 0")
-    return "\n".join(lines) + "\n"
+    return lines
+
+
+def _events_source(n: int, parts: list, offsets: np.ndarray, levels: int) -> str:
+    lines = ["@_jit", "def boundary_events(t, y, q, out):", *boundary_event_lines(n, parts, offsets, levels)]
+    return "\n".join([*lines, "    return 0"]) + "\n"
 
 
 def composite_callbacks(field: CompositeField) -> CompositeCallbacks:

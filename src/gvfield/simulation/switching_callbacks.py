@@ -39,7 +39,7 @@ from ..kernels.source import joined, numbered
 from ..model.hybrid import COMPOSITE, Guard, Mode
 from ..switching.field import SwitchingField
 from .dop853 import EventSet
-from .dop853_callbacks import BOUNDARY_KINDS, composite_callbacks
+from .dop853_callbacks import BOUNDARY_KINDS, boundary_event_lines, composite_callbacks
 
 __all__ = [
     "GUARD_KINDS",
@@ -147,17 +147,9 @@ def _perturbed_source(n: int, parts: list, offsets: Any, normalized: bool) -> st
 
 def _events_source(n: int, parts: list, offsets: Any, base: int) -> str:
     """``switching_events``: the boundary events (φᵢ, φᵢ − cᵢ: four per obstacle), then the guards."""
-    x, m, width = numbered("x", n), len(parts), row_width(n)
-    levels = int(offsets[-1])
+    m, width = len(parts), row_width(n)
     lines = ["@_jit", "def switching_events(t, y, q, out):"]
-    lines += [f"    x{a} = y[{a}]" for a in range(n)]
-    for i, part in enumerate(parts):
-        lines.append(f"    f = {part.name}_v({joined(x)}, t, q, {offsets[i]})")
-        lines += [f"    out[{4 * i}] = f", f"    out[{4 * i + 1}] = f"]
-        lines += [
-            f"    out[{4 * i + 2}] = f - q[{levels + i}]",
-            f"    out[{4 * i + 3}] = f - q[{levels + i}]",
-        ]
+    lines += boundary_event_lines(n, parts, offsets, int(offsets[-1]))
     distance = " + ".join(f"(x{a} - q[r + {4 + a}]) ** 2" for a in range(n))
     lines += [
         f"    for k in range(int(q[{base}])):",
