@@ -70,7 +70,9 @@ def newton(
         A seed is dropped once its iterate is farther than this from it (or F, J or the step is not
         finite, or J is singular).
     steps
-        The number of steps x ← x − J⁻¹F taken by every live seed.
+        The number of steps x ← x − J⁻¹F taken by every live seed. Only the live seeds that still move
+        are evaluated: a seed whose step leaves it where it is (a fixed point of the iteration in floating
+        point) would take that step again, so it stops there with the same result.
 
     Returns
     -------
@@ -79,23 +81,39 @@ def newton(
         deduplicated: see :func:`unique`).
     """
     x = np.array(seeds, dtype=float)
+    start = x.copy()
     alive = np.ones(len(x), dtype=bool)
+    active = np.arange(len(x))  # alive and still moving: a point x − J⁻¹F = x stays there
     for _ in range(steps):
-        value, jac = function(x)
-        with np.errstate(all="ignore"):
-            ok = np.all(np.isfinite(value), axis=-1) & np.all(np.isfinite(jac), axis=(-2, -1))
-            ok &= np.abs(np.linalg.det(jac)) > 1e-300
-            step = np.zeros_like(x)
-            if np.any(ok):
-                step[ok] = np.linalg.solve(jac[ok], value[ok][..., None])[..., 0]
-        alive &= ok & np.all(np.isfinite(step), axis=-1)
-        x = np.where(alive[:, None], x - step, x)
-        alive &= np.linalg.norm(x - seeds, axis=-1) <= reach
-    value, jac = function(x)
+        if not len(active):
+            break
+        value, jac = function(x[active])
+        ok, step = _newton_step(value, jac)
+        now = x[active]
+        moved = np.where(ok[:, None], now - step, now)
+        live = ok & (np.linalg.norm(moved - start[active], axis=-1) <= reach)
+        alive[active] = live
+        x[active] = moved
+        active = active[live & np.any(moved != now, axis=-1)]
+    index = np.flatnonzero(alive)
+    if not len(index):
+        return x[:0]
+    value, jac = function(x[index])
     with np.errstate(all="ignore"):
         scale = 1.0 + np.max(np.abs(jac), axis=(-2, -1))
-        converged = alive & (np.max(np.abs(value), axis=-1) <= 1e-12 * scale)
-    return x[converged]
+        converged = np.max(np.abs(value), axis=-1) <= 1e-12 * scale
+    return x[index[converged]]
+
+
+def _newton_step(value: np.ndarray, jac: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Whether a Newton step J⁻¹F ``(m, n)`` is defined (F, J and the step finite, J regular), and it."""
+    with np.errstate(all="ignore"):
+        ok = np.all(np.isfinite(value), axis=-1) & np.all(np.isfinite(jac), axis=(-2, -1))
+        ok &= np.abs(np.linalg.det(jac)) > 1e-300
+        step = np.zeros_like(value)
+        if np.any(ok):
+            step[ok] = np.linalg.solve(jac[ok], value[ok][..., None])[..., 0]
+    return ok & np.all(np.isfinite(step), axis=-1), step
 
 
 def unique_indices(points: np.ndarray, distance: float | np.ndarray) -> np.ndarray:
