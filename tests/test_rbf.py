@@ -15,8 +15,10 @@ from hypothesis import strategies as st
 from numpy.testing import assert_allclose, assert_array_equal
 
 from gvfield.errors import ParameterError
+from gvfield.kernels.parts import KernelPart
 from gvfield.model.implicit import Implicit, ImplicitFunction
-from gvfield.model.rbf import RBFImplicit
+from gvfield.model.rbf import MAX_UNROLLED, RBFImplicit
+from gvfield.model.rbf_source import rbf_kernel_source
 
 #: Simulation IV: six sample points of the desired path in the plane z = 0, and the paper's weights.
 PAPER_POINTS = np.array([(1.5, 0), (1.5, 2.6), (-0.75, 1.3), (-3, 0), (-0.75, -1.3), (1.5, -2.6)])
@@ -326,24 +328,40 @@ def _namespace(part, cache: dict) -> dict:
     return cache[part.name]
 
 
+def _looped(part: KernelPart, rbf: RBFImplicit) -> KernelPart:
+    """The same part with the loop over N centres (the source used above MAX_UNROLLED centres)."""
+    name, source = rbf_kernel_source(rbf.kernel_expr, rbf.dim, rbf.coordinates)
+    return KernelPart(name=name, source=source, params=part.params)
+
+
 def test_kernel_part_shares_the_source_across_points() -> None:
     a = Implicit.rbf(PAPER_POINTS).kernel_part()
-    b = Implicit.rbf(PAPER_POINTS[:4] * 2.0).kernel_part()
+    b = Implicit.rbf(PAPER_POINTS * 2.0 + 1.0).kernel_part()
     assert a.name == b.name and a.source == b.source and a.name.startswith("rbf_")
     assert_allclose(a.params[:7], [6.0, *Implicit.rbf(PAPER_POINTS).weights])
     assert_array_equal(a.params[7:], PAPER_POINTS.ravel())
-    assert len(b.params) == 1 + 4 + 8
+    four = Implicit.rbf(PAPER_POINTS[:4] * 2.0).kernel_part()
+    assert len(four.params) == 1 + 4 + 8 and four.name != a.name  # N ≤ MAX_UNROLLED: unrolled, N counts
     assert Implicit.rbf(PAPER_POINTS, "exp(-r**2)").kernel_part().name != a.name
     assert Implicit.rbf(PAPER_POINTS, dim=3, coordinates=(0, 1)).kernel_part().name != a.name
     assert "eval" not in a.source and "import" not in a.source
+    assert "for " not in a.source  # straight-line: the field's loop inlines it
+    many = [
+        Implicit.rbf(np.random.default_rng(n).uniform(-5, 5, (n, 2)), "exp(-r**2)").kernel_part()
+        for n in (MAX_UNROLLED + 1, MAX_UNROLLED + 2)
+    ]
+    assert many[0].source == many[1].source and "for k in range(nc)" in many[0].source
 
 
+@pytest.mark.parametrize("unrolled", [True, False])
 @pytest.mark.parametrize(
     ("kernel", "dim", "coordinates"), [("exp(-r**2)", 2, None), ("r**2*log(r+1)", 3, (0, 1))]
 )
-def test_kernel_part_matches_numpy(kernel: str, dim: int, coordinates, compiled: dict) -> None:
+def test_kernel_part_matches_numpy(
+    kernel: str, dim: int, coordinates, unrolled: bool, compiled: dict
+) -> None:
     rbf = Implicit.rbf(PAPER_POINTS, kernel, dim=dim, coordinates=coordinates)
-    part = rbf.kernel_part()
+    part = rbf.kernel_part() if unrolled else _looped(rbf.kernel_part(), rbf)
     ns = _namespace(part, compiled)
     offset = 3
     p = np.concatenate([[9.0, 8.0, 7.0], part.params, [5.0]])
@@ -363,3 +381,21 @@ def test_kernel_part_matches_numpy(kernel: str, dim: int, coordinates, compiled:
         assert_allclose(h, [value, *gradient, *hessian[upper]], rtol=1e-12, atol=1e-14)
         assert ns[f"{part.name}_t"](*args) == (0.0,) * (dim + 1)
         assert ns[f"{part.name}_tt"](*args) == 0.0
+
+
+@pytest.mark.parametrize("kernel", ["exp(-r**2)", "r**2*log(r+1)"])
+def test_unrolled_part_equals_the_loop_bit_for_bit(kernel: str, compiled: dict) -> None:
+    """The unrolled sums are the loop's terms in the loop's order: the same floats, at and near a centre
+    (the limits at rₖ = 0) and elsewhere."""
+    rbf = Implicit.rbf(PAPER_POINTS, kernel, dim=3, coordinates=(0, 1))
+    part = rbf.kernel_part()
+    unrolled, looped = _namespace(part, compiled), _namespace(_looped(part, rbf), compiled)
+    loop_name = _looped(part, rbf).name
+    rng = np.random.default_rng(8)
+    near = np.array([_near(c, 1e-9, seed=i) for i, c in enumerate(PAPER_POINTS)])
+    xy = np.concatenate([PAPER_POINTS, near, rng.uniform(-6, 6, size=(20, 2))])
+    q = np.column_stack([xy, rng.uniform(-2, 2, len(xy))])
+    for point in q:
+        args = (*point, 0.0, part.params, 0)
+        for suffix in ("_v", "_g", "_h"):
+            assert_array_equal(unrolled[part.name + suffix](*args), looped[loop_name + suffix](*args))

@@ -3,7 +3,9 @@
 Five numba functions per structure (kernel f, dimension n, coordinates used): ``NAME_v`` (φ), ``NAME_g``
 (φ, ∇φ), ``NAME_h`` (φ, ∇φ, the upper triangle of ∇²φ), each a loop over the N centres with
 ∇φ = Σₖ ωₖ a(rₖ) dₖ and ∇²φ = Σₖ ωₖ [a(rₖ) I_S + b(rₖ) uₖuₖᵀ] (a = f′/r, b = f″ − f′/r, the limits at
-rₖ = 0), and ``NAME_t``, ``NAME_tt`` (zeros: φ is static).
+rₖ = 0), and ``NAME_t``, ``NAME_tt`` (zeros: φ is static). Given the number of centres, the sums are
+unrolled instead (the same terms in the same order, so the same values bit for bit): straight-line
+functions, which the composite field's loop inlines (:mod:`gvfield.kernels.inline`).
 """
 
 from __future__ import annotations
@@ -19,12 +21,15 @@ from .radial_kernels import RADIUS, RadialKernel, radial_kernel
 __all__ = ["rbf_kernel_source"]
 
 
-def _kernel_lines(exprs: Sequence[sp.Expr], names: Sequence[str], indent: str) -> list[str]:
-    """Assignments ``name = expr`` (in the local ``r``), with common subexpressions shared."""
+def _kernel_lines(
+    exprs: Sequence[sp.Expr], names: Sequence[str], indent: str, radius: str = "r", prefix: str = "z"
+) -> list[str]:
+    """Assignments ``name = expr`` (in the local ``radius``), with common subexpressions shared (locals
+    ``prefix0``, ``prefix1``, ...)."""
     printer = KernelPrinter()
-    r = sp.Symbol("r", real=True)
+    r = sp.Symbol(radius, real=True)
     renamed = [e.xreplace({RADIUS: r}) for e in exprs]
-    replacements, reduced = sp.cse(renamed, symbols=sp.numbered_symbols("z"), optimizations="basic")
+    replacements, reduced = sp.cse(renamed, symbols=sp.numbered_symbols(prefix), optimizations="basic")
     lines = [f"{indent}{printer.doprint(s)} = {printer.doprint(v)}" for s, v in replacements]
     lines += [f"{indent}{n} = float({printer.doprint(e)})" for n, e in zip(names, reduced, strict=True)]
     return lines
@@ -54,6 +59,49 @@ def _function(name: str, n: int, used: tuple[int, ...], kernel: RadialKernel, or
     return "\n".join([*lines, f"    return {_outputs(n, used, order)}"]) + "\n"
 
 
+def _centre_lines(k: int, count: int, used: tuple[int, ...], kernel: RadialKernel, order: int) -> list[str]:
+    """Centre k's terms of an unrolled sum: its weight, dₖ, rₖ and fₖ, aₖ, bₖ (the limits at rₖ = 0)."""
+    m = len(used)
+    lines = [f"    w_{k} = p[o + {1 + k}]"]
+    lines += [f"    d{i}_{k} = x{used[i]} - p[o + {1 + count + k * m + i}]" for i in range(m)]
+    lines.append(f"    r_{k} = math.sqrt(" + " + ".join(f"d{i}_{k} * d{i}_{k}" for i in range(m)) + ")")
+    exprs, names = [kernel.f, kernel.a, kernel.b][: order + 1], ["fk", "ak", "bk"][: order + 1]
+    limits = [repr(kernel.f0), repr(kernel.a0), "0.0"][: order + 1]
+    body = _kernel_lines(exprs, [f"{v}_{k}" for v in names], "    ", radius=f"r_{k}", prefix=f"z{k}_")
+    guarded = [f"{v}_{k}" for v in names]
+    for i, line in enumerate(body):
+        target, _, value = line.strip().partition(" = ")
+        if target in guarded:
+            limit = limits[guarded.index(target)]
+            body[i] = f"    {target} = {value} if r_{k} != 0.0 else {limit}"
+    lines += body
+    if order == 2:
+        lines += [f"    wb_{k} = w_{k} * bk_{k}", f"    inv_{k} = 1.0 / r_{k} if r_{k} != 0.0 else 0.0"]
+        lines += [f"    e{i}_{k} = d{i}_{k} * inv_{k}" for i in range(m)]
+    return lines
+
+
+def _unrolled(name: str, n: int, used: tuple[int, ...], kernel: RadialKernel, order: int, count: int) -> str:
+    """As :func:`_function` for exactly ``count`` centres, unrolled: straight-line code (the same sums in
+    the same order, so the same values bit for bit), which the field's loop inlines."""
+    m = len(used)
+    args = ", ".join([*(f"x{j}" for j in range(n)), "t", "p", "o"])
+    lines = [f"@_jit\ndef {name}({args}):"]
+    for k in range(count):
+        lines += _centre_lines(k, count, used, kernel, order)
+    ks = range(count)
+    lines.append("    s = -1.0 + " + " + ".join(f"w_{k} * fk_{k}" for k in ks))
+    if order >= 1:
+        lines += [f"    g{i} = " + " + ".join(f"w_{k} * ak_{k} * d{i}_{k}" for k in ks) for i in range(m)]
+    if order == 2:
+        lines.append("    sa = " + " + ".join(f"w_{k} * ak_{k}" for k in ks))
+        pairs = [(i, j) for i in range(m) for j in range(i, m)]
+        lines += [
+            f"    h{i}_{j} = " + " + ".join(f"wb_{k} * e{i}_{k} * e{j}_{k}" for k in ks) for i, j in pairs
+        ]
+    return "\n".join([*lines, f"    return {_outputs(n, used, order)}"]) + "\n"
+
+
 def _outputs(n: int, used: tuple[int, ...], order: int) -> str:
     """The returned tuple: φ, ∇φ (zeros off the coordinates used), the Hessian's upper triangle."""
     if order == 0:
@@ -80,15 +128,22 @@ def _static_functions(name: str, n: int) -> str:
 
 
 @functools.lru_cache(maxsize=128)
-def rbf_kernel_source(f: sp.Expr, n: int, used: tuple[int, ...]) -> tuple[str, str]:
+def rbf_kernel_source(f: sp.Expr, n: int, used: tuple[int, ...], count: int | None = None) -> tuple[str, str]:
     """(name, source) of the five kernel functions of an RBF interpolant with kernel f in ℝⁿ.
 
-    The source depends on f (an expression in :data:`~gvfield.model.radial_kernels.RADIUS`), n and
-    the coordinates ``used`` only (cached); N, ω and the centres are read from the parameter vector
-    ``p`` at the offset ``o``: ``[N, ω₁..ω_N, centres (N·m, row-major)]``.
+    The source depends on f (an expression in :data:`~gvfield.model.radial_kernels.RADIUS`), n, the
+    coordinates ``used`` and ``count`` only (cached); ω, the centres and (without ``count``) N are read
+    from the parameter vector ``p`` at the offset ``o``: ``[N, ω₁..ω_N, centres (N·m, row-major)]``.
+    With ``count`` = N the functions are unrolled over the N centres (straight-line code), without it
+    they loop over them.
     """
     kernel = radial_kernel(f, str(f))  # cached: checked when the object was built
-    pieces = [_function(f"NAME{s}", n, used, kernel, order) for order, s in enumerate(("_v", "_g", "_h"))]
+    if count is None:
+        pieces = [_function(f"NAME{s}", n, used, kernel, order) for order, s in enumerate(("_v", "_g", "_h"))]
+    else:
+        pieces = [
+            _unrolled(f"NAME{s}", n, used, kernel, order, count) for order, s in enumerate(("_v", "_g", "_h"))
+        ]
     template = "\n\n".join([*pieces, _static_functions("NAME", n)])
     name = "rbf_" + structure_hash(template)
     return name, template.replace("NAME", name)
