@@ -36,7 +36,7 @@ from .points import checked_bounds, grid, newton, unique
 from .systems import analysed_field
 
 __all__ = [
-    "KINDS", "Equilibrium", "EquilibriumKind", "classify", "find_equilibria", "mixed_equilibria",
+    "BACKENDS", "KINDS", "Equilibrium", "EquilibriumKind", "classify", "find_equilibria", "mixed_equilibria",
     "search_bounds",
 ]  # fmt: skip
 
@@ -55,6 +55,8 @@ class EquilibriumKind(enum.StrEnum):
     DEGENERATE = "degenerate"
 
 
+#: How Newton's method on χ_c evaluates it: the field's kernels, or NumPy (the reference).
+BACKENDS = ("compiled", "numpy")
 #: The types of an equilibrium, in the order of :class:`EquilibriumKind`.
 KINDS = tuple(EquilibriumKind)
 _REGIONS = {Region.OUTSIDE: "outside", Region.MIXED: "mixed", Region.REPULSIVE: "repulsive"}
@@ -144,7 +146,12 @@ class Equilibrium:
 
 # -- the search -------------------------------------------------------------------------------
 def find_equilibria(
-    system: Any, bounds: Any = None, *, t: float = 0.0, resolution: int | None = None
+    system: Any,
+    bounds: Any = None,
+    *,
+    t: float = 0.0,
+    resolution: int | None = None,
+    backend: str = "compiled",
 ) -> list[Equilibrium]:
     """All equilibria of the composite field in its mixed areas, and the singular points of χ_P and χ_Rᵢ.
 
@@ -159,6 +166,12 @@ def find_equilibria(
         enlarged by half their size (needed when there is no obstacle).
     resolution
         Seeds per side of the grid (default 64 in the plane, 20 in ℝ³, 10 beyond).
+    backend
+        How Newton's method on χ_c evaluates χ_c and ∂χ_c/∂ξ: ``"compiled"`` (the field's kernels, one
+        call per step for all the seeds) or ``"numpy"`` (the reference). The same equilibria either way,
+        their points equal to round-off (the kernels evaluate the same formulas in another order). The
+        types are read from the NumPy Jacobian at the points found, and the raw fields χ_P, χ_Rᵢ (which
+        have no kernels of their own) are evaluated in NumPy, with either backend.
 
     Returns
     -------
@@ -174,13 +187,14 @@ def find_equilibria(
     count = resolution if resolution is not None else (64 if n == 2 else 20 if n == 3 else 10)
     if isinstance(count, bool) or not isinstance(count, int) or count < 4:
         raise ParameterError("resolution", "an integer ≥ 4", resolution)
+    validation.choice("backend", backend, BACKENDS)
     seeds = grid(box, count)
-    found = _mixed_equilibria(field, seeds, time, size)
+    found = _mixed_equilibria(field, seeds, time, size, backend)
     found += _singular_points(field, seeds, time, size)
     return found
 
 
-def mixed_equilibria(system: Any) -> list[Equilibrium]:
+def mixed_equilibria(system: Any, *, backend: str = "compiled") -> list[Equilibrium]:
     """The equilibria of χ_c in its mixed areas: :func:`find_equilibria` without the singular points of
     χ_P and χ_Rᵢ (Simulation II's two saddles and its stable node, as the demo's figures mark them).
 
@@ -189,13 +203,15 @@ def mixed_equilibria(system: Any) -> list[Equilibrium]:
     system
         A :class:`~gvfield.model.composite.CompositeField` or a switching field (searched at t = 0 in the
         default box).
+    backend
+        As for :func:`find_equilibria`.
 
     Returns
     -------
     list of Equilibrium
         The equilibria with ``singular=False``, in the order :func:`find_equilibria` gives them.
     """
-    return [e for e in find_equilibria(system) if not e.singular]
+    return [e for e in find_equilibria(system, backend=backend) if not e.singular]
 
 
 def search_bounds(field: CompositeField, bounds: Any, t: float) -> np.ndarray:
@@ -233,9 +249,12 @@ def _cosine(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.nan_to_num(cosine, nan=1.0)
 
 
-def _mixed_equilibria(field: CompositeField, seeds: np.ndarray, t: float, size: float) -> list[Equilibrium]:
+def _mixed_equilibria(
+    field: CompositeField, seeds: np.ndarray, t: float, size: float, backend: str
+) -> list[Equilibrium]:
     """Zeros of χ_c in the mixed areas: Newton from the grid points in a mixed area and from the points of
-    the grid closest to 𝓔ᵢ where χ_P and χ_Rᵢ are nearly opposite (the paper's structure)."""
+    the grid closest to 𝓔ᵢ where χ_P and χ_Rᵢ are nearly opposite (the paper's structure); χ_c and its
+    Jacobian from ``backend``, NaN at the singular points (which drops a seed that reaches one)."""
     regions = field.regions(seeds, t)
     mixed = regions.kind == Region.MIXED
     starts = [seeds[mixed], *(_on_equal_level(field, i, t) for i in range(len(field.obstacles)))]
@@ -245,7 +264,7 @@ def _mixed_equilibria(field: CompositeField, seeds: np.ndarray, t: float, size: 
             starts.append(inside[_cosine(field.path_field(inside), obstacle.field(inside, t)) < -0.5])
 
     def composite(x: np.ndarray) -> tuple:
-        return field.value_and_jacobian(x, t, on_singular="nan", backend="numpy")
+        return field.value_and_jacobian(x, t, on_singular="nan", backend=backend)
 
     points = newton(composite, np.concatenate(starts), reach=0.25 * size)
     result = []
