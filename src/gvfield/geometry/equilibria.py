@@ -21,6 +21,8 @@ The Poincaré index is in :mod:`gvfield.geometry.poincare`.
 from __future__ import annotations
 
 import enum
+import functools
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -181,7 +183,8 @@ def find_equilibria(
     """
     field = analysed_field(system, "equilibria")
     time = validation.finite_float("t", t)
-    box = search_bounds(field, bounds, time)
+    lowest = _lowest_points(field)
+    box = _search_box(field, bounds, time, lowest)
     size = float(np.max(box[:, 1] - box[:, 0]))
     n = field.dim
     count = resolution if resolution is not None else (64 if n == 2 else 20 if n == 3 else 10)
@@ -189,7 +192,7 @@ def find_equilibria(
         raise ParameterError("resolution", "an integer ≥ 4", resolution)
     validation.choice("backend", backend, BACKENDS)
     seeds = grid(box, count)
-    found = _mixed_equilibria(field, seeds, time, size, backend)
+    found = _mixed_equilibria(field, seeds, time, size, backend, lowest)
     found += _singular_points(field, seeds, time, size)
     return found
 
@@ -224,6 +227,23 @@ def search_bounds(field: CompositeField, bounds: Any, t: float) -> np.ndarray:
     ParameterError
         For bad bounds, or none given for a field without obstacles.
     """
+    return _search_box(field, bounds, t, _lowest_points(field))
+
+
+def _lowest_points(field: CompositeField) -> Callable[[int, float], np.ndarray]:
+    """(i, t) ↦ :func:`~gvfield.geometry.level_surfaces.lowest_point` of φᵢ(·, t), each found once (the
+    search box and the equal levels both start from it)."""
+
+    @functools.cache
+    def lowest(i: int, t: float) -> np.ndarray:
+        point = lowest_point(field.obstacles[i].reactive, t=t)
+        point.setflags(write=False)  # shared by its users
+        return point
+
+    return lowest
+
+
+def _search_box(field: CompositeField, bounds: Any, t: float, lowest: Callable) -> np.ndarray:
     n = field.dim
     if bounds is not None:
         return checked_bounds(bounds, n)
@@ -232,9 +252,9 @@ def search_bounds(field: CompositeField, bounds: Any, t: float) -> np.ndarray:
             "bounds", "given for a field without obstacles (no reactive area to search)", None
         )
     boxes = []
-    for obstacle in field.obstacles:
+    for i, obstacle in enumerate(field.obstacles):
         phi = AtTime(obstacle.reactive, t)
-        points = sample_level(phi, 0.0, lowest_point(obstacle.reactive, t=t), 200).points
+        points = sample_level(phi, 0.0, lowest(i, t), 200).points
         low, high = points.min(axis=0), points.max(axis=0)
         pad = 0.5 * (high - low)
         boxes.append(np.stack([low - pad, high + pad], axis=-1))
@@ -250,14 +270,14 @@ def _cosine(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def _mixed_equilibria(
-    field: CompositeField, seeds: np.ndarray, t: float, size: float, backend: str
+    field: CompositeField, seeds: np.ndarray, t: float, size: float, backend: str, lowest: Callable
 ) -> list[Equilibrium]:
     """Zeros of χ_c in the mixed areas: Newton from the grid points in a mixed area and from the points of
     the grid closest to 𝓔ᵢ where χ_P and χ_Rᵢ are nearly opposite (the paper's structure); χ_c and its
     Jacobian from ``backend``, NaN at the singular points (which drops a seed that reaches one)."""
     regions = field.regions(seeds, t)
     mixed = regions.kind == Region.MIXED
-    starts = [seeds[mixed], *(_on_equal_level(field, i, t) for i in range(len(field.obstacles)))]
+    starts = [seeds[mixed], *(_on_equal_level(field, i, t, lowest) for i in range(len(field.obstacles)))]
     for i, obstacle in enumerate(field.obstacles):
         inside = seeds[mixed & (regions.obstacle == i)]
         if len(inside):
@@ -277,16 +297,15 @@ def _mixed_equilibria(
     return result
 
 
-def _on_equal_level(field: CompositeField, i: int, t: float) -> np.ndarray:
+def _on_equal_level(field: CompositeField, i: int, t: float, lowest: Callable) -> np.ndarray:
     """Seeds on 𝓔ᵢ where χ_P and χ_Rᵢ are opposite: in the plane the zeros of χ_P × χ_Rᵢ along the traced
     level curves with χ_P·χ_Rᵢ < 0; in ℝⁿ the points of a ray sample of 𝓔ᵢ where cos(χ_P, χ_Rᵢ) < −0.9."""
     obstacle, level = field.obstacles[i], field.equal_levels[i]
     path, reactive = field.path_field, obstacle.field
     try:
         if field.dim == 2:
-            curves, _ = closed_levels(
-                obstacle.reactive, level, sublevel_bounds(obstacle.reactive, level, t=t), t=t
-            )
+            box = sublevel_bounds(obstacle.reactive, level, t=t, start=lowest(i, t))
+            curves, _ = closed_levels(obstacle.reactive, level, box, t=t)
 
             def cross(p: np.ndarray) -> np.ndarray:
                 a, b = path(p), reactive(p, t)
@@ -295,7 +314,7 @@ def _on_equal_level(field: CompositeField, i: int, t: float) -> np.ndarray:
             zeros = [z for c in curves for z in zeros_along(c, cross)]
             return np.array([z for z in zeros if path(z) @ reactive(z, t) < 0.0]).reshape(-1, 2)
         phi = AtTime(obstacle.reactive, t)
-        surface = sample_level(phi, level, lowest_point(obstacle.reactive), 2000).points
+        surface = sample_level(phi, level, lowest(i, 0.0), 2000).points
     except ParameterError:
         return np.zeros((0, field.dim))
     return surface[_cosine(path(surface), reactive(surface, t)) < -0.9]
