@@ -3,6 +3,7 @@ kernels."""
 
 from __future__ import annotations
 
+import ast
 import copy
 import math
 import pickle
@@ -18,7 +19,7 @@ from gvfield.errors import ParameterError
 from gvfield.kernels.parts import KernelPart
 from gvfield.model.implicit import Implicit, ImplicitFunction
 from gvfield.model.rbf import MAX_UNROLLED, RBFImplicit
-from gvfield.model.rbf_source import rbf_kernel_source
+from gvfield.model.rbf_source import UNROLLED_ORDERS, rbf_kernel_source
 
 #: Simulation IV: six sample points of the desired path in the plane z = 0, and the paper's weights.
 PAPER_POINTS = np.array([(1.5, 0), (1.5, 2.6), (-0.75, 1.3), (-3, 0), (-0.75, -1.3), (1.5, -2.6)])
@@ -345,7 +346,9 @@ def test_kernel_part_shares_the_source_across_points() -> None:
     assert Implicit.rbf(PAPER_POINTS, "exp(-r**2)").kernel_part().name != a.name
     assert Implicit.rbf(PAPER_POINTS, dim=3, coordinates=(0, 1)).kernel_part().name != a.name
     assert "eval" not in a.source and "import" not in a.source
-    assert "for " not in a.source  # straight-line: the field's loop inlines it
+    functions = {f.name[-2:]: ast.unparse(f) for f in ast.parse(a.source).body}
+    assert "for " not in functions["_v"] + functions["_g"]  # straight-line: the field's loop inlines them
+    assert ("for " in functions["_h"]) == (2 not in UNROLLED_ORDERS)
     many = [
         Implicit.rbf(np.random.default_rng(n).uniform(-5, 5, (n, 2)), "exp(-r**2)").kernel_part()
         for n in (MAX_UNROLLED + 1, MAX_UNROLLED + 2)
@@ -385,17 +388,21 @@ def test_kernel_part_matches_numpy(
 
 @pytest.mark.parametrize("kernel", ["exp(-r**2)", "r**2*log(r+1)"])
 def test_unrolled_part_equals_the_loop_bit_for_bit(kernel: str, compiled: dict) -> None:
-    """The unrolled sums are the loop's terms in the loop's order: the same floats, at and near a centre
-    (the limits at rₖ = 0) and elsewhere."""
+    """The unrolled sums (all three functions) are the loop's terms in the loop's order: the same floats, at
+    and near a centre (the limits at rₖ = 0) and elsewhere."""
     rbf = Implicit.rbf(PAPER_POINTS, kernel, dim=3, coordinates=(0, 1))
-    part = rbf.kernel_part()
-    unrolled, looped = _namespace(part, compiled), _namespace(_looped(part, rbf), compiled)
-    loop_name = _looped(part, rbf).name
+    params = rbf.kernel_part().params
+    sources = [
+        rbf_kernel_source(rbf.kernel_expr, 3, (0, 1), len(PAPER_POINTS), unrolled=(0, 1, 2)),
+        rbf_kernel_source(rbf.kernel_expr, 3, (0, 1)),
+    ]
+    (a, unrolled), (b, looped) = [(n, _namespace(KernelPart(n, s, params), compiled)) for n, s in sources]
+    assert "for " not in sources[0][1] and "for k in range(nc)" in sources[1][1]
     rng = np.random.default_rng(8)
     near = np.array([_near(c, 1e-9, seed=i) for i, c in enumerate(PAPER_POINTS)])
     xy = np.concatenate([PAPER_POINTS, near, rng.uniform(-6, 6, size=(20, 2))])
     q = np.column_stack([xy, rng.uniform(-2, 2, len(xy))])
     for point in q:
-        args = (*point, 0.0, part.params, 0)
+        args = (*point, 0.0, params, 0)
         for suffix in ("_v", "_g", "_h"):
-            assert_array_equal(unrolled[part.name + suffix](*args), looped[loop_name + suffix](*args))
+            assert_array_equal(unrolled[a + suffix](*args), looped[b + suffix](*args))

@@ -3,9 +3,9 @@
 Five numba functions per structure (kernel f, dimension n, coordinates used): ``NAME_v`` (φ), ``NAME_g``
 (φ, ∇φ), ``NAME_h`` (φ, ∇φ, the upper triangle of ∇²φ), each a loop over the N centres with
 ∇φ = Σₖ ωₖ a(rₖ) dₖ and ∇²φ = Σₖ ωₖ [a(rₖ) I_S + b(rₖ) uₖuₖᵀ] (a = f′/r, b = f″ − f′/r, the limits at
-rₖ = 0), and ``NAME_t``, ``NAME_tt`` (zeros: φ is static). Given the number of centres, the sums are
-unrolled instead (the same terms in the same order, so the same values bit for bit): straight-line
-functions, which the composite field's loop inlines (:mod:`gvfield.kernels.inline`).
+rₖ = 0), and ``NAME_t``, ``NAME_tt`` (zeros: φ is static). Given the number of centres, the sums of
+``NAME_v`` and ``NAME_g`` are unrolled instead (the same terms in the same order, so the same values bit for
+bit): straight-line functions, which the composite field's loop inlines (:mod:`gvfield.kernels.inline`).
 """
 
 from __future__ import annotations
@@ -18,7 +18,12 @@ import sympy as sp
 from ..kernels.parts import KernelPrinter, structure_hash
 from .radial_kernels import RADIUS, RadialKernel, radial_kernel
 
-__all__ = ["rbf_kernel_source"]
+__all__ = ["UNROLLED_ORDERS", "rbf_kernel_source"]
+
+#: The functions unrolled when the number of centres is given: ``NAME_v`` (0) and ``NAME_g`` (1), which the
+#: field's loop inlines; ``NAME_h`` keeps its loop (the Jacobian's loop calls it: unrolled, it costs more
+#: compile time than it saves run time).
+UNROLLED_ORDERS = (0, 1)
 
 
 def _kernel_lines(
@@ -128,22 +133,29 @@ def _static_functions(name: str, n: int) -> str:
 
 
 @functools.lru_cache(maxsize=128)
-def rbf_kernel_source(f: sp.Expr, n: int, used: tuple[int, ...], count: int | None = None) -> tuple[str, str]:
+def rbf_kernel_source(
+    f: sp.Expr,
+    n: int,
+    used: tuple[int, ...],
+    count: int | None = None,
+    unrolled: tuple[int, ...] = UNROLLED_ORDERS,
+) -> tuple[str, str]:
     """(name, source) of the five kernel functions of an RBF interpolant with kernel f in ℝⁿ.
 
     The source depends on f (an expression in :data:`~gvfield.model.radial_kernels.RADIUS`), n, the
     coordinates ``used`` and ``count`` only (cached); ω, the centres and (without ``count``) N are read
     from the parameter vector ``p`` at the offset ``o``: ``[N, ω₁..ω_N, centres (N·m, row-major)]``.
-    With ``count`` = N the functions are unrolled over the N centres (straight-line code), without it
-    they loop over them.
+    With ``count`` = N the functions of the orders ``unrolled`` (0: ``_v``, 1: ``_g``, 2: ``_h``; default
+    :data:`UNROLLED_ORDERS`) are unrolled over the N centres (straight-line code), the others and all
+    without ``count`` loop over them.
     """
     kernel = radial_kernel(f, str(f))  # cached: checked when the object was built
-    if count is None:
-        pieces = [_function(f"NAME{s}", n, used, kernel, order) for order, s in enumerate(("_v", "_g", "_h"))]
-    else:
-        pieces = [
-            _unrolled(f"NAME{s}", n, used, kernel, order, count) for order, s in enumerate(("_v", "_g", "_h"))
-        ]
+    pieces = [
+        _function(f"NAME{s}", n, used, kernel, order)
+        if count is None or order not in unrolled
+        else _unrolled(f"NAME{s}", n, used, kernel, order, count)
+        for order, s in enumerate(("_v", "_g", "_h"))
+    ]
     template = "\n\n".join([*pieces, _static_functions("NAME", n)])
     name = "rbf_" + structure_hash(template)
     return name, template.replace("NAME", name)
