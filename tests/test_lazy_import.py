@@ -105,7 +105,8 @@ def test_every_public_name_is_the_object_of_its_defining_module() -> None:
 
 
 def test_every_submodule_is_reachable_from_the_package() -> None:
-    on_disk = sorted(info.name for info in pkgutil.iter_modules(gvfield.__path__))
+    # every module but the entry point of `python -m gvfield` (which runs the command line on import)
+    on_disk = sorted(info.name for info in pkgutil.iter_modules(gvfield.__path__) if info.name != "__main__")
     assert sorted(gvfield._SUBMODULES) == on_disk
     for name in on_disk:
         assert getattr(gvfield, name) is importlib.import_module(f"gvfield.{name}"), name
@@ -136,4 +137,5 @@ for command in ([], ["demo"], ["run"], ["check"], ["show"], ["bench"]):
     probe = _probe(code)
     assert probe["result"] == [[0, True]] * 6
     assert probe["heavy"] == []
-    assert set(probe["gvfield"]) == {"gvfield", "gvfield.cli", "gvfield.errors"}
+    # gvfield.bench's package holds constants only (the benchmark names the parser offers)
+    assert set(probe["gvfield"]) == {"gvfield", "gvfield.bench", "gvfield.cli", "gvfield.errors"}
