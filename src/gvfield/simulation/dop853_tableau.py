@@ -157,22 +157,9 @@ A = np.zeros((N_STAGES_EXTENDED, N_STAGES_EXTENDED))
 for _s, _row in enumerate(_A_ROWS):
     A[_s, :_s] = _row
 
-B = np.array(
-    [
-        0.054293734116568765,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        4.450312892752409,
-        1.8915178993145003,
-        -5.801203960010585,
-        0.3111643669578199,
-        -0.1521609496625161,
-        0.20136540080403034,
-        0.04471061572777259,
-    ]
-)
+#: The weights of the 8th-order solution: the stages' last row (DOP853 is first same as last: the 13th
+#: stage, at the step's end, is the next step's first).
+B = A[N_STAGES, :N_STAGES].copy()
 
 C = np.array(
     [
