@@ -15,12 +15,14 @@ import pytest
 from helpers import lifted_switching, sim
 
 from gvfield import CompositeField, CurvePath, Implicit, ParameterError, SwitchingField, circle
-from gvfield.baselines import WeightedBlend
+from gvfield.baselines import BarrierFilter, PotentialFieldFollower, WeightedBlend
 from gvfield.model.hybrid import COMPOSITE, Mode
 from gvfield.paper import SIMULATION2_STARTS, SIMULATION3_START, simulation2, simulation3, simulation4
 from gvfield.scenario import builtin_scenario
+from gvfield.simulation.compiled_segment import compiled_reason
 from gvfield.simulation.dop853 import SegmentEnd, integrate
-from gvfield.simulation.robots import Dubins3D, Unicycle
+from gvfield.simulation.dop853_callbacks import baseline_callbacks
+from gvfield.simulation.robots import Dubins3D, SingleIntegrator, Unicycle
 from gvfield.simulation.simulator import Trajectory, simulate
 from gvfield.simulation.switching_callbacks import mode_callbacks, switching_module
 
@@ -132,10 +134,17 @@ def test_a_steep_unscaled_field_takes_the_steppers_steps():
     assert_same(compiled, python)
 
 
-@pytest.mark.parametrize("case", ["baseline", "car on a switching field"])
+class NoKernels(WeightedBlend):
+    """A baseline that does not write kernel lines (as a user's own baseline may not)."""
+
+    kernel_lines = None
+
+
+@pytest.mark.parametrize("case", ["baseline without kernels", "car on a switching field"])
 def test_what_the_core_cannot_run_goes_through_the_stepper(case):
-    if case == "baseline":
-        system, x0, options = WeightedBlend(sim(), decay=0.3), (2.0, 2.0), {}
+    if case == "baseline without kernels":
+        system, x0, options = NoKernels(sim(), decay=0.3), (2.0, 2.0), {}
+        assert "no compiled kernels" in compiled_reason(system, SingleIntegrator())
     else:
         system, x0 = simulation2_scenario().system, (2.0, 0.0, 0.0)
         options = {"robot": Unicycle(speed=1.0, k_theta=3.0)}
@@ -147,6 +156,37 @@ def test_what_the_core_cannot_run_goes_through_the_stepper(case):
         (e.t, e.kind, e.obstacle) for e in python.events
     ]
     assert (compiled.status, compiled.message) == (python.status, python.message)
+
+
+# -- the baselines: their compiled command, the boundary events of the composite they wrap ----------------
+@pytest.mark.parametrize("cls", [PotentialFieldFollower, BarrierFilter, WeightedBlend])
+def test_a_baseline_on_simulation1_is_the_steppers_trajectory(cls):
+    """(0.35, −2) starts inside obstacle 0's repulsive area: the run leaves it, then its reactive area, and
+    enters obstacle 1's — the events are the composite's boundaries, located on the baseline's trajectory."""
+    baseline = cls(sim())
+    assert compiled_reason(baseline, SingleIntegrator()) is None
+    compiled, python = runs(baseline, (0.35, -2.0), 8.0)
+    assert compiled.status == "completed"
+    kinds = [(e.kind, e.obstacle) for e in python.events]
+    assert kinds[:3] == [("leave_repulsive", 0), ("leave_reactive", 0), ("enter_reactive", 1)]
+    assert_same(compiled, python)
+
+
+def test_the_compiled_baseline_rhs_is_the_baselines_command():
+    """rhs(t, ξ, p) = the baseline's field (the NumPy reference) at random points; the events are φᵢ, φᵢ − cᵢ
+    of the composite's obstacles."""
+    baseline = WeightedBlend(sim(), decay=0.3)
+    callbacks = baseline_callbacks(baseline)
+    points = np.random.default_rng(5).uniform(-3, 3, (40, 2))
+    out, g = np.empty(2), np.empty(callbacks.events.count)
+    for x in points:
+        assert callbacks.rhs(0.0, x, callbacks.params, out) == 0
+        np.testing.assert_allclose(out, baseline(x), rtol=1e-12, atol=1e-12)
+        callbacks.events.function(0.0, x, callbacks.events.params, g)
+        phi = [float(o.reactive.value(x)) for o in baseline.composite.obstacles]
+        levels = [o.c for o in baseline.composite.obstacles]
+        expected = [v for f, c in zip(phi, levels, strict=True) for v in (f, f, f - c, f - c)]
+        np.testing.assert_allclose(g, expected, atol=1e-12)
 
 
 def test_read_only_inputs_are_accepted():
@@ -287,3 +327,13 @@ def test_the_3d_dubins_car_stops_where_the_field_is_vertical_as_on_the_stepper()
     compiled, python = runs(field, (1.0, 0.0, 0.0, np.pi - 0.5), 3.0, robot=Dubins3D(max_climb_rate=2.0))
     assert compiled.status == "reached_singular_set" and compiled.events[-1].kind == "field_vanishes"
     assert_same(compiled, python)
+
+
+def test_a_unicycle_on_a_baseline_is_the_steppers_trajectory():
+    """The blend's unicycle from inside obstacle 0's repulsive area: the events of the composite's
+    boundaries on the car's position, the car's law on the baseline's compiled derivatives."""
+    compiled, python = runs(WeightedBlend(sim()), (0.35, -2.0, 0.0), 3.0, robot=CAR)
+    assert compiled.status == "completed"
+    kinds = [(e.kind, e.obstacle) for e in python.events]
+    assert kinds == [("leave_repulsive", 0), ("leave_reactive", 0), ("enter_reactive", 1)]
+    assert_same(compiled, python, sampled=1e-4)

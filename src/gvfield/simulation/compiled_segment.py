@@ -1,13 +1,17 @@
 """One integration segment of :func:`~gvfield.simulate` on the compiled DOP853 (internal to the simulator).
 
 :func:`integrate_compiled` is :func:`gvfield.simulation.stepper.integrate_segment` for a single integrator
-on a :class:`~gvfield.model.composite.CompositeField` (static or moving obstacles, ℝⁿ) or in one mode of a
-:class:`~gvfield.switching.field.SwitchingField`: the same algorithm (scipy's DOP853, events located by
-Brent's method on the dense output of accepted steps) run by :func:`gvfield.simulation.dop853.integrate` on
-the field's compiled callbacks (:func:`gvfield.simulation.dop853_callbacks.composite_callbacks`: ξ̇ = χ_c(ξ, t)
-and the four boundary events of each obstacle, in the simulator's order;
+on a :class:`~gvfield.model.composite.CompositeField` (static or moving obstacles, ℝⁿ), in one mode of a
+:class:`~gvfield.switching.field.SwitchingField` or on a baseline (:mod:`gvfield.baselines`), and for a car
+on a composite field or a baseline: the same algorithm (scipy's DOP853, events located by Brent's method on
+the dense output of accepted steps) run by :func:`gvfield.simulation.dop853.integrate` on the field's
+compiled callbacks (:func:`gvfield.simulation.dop853_callbacks.composite_callbacks`: ξ̇ = χ_c(ξ, t) and the
+four boundary events of each obstacle, in the simulator's order;
+:func:`~gvfield.simulation.dop853_callbacks.baseline_callbacks`: ξ̇ = the baseline's command and the events
+of the composite it wraps, the obstacles the simulator watches;
 :func:`gvfield.simulation.switching_callbacks.mode_callbacks`: the mode's field, χ_c or χ_Rδ, and those events
-followed by the mode's guards, with their conditions and inner samples). It fills the same
+followed by the mode's guards, with their conditions and inner samples;
+:func:`gvfield.simulation.car_callbacks.car_callbacks` for the cars). It fills the same
 :class:`~gvfield.simulation.stepper.Segment` — samples (start, step ends, the output grid inside the
 steps, the event), crossings labelled ``(kind, obstacle)`` or by their
 :class:`~gvfield.model.hybrid.Guard`, steps, how it ended — so the simulator treats both alike.
@@ -30,12 +34,13 @@ from typing import Any
 
 import numpy as np
 
+from ..baselines import Baseline
 from ..model.composite import CompositeField
 from ..model.hybrid import COMPOSITE, Mode
 from ..switching.field import SwitchingField
 from .car_callbacks import car_callbacks
 from .dop853 import SegmentEnd, integrate
-from .dop853_callbacks import composite_callbacks
+from .dop853_callbacks import baseline_callbacks, composite_callbacks
 from .robots import Dubins3D, SingleIntegrator, Unicycle
 from .stepper import Crossing, EventFunction, Segment
 from .switching_callbacks import GUARD_KINDS, ModeCallbacks, mode_callbacks, switching_module
@@ -62,8 +67,16 @@ def compiled_reason(system: Any, robot: Any) -> str | None:
     :class:`~gvfield.model.composite.CompositeField` or a :class:`~gvfield.switching.field.SwitchingField`
     (whose guards are those of :mod:`gvfield.switching.guards`), and a
     :class:`~gvfield.simulation.robots.Unicycle` or :class:`~gvfield.simulation.robots.Dubins3D` on a
-    composite field; baselines, and cars on switching fields, go through the Python stepper.
+    composite field; a baseline (:class:`~gvfield.baselines.base.Baseline` with compiled kernels) drives
+    either robot on its compiled command with its composite's boundary events; cars on switching fields go
+    through the Python stepper.
     """
+    if isinstance(system, Baseline):
+        if not callable(getattr(system, "kernel_lines", None)):
+            return f"the baseline {type(system).__name__} (no compiled kernels)"
+        if type(robot) not in (SingleIntegrator, Unicycle, Dubins3D):
+            return f"the robot {type(robot).__name__} (not compiled)"
+        return None
     if type(robot) in (Unicycle, Dubins3D):
         if type(system) is not CompositeField:
             return f"the robot {type(robot).__name__} on a {type(system).__name__} (cars: a CompositeField)"
@@ -88,11 +101,11 @@ def _not_evaluated(t: float, y: np.ndarray) -> float:
 _CALLBACKS: dict[int, dict[tuple, tuple[ModeCallbacks, tuple[EventFunction, ...]]]] = {}
 
 
-def _mode_callbacks(field: CompositeField | SwitchingField, mode: Mode, robot: Any) -> ModeCallbacks:
+def _mode_callbacks(field: Any, mode: Mode, robot: Any) -> ModeCallbacks:
     if type(robot) is not SingleIntegrator:
         return car_callbacks(field, robot)
-    if type(field) is CompositeField:
-        c = composite_callbacks(field)
+    if type(field) is CompositeField or isinstance(field, Baseline):
+        c = composite_callbacks(field) if type(field) is CompositeField else baseline_callbacks(field)
         return ModeCallbacks(c.rhs, c.params, c.events, c.labels)
     return mode_callbacks(field, switching_module(field), mode)
 
@@ -119,7 +132,7 @@ def _callbacks(field: Any, mode: Mode, robot: Any) -> tuple[ModeCallbacks, tuple
 
 
 def integrate_compiled(
-    field: CompositeField | SwitchingField,
+    field: CompositeField | SwitchingField | Baseline,
     mode: Mode,
     t0: float,
     y0: np.ndarray,

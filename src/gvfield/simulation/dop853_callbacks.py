@@ -14,6 +14,11 @@ defines
   (+1) the closed repulsive area, g = φᵢ − cᵢ. φᵢ is each obstacle's kernel part ``<name>_v``, evaluated
   once.
 
+For a baseline (:mod:`gvfield.baselines`: a one-mode system wrapping a composite field) driving a single
+integrator, :func:`baseline_callbacks` gives ``rhs`` on the baseline's compiled ``point_field`` (its velocity
+command, same flags) in a module of its own, and the boundary events of the wrapped composite (the obstacles
+the simulator watches with a baseline are the composite's).
+
 The module depends on the structure only (the numbers are in ``p``, the field's parameter vector, and
 ``q``, the obstacles' parameters followed by their cᵢ), so every scenario of one structure shares it.
 """
@@ -36,6 +41,7 @@ from .dop853 import EventSet
 __all__ = [
     "BOUNDARY_KINDS",
     "CompositeCallbacks",
+    "baseline_callbacks",
     "boundary_event_lines",
     "composite_callbacks",
     "composite_callbacks_source",
@@ -140,3 +146,14 @@ def composite_callbacks(field: CompositeField) -> CompositeCallbacks:
     )
     labels = tuple((kind, i) for i in range(m) for kind, _, _ in BOUNDARY_KINDS)
     return CompositeCallbacks(module.rhs, field.compiled.params, events, labels)
+
+
+def baseline_callbacks(baseline: Any) -> CompositeCallbacks:
+    """The compiled callbacks of a single integrator on ``baseline`` (a
+    :class:`~gvfield.baselines.base.Baseline` with compiled kernels): ξ̇ = the baseline's command, from its
+    compiled ``point_field`` (``p`` = its parameter vector), and the boundary events of
+    ``baseline.composite``."""
+    compiled = baseline.compiled
+    source = shared.module_source([_rhs_source(baseline.dim)], [compiled.module], _HEADER)
+    base = composite_callbacks(baseline.composite)
+    return CompositeCallbacks(load_module(source).rhs, compiled.params, base.events, base.labels)
