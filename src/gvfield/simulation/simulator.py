@@ -215,9 +215,10 @@ def simulate(
         ``"compiled"`` (default): the compiled DOP853 core (:mod:`gvfield.simulation.dop853`) for a
         :class:`~gvfield.simulation.robots.SingleIntegrator` on a
         :class:`~gvfield.model.composite.CompositeField` (static or moving obstacles, any dimension) or a
-        :class:`~gvfield.switching.field.SwitchingField` (both modes and their guards), and for a car on a
-        composite field — everything else (baselines, cars on switching fields) goes through the Python
-        stepper automatically (``Trajectory.engine`` says which).
+        :class:`~gvfield.switching.field.SwitchingField` (both modes and their guards), for a car on a
+        composite field, and for a baseline with compiled kernels (any of the three robots) — cars on
+        switching fields and baselines without kernels go through the Python stepper automatically
+        (``Trajectory.engine`` says which).
         ``"python"``: scipy's DOP853 stepped from Python (:mod:`gvfield.simulation.stepper`), the reference.
         Both take the same steps to rounding (scipy sums the stages with BLAS, so long runs drift apart
         within the tolerances) and locate the same events. Where the field is not finite the compiled core
