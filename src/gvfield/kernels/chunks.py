@@ -54,7 +54,9 @@ def run_in_chunks(loop: Callable[..., object], points: np.ndarray, args: tuple, 
         Arrays with N rows, C-contiguous: each chunk gets the view of its rows.
     """
     count = len(points)
-    threads = min(numba.get_num_threads(), count // MIN_CHUNK)
+    # small calls (tracing, Newton, a few points) never ask numba: that costs ~1.6 µs a call, and the
+    # first query launches numba's own thread pool, which these loops do not use
+    threads = 1 if count < 2 * MIN_CHUNK else min(numba.get_num_threads(), count // MIN_CHUNK)
     if threads <= 1:
         loop(points, *args, *outputs)
         return
