@@ -21,7 +21,6 @@ importing module (which holds the inlined callees) is never stale.
 
 from __future__ import annotations
 
-import functools
 import re
 from collections.abc import Sequence
 from types import ModuleType
@@ -96,19 +95,14 @@ def linked_module(body: str, uses: Sequence[ModuleType] = ()) -> ModuleType:
     return load_module(module_source([body], uses))
 
 
-@functools.cache
-def _library(section: str) -> str:
-    return library_source(section)
-
-
 def library_module() -> ModuleType:
     """The kernel library's module (``bump``, ``_sign``)."""
-    return linked_module(_library("kernel"))
+    return linked_module(library_source("kernel"))
 
 
 def baseline_library_module() -> ModuleType:
     """The baselines' library module: the exact QP of the barrier filter (``qp_solve``, ``qp_jacobian``)."""
-    return linked_module(_library("baseline"), [library_module()])
+    return linked_module(library_source("baseline"), [library_module()])
 
 
 def dimension_module(n: int) -> ModuleType:

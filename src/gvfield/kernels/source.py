@@ -8,6 +8,7 @@ and the batch loops (:mod:`gvfield.batch`) agree on names without passing arrays
 
 from __future__ import annotations
 
+import functools
 import inspect
 
 from . import library
@@ -38,10 +39,12 @@ def not_finite_test(names: list[str]) -> str:
     return "(" + " + ".join(f"({v} - {v})" for v in names) + ") != 0.0"
 
 
+@functools.cache
 def library_source(section: str = "kernel") -> str:
     """The source of one section of :mod:`gvfield.kernels.library`: from its marker line ``# --- <section>
     library ---`` to the next marker (``"kernel"``: the building blocks of every kernel; ``"baseline"``: the
-    baselines' exact QP), without the imports above the first marker."""
+    baselines' exact QP), without the imports above the first marker. Memoized: every structure's source
+    is rendered with it."""
     text = inspect.getsource(library)
     start = text.index(f"\n# --- {section} library ---\n") + 1
     end = text.find("\n# --- ", start)
