@@ -568,6 +568,54 @@ def test_animation_writes_a_gif_with_one_frame_per_time(tmp_path, runs3):
     plt.close("all")
 
 
+def _gif_frames(data: bytes) -> list[np.ndarray]:
+    with Image.open(io.BytesIO(data)) as gif:
+        frames = []
+        for k in range(gif.n_frames):
+            gif.seek(k)
+            frames.append(np.asarray(gif.convert("RGB"), dtype=int))
+        return frames
+
+
+def test_the_blitted_gif_shows_what_a_full_draw_of_each_frame_shows(runs3):
+    """Each GIF frame (blitted: the background once, the changed artists per frame) against a full draw of
+    that frame encoded the same way: the pictures agree, and so does what moves from frame to frame."""
+    buffer = io.BytesIO()
+    times = np.linspace(0.0, 8.0, 6)
+    movie = animate(
+        simulation3(), list(runs3), buffer, t=times, bounds=((-8, 2), (-1.6, 1.6)), labels=["a", "b"]
+    )
+    drawn = []
+    for k in range(len(times)):
+        movie.update(k)
+        raw = io.BytesIO()
+        movie.figure.savefig(raw, format="rgba", dpi=80)
+        size = tuple(round(v) for v in movie.figure.get_size_inches() * 80)
+        drawn.append(Image.frombuffer("RGBA", size, raw.getbuffer(), "raw", "RGBA", 0, 1).convert("RGB"))
+    reference = io.BytesIO()
+    drawn[0].save(reference, format="GIF", save_all=True, append_images=drawn[1:], duration=66, loop=0)
+    blitted, full = _gif_frames(buffer.getvalue()), _gif_frames(reference.getvalue())
+    assert len(blitted) == len(full) == len(times)
+
+    def differs(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        return np.abs(a - b).max(axis=-1) > 24
+
+    axes, height = movie.figure.axes[0], blitted[0].shape[0]
+    for k, time in enumerate(times):
+        assert differs(blitted[k], full[k]).mean() < 2e-3
+        if k:
+            moved_full, moved_blit = differs(full[k], full[k - 1]), differs(blitted[k], blitted[k - 1])
+            assert moved_full.sum() > 100  # the robots and the obstacle move
+            assert (moved_full & moved_blit).sum() >= 0.95 * moved_full.sum()
+        for run in runs3:  # around each robot (its marker on its trail's end) the pictures are the same
+            column, row = (
+                axes.transData.transform(trajectory_until(run, time)[1][-1, :2]) * 80 / movie.figure.dpi
+            )
+            box = np.s_[int(height - row) - 5 : int(height - row) + 6, int(column) - 5 : int(column) + 6]
+            assert differs(blitted[k][box], full[k][box]).sum() <= 8  # (of 121; 20 without the marker)
+    plt.close(movie.figure)
+
+
 def test_animation_moves_the_obstacle_and_the_robots(runs3):
     field3 = simulation3()
     bounds = ((-8, 2), (-1.6, 1.6))

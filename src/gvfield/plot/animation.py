@@ -1,9 +1,14 @@
-"""Animations of planar runs as GIFs (matplotlib's PillowWriter): moving obstacles move, robots leave a trail.
+"""Animations of planar runs as GIFs (written with Pillow): moving obstacles move, robots leave a trail.
 
 :func:`animate` draws the boundaries (:func:`gvfield.plot.boundaries.plot_boundaries`) and, per frame k at
 time t_k, redraws the level sets of the moving obstacles at t_k (their φᵢ(·, t_k) = 0 and = cᵢ, and the
 obstacle itself), each robot's trail (its positions up to t_k, the last one interpolated) and the robot:
 a triangle along its heading for a car (a unicycle's state (x, y, θ)), a dot for a single integrator.
+
+A GIF is written by blitting: the figure is drawn once without the artists the frames change (the
+background: axes, ticks, static boundaries), and each frame restores it and draws only the changed artists
+(and the legend, so that it stays on top), in their z-order — a full draw per frame would lay out every
+tick label again.
 """
 
 from __future__ import annotations
@@ -17,7 +22,9 @@ from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.animation import FuncAnimation, PillowWriter
+from matplotlib.animation import FuncAnimation
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from PIL import Image
 
 from ..errors import ParameterError
 from ..geometry.contours import Bounds
@@ -198,8 +205,51 @@ def _save(result: Animation, target: Any, fps: float, dpi: float) -> Path | None
 
 
 def _write(result: Animation, path: Path, fps: float, dpi: float) -> None:
-    writer = PillowWriter(fps=fps)
-    with writer.saving(result.figure, str(path), dpi):
+    """Write the frames as a GIF at ``fps`` frames per second (``dpi``: of the frames), looping."""
+    frames = _frames(result, dpi)
+    frames[0].save(
+        path, format="GIF", save_all=True, append_images=frames[1:], duration=int(1000 / fps), loop=0
+    )
+
+
+def _frames(result: Animation, dpi: float) -> list[Image.Image]:
+    """Every frame as an image, blitted on an Agg canvas at ``dpi`` (the figure's canvas and dpi are restored,
+    and its artists drawn again by a normal draw)."""
+    figure = result.figure
+    canvas, dpi_before = figure.canvas, figure.dpi
+    agg = FigureCanvasAgg(figure)  # becomes the figure's canvas until the end
+    figure.set_dpi(dpi)
+    dynamic: list = []
+    try:
+        changed = result.update(0)
+        _animate(dynamic, [*changed, *(ax.get_legend() for ax in figure.axes)])
+        agg.draw()
+        background = agg.copy_from_bbox(figure.bbox)
+        images = []
         for k in range(result.frames):
-            result.update(k)
-            writer.grab_frame()
+            _animate(dynamic, result.update(k) if k else changed)
+            agg.restore_region(background)
+            for artist in sorted(dynamic, key=lambda a: a.get_zorder()):
+                if artist.figure is figure:  # still drawn (not removed by the update)
+                    figure.draw_artist(artist)
+            images.append(_image(agg))
+        return images
+    finally:
+        for artist in dynamic:
+            artist.set_animated(False)
+        figure.set_dpi(dpi_before)
+        figure.set_canvas(canvas)
+
+
+def _animate(dynamic: list, artists: list) -> None:
+    """Add the artists not yet in ``dynamic`` to it, marked animated (a normal draw skips them)."""
+    for artist in artists:
+        if artist is not None and not any(artist is seen for seen in dynamic):
+            artist.set_animated(True)
+            dynamic.append(artist)
+
+
+def _image(canvas: FigureCanvasAgg) -> Image.Image:
+    """The canvas as an image: RGB when it is opaque (GIF's palette converts it better), else RGBA."""
+    image = Image.frombuffer("RGBA", canvas.get_width_height(), canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
+    return image.convert("RGB") if image.getextrema()[3][0] == 255 else image.copy()
