@@ -12,13 +12,22 @@ from functools import cache
 
 import numpy as np
 import pytest
-from helpers import lifted_switching, sim
+from helpers import lifted_switching, sim, simulation4_switching
 
 from gvfield import CompositeField, CurvePath, Implicit, ParameterError, SwitchingField, circle
 from gvfield.baselines import BarrierFilter, PotentialFieldFollower, WeightedBlend
 from gvfield.model.hybrid import COMPOSITE, Mode
-from gvfield.paper import SIMULATION2_STARTS, SIMULATION3_START, simulation2, simulation3, simulation4
+from gvfield.paper import (
+    SIMULATION2_STARTS,
+    SIMULATION3_START,
+    SIMULATION4_CAR_START,
+    simulation2,
+    simulation3,
+    simulation4,
+)
 from gvfield.scenario import builtin_scenario
+from gvfield.simulation.car_callbacks import ZERO_FIELD
+from gvfield.simulation.car_switching_callbacks import car_switching_callbacks
 from gvfield.simulation.compiled_segment import compiled_reason
 from gvfield.simulation.dop853 import SegmentEnd, integrate
 from gvfield.simulation.dop853_callbacks import baseline_callbacks
@@ -140,14 +149,19 @@ class NoKernels(WeightedBlend):
     kernel_lines = None
 
 
-@pytest.mark.parametrize("case", ["baseline without kernels", "car on a switching field"])
+class OwnUnicycle(Unicycle):
+    """A user's robot model (a subclass may change the dynamics: the compiled laws do not apply)."""
+
+
+@pytest.mark.parametrize("case", ["baseline without kernels", "a robot of its own on a switching field"])
 def test_what_the_core_cannot_run_goes_through_the_stepper(case):
     if case == "baseline without kernels":
         system, x0, options = NoKernels(sim(), decay=0.3), (2.0, 2.0), {}
         assert "no compiled kernels" in compiled_reason(system, SingleIntegrator())
     else:
         system, x0 = simulation2_scenario().system, (2.0, 0.0, 0.0)
-        options = {"robot": Unicycle(speed=1.0, k_theta=3.0)}
+        options = {"robot": OwnUnicycle(speed=1.0, k_theta=3.0)}
+        assert "OwnUnicycle (not compiled)" in compiled_reason(system, options["robot"])
     compiled, python = runs(system, x0, 3.0, **options)
     assert compiled.engine == python.engine == "python"
     np.testing.assert_array_equal(compiled.t, python.t)
@@ -337,3 +351,75 @@ def test_a_unicycle_on_a_baseline_is_the_steppers_trajectory():
     kinds = [(e.kind, e.obstacle) for e in python.events]
     assert kinds == [("leave_repulsive", 0), ("leave_reactive", 0), ("enter_reactive", 1)]
     assert_same(compiled, python, sampled=1e-4)
+
+
+# -- the cars on a switching field: the laws on χ_c or χ_Rδ in each mode, the guards, the heading event ----
+CAR3D = Dubins3D(speed=1.0, k_theta=3.0)
+
+
+@pytest.mark.parametrize("case", ["unicycle on simulation2", "dubins3d lifted", "dubins3d simulation4"])
+def test_a_car_on_a_switching_field_is_the_steppers_automaton(case):
+    """From Simulation II's deadlock start (2, 0) (of the plane, and of its lift to ℝ³) and Simulation IV's
+    car start: the car enters the band, rounds 𝓡_δ in mode 2 and leaves into an ε_o ball — the same switches
+    at the same times, the same crossings and states on both engines."""
+    system, x0, t_final = {
+        "unicycle on simulation2": (simulation2_scenario().system, (2.0, 0.0, np.pi / 2), 30.0),
+        "dubins3d lifted": (lifted_switching(), (2.0, 0.0, 0.0, np.pi / 2), 15.0),
+        "dubins3d simulation4": (simulation4_switching(), SIMULATION4_CAR_START, 12.0),
+    }[case]
+    robot = CAR if case.startswith("unicycle") else CAR3D
+    assert compiled_reason(system, robot) is None
+    compiled, python = runs(system, x0, t_final, robot=robot)
+    assert compiled.status == "completed"
+    kinds = [kind for _, kind in switches(python)]
+    assert kinds[:2] == ["switch:enter_band_outer", "switch:leave_into_ball"]
+    assert [kind for _, kind in switches(compiled)] == kinds
+    times = [t for t, _ in switches(compiled)], [t for t, _ in switches(python)]
+    np.testing.assert_allclose(*times, atol=1e-6)
+    assert set(compiled.sigma) == {1, 2}
+    assert_same(compiled, python, sampled=1e-4)
+
+
+@pytest.mark.parametrize("case", ["planar", "normalized", "spatial"])
+def test_the_compiled_car_in_mode_2_is_the_robots_law_on_the_perturbed_field(case):
+    """car_perturbed_rhs is the Python robot's derivative on χ_Rδ (its exact Jacobian, normalized or not),
+    and the heading event ‖(χ_x, χ_y)‖ − ZERO_FIELD of χ_Rδ, at random states."""
+    system = {"planar": simulation2_scenario().system, "normalized": normalized_switching()}.get(case)
+    system = lifted_switching() if system is None else system
+    robot, mode = (CAR3D if system.dim == 3 else CAR), Mode(2, 0)
+    callbacks = car_switching_callbacks(system, mode, robot)
+    states = np.random.default_rng(4).uniform(-3, 3, (40, system.dim + 1))
+    out, g = np.empty(system.dim + 1), np.empty(callbacks.events.count)
+    for state in states:
+        assert callbacks.rhs(0.0, state, callbacks.params, out) == 0
+        np.testing.assert_allclose(out, robot.derivative(system, state, 0.0, mode), rtol=1e-10, atol=1e-10)
+        callbacks.events.function(0.0, state, callbacks.events.params, g)
+        chi = system.vector(state[: system.dim], 0.0, mode)
+        assert g[-1] == pytest.approx(np.hypot(chi[0], chi[1]) - ZERO_FIELD, rel=1e-12, abs=1e-12)
+    assert callbacks.labels[-1] == ("field_vanishes", None)
+    assert callbacks.labels[4:-1] == system.guards(mode)
+
+
+def test_the_normalized_car_in_mode_2_stops_where_the_perturbed_field_vanishes():
+    """At the critical point (0, −1) of φ: χ_Rδ = 0, the normalized field (and the heading) is undefined —
+    the Python robot raises, the compiled right-hand side stops (code 1)."""
+    system, mode = normalized_switching(), Mode(2, 0)
+    with pytest.raises(Exception, match="undefined"):
+        CAR.derivative(system, np.array([0.0, -1.0, 0.3]), 0.0, mode)
+    callbacks = car_switching_callbacks(system, mode, CAR)
+    result = integrate(callbacks.rhs, 0.0, [0.0, -1.0, 0.3], 1.0, params=callbacks.params)
+    assert result.status == SegmentEnd.STOPPED and result.stop_code == 1
+
+
+def test_the_3d_car_stops_in_mode_2_where_the_perturbed_field_is_vertical_as_on_the_stepper():
+    """On the line x = 0, y = −1 the lifted obstacle's ∇φ = (0, 0, 2z) is vertical, and so is χ_Rδ =
+    γ∇φ × e_z − k_δ(φ − δ)∇φ: started there inside the band (mode 2), a car without a climb limit stops at
+    once; with one it climbs away (u_z = ±u_max) and both engines follow it alike."""
+    system = lifted_switching()
+    s = system.switching[0]
+    pose = (0.0, -1.0, np.sqrt(2.0 + s.level), 0.3)  # φ = z² − 2 = the band's level
+    assert system.initial_mode(np.array(pose[:3]), 0.0) == Mode(2, 0)
+    compiled, python = runs(system, pose, 1.0, robot=CAR3D)
+    assert compiled.status == "reached_singular_set" and "vertical" in compiled.message
+    assert compiled.sigma.tolist() == [2]
+    assert_same(compiled, python)

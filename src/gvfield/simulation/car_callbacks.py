@@ -38,7 +38,7 @@ from .dop853_callbacks import composite_callbacks, composite_callbacks_source
 from .robots import Dubins3D, Unicycle
 from .switching_callbacks import ModeCallbacks
 
-__all__ = ["ZERO_FIELD", "car_callbacks", "car_callbacks_source"]
+__all__ = ["ZERO_FIELD", "car_callbacks", "car_callbacks_source", "car_module", "robot_numbers"]
 
 #: |χ| (‖(χ_x, χ_y)‖ for a car) below this where the solver gives up counts as a zero of the field.
 ZERO_FIELD = 1e-6
@@ -109,15 +109,26 @@ def _limit(value: float | None) -> float:
     return math.inf if value is None else float(value)
 
 
-def car_callbacks(field: Any, robot: Unicycle | Dubins3D) -> ModeCallbacks:
-    """The compiled callbacks of ``robot`` on ``field``, a composite field or a baseline (the module loaded
-    from the cache, or compiled)."""
-    module = load_module(car_callbacks_source(field, robot))
-    base = composite_callbacks(_composite(field))
+def robot_numbers(robot: Unicycle | Dubins3D) -> list[float]:
+    """The car's numbers at the end of its right-hand side's ``p``: s, k_θ, ω_max (, u_max); ∞ for no
+    limit."""
     numbers = [robot.speed, robot.k_theta, _limit(robot.max_turn_rate)]
     if isinstance(robot, Dubins3D):
         numbers.append(_limit(robot.max_climb_rate))
-    p = np.ascontiguousarray(np.concatenate([field.compiled.params, numbers]), dtype=float)
+    return numbers
+
+
+def car_module(field: Any, robot: Unicycle | Dubins3D) -> Any:
+    """The loaded module of :func:`car_callbacks_source` (from the cache, or written and compiled)."""
+    return load_module(car_callbacks_source(field, robot))
+
+
+def car_callbacks(field: Any, robot: Unicycle | Dubins3D) -> ModeCallbacks:
+    """The compiled callbacks of ``robot`` on ``field``, a composite field or a baseline (the module loaded
+    from the cache, or compiled)."""
+    module = car_module(field, robot)
+    base = composite_callbacks(_composite(field))
+    p = np.ascontiguousarray(np.concatenate([field.compiled.params, robot_numbers(robot)]), dtype=float)
     q = np.concatenate([base.events.params, field.compiled.params])
     events = EventSet(
         module.car_events,

@@ -3,16 +3,18 @@
 :func:`integrate_compiled` is :func:`gvfield.simulation.stepper.integrate_segment` for a single integrator
 on a :class:`~gvfield.model.composite.CompositeField` (static or moving obstacles, ℝⁿ), in one mode of a
 :class:`~gvfield.switching.field.SwitchingField` or on a baseline (:mod:`gvfield.baselines`), and for a car
-on a composite field or a baseline: the same algorithm (scipy's DOP853, events located by Brent's method on
-the dense output of accepted steps) run by :func:`gvfield.simulation.dop853.integrate` on the field's
-compiled callbacks (:func:`gvfield.simulation.dop853_callbacks.composite_callbacks`: ξ̇ = χ_c(ξ, t) and the
-four boundary events of each obstacle, in the simulator's order;
-:func:`~gvfield.simulation.dop853_callbacks.baseline_callbacks`: ξ̇ = the baseline's command and the events
-of the composite it wraps, the obstacles the simulator watches;
+on a composite field, in one mode of a switching field or on a baseline: the same algorithm (scipy's DOP853,
+events located by Brent's method on the dense output of accepted steps) run by
+:func:`gvfield.simulation.dop853.integrate` on the field's compiled callbacks
+(:func:`gvfield.simulation.dop853_callbacks.composite_callbacks`: ξ̇ = χ_c(ξ, t) and the four boundary events
+of each obstacle, in the simulator's order; :func:`~gvfield.simulation.dop853_callbacks.baseline_callbacks`:
+ξ̇ = the baseline's command and the events of the composite it wraps, the obstacles the simulator watches;
 :func:`gvfield.simulation.switching_callbacks.mode_callbacks`: the mode's field, χ_c or χ_Rδ, and those events
 followed by the mode's guards, with their conditions and inner samples;
-:func:`gvfield.simulation.car_callbacks.car_callbacks` for the cars). It fills the same
-:class:`~gvfield.simulation.stepper.Segment` — samples (start, step ends, the output grid inside the
+:func:`gvfield.simulation.car_callbacks.car_callbacks` for the cars on a composite field or a baseline, and
+:func:`gvfield.simulation.car_switching_callbacks.car_switching_callbacks` in each mode of a switching field:
+the car's laws on χ_c or χ_Rδ and its exact Jacobian, the mode's events, then the heading's). It fills the
+same :class:`~gvfield.simulation.stepper.Segment` — samples (start, step ends, the output grid inside the
 steps, the event), crossings labelled ``(kind, obstacle)`` or by their
 :class:`~gvfield.model.hybrid.Guard`, steps, how it ended — so the simulator treats both alike.
 
@@ -39,6 +41,7 @@ from ..model.composite import CompositeField
 from ..model.hybrid import COMPOSITE, Mode
 from ..switching.field import SwitchingField
 from .car_callbacks import car_callbacks
+from .car_switching_callbacks import car_switching_callbacks
 from .dop853 import SegmentEnd, integrate
 from .dop853_callbacks import baseline_callbacks, composite_callbacks
 from .robots import Dubins3D, SingleIntegrator, Unicycle
@@ -66,10 +69,9 @@ def compiled_reason(system: Any, robot: Any) -> str | None:
     The compiled core runs a :class:`~gvfield.simulation.robots.SingleIntegrator` on a
     :class:`~gvfield.model.composite.CompositeField` or a :class:`~gvfield.switching.field.SwitchingField`
     (whose guards are those of :mod:`gvfield.switching.guards`), and a
-    :class:`~gvfield.simulation.robots.Unicycle` or :class:`~gvfield.simulation.robots.Dubins3D` on a
-    composite field; a baseline (:class:`~gvfield.baselines.base.Baseline` with compiled kernels) drives
-    either robot on its compiled command with its composite's boundary events; cars on switching fields go
-    through the Python stepper.
+    :class:`~gvfield.simulation.robots.Unicycle` or :class:`~gvfield.simulation.robots.Dubins3D` on either
+    (in both modes of the automaton); a baseline (:class:`~gvfield.baselines.base.Baseline` with compiled
+    kernels) drives any of the three robots on its compiled command with its composite's boundary events.
     """
     if isinstance(system, Baseline):
         if not callable(getattr(system, "kernel_lines", None)):
@@ -77,11 +79,7 @@ def compiled_reason(system: Any, robot: Any) -> str | None:
         if type(robot) not in (SingleIntegrator, Unicycle, Dubins3D):
             return f"the robot {type(robot).__name__} (not compiled)"
         return None
-    if type(robot) in (Unicycle, Dubins3D):
-        if type(system) is not CompositeField:
-            return f"the robot {type(robot).__name__} on a {type(system).__name__} (cars: a CompositeField)"
-        return None
-    if type(robot) is not SingleIntegrator:
+    if type(robot) not in (SingleIntegrator, Unicycle, Dubins3D):
         return f"the robot {type(robot).__name__} (not compiled)"
     if type(system) is SwitchingField:
         modes = [COMPOSITE, *(Mode(2, s.index) for s in system.switching if s.enabled)]
@@ -103,6 +101,8 @@ _CALLBACKS: dict[int, dict[tuple, tuple[ModeCallbacks, tuple[EventFunction, ...]
 
 def _mode_callbacks(field: Any, mode: Mode, robot: Any) -> ModeCallbacks:
     if type(robot) is not SingleIntegrator:
+        if type(field) is SwitchingField:
+            return car_switching_callbacks(field, mode, robot)
         return car_callbacks(field, robot)
     if type(field) is CompositeField or isinstance(field, Baseline):
         c = composite_callbacks(field) if type(field) is CompositeField else baseline_callbacks(field)

@@ -45,7 +45,11 @@ __all__ = [
     "GUARD_KINDS",
     "GUARD_SAMPLES",
     "ModeCallbacks",
+    "dispatch_lines",
+    "guarded_events",
     "mode_callbacks",
+    "perturbed_numbers",
+    "row_width",
     "switching_callbacks_source",
     "switching_layout",
 ]
@@ -109,7 +113,9 @@ def switching_callbacks_source(system: SwitchingField) -> str:
     return shared.module_source(body, uses, _HEADER)
 
 
-def _dispatch(parts: list, offsets: Any, suffix: str, outputs: str, x: str, vector: str, shift: str) -> list:
+def dispatch_lines(
+    parts: list, offsets: Any, suffix: str, outputs: str, x: str, vector: str, shift: str
+) -> list:
     """``if j == 0: outputs = part0_{suffix}(x, t, vector, shift + offset0) elif …`` (zeros otherwise)."""
     lines = []
     for j, part in enumerate(parts):
@@ -122,7 +128,7 @@ def _dispatch(parts: list, offsets: Any, suffix: str, outputs: str, x: str, vect
 def _phi_source(n: int, parts: list, offsets: Any) -> str:
     x = joined(numbered("x", n))
     lines = ["@_jit", f"def obstacle_phi(j, {x}, t, q):"]
-    lines += _dispatch(parts, offsets, "v", "f", x, "q", "")
+    lines += dispatch_lines(parts, offsets, "v", "f", x, "q", "")
     return "\n".join([*lines, "    return f"]) + "\n"
 
 
@@ -133,7 +139,7 @@ def _perturbed_source(n: int, parts: list, offsets: Any, normalized: bool) -> st
     lines = ["@_jit", "def perturbed_rhs(t, y, p, out):"]
     lines += [f"    x{a} = y[{a}]" for a in range(n)]
     lines.append("    j = int(p[0])")
-    lines += _dispatch(parts, offsets, "g", joined(["f", *g]), joined(x), "p", f"{head} + ")
+    lines += dispatch_lines(parts, offsets, "g", joined(["f", *g]), joined(x), "p", f"{head} + ")
     constants = "".join(f", p[{4 + a}]" for a in range((n - 2) * n))
     lines.append(f"    {joined(v)} = gvf_{n}_1(f - p[3], {joined(g)}, p[2], p[1]{constants})")
     if normalized:
@@ -206,7 +212,10 @@ def _guard_rows(system: SwitchingField, guards: tuple[Guard, ...]) -> list[tuple
     return rows
 
 
-def _events(system: SwitchingField, module: Any, q: np.ndarray, guards: tuple[Guard, ...]) -> EventSet:
+def guarded_events(system: SwitchingField, module: Any, guards: tuple[Guard, ...]) -> EventSet:
+    """The boundary events of every obstacle, then ``guards`` (their rows in ``q``, their conditions and
+    :data:`GUARD_SAMPLES` inner samples), on ``module`` (the loaded :func:`switching_callbacks_source`)."""
+    q = composite_callbacks(system.composite).events.params  # the obstacles' numbers and their cᵢ
     m = len(system.composite.obstacles)
     kinds = BOUNDARY_KINDS * m
     rows = np.array(_guard_rows(system, guards), dtype=float).reshape(-1, row_width(system.dim))
@@ -226,21 +235,26 @@ def _events(system: SwitchingField, module: Any, q: np.ndarray, guards: tuple[Gu
 
 def mode_callbacks(system: SwitchingField, module: Any, mode: Mode) -> ModeCallbacks:
     """The callbacks of ``mode`` (``module``: the loaded :func:`switching_callbacks_source`)."""
-    composite = system.composite
-    base = composite_callbacks(composite)
-    q = base.events.params  # the obstacles' numbers and their cᵢ
+    base = composite_callbacks(system.composite)
     guards = system.guards(mode)
-    events = _events(system, module, q, guards)
+    events = guarded_events(system, module, guards)
     labels = (*base.labels, *guards)
     if mode == COMPOSITE:
         return ModeCallbacks(base.rhs, base.params, events, labels)
-    j = mode.obstacle
+    return ModeCallbacks(module.perturbed_rhs, perturbed_numbers(system, mode.obstacle), events, labels)
+
+
+def perturbed_numbers(system: SwitchingField, j: int) -> np.ndarray:
+    """The numbers of χ_Rδ of obstacle j (``p`` of ``perturbed_rhs``): [j, γⱼ, k_δ, δⱼ, vⱼ (row-major), the
+    obstacles' numbers]."""
+    composite = system.composite
     obstacle, s = composite.obstacles[j], system.switching[j]
+    q = composite_callbacks(composite).events.params
     constants = np.asarray(obstacle.v, dtype=float).ravel()
     p = np.concatenate(
         [[j, obstacle.direction, s.k_delta, s.delta], constants, q[: len(q) - len(composite.obstacles)]]
     )
-    return ModeCallbacks(module.perturbed_rhs, np.ascontiguousarray(p, dtype=float), events, labels)
+    return np.ascontiguousarray(p, dtype=float)
 
 
 def switching_module(system: SwitchingField) -> Any:
