@@ -4,7 +4,7 @@
 Runge–Kutta method with dense output): scipy's, stepped by :mod:`gvfield.simulation.stepper` (the Python
 reference, ``engine="python"``), or the same algorithm compiled (:mod:`gvfield.simulation.dop853`, the
 default ``engine="compiled"``) wherever it applies — a single integrator on a composite or switching
-field, or a car on a composite field — with the same steps to rounding and the same events
+field, or a car on either, or a baseline — with the same steps to rounding and the same events
 (:mod:`gvfield.simulation.compiled_segment`). Every mode switch of a hybrid field and every crossing of
 a reactive or repulsive boundary is an event function whose zero is located on the accepted step's dense
 output — never decided inside the right-hand side, never at rejected trial stages. At a switch the
@@ -215,9 +215,9 @@ def simulate(
         ``"compiled"`` (default): the compiled DOP853 core (:mod:`gvfield.simulation.dop853`) for a
         :class:`~gvfield.simulation.robots.SingleIntegrator` on a
         :class:`~gvfield.model.composite.CompositeField` (static or moving obstacles, any dimension) or a
-        :class:`~gvfield.switching.field.SwitchingField` (both modes and their guards), for a car on a
-        composite field, and for a baseline with compiled kernels (any of the three robots) — cars on
-        switching fields and baselines without kernels go through the Python stepper automatically
+        :class:`~gvfield.switching.field.SwitchingField` (both modes and their guards), for a car on
+        either, and for a baseline with compiled kernels (any of the three robots) — other robot classes
+        and baselines without kernels go through the Python stepper automatically
         (``Trajectory.engine`` says which).
         ``"python"``: scipy's DOP853 stepped from Python (:mod:`gvfield.simulation.stepper`), the reference.
         Both take the same steps to rounding (scipy sums the stages with BLAS, so long runs drift apart
