@@ -136,7 +136,16 @@ def _dt_error(value: object, reactive: ImplicitFunction) -> ImplicitFunction | N
 
 
 def _check_sign_convention(phi: ImplicitFunction, c: float) -> None:
-    """Check that {φ < c} is non-empty and {φ < 0} bounded (at t = 0), with messages that say how."""
+    """Check that {φ < c} is non-empty and {φ < 0} bounded (at t = 0), with messages that say how.
+
+    First the quick way: a descent from the origin stopped at the first point where φ < c, and φ positive
+    far around that point — an obstacle as it should be passes here. Anything else goes the full way:
+    the descents run to their minima (from the seeds of :func:`_seeds`), which find an unbounded descent
+    and the lowest φ that the messages report.
+    """
+    point, value = _minimize(phi, np.zeros(phi.dim), stop_below=c)
+    if _UNBOUNDED <= value < c and _positive_far(phi, point)[0]:
+        return
     lowest = None
     for seed in _seeds(phi.dim):
         point, value = _minimize(phi, seed)
@@ -176,12 +185,17 @@ def _seeds(dim: int) -> list[np.ndarray]:
 
 
 class _Unbounded(Exception):
-    """The minimization left the finite numbers or went below ``_UNBOUNDED``."""
+    """The minimization left the finite numbers, went below ``_UNBOUNDED``, or below its ``stop_below``."""
 
 
-def _minimize(phi: ImplicitFunction, seed: np.ndarray) -> tuple[np.ndarray, float]:
-    """A local minimum of φ from ``seed``; on an unbounded descent, the lowest point visited."""
+def _minimize(
+    phi: ImplicitFunction, seed: np.ndarray, stop_below: float = -np.inf
+) -> tuple[np.ndarray, float]:
+    """A local minimum of φ from ``seed``; on an unbounded descent, or at the first point visited where
+    φ < ``stop_below``, the lowest point visited."""
     lowest = [np.asarray(seed, dtype=float), float(phi.value(seed))]
+    if lowest[1] < stop_below:
+        return lowest[0], lowest[1]
 
     def objective(x: np.ndarray) -> float:
         if not np.all(np.isfinite(x)):
@@ -189,7 +203,7 @@ def _minimize(phi: ImplicitFunction, seed: np.ndarray) -> tuple[np.ndarray, floa
         value = float(phi.value(x))
         if value < lowest[1]:
             lowest[:] = [np.array(x, dtype=float), value]
-        if value < _UNBOUNDED:
+        if value < _UNBOUNDED or value < stop_below:
             raise _Unbounded
         return value
 
@@ -208,8 +222,9 @@ def _minimize(phi: ImplicitFunction, seed: np.ndarray) -> tuple[np.ndarray, floa
     return np.asarray(result.x, dtype=float), float(result.fun)
 
 
-def _check_positive_far(phi: ImplicitFunction, centre: np.ndarray) -> None:
-    """φ must be positive on a large sphere around a point of the obstacle."""
+def _positive_far(phi: ImplicitFunction, centre: np.ndarray) -> tuple[bool, np.ndarray, np.ndarray]:
+    """Whether φ is positive on a large sphere around ``centre`` (16 points on a circle of radius
+    :data:`_FAR` in the plane, the ±axes at that distance in ℝⁿ); the points and φ there."""
     angles = np.linspace(0.0, 2 * np.pi, 16, endpoint=False)
     if phi.dim == 2:
         ring = centre + _FAR * np.stack([np.cos(angles), np.sin(angles)], axis=-1)
@@ -217,8 +232,15 @@ def _check_positive_far(phi: ImplicitFunction, centre: np.ndarray) -> None:
         ring = centre + _FAR * np.vstack([np.eye(phi.dim), -np.eye(phi.dim)])
     values = phi.value(ring)
     with np.errstate(invalid="ignore"):
+        return bool(np.all(values > 0.0)), ring, values
+
+
+def _check_positive_far(phi: ImplicitFunction, centre: np.ndarray) -> None:
+    """φ must be positive on a large sphere around a point of the obstacle."""
+    positive, ring, values = _positive_far(phi, centre)
+    with np.errstate(invalid="ignore"):
         bad = ~(values > 0.0)
-    if np.any(bad):
+    if not positive:
         where = ring[np.argmax(bad)]
         raise ParameterError(
             "reactive",
