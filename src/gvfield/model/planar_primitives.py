@@ -204,7 +204,7 @@ def polynomial_coefficients(
     u, v = sp.Symbol("_u", real=True), sp.Symbol("_v", real=True)
     shifted = phi.expr.subs({_X: u + sp.Float(ox), _Y: v + sp.Float(oy)}, simultaneous=True)
     try:
-        poly = sp.Poly(sp.expand(shifted), u, v)
+        poly = sp.Poly(shifted, u, v)  # expands in its own representation: faster than sp.expand
     except sp.PolynomialError:
         raise ParameterError("phi", "a polynomial in x and y", str(phi.expr)) from None
     d = poly.total_degree() if degree is None else int(degree)
