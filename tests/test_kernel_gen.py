@@ -5,13 +5,13 @@ from __future__ import annotations
 import functools
 import math
 
-import numba
 import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from gvfield.kernels.formulas import guiding_source, normalize_source, upper, varpi_source
+from gvfield.kernels import shared
+from gvfield.kernels.formulas import upper
 from gvfield.model.guiding import (
     curve_jacobian,
     curve_time_derivative,
@@ -26,12 +26,10 @@ SHAPES = [(2, 1), (3, 1), (3, 2), (4, 1), (4, 3)]  # (n, m): m surfaces, n − 1
 
 @functools.cache
 def generated(n: int, m: int) -> dict:
-    """The generated functions of dimension n (m surfaces), compiled in a namespace of their own (they are
-    straight-line arithmetic and call nothing of the kernel library: a call would fail here)."""
-    namespace = {"math": math, "numba": numba, "_jit": numba.njit(error_model="numpy")}
-    source = "\n\n".join([guiding_source(n, m, time=m == 1), normalize_source(n), varpi_source(n)])
-    exec(compile(source, f"<generated {n} {m}>", "exec"), namespace)
-    return namespace
+    """The generated functions of dimension n (m surfaces) as the kernels use them: the shared, disk-cached
+    modules of :mod:`gvfield.kernels.shared` (the guiding field, with ∂/∂t for one surface; the
+    normalization and ϖ)."""
+    return {**vars(shared.guiding_module(n, m, time=m == 1)), **vars(shared.dimension_module(n))}
 
 
 def upper_values(matrix: np.ndarray) -> list[float]:
