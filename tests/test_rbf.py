@@ -8,7 +8,6 @@ import copy
 import math
 import pickle
 
-import numba
 import numpy as np
 import pytest
 from hypothesis import assume, given
@@ -16,6 +15,7 @@ from hypothesis import strategies as st
 from numpy.testing import assert_allclose, assert_array_equal
 
 from gvfield.errors import ParameterError
+from gvfield.kernels import shared
 from gvfield.kernels.parts import KernelPart
 from gvfield.model.implicit import Implicit, ImplicitFunction
 from gvfield.model.rbf import MAX_UNROLLED, RBFImplicit
@@ -306,27 +306,9 @@ def test_pickle_copy_equality_and_hash() -> None:
 
 
 # -- the compiled-kernel part ---------------------------------------------------------------------
-def _sign(x: float) -> float:
-    return 0.0 if x == 0.0 else math.copysign(1.0, x)
-
-
-@pytest.fixture(scope="module")
-def compiled() -> dict:
-    """Kernel-part namespaces by name: each source exec'd (and compiled by numba) once."""
-    return {}
-
-
-def _namespace(part, cache: dict) -> dict:
-    if part.name not in cache:
-        namespace = {
-            "math": math,
-            "numba": numba,
-            "_jit": numba.njit(cache=False),
-            "_sign": numba.njit(_sign),
-        }
-        exec(part.source, namespace)  # generated source, per the kernel-module contract of codegen
-        cache[part.name] = namespace
-    return cache[part.name]
+def _namespace(part: KernelPart) -> dict:
+    """The part's compiled functions, from its shared, disk-cached module (the one the field kernels use)."""
+    return vars(shared.part_module(part))
 
 
 def _looped(part: KernelPart, rbf: RBFImplicit) -> KernelPart:
@@ -360,12 +342,10 @@ def test_kernel_part_shares_the_source_across_points() -> None:
 @pytest.mark.parametrize(
     ("kernel", "dim", "coordinates"), [("exp(-r**2)", 2, None), ("r**2*log(r+1)", 3, (0, 1))]
 )
-def test_kernel_part_matches_numpy(
-    kernel: str, dim: int, coordinates, unrolled: bool, compiled: dict
-) -> None:
+def test_kernel_part_matches_numpy(kernel: str, dim: int, coordinates, unrolled: bool) -> None:
     rbf = Implicit.rbf(PAPER_POINTS, kernel, dim=dim, coordinates=coordinates)
     part = rbf.kernel_part() if unrolled else _looped(rbf.kernel_part(), rbf)
-    ns = _namespace(part, compiled)
+    ns = _namespace(part)
     offset = 3
     p = np.concatenate([[9.0, 8.0, 7.0], part.params, [5.0]])
     rng = np.random.default_rng(6)
@@ -387,7 +367,7 @@ def test_kernel_part_matches_numpy(
 
 
 @pytest.mark.parametrize("kernel", ["exp(-r**2)", "r**2*log(r+1)"])
-def test_unrolled_part_equals_the_loop_bit_for_bit(kernel: str, compiled: dict) -> None:
+def test_unrolled_part_equals_the_loop_bit_for_bit(kernel: str) -> None:
     """The unrolled sums (all three functions) are the loop's terms in the loop's order: the same floats, at
     and near a centre (the limits at rₖ = 0) and elsewhere."""
     rbf = Implicit.rbf(PAPER_POINTS, kernel, dim=3, coordinates=(0, 1))
@@ -396,7 +376,7 @@ def test_unrolled_part_equals_the_loop_bit_for_bit(kernel: str, compiled: dict) 
         rbf_kernel_source(rbf.kernel_expr, 3, (0, 1), len(PAPER_POINTS), unrolled=(0, 1, 2)),
         rbf_kernel_source(rbf.kernel_expr, 3, (0, 1)),
     ]
-    (a, unrolled), (b, looped) = [(n, _namespace(KernelPart(n, s, params), compiled)) for n, s in sources]
+    (a, unrolled), (b, looped) = [(n, _namespace(KernelPart(n, s, params))) for n, s in sources]
     assert "for " not in sources[0][1] and "for k in range(nc)" in sources[1][1]
     rng = np.random.default_rng(8)
     near = np.array([_near(c, 1e-9, seed=i) for i, c in enumerate(PAPER_POINTS)])
