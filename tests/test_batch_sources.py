@@ -1,11 +1,13 @@
 """The generated batch modules, rendered for representative structures: valid Python, clean under ruff.
 
 The batch loops are string templates in src/gvfield/batch (:mod:`gvfield.batch.loops`, ``switching``,
-``cars``) that ruff never sees there; here their rendered sources — composite fields in ℝ² and ℝ³, a moving
-obstacle, switching fields in ℝ² and ℝ³ (unnormalized and normalized χ_Rδ), the unicycle and the 3D Dubins
-car on both, baselines — are compiled to bytecode and linted (pyflakes, syntax errors, bugbear, unused
-unpacked variables). Only the text is rendered: the kernel modules it imports from are loaded, numba
-compiles nothing, so the tests are fast.
+``cars``) that ruff never sees there; here their rendered sources are compiled to bytecode and linted
+(pyflakes, syntax errors, bugbear, unused unpacked variables): the loop modules of every kind — the single
+integrator, the switching field, the unicycle / 3D Dubins car on a composite and on a switching field — in
+ℝ², ℝ³ and ℝ⁴ (the loops depend on the dimension only), and the structure modules the loops take their
+functions from — composite fields in ℝ² and ℝ³, a moving obstacle, switching fields in ℝ² and ℝ³
+(unnormalized and normalized χ_Rδ). Only the text is rendered: the kernel modules it imports from are
+loaded, numba compiles nothing, so the tests are fast.
 """
 
 from __future__ import annotations
@@ -22,9 +24,14 @@ from helpers import lifted_switching, sim
 
 from gvfield import SwitchingField
 from gvfield.baselines import BarrierFilter, WeightedBlend
-from gvfield.batch.cars import car_module, car_module_source, switching_car_module_source
-from gvfield.batch.loops import batch_module, batch_module_source
-from gvfield.batch.switching import switching_module, switching_module_source
+from gvfield.batch.cars import car_loop_module, car_loop_source, car_module, car_module_source
+from gvfield.batch.loops import batch_module, batch_module_source, loop_module, loop_module_source
+from gvfield.batch.switching import (
+    switching_loop_module,
+    switching_loop_source,
+    switching_module,
+    switching_module_source,
+)
 from gvfield.paper import simulation2_switching, simulation3, simulation4
 
 RUFF = Path(sys.executable).parent / "ruff"
@@ -42,39 +49,23 @@ def _normalized_switching() -> SwitchingField:
     return dataclasses.replace(switching2(), normalized=True)
 
 
-def _baseline_batch(make: Callable) -> Callable[[], str]:
-    """The single integrator's batch source of the baseline ``make(Simulation I)``."""
-
-    def render() -> str:
-        baseline = make(sim())
-        return batch_module_source(baseline.composite, baseline.compiled)[0]
-
-    return render
-
-
-def _baseline_cars() -> str:
-    """The unicycle's batch source of the CBF filter on Simulation I."""
-    baseline = BarrierFilter(sim())
-    return car_module_source(baseline.composite, baseline.compiled)[0]
-
-
-SOURCES: dict[str, Callable[[], str]] = {
+#: The loop modules, by kind and dimension (the unicycle in ℝ², the 3D Dubins car in ℝ³: no car in ℝ⁴).
+LOOPS: dict[str, Callable[[], str]] = {
+    **{f"single-{n}d": (lambda n=n: loop_module_source(n)) for n in (2, 3, 4)},
+    **{f"switching-{n}d": (lambda n=n: switching_loop_source(n)) for n in (2, 3, 4)},
+    **{f"car-{n}d": (lambda n=n: car_loop_source(n)) for n in (2, 3)},
+    **{f"car-switching-{n}d": (lambda n=n: car_loop_source(n, True)) for n in (2, 3)},
+}
+#: The structure modules.
+STRUCTURES: dict[str, Callable[[], str]] = {
     "composite-2d": lambda: batch_module_source(sim())[0],
     "composite-3d": lambda: batch_module_source(sim4())[0],
     "moving-obstacle": lambda: batch_module_source(sim3())[0],
     "switching-2d": lambda: switching_module_source(switching2())[0],
     "switching-2d-normalized": lambda: switching_module_source(_normalized_switching())[0],
     "switching-3d": lambda: switching_module_source(lifted_switching())[0],
-    "unicycle": lambda: car_module_source(sim())[0],
-    "unicycle-moving-obstacle": lambda: car_module_source(sim3())[0],
-    "dubins3d": lambda: car_module_source(sim4())[0],
-    "unicycle-switching": lambda: switching_car_module_source(switching2())[0],
-    "unicycle-switching-normalized": lambda: switching_car_module_source(_normalized_switching())[0],
-    "dubins3d-switching": lambda: switching_car_module_source(lifted_switching())[0],
-    "baseline-blend": _baseline_batch(WeightedBlend),
-    "baseline-barrier": _baseline_batch(BarrierFilter),
-    "baseline-unicycle": _baseline_cars,
 }
+SOURCES = {**{f"loops-{k}": v for k, v in LOOPS.items()}, **STRUCTURES}
 
 
 def ruff_findings(source: str) -> str:
@@ -102,15 +93,30 @@ def test_the_linter_sees_what_is_wrong_in_a_generated_source() -> None:
 @pytest.mark.parametrize(
     ("load", "render"),
     [
-        (lambda: batch_module(sim())[0], lambda: batch_module_source(sim())[0]),
-        (lambda: car_module(sim4())[0], lambda: car_module_source(sim4())[0]),
-        (
-            lambda: switching_module(switching2())[0],
-            lambda: switching_module_source(switching2())[0],
-        ),
+        (lambda: loop_module(2), lambda: loop_module_source(2)),
+        (lambda: switching_loop_module(3), lambda: switching_loop_source(3)),
+        (lambda: car_loop_module(3), lambda: car_loop_source(3)),
+        (lambda: car_loop_module(2, True), lambda: car_loop_source(2, True)),
+        (lambda: batch_module(sim())[0].values, lambda: batch_module_source(sim())[0]),
+        (lambda: car_module(sim4())[0].values, lambda: car_module_source(sim4())[0]),
+        (lambda: switching_module(switching2())[0].values, lambda: switching_module_source(switching2())[0]),
     ],
-    ids=["composite", "cars", "switching"],
+    ids=["loops", "switching-loops", "car-loops", "car-switching-loops", "composite", "cars", "switching"],
 )
 def test_the_rendered_source_is_the_loaded_module(load: Callable, render: Callable) -> None:
     """The linted text is the module the batch runs (loading imports it; numba compiles on first call)."""
     assert Path(load().__file__).read_text() == render()
+
+
+@pytest.mark.parametrize("make", [WeightedBlend, BarrierFilter], ids=["blend", "barrier"])
+def test_a_baseline_runs_the_loops_of_its_composite_on_its_own_point_functions(make: Callable) -> None:
+    """A baseline's batch: the composite's structure module and loops, the baseline's ``point_field`` and
+    ``point_derivatives`` (the single integrator's and the car's first argument)."""
+    baseline, field = make(sim()), sim()
+    single, composite = batch_module(baseline.composite, baseline.compiled)[0], batch_module(field)[0]
+    cars = car_module(baseline.composite, baseline.compiled)[0]
+    assert single.values is composite.values and single.loop is composite.loop
+    assert single.functions[0].function is baseline.compiled.point_field
+    assert composite.functions[0].function is field.compiled.point_field
+    assert cars.functions[0].function is baseline.compiled.point_derivatives
+    assert single.functions[1:] == composite.functions[1:]  # the same obstacles, path and tangent

@@ -17,7 +17,9 @@ in ℝ³; the automaton of :mod:`gvfield.batch.switching`, the laws on χ_Rδ in
 
 from __future__ import annotations
 
+import functools
 import inspect
+from types import ModuleType
 from typing import Any
 
 import numpy as np
@@ -27,32 +29,46 @@ from ..kernels.parts import structure_hash
 from ..kernels.shared import module_source
 from ..kernels.source import joined, numbered, numbered_matrix
 from ..simulation import laws
+from .functions import FLOAT, INT, MATRIX, VECTOR, compiled_loop
 from .loops import (
     INLINE_JIT,
-    imported_modules,
+    OUTPUT_TYPES,
+    BatchKernels,
+    bind,
     loop_source,
     rk4_combine,
     rk4_stages,
     row_load,
     row_store,
-    value_functions,
+    structure_functions,
 )
-from .switching import perturbed_function, switching_source
+from .switching import SWITCHING_OUTPUT_TYPES, structure_source, switching_source
+from .values import values_module, values_module_source
 
-__all__ = ["car_module", "car_module_source", "switching_car_module", "switching_car_module_source"]
+__all__ = [
+    "CAR_FUNCTIONS",
+    "SWITCHING_CAR",
+    "car_loop",
+    "car_loop_module",
+    "car_loop_source",
+    "car_module",
+    "car_module_source",
+    "switching_car_module",
+    "switching_car_module_source",
+]
 
 _CAR_LOOP = '''
 
 @numba.njit(cache=True, error_model="numpy")
-def _car_entry({s}, t, h, p, robot, q, j, c):
+def _car_entry(derivs, obstacles, {s}, t, h, p, robot, q, j, c):
     """Bisection on τ in (0, h] for φ_j(RK4 step of length τ) = c_j: the entry time and state."""
-    values = np.empty(NOBS)
+    values = np.empty(c.shape[0])
     low, high = 0.0, h
     {ys} = {s}
     for _ in range(60):
         mid = 0.5 * (low + high)
-        {zs}, _fl, _nm, _turn = _rk4_car({s}, t, mid, p, robot)
-        obstacle_values({zx}, t + mid, q, values)
+        {zs}, _fl, _nm, _turn = _rk4_car(derivs, {s}, t, mid, p, robot)
+        obstacles({zx}, t + mid, q, values)
         if values[j] <= c[j]:
             high, {ys} = mid, {zs}
         else:
@@ -61,42 +77,39 @@ def _car_entry({s}, t, h, p, robot, q, j, c):
 
 
 def _car_loop(
-    X0, t0, h, steps, p, q, c, robot, tp,
+    derivs, obstacles, residual, tangent, X0, t0, h, steps, p, q, c, robot, tp,
     final, stop, status, clearance, reactive, path_error, decreasing, track,
 ):
     m = c.shape[0]
-    for i in numba.prange(X0.shape[0]):
+    for i in range(X0.shape[0]):
         {s}, t = {load}, t0
         previous = np.empty(m)
         current = np.empty(m)
         tr = np.empty(TRACKED)
-        error = _begin({x}, t, q, c, clearance, reactive, i, previous)
-        _track_begin({x}, t, q, tp, _inside(previous), tr)
+        error = _begin(obstacles, residual, {x}, t, q, c, clearance, reactive, i, previous)
+        _track_begin(tangent, {x}, t, q, tp, _inside(previous), tr)
         code, monotone = 0, True
         for _ in range(steps):
-            {ys}, fl, norm, turn = _rk4_car({s}, t, h, p, robot)
+            {ys}, fl, norm, turn = _rk4_car(derivs, {s}, t, h, p, robot)
             if fl != 0 or norm <= 1e-6 or turn * h > 0.5:
                 # undefined, or a heading rate no step resolves (the field nearly vanishes), or diverged
                 code = 4 if fl & 6 and not fl & 1 else 1
                 break
-            obstacle_values({yx}, t + h, q, current)
+            obstacles({yx}, t + h, q, current)
             outside, entered = _bookkeep(previous, current, c, clearance, reactive, i, h)
-            new_error = path_residual({yx}, t + h, q)
+            new_error = residual({yx}, t + h, q)
             if outside and not (new_error < error or new_error <= 1e-9):
                 monotone = False
             if entered >= 0:
                 code = 2
-                t, {s} = _car_entry({s}, t, h, p, robot, q, entered, c)
+                t, {s} = _car_entry(derivs, obstacles, {s}, t, h, p, robot, q, entered, c)
                 break
-            _track_step({x}, {yx}, t + h, q, tp, _inside(current), tr)
+            _track_step(tangent, {x}, {yx}, t + h, q, tp, _inside(current), tr)
             {s}, t, error = {ys}, t + h, new_error
             previous[:] = current
         {store}
         stop[i], status[i], path_error[i], decreasing[i] = t, code, error, monotone
         _track_end(t, tr, track, i)
-
-
-car_parallel = numba.njit(parallel=True, cache=True, error_model="numpy")(_car_loop)
 '''
 
 #: Per dimension: the compiled law of :mod:`gvfield.simulation.laws`, what it returns, the rates it gives
@@ -112,15 +125,19 @@ def _rate_source(n: int) -> str:
     robot = joined([f"robot[{k}]" for k in range(count)])
     velocity = "robot[0] * math.cos(th), robot[0] * math.sin(th)"  # s(cos θ, sin θ)
     return (
-        f"\n\n{INLINE_JIT}\ndef _rate({x}, th, t, p, robot):\n"
-        f"    {outputs}, fl = point_derivatives({x}, t, p)\n"
+        f"\n\n{INLINE_JIT}\ndef _rate(derivs, {x}, th, t, p, robot):\n"
+        f"    {outputs}, fl = derivs({x}, t, p)\n"
         f"    {commands} = {law}({outputs}, th, {robot})\n"
         f"    return {velocity}, {rates}, fl, math.sqrt(r0 * r0 + r1 * r1)\n"
     )
 
 
 def _rk4_car_source(
-    n: int, name: str = "_rk4_car", call: str = "_rate({state}, {t}, p, robot)", args: str = ", robot"
+    n: int,
+    name: str = "_rk4_car",
+    call: str = "_rate(derivs, {state}, {t}, p, robot)",
+    functions: str = "derivs",
+    args: str = ", robot",
 ) -> str:
     """``_rk4_car(x0, …, th, t, h, p, robot) -> (y…, flags, min ‖(χ_x, χ_y)‖, max |θ̇|)``: one RK4 step
     (``name``, the stage ``call`` and the arguments after ``p``: the same step of another rate function)."""
@@ -129,7 +146,7 @@ def _rk4_car_source(
         "",
         "",
         '@numba.njit(cache=True, error_model="numpy")',
-        f"def {name}({joined(state)}, t, h, p{args}):",
+        f"def {name}({functions}, {joined(state)}, t, h, p{args}):",
     ]
     lines += rk4_stages(state, call, "f{k}, n{k}")
     lines += rk4_combine(state)
@@ -156,15 +173,17 @@ def _car_source(n: int) -> str:
 
 _SWITCHING_CAR_LOOP = '''
 @numba.njit(cache=True, error_model="numpy")
-def _car_event({s}, t, h, p, q, sw, robot, mode, band, exits, start, kind, j, c):
+def _car_event(
+    derivs, obstacles, mode_derivs, {s}, t, h, p, q, sw, robot, mode, band, exits, start, kind, j, c
+):
     """Bisection for the first τ in (0, h]: kind 0 the mode's guard holds, kind 1 φ_j ≤ c_j."""
-    values = np.empty(NOBS)
+    values = np.empty(c.shape[0])
     low, high = 0.0, h
     {ys} = {s}
     for _ in range(60):
         mid = 0.5 * (low + high)
-        {zs}, _fl, _nm, _turn = _rk4_car_mode({s}, t, mid, p, q, sw, robot, mode)
-        obstacle_values({zx}, t + mid, q, values)
+        {zs}, _fl, _nm, _turn = _rk4_car_mode(derivs, mode_derivs, {s}, t, mid, p, q, sw, robot, mode)
+        obstacles({zx}, t + mid, q, values)
         if kind == 1:
             hit = values[j] <= c[j]
         elif mode < 0:
@@ -179,28 +198,29 @@ def _car_event({s}, t, h, p, q, sw, robot, mode, band, exits, start, kind, j, c)
 
 
 def _car_switching_loop(
+    derivs, obstacles, residual, tangent, mode_derivs,
     X0, t0, h, steps, p, q, sw, band, exits, c, robot, tp,
     final, stop, status, clearance, reactive, path_error, decreasing, switches, dwell, in_mode2, track,
 ):
     m = c.shape[0]
-    for i in numba.prange(X0.shape[0]):
+    for i in range(X0.shape[0]):
         {s}, t = {load}, t0
         previous = np.empty(m)
         current = np.empty(m)
         tr = np.empty(TRACKED)
-        error = _begin({x}, t, q, c, clearance, reactive, i, previous)
+        error = _begin(obstacles, residual, {x}, t, q, c, clearance, reactive, i, previous)
         mode = in_band(previous, band)
-        _track_begin({x}, t, q, tp, mode >= 0 or _inside(previous), tr)
+        _track_begin(tangent, {x}, t, q, tp, mode >= 0 or _inside(previous), tr)
         code, monotone = 0, True
         count, last, shortest, two = 0, -1.0, np.inf, 0.0
         t_end = t0 + steps * h
         while t < t_end - 1e-12 * max(1.0, t_end):
             step = min(h, t_end - t)
-            {ys}, fl, norm, turn = _rk4_car_mode({s}, t, step, p, q, sw, robot, mode)
+            {ys}, fl, norm, turn = _rk4_car_mode(derivs, mode_derivs, {s}, t, step, p, q, sw, robot, mode)
             if fl != 0 or norm <= 1e-6 or turn * step > 0.5:
                 code = 4 if fl & 6 and not fl & 1 else 1
                 break
-            obstacle_values({yx}, t + step, q, current)
+            obstacles({yx}, t + step, q, current)
             if mode < 0:
                 target = band_entered(previous, current, band)
                 target = target if target >= 0 else -2
@@ -208,31 +228,35 @@ def _car_switching_loop(
                 target = -1 if in_exit({yx}, current[mode], mode, exits) else -2
                 frac = _exit_on_chord({x}, {yx}, mode, exits) if target == -2 else -1.0
                 if frac > 0.0:  # through a ball within the step: its end in the ball, if it is
-                    {zs}, bad, _nz, _tz = _rk4_car_mode({s}, t, frac * step, p, q, sw, robot, mode)
-                    obstacle_values({zx}, t + frac * step, q, current)
+                    {zs}, bad, _nz, _tz = _rk4_car_mode(
+                        derivs, mode_derivs, {s}, t, frac * step, p, q, sw, robot, mode
+                    )
+                    obstacles({zx}, t + frac * step, q, current)
                     if bad == 0 and in_exit({zx}, current[mode], mode, exits):
                         target, step, {ys} = -1, frac * step, {zs}
                     else:
-                        obstacle_values({yx}, t + step, q, current)
+                        obstacles({yx}, t + step, q, current)
             t_next = t + step
             if target != -2:
                 t_next, {ys} = _car_event(
-                    {s}, t, step, p, q, sw, robot, mode, band, exits, previous, 0, 0, c
+                    derivs, obstacles, mode_derivs, {s}, t, step, p, q, sw, robot, mode, band, exits,
+                    previous, 0, 0, c,
                 )
-                obstacle_values({yx}, t_next, q, current)
+                obstacles({yx}, t_next, q, current)
             if mode >= 0:
                 two += t_next - t
             outside, entered = _bookkeep(previous, current, c, clearance, reactive, i, t_next - t)
             if entered >= 0:
                 code = 2
                 t_next, {ys} = _car_event(
-                    {s}, t, t_next - t, p, q, sw, robot, mode, band, exits, previous, 1, entered, c
+                    derivs, obstacles, mode_derivs, {s}, t, t_next - t, p, q, sw, robot, mode, band,
+                    exits, previous, 1, entered, c,
                 )
-            new_error = path_residual({yx}, t_next, q)
+            new_error = residual({yx}, t_next, q)
             if outside and not (new_error < error or new_error <= 1e-9):
                 monotone = False
             passing = (mode >= 0 and target != -1) or target >= 0 or _inside(current)
-            _track_step({x}, {yx}, t_next, q, tp, passing, tr)
+            _track_step(tangent, {x}, {yx}, t_next, q, tp, passing, tr)
             {s}, t, error = {ys}, t_next, new_error
             previous[:] = current
             if code == 2:
@@ -245,9 +269,6 @@ def _car_switching_loop(
         stop[i], status[i], path_error[i], decreasing[i] = t, code, error, monotone
         switches[i], dwell[i], in_mode2[i] = count, shortest, two
         _track_end(t, tr, track, i)
-
-
-car_switching_parallel = numba.njit(parallel=True, cache=True, error_model="numpy")(_car_switching_loop)
 '''
 
 
@@ -261,10 +282,10 @@ def _rate_mode_source(n: int) -> str:
     zeros = joined(["0.0"] * n)
     velocity = "robot[0] * math.cos(th), robot[0] * math.sin(th)"
     return (
-        f"\n\n{INLINE_JIT}\ndef _rate_mode({state}, t, p, q, sw, robot, mode):\n"
+        f"\n\n{INLINE_JIT}\ndef _rate_mode(derivs, mode_derivs, {state}, t, p, q, sw, robot, mode):\n"
         "    if mode < 0:\n"
-        f"        return _rate({state}, t, p, robot)\n"
-        f"    {outputs} = perturbed_derivatives(mode, {x}, t, q, sw)\n"
+        f"        return _rate(derivs, {state}, t, p, robot)\n"
+        f"    {outputs} = mode_derivs(mode, {x}, t, q, sw)\n"
         f"    {commands} = {law}({outputs}, {zeros}, th, {robot})\n"
         f"    return {velocity}, {rates}, 0, math.sqrt(r0 * r0 + r1 * r1)\n"
     )
@@ -272,9 +293,9 @@ def _rate_mode_source(n: int) -> str:
 
 def _switching_car_source(n: int) -> str:
     """The batch loop of the car on a switching field in ℝⁿ: ``car_switching_parallel``."""
-    mode = _rk4_car_source(
-        n, "_rk4_car_mode", "_rate_mode({state}, {t}, p, q, sw, robot, mode)", ", q, sw, robot, mode"
-    )
+    call = "_rate_mode(derivs, mode_derivs, {state}, {t}, p, q, sw, robot, mode)"
+    functions = "derivs, mode_derivs"
+    mode = _rk4_car_source(n, "_rk4_car_mode", call, functions, ", q, sw, robot, mode")
     return _rate_mode_source(n) + mode + "\n" + _SWITCHING_CAR_LOOP.format(**_car_names(n))
 
 
@@ -284,42 +305,82 @@ def _laws_hash() -> str:
     return structure_hash(inspect.getsource(laws))
 
 
-def _car_source_of(composite: Any, pieces: list[str], compiled: Any = None, what: str = "") -> str:
-    """The generated module of a car's batch loops: ``pieces`` after the imports of what they call — the
-    field's kernels (``compiled``: a baseline's; default the composite's), the shared modules and the car's
-    law (:mod:`gvfield.simulation.laws`, whose hash the header carries)."""
-    header = f"# Generated by gvfield.batch.cars{what}: do not edit. Laws {_laws_hash()}."
-    uses = [*imported_modules(composite, compiled), laws]
-    return module_source([f"NOBS = {len(composite.obstacles)}", *pieces], uses, header)
+def car_loop_source(n: int, switching: bool = False) -> str:
+    """The source of the car loop module in ℝⁿ (every structure's; the unicycle in ℝ², the 3D Dubins car in
+    ℝ³): :func:`~gvfield.batch.loops.loop_source` and the car's loop ``_car_loop``, or with ``switching``
+    the automaton (:func:`~gvfield.batch.switching.switching_source`) and ``_car_switching_loop``, after
+    the imports of the car's law (:mod:`gvfield.simulation.laws`, whose hash the header carries)."""
+    what = " (switching)" if switching else ""
+    header = (
+        f"# Generated by gvfield.batch.cars{what}: the car loops in R^{n}; do not edit. Laws {_laws_hash()}."
+    )
+    pieces = (
+        [loop_source(n), switching_source(n), _switching_car_source(n)] if switching else [loop_source(n)]
+    )
+    return module_source([*pieces, _car_source(n)], [laws], header)
+
+
+@functools.cache
+def car_loop_module(n: int, switching: bool = False) -> ModuleType:
+    """The module of :func:`car_loop_source` (imported; nothing compiled)."""
+    return load_module(car_loop_source(n, switching))
+
+
+#: The structure's functions the car loops take, in order (``_car_switching_loop``: :data:`SWITCHING_CAR`).
+CAR_FUNCTIONS = ("point_derivatives", "obstacle_values", "path_residual", "path_tangent")
+SWITCHING_CAR = (*CAR_FUNCTIONS, "perturbed_derivatives")
+#: The types of the arguments after the starts: t0, h, steps, p, q, c, robot, tp (the switching loop:
+#: t0, h, steps, p, q, sw, band, exits, c, robot, tp).
+_CAR_ARGS = (FLOAT, FLOAT, INT, VECTOR, VECTOR, VECTOR, VECTOR, VECTOR)
+_SWITCHING_ARGS = (FLOAT, FLOAT, INT, VECTOR, VECTOR, MATRIX, MATRIX, MATRIX, VECTOR, VECTOR, VECTOR)
+
+
+@functools.cache
+def car_loop(n: int, switching: bool = False) -> Any:
+    """``_car_loop(derivs, obstacles, residual, tangent, X0, t0, h, steps, p, q, c, robot, tp, final,
+    stop, status, clearance, reactive, path_error, decreasing, track)`` in ℝⁿ, or with ``switching``
+    ``_car_switching_loop(derivs, obstacles, residual, tangent, mode_derivs, X0, t0, h, steps, p,
+    q, sw, band, exits, c, robot, tp, <the outputs of the switching loop>)``: compiled once (cached)."""
+    if switching:
+        signature = (
+            *structure_functions(n, SWITCHING_CAR),
+            MATRIX,
+            *_SWITCHING_ARGS,
+            *SWITCHING_OUTPUT_TYPES,
+        )
+        return compiled_loop(car_loop_module(n, True), "_car_switching_loop", signature)
+    signature = (*structure_functions(n, CAR_FUNCTIONS), MATRIX, *_CAR_ARGS, *OUTPUT_TYPES)
+    return compiled_loop(car_loop_module(n), "_car_loop", signature)
 
 
 def switching_car_module_source(system: Any) -> tuple[str, np.ndarray, np.ndarray]:
-    """The source of the batch module of cars on a switching field (``car_switching_parallel``: the
-    unicycle in ℝ², the 3D Dubins car in ℝ³), its ``q`` and ``sw`` parameters (the text only: the kernel
-    modules it imports from are loaded, nothing is compiled)."""
-    composite, n = system.composite, system.dim
-    values, q = value_functions(composite)
-    perturbed, sw = perturbed_function(system)
-    loops = loop_source(n) + switching_source(n) + _car_source(n) + _switching_car_source(n)
-    return _car_source_of(composite, [values, perturbed, loops], what=" (switching)"), q, sw
+    """The source of the structure module of cars on a switching field (the switching field's:
+    :func:`~gvfield.batch.switching.structure_source`), its ``q`` and ``sw`` parameters."""
+    return structure_source(system)
 
 
-def switching_car_module(system: Any) -> tuple[Any, np.ndarray, np.ndarray]:
-    """The compiled module of :func:`switching_car_module_source`, its ``q`` and ``sw`` parameters."""
-    source, q, sw = switching_car_module_source(system)
-    return load_module(source), q, sw
+def switching_car_module(system: Any) -> tuple[BatchKernels, np.ndarray, np.ndarray]:
+    """The :class:`~gvfield.batch.loops.BatchKernels` of cars on a switching field (the loop
+    ``_car_switching_loop``: the unicycle in ℝ², the 3D Dubins car in ℝ³), its ``q`` and ``sw``."""
+    source, q, sw = structure_source(system)
+    values, n = load_module(source), system.dim
+    owners = {"point_derivatives": system.composite.compiled.point_derivatives, **vars(values)}
+    functions = bind(n, owners, SWITCHING_CAR)
+    return BatchKernels(values, car_loop_module(n, True), car_loop(n, True), functions), q, sw
 
 
-def car_module_source(field: Any, compiled: Any = None) -> tuple[str, np.ndarray]:
-    """The source of the car batch module (``car_parallel``) of a composite field — or of the kernels
-    ``compiled`` of a baseline wrapping it — and its ``q``: the unicycle on a planar field, the 3D Dubins
-    car on a field in ℝ³ (the text only: the kernel modules it imports from are loaded, nothing compiled)."""
-    values, q = value_functions(field)
-    body = values + loop_source(field.dim) + _car_source(field.dim)
-    return _car_source_of(field, [body], compiled), q
+def car_module_source(field: Any) -> tuple[str, np.ndarray]:
+    """The source of the structure module of the cars on a composite field (or a baseline wrapping it:
+    the same module) and its ``q`` (:func:`~gvfield.batch.values.values_module_source`)."""
+    return values_module_source(field)
 
 
-def car_module(field: Any, compiled: Any = None) -> tuple[Any, np.ndarray]:
-    """The compiled module of :func:`car_module_source` (``car_parallel``) and its ``q``."""
-    source, q = car_module_source(field, compiled)
-    return load_module(source), q
+def car_module(field: Any, compiled: Any = None) -> tuple[BatchKernels, np.ndarray]:
+    """The :class:`~gvfield.batch.loops.BatchKernels` of the car on a composite field — or on the kernels
+    ``compiled`` of a baseline wrapping it (their ``point_derivatives``) — and its ``q``: the unicycle on a
+    planar field, the 3D Dubins car in ℝ³ (the loop ``_car_loop``)."""
+    compiled = field.compiled if compiled is None else compiled
+    values, q = values_module(field)
+    owners = {"point_derivatives": compiled.point_derivatives, **vars(values)}
+    functions = bind(field.dim, owners, CAR_FUNCTIONS)
+    return BatchKernels(values, car_loop_module(field.dim), car_loop(field.dim), functions), q

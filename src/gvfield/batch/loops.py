@@ -1,47 +1,69 @@
-"""The generated batch loops of a composite field in ℝⁿ, and the template machinery the car and switching
-loops (:mod:`gvfield.batch.cars`, :mod:`gvfield.batch.switching`) share.
+"""The batch loop of the single integrator in ℝⁿ, compiled once for every structure, and the template
+machinery the car and switching loops (:mod:`gvfield.batch.cars`, :mod:`gvfield.batch.switching`) share.
 
-For a composite field in ℝⁿ, a second generated module sits beside the field's kernel module: it
-imports the field's ``point_field(x0, …, x{n-1}, t, p)``, adds the scalar functions of the path error
-‖(φ₁, …, φₙ₋₁)‖ and of every φᵢ (:func:`value_functions`), and runs one ``prange`` loop over the initial
-conditions, each integrated with the classical 4th-order Runge–Kutta method at a fixed step
-(:func:`rk4_stages`, :func:`rk4_combine`). The loop is written for the dimension (functions of the scalars
-x0, …, x{n-1}, as the kernels of :mod:`gvfield.kernels.compiler`). After every step the obstacles'
-functions are evaluated; a step over which φᵢ − cᵢ changes sign downward entered the closed repulsive area
-of obstacle i, and the entry time is located by bisection inside the step (re-integrating the partial
-step). Per trajectory the loop keeps the figures of :class:`~gvfield.simulation.metrics.Metrics` that do
-not need the whole path, and the progress and rejoin figures of
-:data:`~gvfield.batch.result.TRACK_FIGURES`.
+The loop module of dimension n (:func:`loop_module_source`) is generated for n only: the loop over the
+initial conditions, each integrated with the classical 4th-order Runge–Kutta method at a fixed step
+(:func:`rk4_stages`, :func:`rk4_combine`), written for the scalars x0, …, x{n-1} (as the kernels of
+:mod:`gvfield.kernels.compiler`). It takes the structure's functions as first-class function arguments
+(:mod:`gvfield.batch.functions`): the field's ``point_field`` and the structure module's
+``obstacle_values``, ``path_residual`` and ``path_tangent`` (:mod:`gvfield.batch.values`), so it is
+compiled once per installation (:func:`batch_loop`, an explicit signature, cached on disk) and a new
+structure compiles only its small structure module. The number of obstacles is the length of ``c``. After
+every step the obstacles' functions are evaluated; a step over which φᵢ − cᵢ changes sign downward entered
+the closed repulsive area of obstacle i, and the entry time is located by bisection inside the step
+(re-integrating the partial step). Per trajectory the loop keeps the figures of
+:class:`~gvfield.simulation.metrics.Metrics` that do not need the whole path, and the progress and rejoin
+figures of :data:`~gvfield.batch.result.TRACK_FIGURES`. The loops run serially over a chunk of the starts
+(``nogil``), chunks on threads (:mod:`gvfield.batch.rows`).
 
-The templates are rendered by :func:`batch_module_source` (without compiling anything; tests lint the
-rendered text) and compiled by :func:`batch_module`.
+The templates are rendered by :func:`loop_module_source` (without compiling anything; tests lint the
+rendered text) and the structure's kernels bound by :func:`batch_module`.
 """
 
 from __future__ import annotations
 
+import functools
+from dataclasses import dataclass
+from types import ModuleType
 from typing import Any
 
 import numpy as np
 
 from ..kernels.cache import load_module
-from ..kernels.compiler import shared_modules
-from ..kernels.layout import obstacle_slots
 from ..kernels.shared import module_source
 from ..kernels.source import joined, numbered
 from ..model.composite import CompositeField
+from .functions import (
+    FLOAT,
+    INT,
+    INT_VECTOR,
+    MASK,
+    MATRIX,
+    VECTOR,
+    compiled_loop,
+    first_class,
+    function_types,
+)
+from .rows import run_rows
+from .values import norm_source, values_module, values_module_source
 
 __all__ = [
+    "BATCH_FUNCTIONS",
     "INLINE_JIT",
+    "OUTPUT_TYPES",
+    "BatchKernels",
+    "batch_loop",
     "batch_module",
     "batch_module_source",
-    "imported_modules",
+    "bind",
+    "loop_module",
+    "loop_module_source",
     "loop_source",
-    "norm_source",
     "rk4_combine",
     "rk4_stages",
     "row_load",
     "row_store",
-    "value_functions",
+    "structure_functions",
 ]
 
 #: The decorator of the generated straight-line functions numba inlines into their callers.
@@ -55,15 +77,15 @@ _STAGES = (
 
 _ENTRY = '''
 @numba.njit(cache=True, error_model="numpy")
-def _entry({x}, t, h, p, q, j, c):
+def _entry(field, obstacles, {x}, t, h, p, q, j, c):
     """Bisection on τ in (0, h] for φ_j(RK4 step of length τ) = c_j: the entry time and state."""
-    values = np.empty(NOBS)
+    values = np.empty(c.shape[0])
     low, high = 0.0, h
     {y} = {x}
     for _ in range(60):
         mid = 0.5 * (low + high)
-        {z}, _fl, _sp = _rk4({x}, t, mid, p)
-        obstacle_values({z}, t + mid, q, values)
+        {z}, _fl, _sp = _rk4(field, {x}, t, mid, p)
+        obstacles({z}, t + mid, q, values)
         if values[j] <= c[j]:
             high, {y} = mid, {z}
         else:
@@ -72,13 +94,13 @@ def _entry({x}, t, h, p, q, j, c):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _begin({x}, t, q, c, clearance, reactive, i, previous):
+def _begin(obstacles, residual, {x}, t, q, c, clearance, reactive, i, previous):
     """φᵢ at the start into ``previous``, the row i of the figures initialized; returns the path error."""
-    obstacle_values({x}, t, q, previous)
+    obstacles({x}, t, q, previous)
     for j in range(c.shape[0]):
         clearance[i, j] = previous[j] - c[j]
         reactive[i, j] = 0.0
-    return path_residual({x}, t, q)
+    return residual({x}, t, q)
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -105,9 +127,9 @@ def _inside(values):
 
 _TRACK = '''
 @numba.njit(cache=True, error_model="numpy")
-def _track_begin({x}, t, q, tp, inside, s):
+def _track_begin(tangent, {x}, t, q, tp, inside, s):
     """Start the progress and rejoin figures of a trajectory in ``s`` (tp = [tolerance, step, γ])."""
-    dist, {u} = path_tangent({x}, t, q, tp[2])
+    dist, {u} = tangent({x}, t, q, tp[2])
     on = (not inside) and dist <= tp[0]
     s[0], s[1], s[2], s[3] = 0.0, 0.0, t, 0.0  # progress, its anchor, the anchor's time, the longest idle
     s[4] = 1.0 if inside else 0.0  # passing an obstacle
@@ -120,7 +142,7 @@ def _track_begin({x}, t, q, tp, inside, s):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _track_step({x}, {y}, t, q, tp, inside, s):
+def _track_step(tangent, {x}, {y}, t, q, tp, inside, s):
     """Update ``s`` over a step from x to y ending at t (``inside``: y passes an obstacle). The path's
     tangent is evaluated only outside the obstacles, where progress and the rejoin are counted."""
     was_outside = s[4] == 0.0
@@ -130,7 +152,7 @@ def _track_step({x}, {y}, t, q, tp, inside, s):
         s[5], s[6], s[7] = t, 0.0, np.nan
     s[4] = 1.0 if inside else 0.0
     if not inside:
-        dist, {u} = path_tangent({y}, t, q, tp[2])
+        dist, {u} = tangent({y}, t, q, tp[2])
         if was_outside:  # a step outside the obstacles (around one, τ̂'s curl would make up progress)
             s[0] += 0.5 * ({progress})
         if dist <= tp[0]:
@@ -155,34 +177,34 @@ def _track_end(t, s, track, i):
 _BATCH = """
 
 def _batch_loop(
-    X0, t0, h, steps, p, q, c, stall_speed, stall_steps, tp,
+    field, obstacles, residual, tangent, X0, t0, h, steps, p, q, c, stall_speed, stall_steps, tp,
     final, stop, status, clearance, reactive, path_error, decreasing, track,
 ):
     m = c.shape[0]
-    for i in numba.prange(X0.shape[0]):
+    for i in range(X0.shape[0]):
         {x}, t = {load}, t0
         previous = np.empty(m)
         current = np.empty(m)
         tr = np.empty(TRACKED)
-        error = _begin({x}, t, q, c, clearance, reactive, i, previous)
-        _track_begin({x}, t, q, tp, _inside(previous), tr)
+        error = _begin(obstacles, residual, {x}, t, q, c, clearance, reactive, i, previous)
+        _track_begin(tangent, {x}, t, q, tp, _inside(previous), tr)
         code, still, monotone = 0, 0, True
         for _ in range(steps):
-            {y}, fl, speed = _rk4({x}, t, h, p)
+            {y}, fl, speed = _rk4(field, {x}, t, h, p)
             if fl != 0:
                 code = 1 if fl & 1 else 4  # singular point, or a non-finite state: diverged
                 break
-            obstacle_values({y}, t + h, q, current)
+            obstacles({y}, t + h, q, current)
             outside, entered = _bookkeep(previous, current, c, clearance, reactive, i, h)
-            new_error = path_residual({y}, t + h, q)
+            new_error = residual({y}, t + h, q)
             if outside and not (new_error < error or new_error <= 1e-9):
                 monotone = False
             if entered >= 0:
                 code = 2
-                t, {x} = _entry({x}, t, h, p, q, entered, c)
+                t, {x} = _entry(field, obstacles, {x}, t, h, p, q, entered, c)
                 break
             still = still + 1 if speed < stall_speed else 0
-            _track_step({x}, {y}, t + h, q, tp, _inside(current), tr)
+            _track_step(tangent, {x}, {y}, t + h, q, tp, _inside(current), tr)
             {x}, t, error = {y}, t + h, new_error
             previous[:] = current
             if still >= stall_steps:
@@ -191,9 +213,6 @@ def _batch_loop(
         {store}
         stop[i], status[i], path_error[i], decreasing[i] = t, code, error, monotone
         _track_end(t, tr, track, i)
-
-
-batch_parallel = numba.njit(parallel=True, cache=True, error_model="numpy")(_batch_loop)
 """
 
 
@@ -220,11 +239,6 @@ def rk4_combine(state: list[str]) -> list[str]:
     ]
 
 
-def norm_source(names: list[str]) -> str:
-    """``math.sqrt(a * a + b * b + …)``."""
-    return "math.sqrt(" + " + ".join(f"{v} * {v}" for v in names) + ")"
-
-
 def row_store(array: str, names: list[str]) -> str:
     """``array[i, 0], array[i, 1], … = names``: a row written from scalars."""
     return f"{joined([f'{array}[i, {a}]' for a in range(len(names))])} = {joined(names)}"
@@ -238,8 +252,8 @@ def row_load(array: str, n: int) -> str:
 def _rk4_source(n: int) -> str:
     """``_rk4(x0, …, x{n-1}, t, h, p) -> (y0, …, flags, |χ(x)|)``: one RK4 step of the single integrator."""
     x = numbered("x", n)
-    lines = [INLINE_JIT, f"def _rk4({joined(x)}, t, h, p):"]
-    lines += rk4_stages(x, "point_field({state}, {t}, p)", "f{k}")
+    lines = [INLINE_JIT, f"def _rk4(field, {joined(x)}, t, h, p):"]
+    lines += rk4_stages(x, "field({state}, {t}, p)", "f{k}")
     lines += rk4_combine(x)
     lines.append(f"    return {joined(numbered('y', n))}, f1 | f2 | f3 | f4, {norm_source(numbered('a', n))}")
     return "\n".join(lines) + "\n"
@@ -272,72 +286,96 @@ def _track_source(n: int) -> str:
     return f"\nTRACKED = {10 + n}\n" + _TRACK.format(**names)
 
 
-def value_functions(field: CompositeField) -> tuple[str, np.ndarray]:
-    """Generated ``path_residual(x0, …, t, q)`` → ‖(φ₁, …, φₙ₋₁)‖ (|φ| in ℝ²) and
-    ``obstacle_values(x0, …, t, q, out)`` → φᵢ, and their parameter vector q."""
-    surfaces = [s.kernel_part() for s in field.path_field.surfaces]
-    parts = surfaces + [o.reactive.kernel_part() for o in field.obstacles]
-    offsets = np.cumsum([0] + [len(part.params) for part in parts])
-    x, m = joined(numbered("x", field.dim)), len(surfaces)
-    calls = [f"{part.name}_v({x}, t, q, {offsets[k]})" for k, part in enumerate(parts)]
-    lines = ["@_jit", f"def path_residual({x}, t, q):"]
-    if m == 1:
-        lines.append(f"    return abs({calls[0]})")
-    else:
-        lines += [f"    e{k} = {call}" for k, call in enumerate(calls[:m])]
-        lines.append(f"    return {norm_source(numbered('e', m))}")
-    lines += ["", "", "@_jit", f"def obstacle_values({x}, t, q, out):"]
-    lines += [f"    out[{j}] = {call}" for j, call in enumerate(calls[m:])]
-    lines += ["    return 0", "", "", *_tangent_lines(field, surfaces, offsets)]
-    q = np.concatenate([part.params for part in parts]) if parts else np.zeros(0)
-    return "\n".join(lines) + "\n", q.astype(float)
+def loop_module_source(n: int) -> str:
+    """The source of the single integrator's loop module in ℝⁿ: :func:`loop_source` (``_batch_loop`` plain,
+    compiled by :func:`batch_loop` with its explicit signature). It depends on n only."""
+    header = f"# Generated by gvfield.batch.loops: the loops of every structure in R^{n}; do not edit."
+    return module_source([loop_source(n)], (), header)
 
 
-def _tangent_lines(field: CompositeField, surfaces: list, offsets: np.ndarray) -> list[str]:
-    """``path_tangent(x0, …, t, q, gam)`` → (the first-order distance to the path, τ̂): τ = γ⊗(∇φ₁, …)
-    through the kernel module's ``gvf_{n}_{m}`` with zero gains; the distance |φ|/‖∇φ‖ for one surface,
-    ‖(φᵢ/‖∇φᵢ‖)ᵢ‖ for several (exact where the gradients are orthogonal), ∞ where a gradient vanishes."""
-    n, m = field.dim, len(surfaces)
-    x, u = joined(numbered("x", n)), numbered("u", n)
-    lines = ["@_jit", f"def path_tangent({x}, t, q, gam):", "    far = 0.0"]
-    for k, part in enumerate(surfaces):
-        g = numbered(f"g{k}_", n)
-        lines.append(f"    f{k}, {joined(g)} = {part.name}_g({x}, t, q, {offsets[k]})")
-        lines.append(f"    n{k} = {norm_source(g)}")
-        lines.append(f"    far += (f{k} / n{k}) ** 2 if n{k} > 0.0 else np.inf")
-    values = [f"f{k}" for k in range(m)]
-    grads = [v for k in range(m) for v in numbered(f"g{k}_", n)]
-    zeros = ", ".join(["0.0"] * m)
-    lines.append(f"    {joined(numbered('v', n))} = gvf_{n}_{m}({joined(values + grads)}, {zeros}, gam)")
-    lines.append(f"    {joined(u)}, _nrm = normalize_{n}({joined(numbered('v', n))})")
-    lines.append(f"    return math.sqrt(far), {joined(u)}")
-    return lines
+@functools.cache
+def loop_module(n: int) -> ModuleType:
+    """The module of :func:`loop_module_source` (imported; nothing compiled)."""
+    return load_module(loop_module_source(n))
 
 
-def batch_module_source(field: CompositeField, compiled: Any = None) -> tuple[str, np.ndarray]:
-    """The source of the single integrator's batch module of a velocity field on ``field`` — the composite
+def structure_functions(n: int, names: tuple[str, ...]) -> tuple:
+    """The types of the structure's functions ``names`` (:func:`~gvfield.batch.functions.function_types`)."""
+    kinds = function_types(n)
+    return tuple(kinds[name] for name in names)
+
+
+#: The structure's functions the single integrator's loop takes, in order.
+BATCH_FUNCTIONS = ("point_field", "obstacle_values", "path_residual", "path_tangent")
+#: The types of the arguments after the starts: t0, h, steps, p, q, c, stall_speed, stall_steps, tp.
+_BATCH_ARGS = (FLOAT, FLOAT, INT, VECTOR, VECTOR, VECTOR, FLOAT, INT, VECTOR)
+#: The types of the outputs: final, stop, status, clearance, reactive, path_error, decreasing, track.
+OUTPUT_TYPES = (MATRIX, VECTOR, INT_VECTOR, MATRIX, MATRIX, VECTOR, MASK, MATRIX)
+
+
+@functools.cache
+def batch_loop(n: int) -> Any:
+    """``_batch_loop(field, obstacles, residual, tangent, X0, t0, h, steps, p, q, c, stall_speed,
+    stall_steps, tp, final, stop, status, clearance, reactive, path_error, decreasing, track)`` in ℝⁿ,
+    compiled once (cached on disk) for every structure."""
+    signature = (*structure_functions(n, BATCH_FUNCTIONS), MATRIX, *_BATCH_ARGS, *OUTPUT_TYPES)
+    return compiled_loop(loop_module(n), "_batch_loop", signature)
+
+
+@dataclass(frozen=True)
+class BatchKernels:
+    """A structure's batch kernels: its module of scalar functions, the loop module of its dimension, the
+    compiled loop and the structure's functions it takes (first-class).
+
+    Attributes
+    ----------
+    values
+        The structure module (:mod:`gvfield.batch.values`; a switching field's adds ``perturbed``,
+        ``perturbed_derivatives``).
+    loops
+        The generated loop module of the dimension (and kind of loop).
+    loop
+        The compiled loop (explicit signature: one machine code for every structure).
+    functions
+        Its leading arguments, the structure's first-class functions.
+    """
+
+    values: ModuleType
+    loops: ModuleType
+    loop: Any
+    functions: tuple
+
+    def run(self, starts: np.ndarray, args: tuple, outputs: tuple) -> None:
+        """``loop(*functions, starts, *args, *outputs)`` on threads by chunks of the starts."""
+        run_rows(self.loop, self.functions, starts, args, outputs)
+
+    @property
+    def batch_parallel(self) -> Any:
+        """The compiled loop (the name of the loop of a composite field's batch module)."""
+        return self.loop
+
+
+def bind(n: int, owners: dict[str, Any], names: tuple[str, ...]) -> tuple:
+    """The first-class functions ``names`` (taken from ``owners[name]``, a dispatcher) in ℝⁿ."""
+    return tuple(first_class(owners[name], name, n) for name in names)
+
+
+def batch_module_source(field: CompositeField) -> tuple[str, np.ndarray]:
+    """The source of the structure module the single integrator's batch of ``field`` uses (the composite
+    itself, or a baseline wrapping it: the same module, the baseline gives ``point_field``) and its ``q``:
+    ``path_residual``, ``obstacle_values``, ``path_tangent`` (:mod:`gvfield.batch.values`). The loops are
+    in the loop module of the dimension, :func:`loop_module_source`."""
+    return values_module_source(field)
+
+
+def batch_module(field: CompositeField, compiled: Any = None) -> tuple[BatchKernels, np.ndarray]:
+    """The single integrator's :class:`BatchKernels` of a velocity field on ``field`` — the composite
     itself, or the kernels ``compiled`` of a baseline wrapping it (their ``point_field``) — and its ``q``.
 
-    Renders the text only (the kernel modules it imports from are loaded, nothing is compiled); the module
-    defines ``batch_parallel(X0, t0, h, steps, p, q, c, stall_speed, stall_steps, tp, final, stop, status,
-    clearance, reactive, path_error, decreasing, track)``.
-    """
+    The loop takes ``(X0, t0, h, steps, p, q, c, stall_speed, stall_steps, tp, final, stop, status,
+    clearance, reactive, path_error, decreasing, track)`` after the functions."""
     compiled = field.compiled if compiled is None else compiled
-    values, q = value_functions(field)
-    pieces = [f"NOBS = {len(field.obstacles)}", values, loop_source(field.dim)]
-    header = "# Generated by gvfield.batch.loops: do not edit."
-    return module_source(pieces, imported_modules(field, compiled), header), q
-
-
-def imported_modules(field: CompositeField, compiled: Any = None) -> list[Any]:
-    """The generated modules a batch module of ``field`` imports from: the field's kernels (``compiled``:
-    a baseline's; default the composite's) and the shared modules of its structure."""
-    compiled = field.compiled if compiled is None else compiled
-    surfaces, slots, _ = obstacle_slots(field)
-    return [compiled.module, *shared_modules(field.dim, surfaces, slots)]
-
-
-def batch_module(field: CompositeField, compiled: Any = None) -> tuple[Any, np.ndarray]:
-    """The compiled module of :func:`batch_module_source` (``batch_parallel``) and its ``q``."""
-    source, q = batch_module_source(field, compiled)
-    return load_module(source), q
+    values, q = values_module(field)
+    owners = {"point_field": compiled.point_field, **vars(values)}
+    functions = bind(field.dim, owners, BATCH_FUNCTIONS)
+    return BatchKernels(values, loop_module(field.dim), batch_loop(field.dim), functions), q

@@ -26,6 +26,7 @@ from ..model.composite import CompositeField
 from ..simulation.robots import Dubins3D, SingleIntegrator, Unicycle
 from ..switching.field import SwitchingField
 from .cars import car_module, switching_car_module
+from .functions import writable
 from .loops import batch_module
 from .result import BATCH_STATUSES, TRACK_FIGURES, BatchResult, batch_result
 from .switching import switching_arrays, switching_module
@@ -154,33 +155,43 @@ def _kernel(
     if isinstance(robot, Unicycle | Dubins3D) and single is None:
         return _switching_car_kernel(system, robot, h, steps, c, tp)
     if isinstance(robot, Unicycle | Dubins3D):
-        module, q = car_module(*single)
-        params, law = single[1].params, _turn_law(robot)
-
-        def run_car(starts: np.ndarray, outputs: dict) -> None:
-            module.car_parallel(starts, 0.0, h, steps, params, q, c, law, tp, *(outputs[k] for k in _OUTPUTS))
-
-        return run_car
+        kernels, q = car_module(*single)
+        args = (0.0, h, steps, writable(single[1].params), writable(q), writable(c), _turn_law(robot), tp)
+        return _runner(kernels, args, _OUTPUTS)
     if single is not None:
-        module, q = batch_module(*single)
-        params = single[1].params
+        kernels, q = batch_module(*single)
+        args = (0.0, h, steps, writable(single[1].params), writable(q), writable(c), float(stall_speed))
+        args += (stall_steps, tp)
 
-        def run(starts: np.ndarray, outputs: dict) -> None:
-            arrays = [outputs[k] for k in _OUTPUTS]
-            module.batch_parallel(starts, 0.0, h, steps, params, q, c, stall_speed, stall_steps, tp, *arrays)
+        return _runner(kernels, args, _OUTPUTS)
+    kernels, q, sw = switching_module(system)
+    args = (
+        0.0,
+        h,
+        steps,
+        *_switching_numbers(system, q, sw),
+        writable(c),
+        float(stall_speed),
+        stall_steps,
+        tp,
+    )
+    return _runner(kernels, args, _SWITCHING_OUTPUTS)
 
-        return run
-    module, q, sw = switching_module(system)
+
+def _runner(kernels: Any, args: tuple, names: tuple[str, ...]) -> Any:
+    """``run(starts, outputs)``: the kernels' loop on the starts with ``args``, writing ``outputs[names]``."""
+
+    def run(starts: np.ndarray, outputs: dict) -> None:
+        kernels.run(writable(starts), args, tuple(outputs[k] for k in names))
+
+    return run
+
+
+def _switching_numbers(system: Any, q: np.ndarray, sw: np.ndarray) -> tuple[np.ndarray, ...]:
+    """``p, q, sw, band, exits`` of a switching field's loops (C-contiguous, writable)."""
     band, exits = switching_arrays(system)
-    params = system.composite.compiled.params
-
-    def run_switching(starts: np.ndarray, outputs: dict) -> None:
-        arrays = [outputs[k] for k in _SWITCHING_OUTPUTS]
-        module.switching_parallel(
-            starts, 0.0, h, steps, params, q, sw, band, exits, c, stall_speed, stall_steps, tp, *arrays
-        )
-
-    return run_switching
+    arrays = (system.composite.compiled.params, q, sw, band, exits)
+    return tuple(writable(a) for a in arrays)
 
 
 def _turn_law(robot: Unicycle | Dubins3D) -> np.ndarray:
@@ -194,12 +205,6 @@ def _switching_car_kernel(
     system: Any, robot: Unicycle | Dubins3D, h: float, steps: int, c: np.ndarray, tp: np.ndarray
 ) -> Any:
     """``run(starts, outputs)`` for cars on a switching field (the unicycle in ℝ², the 3D car in ℝ³)."""
-    module, q, sw = switching_car_module(system)
-    band, exits = switching_arrays(system)
-    params, law = system.composite.compiled.params, _turn_law(robot)
-
-    def run(starts: np.ndarray, outputs: dict) -> None:
-        arrays = [outputs[k] for k in _SWITCHING_OUTPUTS]
-        module.car_switching_parallel(starts, 0.0, h, steps, params, q, sw, band, exits, c, law, tp, *arrays)
-
-    return run
+    kernels, q, sw = switching_car_module(system)
+    args = (0.0, h, steps, *_switching_numbers(system, q, sw), writable(c), _turn_law(robot), tp)
+    return _runner(kernels, args, _SWITCHING_OUTPUTS)

@@ -17,6 +17,9 @@ field is).
 
 from __future__ import annotations
 
+import functools
+from dataclasses import dataclass
+from types import ModuleType
 from typing import Any
 
 import numpy as np
@@ -25,21 +28,32 @@ from ..kernels.cache import load_module
 from ..kernels.formulas import upper
 from ..kernels.shared import module_source
 from ..kernels.source import joined, numbered, numbered_matrix
+from .functions import FLOAT, INT, INT_VECTOR, MATRIX, VECTOR, compiled_loop
 from .loops import (
+    BATCH_FUNCTIONS,
     INLINE_JIT,
-    imported_modules,
+    OUTPUT_TYPES,
+    BatchKernels,
+    bind,
     loop_source,
-    norm_source,
     rk4_combine,
     rk4_stages,
     row_load,
     row_store,
-    value_functions,
+    structure_functions,
 )
+from .values import norm_source, values_module_source
 
 __all__ = [
+    "SWITCHING_FUNCTIONS",
+    "SWITCHING_OUTPUT_TYPES",
+    "SwitchingKernels",
     "perturbed_function",
+    "structure_source",
     "switching_arrays",
+    "switching_loop",
+    "switching_loop_module",
+    "switching_loop_source",
     "switching_module",
     "switching_module_source",
     "switching_source",
@@ -92,15 +106,17 @@ def _exit_on_chord({x}, {y}, j, exits):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def event_point({x}, t, h, p, q, sw, mode, band, exits, start_values, kind, j, c):
+def event_point(
+    field, obstacles, perturbed, {x}, t, h, p, q, sw, mode, band, exits, start_values, kind, j, c
+):
     """Bisection for the first τ in (0, h]: kind 0 the guard of ``mode`` holds, kind 1 φ_j ≤ c_j."""
-    values = np.empty(NOBS)
+    values = np.empty(c.shape[0])
     low, high = 0.0, h
     {y} = {x}
     for _ in range(60):
         mid = 0.5 * (low + high)
-        {z}, _bad, _speed = _rk4_mode({x}, t, mid, p, q, sw, mode)
-        obstacle_values({z}, t + mid, q, values)
+        {z}, _bad, _speed = _rk4_mode(field, perturbed, {x}, t, mid, p, q, sw, mode)
+        obstacles({z}, t + mid, q, values)
         if kind == 1:
             hit = values[j] <= c[j]
         elif mode < 0:
@@ -117,28 +133,29 @@ def event_point({x}, t, h, p, q, sw, mode, band, exits, start_values, kind, j, c
 _SWITCHING_LOOP = """
 
 def _switching_loop(
+    field, obstacles, residual, tangent, perturbed,
     X0, t0, h, steps, p, q, sw, band, exits, c, stall_speed, stall_steps, tp,
     final, stop, status, clearance, reactive, path_error, decreasing, switches, dwell, in_mode2, track,
 ):
     m = c.shape[0]
-    for i in numba.prange(X0.shape[0]):
+    for i in range(X0.shape[0]):
         {x}, t = {load}, t0
         previous = np.empty(m)
         current = np.empty(m)
         tr = np.empty(TRACKED)
-        error = _begin({x}, t, q, c, clearance, reactive, i, previous)
+        error = _begin(obstacles, residual, {x}, t, q, c, clearance, reactive, i, previous)
         mode = in_band(previous, band)
-        _track_begin({x}, t, q, tp, mode >= 0 or _inside(previous), tr)
+        _track_begin(tangent, {x}, t, q, tp, mode >= 0 or _inside(previous), tr)
         code, still, monotone = 0, 0, True
         count, last, shortest, two = 0, -1.0, np.inf, 0.0
         t_end = t0 + steps * h
         while t < t_end - 1e-12 * max(1.0, t_end):
             step = min(h, t_end - t)  # the last step ends at t_end (a switch shortens its step)
-            {y}, fl, speed = _rk4_mode({x}, t, step, p, q, sw, mode)
+            {y}, fl, speed = _rk4_mode(field, perturbed, {x}, t, step, p, q, sw, mode)
             if fl != 0:
                 code = 1 if fl & 1 else 4  # singular point, or a non-finite state: diverged
                 break
-            obstacle_values({y}, t + step, q, current)
+            obstacles({y}, t + step, q, current)
             if mode < 0:
                 target = band_entered(previous, current, band)
                 target = target if target >= 0 else -2
@@ -146,29 +163,32 @@ def _switching_loop(
                 target = -1 if in_exit({y}, current[mode], mode, exits) else -2
                 frac = _exit_on_chord({x}, {y}, mode, exits) if target == -2 else -1.0
                 if frac > 0.0:  # through a ball within the step: its end in the ball, if it is
-                    {z}, bad, _through = _rk4_mode({x}, t, frac * step, p, q, sw, mode)
-                    obstacle_values({z}, t + frac * step, q, current)
+                    {z}, bad, _through = _rk4_mode(field, perturbed, {x}, t, frac * step, p, q, sw, mode)
+                    obstacles({z}, t + frac * step, q, current)
                     if bad == 0 and in_exit({z}, current[mode], mode, exits):
                         target, step, {y} = -1, frac * step, {z}
                     else:
-                        obstacle_values({y}, t + step, q, current)
+                        obstacles({y}, t + step, q, current)
             t_next = t + step
             if target != -2:
-                t_next, {y} = event_point({x}, t, step, p, q, sw, mode, band, exits, previous, 0, 0, c)
-                obstacle_values({y}, t_next, q, current)
+                t_next, {y} = event_point(
+                    field, obstacles, perturbed, {x}, t, step, p, q, sw, mode, band, exits, previous, 0, 0, c
+                )
+                obstacles({y}, t_next, q, current)
             if mode >= 0:
                 two += t_next - t
             outside, entered = _bookkeep(previous, current, c, clearance, reactive, i, t_next - t)
             if entered >= 0:
                 code = 2
                 t_next, {y} = event_point(
-                    {x}, t, t_next - t, p, q, sw, mode, band, exits, previous, 1, entered, c
+                    field, obstacles, perturbed, {x}, t, t_next - t, p, q, sw, mode, band, exits, previous,
+                    1, entered, c,
                 )
-            new_error = path_residual({y}, t_next, q)
+            new_error = residual({y}, t_next, q)
             if outside and not (new_error < error or new_error <= 1e-9):
                 monotone = False
             passing = (mode >= 0 and target != -1) or target >= 0 or _inside(current)
-            _track_step({x}, {y}, t_next, q, tp, passing, tr)
+            _track_step(tangent, {x}, {y}, t_next, q, tp, passing, tr)
             {x}, t, error = {y}, t_next, new_error
             previous[:] = current
             if code == 2:
@@ -185,9 +205,6 @@ def _switching_loop(
         stop[i], status[i], path_error[i], decreasing[i] = t, code, error, monotone
         switches[i], dwell[i], in_mode2[i] = count, shortest, two
         _track_end(t, tr, track, i)
-
-
-switching_parallel = numba.njit(parallel=True, cache=True, error_model="numpy")(_switching_loop)
 """
 
 
@@ -195,8 +212,8 @@ def _rk4_mode_source(n: int) -> str:
     """``_rk4_mode(x0, …, x{n-1}, t, h, p, q, sw, mode) -> (y0, …, flags, |χ_σ(x)|)``: one RK4 step in
     ``mode`` (−1: the composite field, ``_rk4``; j ≥ 0: χ_Rδ of obstacle j, flagged only if non-finite)."""
     x, y = numbered("x", n), numbered("y", n)
-    lines = [INLINE_JIT, f"def _rk4_mode({joined(x)}, t, h, p, q, sw, mode):", "    if mode < 0:"]
-    lines.append(f"        return _rk4({joined(x)}, t, h, p)")
+    lines = [INLINE_JIT, f"def _rk4_mode(field, perturbed, {joined(x)}, t, h, p, q, sw, mode):"]
+    lines += ["    if mode < 0:", f"        return _rk4(field, {joined(x)}, t, h, p)"]
     lines += rk4_stages(x, "perturbed(mode, {state}, {t}, q, sw)")
     lines += rk4_combine(x)
     finite = " + ".join(f"({v} - {v})" for v in y)
@@ -292,19 +309,81 @@ def switching_arrays(system: Any) -> tuple[np.ndarray, np.ndarray]:
     return band.reshape(-1, 3), np.array(exits, dtype=float).reshape(-1, system.dim + 2)
 
 
-def switching_module_source(system: Any) -> tuple[str, np.ndarray, np.ndarray]:
-    """The source of a switching field's batch module in ℝⁿ (``switching_parallel``; the automaton's
-    functions, ``perturbed`` and ``perturbed_derivatives``, which the controller calls too), its ``q`` and
-    ``sw`` parameters. Renders the text only: the composite's kernel module is loaded, nothing compiled."""
-    composite, n = system.composite, system.dim
-    values, q = value_functions(composite)
+def structure_source(system: Any) -> tuple[str, np.ndarray, np.ndarray]:
+    """The source of a switching field's structure module in ℝⁿ — the composite's
+    :func:`~gvfield.batch.values.value_functions`, ``perturbed`` and ``perturbed_derivatives`` (which the
+    controller calls too) — its ``q`` and ``sw`` parameters (the text only: nothing is compiled)."""
     perturbed, sw = perturbed_function(system)
-    pieces = [f"NOBS = {len(composite.obstacles)}", values, perturbed, loop_source(n), switching_source(n)]
-    header = "# Generated by gvfield.batch.switching: do not edit."
-    return module_source(pieces, imported_modules(composite), header), q, sw
+    source, q = values_module_source(system.composite, (perturbed,), ".switching")
+    return source, q, sw
 
 
-def switching_module(system: Any) -> tuple[Any, np.ndarray, np.ndarray]:
-    """The compiled module of :func:`switching_module_source`, its ``q`` and ``sw`` parameters."""
-    source, q, sw = switching_module_source(system)
-    return load_module(source), q, sw
+def switching_loop_source(n: int) -> str:
+    """The source of the switching loop module in ℝⁿ (every switching field's): :func:`loop_source`, then
+    :func:`switching_source` (``_switching_loop`` plain, compiled by :func:`switching_loop`)."""
+    header = f"# Generated by gvfield.batch.switching: the switching loops in R^{n}; do not edit."
+    return module_source([loop_source(n), switching_source(n)], (), header)
+
+
+@functools.cache
+def switching_loop_module(n: int) -> ModuleType:
+    """The module of :func:`switching_loop_source` (imported; nothing compiled)."""
+    return load_module(switching_loop_source(n))
+
+
+#: The structure's functions the switching loops take, in order.
+SWITCHING_FUNCTIONS = (*BATCH_FUNCTIONS, "perturbed")
+#: The types of the arguments after the starts: t0, h, steps, p, q, sw, band, exits, c, stall_speed,
+#: stall_steps, tp.
+_ARGS = (FLOAT, FLOAT, INT, VECTOR, VECTOR, MATRIX, MATRIX, MATRIX, VECTOR, FLOAT, INT, VECTOR)
+#: The types of the outputs: those of the composite's loop, then switches, dwell, in_mode2 before track.
+SWITCHING_OUTPUT_TYPES = (*OUTPUT_TYPES[:-1], INT_VECTOR, VECTOR, VECTOR, OUTPUT_TYPES[-1])
+
+
+@functools.cache
+def switching_loop(n: int) -> Any:
+    """``_switching_loop(field, obstacles, residual, tangent, perturbed, X0, t0, h, steps, p, q, sw, band,
+    exits, c, stall_speed, stall_steps, tp, final, stop, status, clearance, reactive, path_error,
+    decreasing, switches, dwell, in_mode2, track)`` in ℝⁿ, compiled once (cached on disk)."""
+    signature = (*structure_functions(n, SWITCHING_FUNCTIONS), MATRIX, *_ARGS, *SWITCHING_OUTPUT_TYPES)
+    return compiled_loop(switching_loop_module(n), "_switching_loop", signature)
+
+
+@dataclass(frozen=True)
+class SwitchingKernels(BatchKernels):
+    """A switching field's :class:`~gvfield.batch.loops.BatchKernels` (``functions``: those of
+    :data:`SWITCHING_FUNCTIONS`). Other attributes are the structure module's functions
+    (``obstacle_values``, ``perturbed``, ``perturbed_derivatives``, …), then the loop module's (the
+    automaton's ``in_band``, ``band_entered``, ``in_exit``), which the controller calls."""
+
+    def __getattr__(self, name: str) -> Any:
+        for module in (self.values, self.loops):
+            if hasattr(module, name):
+                return getattr(module, name)
+        raise AttributeError(name)
+
+    @property
+    def switching_parallel(self) -> Any:
+        """The compiled switching loop."""
+        return self.loop
+
+    def event_point(self, *args: Any) -> Any:
+        """The loop module's ``event_point(x0, …, t, h, p, q, sw, mode, band, exits, start_values, kind, j,
+        c)`` on this structure's ``point_field``, ``obstacle_values`` and ``perturbed``."""
+        field, obstacles, *_, perturbed = self.functions
+        return self.loops.event_point(field, obstacles, perturbed, *args)
+
+
+def switching_module_source(system: Any) -> tuple[str, np.ndarray, np.ndarray]:
+    """The source of a switching field's structure module (:func:`structure_source`), its ``q`` and ``sw``."""
+    return structure_source(system)
+
+
+def switching_module(system: Any) -> tuple[SwitchingKernels, np.ndarray, np.ndarray]:
+    """The :class:`SwitchingKernels` of a switching field in ℝⁿ (its structure module compiled on first
+    use, the loop once per installation), its ``q`` and ``sw`` parameters."""
+    source, q, sw = structure_source(system)
+    values, n = load_module(source), system.dim
+    owners = {"point_field": system.composite.compiled.point_field, **vars(values)}
+    functions = bind(n, owners, SWITCHING_FUNCTIONS)
+    return SwitchingKernels(values, switching_loop_module(n), switching_loop(n), functions), q, sw
