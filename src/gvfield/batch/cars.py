@@ -5,7 +5,8 @@ State (x, y, θ) of :class:`~gvfield.simulation.robots.Unicycle`: ẋ = s cos θ
 (x, y, z, θ) of :class:`~gvfield.simulation.robots.Dubins3D`: the same and ż = u_z. The commands are the
 compiled laws of :mod:`gvfield.simulation.laws` (``unicycle_turn_rate``, ``dubins3d_commands``, those of
 :class:`~gvfield.control.controller.Controller`), from one compiled call giving χ_c, its exact Jacobian and
-∂χ_c/∂t; the loop is generated for the dimension, as the single integrator's (:mod:`gvfield.batch.loops`).
+∂χ_c/∂t (``point_derivatives``, a first-class function argument); the loops are generated for the
+dimension and compiled once for every structure, as the single integrator's (:mod:`gvfield.batch.loops`).
 Classical RK4 at a fixed step; a step entering a closed repulsive area is located by bisection inside it.
 A constant-speed car cannot follow the field where its horizontal part (χ_x, χ_y) vanishes (its desired
 heading is undefined there, and θ̇_d grows like 1/‖(χ_x, χ_y)‖): a trajectory where ‖(χ_x, χ_y)‖ falls to
@@ -77,7 +78,7 @@ def _car_entry(derivs, obstacles, {s}, t, h, p, robot, q, j, c):
 
 
 def _car_loop(
-    derivs, obstacles, residual, tangent, X0, t0, h, steps, p, q, c, robot, tp,
+    derivs, obstacles, after, X0, t0, h, steps, p, q, c, robot, tp,
     final, stop, status, clearance, reactive, path_error, decreasing, track,
 ):
     m = c.shape[0]
@@ -86,8 +87,9 @@ def _car_loop(
         previous = np.empty(m)
         current = np.empty(m)
         tr = np.empty(TRACKED)
-        error = _begin(obstacles, residual, {x}, t, q, c, clearance, reactive, i, previous)
-        _track_begin(tangent, {x}, t, q, tp, _inside(previous), tr)
+        error, dist, {u} = after({x}, t, q, tp[2], previous)
+        _begin_figures(c, clearance, reactive, i, previous)
+        _track_start(dist, {u}, t, tp, _inside(previous), tr)
         code, monotone = 0, True
         for _ in range(steps):
             {ys}, fl, norm, turn = _rk4_car(derivs, {s}, t, h, p, robot)
@@ -95,16 +97,15 @@ def _car_loop(
                 # undefined, or a heading rate no step resolves (the field nearly vanishes), or diverged
                 code = 4 if fl & 6 and not fl & 1 else 1
                 break
-            obstacles({yx}, t + h, q, current)
+            new_error, dist, {u} = after({yx}, t + h, q, tp[2], current)
             outside, entered = _bookkeep(previous, current, c, clearance, reactive, i, h)
-            new_error = residual({yx}, t + h, q)
             if outside and not (new_error < error or new_error <= 1e-9):
                 monotone = False
             if entered >= 0:
                 code = 2
                 t, {s} = _car_entry(derivs, obstacles, {s}, t, h, p, robot, q, entered, c)
                 break
-            _track_step(tangent, {x}, {yx}, t + h, q, tp, _inside(current), tr)
+            _track_seen({x}, {yx}, dist, {u}, t + h, tp, _inside(current), tr)
             {s}, t, error = {ys}, t + h, new_error
             previous[:] = current
         {store}
@@ -157,17 +158,17 @@ def _rk4_car_source(
 
 def _car_names(n: int) -> dict[str, str]:
     """The names the car loops are formatted with: the state (x0, …, x{n-1}, th) ``s``, its position ``x``,
-    the step's ``ys``/``yx`` and the bisection's ``zs``/``zx``, the row load and store."""
+    the step's ``ys``/``yx`` and the bisection's ``zs``/``zx``, the row load and store, τ̂ ``u``."""
     state = [*numbered("x", n), "th"]
     return {
         "s": joined(state), "x": joined(state[:n]), "ys": joined(numbered("y", n + 1)),
         "yx": joined(numbered("y", n)), "zs": joined(numbered("z", n + 1)), "zx": joined(numbered("z", n)),
-        "load": row_load("X0", n + 1), "store": row_store("final", state),
+        "load": row_load("X0", n + 1), "store": row_store("final", state), "u": joined(numbered("u", n)),
     }  # fmt: skip
 
 
 def _car_source(n: int) -> str:
-    """The batch loop of the car on a field in ℝⁿ (state (x0, …, x{n-1}, θ)): ``car_parallel``."""
+    """The batch loop of the car on a field in ℝⁿ (state (x0, …, x{n-1}, θ)): ``_car_loop``."""
     return _rate_source(n) + _rk4_car_source(n) + _CAR_LOOP.format(**_car_names(n))
 
 
@@ -198,7 +199,7 @@ def _car_event(
 
 
 def _car_switching_loop(
-    derivs, obstacles, residual, tangent, mode_derivs,
+    derivs, obstacles, residual, tangent, after, mode_derivs,
     X0, t0, h, steps, p, q, sw, band, exits, c, robot, tp,
     final, stop, status, clearance, reactive, path_error, decreasing, switches, dwell, in_mode2, track,
 ):
@@ -208,9 +209,10 @@ def _car_switching_loop(
         previous = np.empty(m)
         current = np.empty(m)
         tr = np.empty(TRACKED)
-        error = _begin(obstacles, residual, {x}, t, q, c, clearance, reactive, i, previous)
+        error, dist, {u} = after({x}, t, q, tp[2], previous)
+        _begin_figures(c, clearance, reactive, i, previous)
         mode = in_band(previous, band)
-        _track_begin(tangent, {x}, t, q, tp, mode >= 0 or _inside(previous), tr)
+        _track_start(dist, {u}, t, tp, mode >= 0 or _inside(previous), tr)
         code, monotone = 0, True
         count, last, shortest, two = 0, -1.0, np.inf, 0.0
         t_end = t0 + steps * h
@@ -220,7 +222,7 @@ def _car_switching_loop(
             if fl != 0 or norm <= 1e-6 or turn * step > 0.5:
                 code = 4 if fl & 6 and not fl & 1 else 1
                 break
-            obstacles({yx}, t + step, q, current)
+            new_error, dist, {u} = after({yx}, t + step, q, tp[2], current)
             if mode < 0:
                 target = band_entered(previous, current, band)
                 target = target if target >= 0 else -2
@@ -252,11 +254,16 @@ def _car_switching_loop(
                     derivs, obstacles, mode_derivs, {s}, t, t_next - t, p, q, sw, robot, mode, band,
                     exits, previous, 1, entered, c,
                 )
-            new_error = residual({yx}, t_next, q)
+            moved = target != -2 or entered >= 0  # the step ends at an event, not where ``after`` looked
+            if moved:
+                new_error = residual({yx}, t_next, q)
             if outside and not (new_error < error or new_error <= 1e-9):
                 monotone = False
             passing = (mode >= 0 and target != -1) or target >= 0 or _inside(current)
-            _track_step(tangent, {x}, {yx}, t_next, q, tp, passing, tr)
+            if moved:
+                _track_step(tangent, {x}, {yx}, t_next, q, tp, passing, tr)
+            else:
+                _track_seen({x}, {yx}, dist, {u}, t_next, tp, passing, tr)
             {s}, t, error = {ys}, t_next, new_error
             previous[:] = current
             if code == 2:
@@ -292,7 +299,7 @@ def _rate_mode_source(n: int) -> str:
 
 
 def _switching_car_source(n: int) -> str:
-    """The batch loop of the car on a switching field in ℝⁿ: ``car_switching_parallel``."""
+    """The batch loop of the car on a switching field in ℝⁿ: ``_car_switching_loop``."""
     call = "_rate_mode(derivs, mode_derivs, {state}, {t}, p, q, sw, robot, mode)"
     functions = "derivs, mode_derivs"
     mode = _rk4_car_source(n, "_rk4_car_mode", call, functions, ", q, sw, robot, mode")
@@ -327,8 +334,11 @@ def car_loop_module(n: int, switching: bool = False) -> ModuleType:
 
 
 #: The structure's functions the car loops take, in order (``_car_switching_loop``: :data:`SWITCHING_CAR`).
-CAR_FUNCTIONS = ("point_derivatives", "obstacle_values", "path_residual", "path_tangent")
-SWITCHING_CAR = (*CAR_FUNCTIONS, "perturbed_derivatives")
+CAR_FUNCTIONS = ("point_derivatives", "obstacle_values", "step_values")
+SWITCHING_CAR = (
+    "point_derivatives", "obstacle_values", "path_residual", "path_tangent", "step_values",
+    "perturbed_derivatives",
+)  # fmt: skip
 #: The types of the arguments after the starts: t0, h, steps, p, q, c, robot, tp (the switching loop:
 #: t0, h, steps, p, q, sw, band, exits, c, robot, tp).
 _CAR_ARGS = (FLOAT, FLOAT, INT, VECTOR, VECTOR, VECTOR, VECTOR, VECTOR)
@@ -337,9 +347,9 @@ _SWITCHING_ARGS = (FLOAT, FLOAT, INT, VECTOR, VECTOR, MATRIX, MATRIX, MATRIX, VE
 
 @functools.cache
 def car_loop(n: int, switching: bool = False) -> Any:
-    """``_car_loop(derivs, obstacles, residual, tangent, X0, t0, h, steps, p, q, c, robot, tp, final,
+    """``_car_loop(derivs, obstacles, after, X0, t0, h, steps, p, q, c, robot, tp, final,
     stop, status, clearance, reactive, path_error, decreasing, track)`` in ℝⁿ, or with ``switching``
-    ``_car_switching_loop(derivs, obstacles, residual, tangent, mode_derivs, X0, t0, h, steps, p,
+    ``_car_switching_loop(derivs, obstacles, residual, tangent, after, mode_derivs, X0, t0, h, steps, p,
     q, sw, band, exits, c, robot, tp, <the outputs of the switching loop>)``: compiled once (cached)."""
     if switching:
         signature = (

@@ -54,7 +54,8 @@ def function_types(n: int) -> dict[str, types.FunctionType]:
     - ``point_field(x, t, p) -> (r0, …, r{n-1}, flags)``;
     - ``point_derivatives(x, t, p) -> (r…, J row-major (n²), ∂χ/∂t (n), flags)``;
     - ``obstacle_values(x, t, q, out) -> 0`` (φᵢ into ``out``), ``path_residual(x, t, q) -> ‖(φ₁, …)‖``,
-      ``path_tangent(x, t, q, γ) -> (distance, τ̂0, …)``;
+      ``path_tangent(x, t, q, γ) -> (distance, τ̂0, …)``, and the three in one call after a step,
+      ``step_values(x, t, q, γ, out) -> (path error, distance, τ̂0, …)`` (∞, 0, … inside an obstacle);
     - ``perturbed(j, x, t, q, sw) -> χ_Rδ`` and ``perturbed_derivatives(j, x, t, q, sw) -> (χ_Rδ, J)``.
     """
     x = (FLOAT,) * n
@@ -66,6 +67,7 @@ def function_types(n: int) -> dict[str, types.FunctionType]:
         "obstacle_values": INT(*point, VECTOR),
         "path_residual": FLOAT(*point),
         "path_tangent": types.Tuple((FLOAT,) * (n + 1))(*point, FLOAT),
+        "step_values": types.Tuple((FLOAT,) * (n + 2))(*point, FLOAT, VECTOR),
         "perturbed": types.Tuple(x)(*mode),
         "perturbed_derivatives": types.Tuple((FLOAT,) * (n + n * n))(*mode),
     }

@@ -94,13 +94,12 @@ def _entry(field, obstacles, {x}, t, h, p, q, j, c):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _begin(obstacles, residual, {x}, t, q, c, clearance, reactive, i, previous):
-    """φᵢ at the start into ``previous``, the row i of the figures initialized; returns the path error."""
-    obstacles({x}, t, q, previous)
+def _begin_figures(c, clearance, reactive, i, previous):
+    """The row i of the figures initialized from φᵢ at the start (``previous``)."""
     for j in range(c.shape[0]):
         clearance[i, j] = previous[j] - c[j]
         reactive[i, j] = 0.0
-    return residual({x}, t, q)
+    return 0
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -127,9 +126,9 @@ def _inside(values):
 
 _TRACK = '''
 @numba.njit(cache=True, error_model="numpy")
-def _track_begin(tangent, {x}, t, q, tp, inside, s):
-    """Start the progress and rejoin figures of a trajectory in ``s`` (tp = [tolerance, step, γ])."""
-    dist, {u} = tangent({x}, t, q, tp[2])
+def _track_start(dist, {u}, t, tp, inside, s):
+    """Start the progress and rejoin figures of a trajectory in ``s`` (tp = [tolerance, step, γ]), given
+    the first-order distance to the path and τ̂ at the start (unused inside an obstacle)."""
     on = (not inside) and dist <= tp[0]
     s[0], s[1], s[2], s[3] = 0.0, 0.0, t, 0.0  # progress, its anchor, the anchor's time, the longest idle
     s[4] = 1.0 if inside else 0.0  # passing an obstacle
@@ -145,6 +144,16 @@ def _track_begin(tangent, {x}, t, q, tp, inside, s):
 def _track_step(tangent, {x}, {y}, t, q, tp, inside, s):
     """Update ``s`` over a step from x to y ending at t (``inside``: y passes an obstacle). The path's
     tangent is evaluated only outside the obstacles, where progress and the rejoin are counted."""
+    if inside:
+        dist, {u} = np.inf, {zeros}
+    else:
+        dist, {u} = tangent({y}, t, q, tp[2])
+    _track_seen({x}, {y}, dist, {u}, t, tp, inside, s)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _track_seen({x}, {y}, dist, {u}, t, tp, inside, s):
+    """:func:`_track_step` given the first-order distance to the path and τ̂ at y (unused if ``inside``)."""
     was_outside = s[4] == 0.0
     if inside and was_outside:
         s[8] += 1.0
@@ -152,7 +161,6 @@ def _track_step(tangent, {x}, {y}, t, q, tp, inside, s):
         s[5], s[6], s[7] = t, 0.0, np.nan
     s[4] = 1.0 if inside else 0.0
     if not inside:
-        dist, {u} = tangent({y}, t, q, tp[2])
         if was_outside:  # a step outside the obstacles (around one, τ̂'s curl would make up progress)
             s[0] += 0.5 * ({progress})
         if dist <= tp[0]:
@@ -177,7 +185,7 @@ def _track_end(t, s, track, i):
 _BATCH = """
 
 def _batch_loop(
-    field, obstacles, residual, tangent, X0, t0, h, steps, p, q, c, stall_speed, stall_steps, tp,
+    field, obstacles, after, X0, t0, h, steps, p, q, c, stall_speed, stall_steps, tp,
     final, stop, status, clearance, reactive, path_error, decreasing, track,
 ):
     m = c.shape[0]
@@ -186,17 +194,17 @@ def _batch_loop(
         previous = np.empty(m)
         current = np.empty(m)
         tr = np.empty(TRACKED)
-        error = _begin(obstacles, residual, {x}, t, q, c, clearance, reactive, i, previous)
-        _track_begin(tangent, {x}, t, q, tp, _inside(previous), tr)
+        error, dist, {u} = after({x}, t, q, tp[2], previous)
+        _begin_figures(c, clearance, reactive, i, previous)
+        _track_start(dist, {u}, t, tp, _inside(previous), tr)
         code, still, monotone = 0, 0, True
         for _ in range(steps):
             {y}, fl, speed = _rk4(field, {x}, t, h, p)
             if fl != 0:
                 code = 1 if fl & 1 else 4  # singular point, or a non-finite state: diverged
                 break
-            obstacles({y}, t + h, q, current)
+            new_error, dist, {u} = after({y}, t + h, q, tp[2], current)
             outside, entered = _bookkeep(previous, current, c, clearance, reactive, i, h)
-            new_error = residual({y}, t + h, q)
             if outside and not (new_error < error or new_error <= 1e-9):
                 monotone = False
             if entered >= 0:
@@ -204,7 +212,7 @@ def _batch_loop(
                 t, {x} = _entry(field, obstacles, {x}, t, h, p, q, entered, c)
                 break
             still = still + 1 if speed < stall_speed else 0
-            _track_step(tangent, {x}, {y}, t + h, q, tp, _inside(current), tr)
+            _track_seen({x}, {y}, dist, {u}, t + h, tp, _inside(current), tr)
             {x}, t, error = {y}, t + h, new_error
             previous[:] = current
             if still >= stall_steps:
@@ -260,27 +268,27 @@ def _rk4_source(n: int) -> str:
 
 
 def loop_source(n: int) -> str:
-    """The single integrator's batch loop in ℝⁿ: ``_rk4``, ``_entry``, ``_begin``, ``_bookkeep``,
-    ``_inside``, the tracking (:func:`_track_source`) and ``batch_parallel`` (the car and switching loops
-    reuse all but the last)."""
+    """The single integrator's batch loop in ℝⁿ: ``_rk4``, ``_entry``, ``_begin_figures``, ``_bookkeep``,
+    ``_inside``, the tracking (:func:`_track_source`) and ``_batch_loop`` (the car and switching loop
+    modules carry all but the last)."""
     x = numbered("x", n)
     names = {
         "x": joined(x), "y": joined(numbered("y", n)), "z": joined(numbered("z", n)),
-        "load": row_load("X0", n), "store": row_store("final", x),
+        "load": row_load("X0", n), "store": row_store("final", x), "u": joined(numbered("u", n)),
     }  # fmt: skip
     entry = _ENTRY.format(**names) + _track_source(n)
     return "\n\n" + _rk4_source(n) + "\n" + entry + _BATCH.format(**names)
 
 
 def _track_source(n: int) -> str:
-    """``_track_begin``, ``_track_step`` and ``_track_end`` in ℝⁿ: the progress ∫τ̂·ẋ dt outside the
-    obstacles (trapezoidal over each step, τ̂ from ``path_tangent``), the longest time it did not grow by
-    ``tp[1]``, and when the trajectory was on the path (first-order distance ≤ ``tp[0]``, outside every
-    obstacle)."""
+    """``_track_start``, ``_track_step`` (``_track_seen``) and ``_track_end`` in ℝⁿ: the progress ∫τ̂·ẋ dt
+    outside the obstacles (trapezoidal over each step, τ̂ from ``path_tangent``), the longest time it did
+    not grow by ``tp[1]``, and when the trajectory was on the path (first-order distance ≤ ``tp[0]``,
+    outside every obstacle)."""
     x, y, u = numbered("x", n), numbered("y", n), numbered("u", n)
     progress = " + ".join(f"(u{a} + s[{10 + a}]) * (y{a} - x{a})" for a in range(n))
     names = {
-        "x": joined(x), "y": joined(y), "u": joined(u), "progress": progress,
+        "x": joined(x), "y": joined(y), "u": joined(u), "progress": progress, "zeros": joined(["0.0"] * n),
         "store": f"{joined([f's[{10 + a}]' for a in range(n)])} = {joined(u)}",
     }  # fmt: skip
     return f"\nTRACKED = {10 + n}\n" + _TRACK.format(**names)
@@ -306,7 +314,7 @@ def structure_functions(n: int, names: tuple[str, ...]) -> tuple:
 
 
 #: The structure's functions the single integrator's loop takes, in order.
-BATCH_FUNCTIONS = ("point_field", "obstacle_values", "path_residual", "path_tangent")
+BATCH_FUNCTIONS = ("point_field", "obstacle_values", "step_values")
 #: The types of the arguments after the starts: t0, h, steps, p, q, c, stall_speed, stall_steps, tp.
 _BATCH_ARGS = (FLOAT, FLOAT, INT, VECTOR, VECTOR, VECTOR, FLOAT, INT, VECTOR)
 #: The types of the outputs: final, stop, status, clearance, reactive, path_error, decreasing, track.
@@ -315,7 +323,7 @@ OUTPUT_TYPES = (MATRIX, VECTOR, INT_VECTOR, MATRIX, MATRIX, VECTOR, MASK, MATRIX
 
 @functools.cache
 def batch_loop(n: int) -> Any:
-    """``_batch_loop(field, obstacles, residual, tangent, X0, t0, h, steps, p, q, c, stall_speed,
+    """``_batch_loop(field, obstacles, after, X0, t0, h, steps, p, q, c, stall_speed,
     stall_steps, tp, final, stop, status, clearance, reactive, path_error, decreasing, track)`` in ℝⁿ,
     compiled once (cached on disk) for every structure."""
     signature = (*structure_functions(n, BATCH_FUNCTIONS), MATRIX, *_BATCH_ARGS, *OUTPUT_TYPES)

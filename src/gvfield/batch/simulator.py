@@ -1,10 +1,11 @@
-"""Many trajectories at once: :func:`simulate_batch`, a compiled, parallel fixed-step RK4 kernel per
-structure of field and robot.
+"""Many trajectories at once: :func:`simulate_batch`, compiled fixed-step RK4 loops run on threads.
 
-The loops are generated for the field's dimension and structure: the single integrator's on a composite
-field or a baseline (:mod:`gvfield.batch.loops`), on a switching field (:mod:`gvfield.batch.switching`), and
-the cars' (:mod:`gvfield.batch.cars`); this module validates the arguments, picks the loop and runs it over
-chunks of the starts. What it returns: :mod:`gvfield.batch.result`.
+The loops are generated for the field's dimension and the kind of loop only, and compiled once per
+installation: the single integrator's on a composite field or a baseline (:mod:`gvfield.batch.loops`), on a
+switching field (:mod:`gvfield.batch.switching`), and the cars' (:mod:`gvfield.batch.cars`). They take the
+structure's functions as first-class functions (:mod:`gvfield.batch.functions`; the structure's small
+module: :mod:`gvfield.batch.values`). This module validates the arguments, picks the loop and runs it over
+chunks of the starts (:mod:`gvfield.batch.rows`). What it returns: :mod:`gvfield.batch.result`.
 
 Statuses are those of :func:`~gvfield.simulation.simulator.simulate` — ``completed``,
 ``reached_singular_set``, ``entered_repulsive_area``, ``stalled`` — and ``diverged``: the fixed-step

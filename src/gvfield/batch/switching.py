@@ -2,7 +2,9 @@
 the step.
 
 Same scheme as :mod:`gvfield.batch.loops` (the loop generated for the dimension, functions of the scalars
-x0, …, x{n-1}), with the automaton of :class:`~gvfield.switching.field.SwitchingField`:
+x0, …, x{n-1}, compiled once for every structure: :func:`switching_loop`; a switching field's structure
+module adds ``perturbed`` and ``perturbed_derivatives`` to the composite's functions:
+:func:`structure_source`), with the automaton of :class:`~gvfield.switching.field.SwitchingField`:
 
 - σ = 1 → 2 (obstacle i) when the state enters the band E^ε_i = {|φᵢ − l₂cᵢ/(l₁+l₂)| ≤ εᵢ}; a step over
   which φᵢ − l₂cᵢ/(l₁+l₂) changes sign jumped over the band and counts as entering it;
@@ -30,7 +32,6 @@ from ..kernels.shared import module_source
 from ..kernels.source import joined, numbered, numbered_matrix
 from .functions import FLOAT, INT, INT_VECTOR, MATRIX, VECTOR, compiled_loop
 from .loops import (
-    BATCH_FUNCTIONS,
     INLINE_JIT,
     OUTPUT_TYPES,
     BatchKernels,
@@ -133,7 +134,7 @@ def event_point(
 _SWITCHING_LOOP = """
 
 def _switching_loop(
-    field, obstacles, residual, tangent, perturbed,
+    field, obstacles, residual, tangent, after, perturbed,
     X0, t0, h, steps, p, q, sw, band, exits, c, stall_speed, stall_steps, tp,
     final, stop, status, clearance, reactive, path_error, decreasing, switches, dwell, in_mode2, track,
 ):
@@ -143,9 +144,10 @@ def _switching_loop(
         previous = np.empty(m)
         current = np.empty(m)
         tr = np.empty(TRACKED)
-        error = _begin(obstacles, residual, {x}, t, q, c, clearance, reactive, i, previous)
+        error, dist, {u} = after({x}, t, q, tp[2], previous)
+        _begin_figures(c, clearance, reactive, i, previous)
         mode = in_band(previous, band)
-        _track_begin(tangent, {x}, t, q, tp, mode >= 0 or _inside(previous), tr)
+        _track_start(dist, {u}, t, tp, mode >= 0 or _inside(previous), tr)
         code, still, monotone = 0, 0, True
         count, last, shortest, two = 0, -1.0, np.inf, 0.0
         t_end = t0 + steps * h
@@ -155,7 +157,7 @@ def _switching_loop(
             if fl != 0:
                 code = 1 if fl & 1 else 4  # singular point, or a non-finite state: diverged
                 break
-            obstacles({y}, t + step, q, current)
+            new_error, dist, {u} = after({y}, t + step, q, tp[2], current)
             if mode < 0:
                 target = band_entered(previous, current, band)
                 target = target if target >= 0 else -2
@@ -184,11 +186,16 @@ def _switching_loop(
                     field, obstacles, perturbed, {x}, t, t_next - t, p, q, sw, mode, band, exits, previous,
                     1, entered, c,
                 )
-            new_error = residual({y}, t_next, q)
+            moved = target != -2 or entered >= 0  # the step ends at an event, not where ``after`` looked
+            if moved:
+                new_error = residual({y}, t_next, q)
             if outside and not (new_error < error or new_error <= 1e-9):
                 monotone = False
             passing = (mode >= 0 and target != -1) or target >= 0 or _inside(current)
-            _track_step(tangent, {x}, {y}, t_next, q, tp, passing, tr)
+            if moved:
+                _track_step(tangent, {x}, {y}, t_next, q, tp, passing, tr)
+            else:
+                _track_seen({x}, {y}, dist, {u}, t_next, tp, passing, tr)
             {x}, t, error = {y}, t_next, new_error
             previous[:] = current
             if code == 2:
@@ -224,11 +231,11 @@ def _rk4_mode_source(n: int) -> str:
 
 def switching_source(n: int) -> str:
     """The automaton and the single integrator's switching loop in ℝⁿ: ``_rk4_mode``, ``in_band``,
-    ``band_entered``, ``in_exit``, ``event_point`` and ``switching_parallel`` (after :func:`loop_source`)."""
+    ``band_entered``, ``in_exit``, ``event_point`` and ``_switching_loop`` (after :func:`loop_source`)."""
     x = numbered("x", n)
     names = {
         "x": joined(x), "y": joined(numbered("y", n)), "z": joined(numbered("z", n)),
-        "load": row_load("X0", n), "store": row_store("final", x),
+        "load": row_load("X0", n), "store": row_store("final", x), "u": joined(numbered("u", n)),
         "distance": " + ".join(f"({v} - exits[k, {a + 1}]) ** 2" for a, v in enumerate(x)),
         "chord_dd": " + ".join(f"(y{a} - {v}) ** 2" for a, v in enumerate(x)),
         "chord_dot": " + ".join(f"(exits[k, {a + 1}] - {v}) * (y{a} - {v})" for a, v in enumerate(x)),
@@ -332,7 +339,9 @@ def switching_loop_module(n: int) -> ModuleType:
 
 
 #: The structure's functions the switching loops take, in order.
-SWITCHING_FUNCTIONS = (*BATCH_FUNCTIONS, "perturbed")
+SWITCHING_FUNCTIONS = (
+    "point_field", "obstacle_values", "path_residual", "path_tangent", "step_values", "perturbed",
+)  # fmt: skip
 #: The types of the arguments after the starts: t0, h, steps, p, q, sw, band, exits, c, stall_speed,
 #: stall_steps, tp.
 _ARGS = (FLOAT, FLOAT, INT, VECTOR, VECTOR, MATRIX, MATRIX, MATRIX, VECTOR, FLOAT, INT, VECTOR)
@@ -342,8 +351,8 @@ SWITCHING_OUTPUT_TYPES = (*OUTPUT_TYPES[:-1], INT_VECTOR, VECTOR, VECTOR, OUTPUT
 
 @functools.cache
 def switching_loop(n: int) -> Any:
-    """``_switching_loop(field, obstacles, residual, tangent, perturbed, X0, t0, h, steps, p, q, sw, band,
-    exits, c, stall_speed, stall_steps, tp, final, stop, status, clearance, reactive, path_error,
+    """``_switching_loop(field, obstacles, residual, tangent, after, perturbed, X0, t0, h, steps, p, q, sw,
+    band, exits, c, stall_speed, stall_steps, tp, final, stop, status, clearance, reactive, path_error,
     decreasing, switches, dwell, in_mode2, track)`` in ℝⁿ, compiled once (cached on disk)."""
     signature = (*structure_functions(n, SWITCHING_FUNCTIONS), MATRIX, *_ARGS, *SWITCHING_OUTPUT_TYPES)
     return compiled_loop(switching_loop_module(n), "_switching_loop", signature)

@@ -34,8 +34,9 @@ def norm_source(names: list[str]) -> str:
 
 
 def value_functions(field: CompositeField) -> tuple[str, np.ndarray]:
-    """Generated ``path_residual(x0, …, t, q)`` → ‖(φ₁, …, φₙ₋₁)‖ (|φ| in ℝ²) and
-    ``obstacle_values(x0, …, t, q, out)`` → φᵢ, and their parameter vector q."""
+    """Generated ``path_residual(x0, …, t, q)`` → ‖(φ₁, …, φₙ₋₁)‖ (|φ| in ℝ²),
+    ``obstacle_values(x0, …, t, q, out)`` → φᵢ, ``path_tangent`` and ``step_values`` (the three in one
+    call), and their parameter vector q."""
     surfaces = [s.kernel_part() for s in field.path_field.surfaces]
     parts = surfaces + [o.reactive.kernel_part() for o in field.obstacles]
     offsets = np.cumsum([0] + [len(part.params) for part in parts])
@@ -49,9 +50,35 @@ def value_functions(field: CompositeField) -> tuple[str, np.ndarray]:
         lines.append(f"    return {norm_source(numbered('e', m))}")
     lines += ["", "", "@_jit", f"def obstacle_values({x}, t, q, out):"]
     lines += [f"    out[{j}] = {call}" for j, call in enumerate(calls[m:])]
-    lines += ["    return 0", "", "", *_tangent_lines(field, surfaces, offsets)]
+    lines += [
+        "    return 0",
+        "",
+        "",
+        *_tangent_lines(field, surfaces, offsets),
+        "",
+        "",
+        *_step_lines(field.dim),
+    ]
     q = np.concatenate([part.params for part in parts]) if parts else np.zeros(0)
     return "\n".join(lines) + "\n", q.astype(float)
+
+
+def _step_lines(n: int) -> list[str]:
+    """``step_values(x0, …, t, q, gam, out)`` → (the path error, the first-order distance, τ̂), φᵢ into
+    ``out``: what the loops need after a step, in one call; the tangent only outside every obstacle (else
+    ∞ and zeros, which the loops do not use there)."""
+    x, u = joined(numbered("x", n)), joined(numbered("u", n))
+    return [
+        "@_jit",
+        f"def step_values({x}, t, q, gam, out):",
+        f"    obstacle_values({x}, t, q, out)",
+        f"    error = path_residual({x}, t, q)",
+        "    for j in range(out.shape[0]):",
+        "        if out[j] < 0.0:",
+        f"            return error, np.inf, {joined(['0.0'] * n)}",
+        f"    dist, {u} = path_tangent({x}, t, q, gam)",
+        f"    return error, dist, {u}",
+    ]
 
 
 def _tangent_lines(field: CompositeField, surfaces: list, offsets: np.ndarray) -> list[str]:
