@@ -7,7 +7,9 @@ integrator, the switching field, the unicycle / 3D Dubins car on a composite and
 ℝ², ℝ³ and ℝ⁴ (the loops depend on the dimension only), and the structure modules the loops take their
 functions from — composite fields in ℝ² and ℝ³, a moving obstacle, switching fields in ℝ² and ℝ³
 (unnormalized and normalized χ_Rδ). Only the text is rendered: the kernel modules it imports from are
-loaded, numba compiles nothing, so the tests are fast.
+loaded, numba compiles nothing, so the tests are fast. The last tests check that the loaded modules are
+the linted text and that a baseline's batch binds the composite's loops and structure module to the
+baseline's own point functions (which compiles those, first-class).
 """
 
 from __future__ import annotations
