@@ -10,7 +10,8 @@
    same rtol/atol on the compiled ``field.at``: the speed-up solve_ivp / simulate;
 5. the first field and Jacobian evaluations of a structure no cache holds, in a new process: with empty
    caches (a new installation), then with the caches the first process filled (a warm installation, a
-   second unseen structure);
+   second unseen structure), and a third unseen structure with ``backend="auto"`` (the NumPy reference
+   answers while the kernels compile in the background);
 6. ``import gvfield`` — wall time of ``python -c "import gvfield"``, median of 5;
 7. Simulation IV's (ℝ³, RBF) field and Jacobian against the NumPy reference, and its time per point per
    term against Simulation I's planar kernel;

@@ -41,7 +41,7 @@ __all__ = [
 #: The built-in scenario of Simulation II's switching field (src/gvfield/scenario/scenarios/).
 SWITCHING_SCENARIO = "simulation2"
 #: Seeds of the unseen structures of row 5 (:func:`~gvfield.bench.interactive_timers.unseen_formula`).
-UNSEEN_SEEDS = (14, 15)
+UNSEEN_SEEDS = (14, 15, 16)
 #: Row 8: the issue's step of the batch, and the tolerance of the solve_ivp loop it is compared with.
 BATCH_DT, LOOP_RTOL = 0.002, 1e-8
 #: Row 8: the candidate steps of the batch at equal accuracy (the largest whose error is the loop's or less).
@@ -156,10 +156,12 @@ def _new_structure(sizes: Sizes) -> list[Figure]:
         env = fresh_caches(root)
         cold = new_structure_seconds(UNSEEN_SEEDS[0], env)
         warm = new_structure_seconds(UNSEEN_SEEDS[1], env)  # the caches the first process filled
+        auto = new_structure_seconds(UNSEEN_SEEDS[2], env, backend="auto")
     found = []
     for label, times, seed in (
         ("empty caches", cold, UNSEEN_SEEDS[0]),
         ("warm installation", warm, UNSEEN_SEEDS[1]),
+        ("warm installation, backend='auto'", auto, UNSEEN_SEEDS[2]),
     ):
         method = (
             f"new process, {label}: path x²/9 + y² = 1, an ellipse and the obstacle `{unseen_formula(seed)}`"
@@ -274,6 +276,8 @@ GROUPS: dict[int, Group] = {
             Line("new structure, first Jacobian (empty caches)", "s", 3.5, 2.0),
             Line("new structure, first field (warm installation)", "s", None, 1.5),  # not in the issue
             Line("new structure, first Jacobian (warm installation)", "s", None, 2.0),
+            Line("new structure, first field (warm installation, backend='auto')", "s", None, 1.5),
+            Line("new structure, first Jacobian (warm installation, backend='auto')", "s", None, 2.0),
         ),
         _new_structure,
     ),

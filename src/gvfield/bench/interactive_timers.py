@@ -189,9 +189,11 @@ field = CompositeField(Implicit("x**2/9 + y**2 - 1"),
 built = time.perf_counter()
 grid = np.stack(np.meshgrid(np.linspace(-4, 4, 71), np.linspace(-4, 4, 71)), axis=-1).reshape(-1, 2)
 grid += 1e-3  # off the path's singular point (0, 0)
-few = grid[:10]
-t0 = time.perf_counter(); field(grid); t1 = time.perf_counter(); field(few); t2 = time.perf_counter()
-field.jacobian(grid); t3 = time.perf_counter(); field.jacobian(few); t4 = time.perf_counter()
+few, backend = grid[:10], sys.argv[2]
+t0 = time.perf_counter(); field(grid, backend=backend); t1 = time.perf_counter()
+field(few, backend=backend); t2 = time.perf_counter()
+field.jacobian(grid, backend=backend); t3 = time.perf_counter()
+field.jacobian(few, backend=backend); t4 = time.perf_counter()
 print(json.dumps({"import": imported - start, "build": built - imported, "field_first": t1 - t0,
     "field": t2 - t0, "jacobian_first": t3 - t2, "jacobian": t4 - t2}))
 """
@@ -207,9 +209,10 @@ def _files(root: Path) -> int:
     return sum(1 for path in root.rglob("*") if path.is_file()) if root.exists() else 0
 
 
-def new_structure_seconds(seed: int, env: Mapping[str, str]) -> dict[str, float]:
+def new_structure_seconds(seed: int, env: Mapping[str, str], backend: str = "compiled") -> dict[str, float]:
     """The first evaluations of a composite with the obstacle ``unseen_formula(seed)``, in a new process
-    with the environment ``env`` (its caches: :func:`fresh_caches`).
+    with the environment ``env`` (its caches: :func:`fresh_caches`), on ``backend`` (``"auto"``: the
+    NumPy reference answers while the kernels compile in the background).
 
     Returns seconds: ``field`` (the first call on a 71 × 71 grid, then on 10 points: the time until the
     field is ready for both sizes), ``jacobian`` (the same, after), ``field_first``
@@ -218,7 +221,7 @@ def new_structure_seconds(seed: int, env: Mapping[str, str]) -> dict[str, float]
     """
     caches = [Path(env[name]) for name in ("GVFIELD_CACHE_DIR", "NUMBA_CACHE_DIR") if name in env]
     before = sum(_files(path) for path in caches)
-    _, done = _run(["-c", _NEW_STRUCTURE, unseen_formula(seed)], env)
+    _, done = _run(["-c", _NEW_STRUCTURE, unseen_formula(seed), backend], env)
     if done.returncode:
         raise _failure(done)
     found = json.loads(done.stdout.strip().splitlines()[-1])

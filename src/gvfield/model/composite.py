@@ -33,6 +33,7 @@ import numpy as np
 
 from .. import validation
 from ..errors import EvaluationError, ParameterError, SingularPointError
+from ..kernels import background
 from ..kernels.compiler import FLAG_BAD_INPUT, FLAG_NONFINITE, FLAG_SINGULAR, CompiledField
 from .blending import equal_level, zero_in, zero_in_derivative, zero_out
 from .curve_path import CurvePath
@@ -42,7 +43,7 @@ from .obstacle import Obstacle
 
 __all__ = ["CompositeField", "Region", "Regions"]
 
-_BACKENDS = ("compiled", "numpy")
+_BACKENDS = ("compiled", "numpy", "auto")
 _ON_SINGULAR = ("raise", "zero", "nan")
 
 
@@ -188,7 +189,10 @@ class CompositeField:
         """χ_c at points of shape ``(..., n)``; returns ``(..., n)``.
 
         ``on_singular`` says what to do at singular points (``"raise"``, ``"zero"``, ``"nan"``);
-        ``backend`` is ``"compiled"`` (numba) or ``"numpy"`` (the reference).
+        ``backend`` is ``"compiled"`` (numba), ``"numpy"`` (the reference) or ``"auto"``: the compiled
+        kernels once they are ready, compiled in a background thread that the first call starts, and the
+        NumPy reference until then (:mod:`gvfield.kernels.background`; the same for :meth:`jacobian`,
+        :meth:`value_and_jacobian` and :meth:`time_derivative`, each mode compiled on its own).
         """
         values, _, _, flags = self._evaluate(points, t, backend, "field")
         return self._finish(values, flags, on_singular, points)
@@ -277,7 +281,8 @@ class CompositeField:
     def _evaluate(self, points: Any, t: float, backend: str, mode: str) -> tuple:
         """(values, Jacobians or None, time derivatives or None, flags); ``mode`` is ``"field"``,
         ``"jacobian"`` or ``"derivatives"`` (all three)."""
-        validation.choice("backend", backend, _BACKENDS)
+        if validation.choice("backend", backend, _BACKENDS) == "auto":
+            backend = "compiled" if background.ready(self, mode, lambda: self._warm(mode)) else "numpy"
         p = validation.points(points, self.dim, finite=backend == "numpy")
         time = validation.finite_float("t", t)
         if backend == "numpy":
@@ -292,6 +297,10 @@ class CompositeField:
             return values.reshape(p.shape), jac.reshape(*shape, n, n), None, flags.reshape(shape)
         values, jac, dt, flags = self.compiled.derivatives(flat, time)
         return values.reshape(p.shape), jac.reshape(*shape, n, n), dt.reshape(p.shape), flags.reshape(shape)
+
+    def _warm(self, mode: str) -> None:
+        """Build the compiled kernels and compile (or load) the loop of ``mode``: one point, at t = 0."""
+        self._evaluate(np.zeros((1, self.dim)), 0.0, "compiled", mode)
 
     def _reference(self, p: np.ndarray, t: float, jacobian: bool, time: bool = False) -> tuple:
         """The NumPy reference evaluation of χ_c (and ∂χ_c/∂ξ, ∂χ_c/∂t), over all obstacles."""
