@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 import pytest
 from helpers import sim
@@ -187,3 +188,23 @@ def test_a_step_too_long_for_the_field_is_reported_as_diverged():
     batch = simulate_batch(simulation2_switching(), [[2.0, 0.0]], 50.0, dt=0.3)
     assert batch.status[0] == "diverged"
     assert batch.counts()["diverged"] == 1
+
+
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="one thread only")
+@pytest.mark.parametrize("robot", [None, Unicycle(speed=1.0, k_theta=3.0)], ids=["point", "unicycle"])
+def test_the_results_do_not_depend_on_the_number_of_threads(robot):
+    """Every trajectory is integrated on its own: one thread and two give the same arrays, bit for bit."""
+    field = simulation2_switching()
+    starts = np.array(SIMULATION2_STARTS * 4)
+    if robot is not None:
+        starts = np.column_stack([starts, np.linspace(0.0, 2.0 * np.pi, len(starts))])
+    results = []
+    for threads in (1, 2):
+        numba.set_num_threads(threads)
+        try:
+            results.append(simulate_batch(field, starts, 20.0, dt=1e-2, robot=robot))
+        finally:
+            numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    one, two = results
+    for name in ("final_states", "status", "min_clearance", "time_in_reactive", "switches", "min_dwell_time"):
+        np.testing.assert_array_equal(getattr(one, name), getattr(two, name), err_msg=name)
