@@ -23,8 +23,8 @@ import numpy as np
 from numba import types
 from numba.core.compiler_lock import global_compiler_lock
 from numba.core.dispatcher import Dispatcher
-from numba.experimental.function_type import WrapperAddressProtocol
 
+from ..kernels.first_class import FirstClass
 from ..kernels.locks import module_lock
 
 __all__ = [
@@ -34,7 +34,6 @@ __all__ = [
     "MASK",
     "MATRIX",
     "VECTOR",
-    "FirstClass",
     "compiled_loop",
     "first_class",
     "function_types",
@@ -72,24 +71,6 @@ def function_types(n: int) -> dict[str, types.FunctionType]:
         "perturbed_derivatives": types.Tuple((FLOAT,) * (n + n * n))(*mode),
     }
     return {name: types.FunctionType(signature) for name, signature in signatures.items()}
-
-
-class FirstClass(WrapperAddressProtocol):
-    """A compiled function as a first-class function of type ``kind``: compiled (or loaded from numba's
-    cache) for that signature once, its address looked up once (numba would otherwise look it up, and
-    build the type, at every call of a loop: some 60 µs for each function passed as a dispatcher)."""
-
-    def __init__(self, function: Dispatcher, kind: types.FunctionType) -> None:
-        self.function = function  # keeps the machine code alive
-        self._numba_type_ = kind
-        result = function.get_compile_result(kind.signature)
-        self._address = result.library.get_pointer_to_function(result.fndesc.llvm_cfunc_wrapper_name)
-
-    def __wrapper_address__(self) -> int:
-        return self._address
-
-    def signature(self) -> Any:
-        return self._numba_type_.signature
 
 
 _FIRST_CLASS: dict[tuple[Dispatcher, str], FirstClass] = {}

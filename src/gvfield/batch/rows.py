@@ -11,28 +11,17 @@ the results do not depend on the number of threads (numba's: :func:`numba.get_nu
 from __future__ import annotations
 
 import itertools
-import threading
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
 
 import numba
 import numpy as np
+
+from ..kernels.chunks import thread_pool
 
 __all__ = ["run_rows"]
 
 #: Chunks per thread: trajectories of unequal cost (some stop early) even out over more, smaller chunks.
 CHUNKS_PER_THREAD = 8
-
-_POOL: ThreadPoolExecutor | None = None
-_POOL_LOCK = threading.Lock()
-
-
-def _pool() -> ThreadPoolExecutor:
-    global _POOL
-    with _POOL_LOCK:
-        if _POOL is None:
-            _POOL = ThreadPoolExecutor(numba.config.NUMBA_NUM_THREADS, thread_name_prefix="gvfield-batch")
-        return _POOL
 
 
 def run_rows(
@@ -62,5 +51,5 @@ def run_rows(
     chunks = [
         (*functions, rows[a:b], *args, *(out[a:b] for out in outputs)) for a, b in itertools.pairwise(cuts)
     ]
-    for future in [_pool().submit(loop, *chunk) for chunk in chunks]:
+    for future in [thread_pool().submit(loop, *chunk) for chunk in chunks]:
         future.result()

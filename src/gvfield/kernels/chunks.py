@@ -20,7 +20,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numba
 import numpy as np
 
-__all__ = ["MIN_CHUNK", "run_in_chunks"]
+__all__ = ["MIN_CHUNK", "run_in_chunks", "thread_pool"]
 
 #: Fewest points per thread worth a thread (a call from the pool costs some 10–50 µs).
 MIN_CHUNK = 1024
@@ -31,7 +31,9 @@ _POOL: ThreadPoolExecutor | None = None
 _POOL_LOCK = threading.Lock()
 
 
-def _pool() -> ThreadPoolExecutor:
+def thread_pool() -> ThreadPoolExecutor:
+    """The process's pool of threads for compiled ``nogil`` loops: numba's number of threads
+    (``NUMBA_NUM_THREADS``), created on first use. Its tasks are compiled loops that never submit to it."""
     global _POOL
     with _POOL_LOCK:
         if _POOL is None:
@@ -64,5 +66,5 @@ def run_in_chunks(loop: Callable[..., object], points: np.ndarray, args: tuple, 
     chunks = [(points[a:b], *args, *(out[a:b] for out in outputs)) for a, b in itertools.pairwise(cuts)]
     if not loop.signatures:  # compile (or load) in this thread, on the first chunk, not in several at once
         loop(*chunks.pop(0))
-    for future in [_pool().submit(loop, *chunk) for chunk in chunks]:
+    for future in [thread_pool().submit(loop, *chunk) for chunk in chunks]:
         future.result()

@@ -38,7 +38,7 @@ from .dop853_callbacks import composite_callbacks, composite_callbacks_source
 from .robots import Dubins3D, Unicycle
 from .switching_callbacks import ModeCallbacks
 
-__all__ = ["ZERO_FIELD", "car_callbacks", "car_callbacks_source", "car_module", "robot_numbers"]
+__all__ = ["ZERO_FIELD", "car_callbacks", "car_callbacks_source", "car_module", "law_lines", "robot_numbers"]
 
 #: |χ| (‖(χ_x, χ_y)‖ for a car) below this where the solver gives up counts as a zero of the field.
 ZERO_FIELD = 1e-6
@@ -75,21 +75,28 @@ def _rhs_source(n: int, spatial: bool) -> str:
         f"    if fl & {FLAG_NONFINITE | FLAG_BAD_INPUT}:",
         *[f"        out[{a}] = np.nan" for a in range(n + 1)],
         "        return 0",
-        "    s = p[m]",
-        "    out[0] = s * math.cos(th)",
-        "    out[1] = s * math.sin(th)",
+        *law_lines(outputs, spatial),
     ]
+    return "\n".join(lines) + "\n"
+
+
+def law_lines(field: str, spatial: bool) -> list[str]:
+    """The end of a car's ``rhs(t, y, p, out)``, from the heading ``th`` and ``m`` (where the robot's numbers
+    start in ``p``): ``out`` = (s cos θ, s sin θ, u_θ), or (s cos θ, s sin θ, u_z, u_θ) for the 3D car, the
+    laws of :mod:`gvfield.simulation.laws` on ``field`` (the names of χ, ∂χ/∂ξ row-major and ∂χ/∂t, as
+    arguments); the 3D car stops (returns 1) where χ is vertical and its climb rate unbounded."""
+    lines = ["    s = p[m]", "    out[0] = s * math.cos(th)", "    out[1] = s * math.sin(th)"]
     if spatial:
         lines += [
             "    if r0 == 0.0 and r1 == 0.0 and r2 != 0.0 and p[m + 3] == math.inf:",
             "        return 1",
-            f"    u, w = dubins3d_commands({outputs}, th, s, p[m + 1], p[m + 2], p[m + 3])",
+            f"    u, w = dubins3d_commands({field}, th, s, p[m + 1], p[m + 2], p[m + 3])",
             "    out[2] = w",
             "    out[3] = u",
         ]
     else:
-        lines.append(f"    out[2] = unicycle_turn_rate({outputs}, th, s, p[m + 1], p[m + 2])")
-    return "\n".join([*lines, "    return 0"]) + "\n"
+        lines.append(f"    out[2] = unicycle_turn_rate({field}, th, s, p[m + 1], p[m + 2])")
+    return [*lines, "    return 0"]
 
 
 def _events_source(n: int, count: int, base: int) -> str:

@@ -44,7 +44,7 @@ from ..kernels.source import joined, numbered, numbered_matrix
 from ..model.hybrid import COMPOSITE, Mode
 from ..switching.field import SwitchingField
 from . import laws
-from .car_callbacks import ZERO_FIELD, car_module, robot_numbers
+from .car_callbacks import ZERO_FIELD, car_module, law_lines, robot_numbers
 from .dop853 import EventSet
 from .dop853_callbacks import composite_callbacks
 from .robots import Dubins3D, Unicycle
@@ -112,21 +112,9 @@ def _rhs_source(n: int, spatial: bool) -> str:
         f"    {outputs}, stop = perturbed_jacobian({y}, t, p)",
         "    if stop:",
         "        return 1",
-        "    s = p[m]",
-        "    out[0] = s * math.cos(th)",
-        "    out[1] = s * math.sin(th)",
+        *law_lines(field, spatial),
     ]
-    if spatial:
-        lines += [
-            "    if r0 == 0.0 and r1 == 0.0 and r2 != 0.0 and p[m + 3] == math.inf:",
-            "        return 1",
-            f"    u, w = dubins3d_commands({field}, th, s, p[m + 1], p[m + 2], p[m + 3])",
-            "    out[2] = w",
-            "    out[3] = u",
-        ]
-    else:
-        lines.append(f"    out[2] = unicycle_turn_rate({field}, th, s, p[m + 1], p[m + 2])")
-    return "\n".join([*lines, "    return 0"]) + "\n"
+    return "\n".join(lines) + "\n"
 
 
 def _events_source(n: int, m: int, base: int, mode: str) -> str:

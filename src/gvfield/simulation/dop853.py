@@ -45,9 +45,9 @@ import numpy as np
 from numba.core.ccallback import CFunc
 from numba.core.dispatcher import Dispatcher
 from numba.core.errors import NumbaError
-from numba.core.types import WrapperAddressProtocol
 
 from ..errors import ParameterError
+from ..kernels.first_class import FirstClass
 from . import dop853_core as core
 
 __all__ = ["Dop853Result", "EventSet", "SegmentEnd", "integrate"]
@@ -254,38 +254,20 @@ def _vector(name: str, value: Any) -> np.ndarray:
     return np.array(array, order="C")  # a writable copy (a read-only array has another numba type)
 
 
-class _Address(WrapperAddressProtocol):
-    """A compiled function as a first-class function of the type ``kind``, its address looked up once and
-    its numba type given (``_numba_type_``): numba would otherwise look the address up, and build the type,
-    at every call of the integrator (~60 µs for each function passed as a dispatcher)."""
-
-    def __init__(self, function: Dispatcher, kind: Any) -> None:
-        self.function = function  # keeps the machine code alive
-        self._numba_type_ = kind
-        result = function.get_compile_result(kind.signature)
-        self._address = result.library.get_pointer_to_function(result.fndesc.llvm_cfunc_wrapper_name)
-
-    def __wrapper_address__(self) -> int:
-        return self._address
-
-    def signature(self) -> Any:
-        return self._numba_type_.signature
-
-
-_ADDRESSES: dict[tuple[Dispatcher, str], _Address] = {}
+_ADDRESSES: dict[tuple[Dispatcher, str], FirstClass] = {}
 _KINDS = {"function": core.FUNCTION_TYPE, "condition": core.CONDITION_TYPE}
 
 
 def _compiled(name: str, function: Any, kind: str = "function") -> Any:
     """``function`` (a numba-compiled function) as a first-class function of the type ``_KINDS[kind]``."""
-    if isinstance(function, _Address | CFunc):
+    if isinstance(function, FirstClass | CFunc):
         return function
     if not isinstance(function, Dispatcher):
         raise ParameterError(name, "a numba-compiled function (numba.njit)", function)
     address = _ADDRESSES.get((function, kind))
     if address is None:
         try:
-            address = _ADDRESSES[function, kind] = _Address(function, _KINDS[kind])
+            address = _ADDRESSES[function, kind] = FirstClass(function, _KINDS[kind])
         except (NumbaError, TypeError) as error:  # a type error, or a signature of another arity
             message = str(error).strip().splitlines()[0]
             raise ParameterError(
