@@ -273,7 +273,7 @@ def test_a_second_scenario_of_the_structure_reuses_the_kernels(make, other) -> N
     assert (after["written"], after["imported"]) == (info["written"], info["imported"])  # nothing compiled
     assert after["reused"] >= info["reused"] + 3  # the baseline's module, the batch and the car modules
     assert batch.final_states.shape == (2, 2) and cars.final_states.shape == (2, 3)
-    loops = batch_module(second.composite, second.compiled)[0].batch_parallel
+    loops = batch_module(second.composite, second.compiled)[0].loop
     assert len(loops.signatures) == 1  # one machine code for both scenarios
     # the shared module evaluates each scenario with its own numbers
     p = points()[:300]

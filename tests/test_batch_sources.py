@@ -26,14 +26,15 @@ from helpers import lifted_switching, sim
 
 from gvfield import SwitchingField
 from gvfield.baselines import BarrierFilter, WeightedBlend
-from gvfield.batch.cars import car_loop_module, car_loop_source, car_module, car_module_source
-from gvfield.batch.loops import batch_module, batch_module_source, loop_module, loop_module_source
+from gvfield.batch.cars import car_loop_module, car_loop_source, car_module
+from gvfield.batch.loops import batch_module, loop_module, loop_module_source
 from gvfield.batch.switching import (
     switching_loop_module,
     switching_loop_source,
     switching_module,
     switching_module_source,
 )
+from gvfield.batch.values import values_module_source
 from gvfield.paper import simulation2_switching, simulation3, simulation4
 
 RUFF = Path(sys.executable).parent / "ruff"
@@ -60,9 +61,9 @@ LOOPS: dict[str, Callable[[], str]] = {
 }
 #: The structure modules.
 STRUCTURES: dict[str, Callable[[], str]] = {
-    "composite-2d": lambda: batch_module_source(sim())[0],
-    "composite-3d": lambda: batch_module_source(sim4())[0],
-    "moving-obstacle": lambda: batch_module_source(sim3())[0],
+    "composite-2d": lambda: values_module_source(sim())[0],
+    "composite-3d": lambda: values_module_source(sim4())[0],
+    "moving-obstacle": lambda: values_module_source(sim3())[0],
     "switching-2d": lambda: switching_module_source(switching2())[0],
     "switching-2d-normalized": lambda: switching_module_source(_normalized_switching())[0],
     "switching-3d": lambda: switching_module_source(lifted_switching())[0],
@@ -99,8 +100,8 @@ def test_the_linter_sees_what_is_wrong_in_a_generated_source() -> None:
         (lambda: switching_loop_module(3), lambda: switching_loop_source(3)),
         (lambda: car_loop_module(3), lambda: car_loop_source(3)),
         (lambda: car_loop_module(2, True), lambda: car_loop_source(2, True)),
-        (lambda: batch_module(sim())[0].values, lambda: batch_module_source(sim())[0]),
-        (lambda: car_module(sim4())[0].values, lambda: car_module_source(sim4())[0]),
+        (lambda: batch_module(sim())[0].values, lambda: values_module_source(sim())[0]),
+        (lambda: car_module(sim4())[0].values, lambda: values_module_source(sim4())[0]),
         (lambda: switching_module(switching2())[0].values, lambda: switching_module_source(switching2())[0]),
     ],
     ids=["loops", "switching-loops", "car-loops", "car-switching-loops", "composite", "cars", "switching"],

@@ -43,8 +43,8 @@ from .loops import (
     row_store,
     structure_functions,
 )
-from .switching import SWITCHING_OUTPUT_TYPES, structure_source, switching_source
-from .values import values_module, values_module_source
+from .switching import SWITCHING_OUTPUT_TYPES, switching_module_source, switching_source
+from .values import values_module
 
 __all__ = [
     "CAR_FUNCTIONS",
@@ -53,9 +53,7 @@ __all__ = [
     "car_loop_module",
     "car_loop_source",
     "car_module",
-    "car_module_source",
     "switching_car_module",
-    "switching_car_module_source",
 ]
 
 _CAR_LOOP = '''
@@ -363,26 +361,14 @@ def car_loop(n: int, switching: bool = False) -> Any:
     return compiled_loop(car_loop_module(n), "_car_loop", signature)
 
 
-def switching_car_module_source(system: Any) -> tuple[str, np.ndarray, np.ndarray]:
-    """The source of the structure module of cars on a switching field (the switching field's:
-    :func:`~gvfield.batch.switching.structure_source`), its ``q`` and ``sw`` parameters."""
-    return structure_source(system)
-
-
 def switching_car_module(system: Any) -> tuple[BatchKernels, np.ndarray, np.ndarray]:
     """The :class:`~gvfield.batch.loops.BatchKernels` of cars on a switching field (the loop
     ``_car_switching_loop``: the unicycle in ℝ², the 3D Dubins car in ℝ³), its ``q`` and ``sw``."""
-    source, q, sw = structure_source(system)
+    source, q, sw = switching_module_source(system)
     values, n = load_module(source), system.dim
     owners = {"point_derivatives": system.composite.compiled.point_derivatives, **vars(values)}
     functions = bind(n, owners, SWITCHING_CAR)
     return BatchKernels(values, car_loop_module(n, True), car_loop(n, True), functions), q, sw
-
-
-def car_module_source(field: Any) -> tuple[str, np.ndarray]:
-    """The source of the structure module of the cars on a composite field (or a baseline wrapping it:
-    the same module) and its ``q`` (:func:`~gvfield.batch.values.values_module_source`)."""
-    return values_module_source(field)
 
 
 def car_module(field: Any, compiled: Any = None) -> tuple[BatchKernels, np.ndarray]:

@@ -45,7 +45,7 @@ from .functions import (
     function_types,
 )
 from .rows import run_rows
-from .values import norm_source, values_module, values_module_source
+from .values import norm_source, values_module
 
 __all__ = [
     "BATCH_FUNCTIONS",
@@ -54,7 +54,6 @@ __all__ = [
     "BatchKernels",
     "batch_loop",
     "batch_module",
-    "batch_module_source",
     "bind",
     "loop_module",
     "loop_module_source",
@@ -357,23 +356,10 @@ class BatchKernels:
         """``loop(*functions, starts, *args, *outputs)`` on threads by chunks of the starts."""
         run_rows(self.loop, self.functions, starts, args, outputs)
 
-    @property
-    def batch_parallel(self) -> Any:
-        """The compiled loop (the name of the loop of a composite field's batch module)."""
-        return self.loop
-
 
 def bind(n: int, owners: dict[str, Any], names: tuple[str, ...]) -> tuple:
     """The first-class functions ``names`` (taken from ``owners[name]``, a dispatcher) in ℝⁿ."""
     return tuple(first_class(owners[name], name, n) for name in names)
-
-
-def batch_module_source(field: CompositeField) -> tuple[str, np.ndarray]:
-    """The source of the structure module the single integrator's batch of ``field`` uses (the composite
-    itself, or a baseline wrapping it: the same module, the baseline gives ``point_field``) and its ``q``:
-    ``path_residual``, ``obstacle_values``, ``path_tangent`` (:mod:`gvfield.batch.values`). The loops are
-    in the loop module of the dimension, :func:`loop_module_source`."""
-    return values_module_source(field)
 
 
 def batch_module(field: CompositeField, compiled: Any = None) -> tuple[BatchKernels, np.ndarray]:

@@ -4,7 +4,7 @@ the step.
 Same scheme as :mod:`gvfield.batch.loops` (the loop generated for the dimension, functions of the scalars
 x0, …, x{n-1}, compiled once for every structure: :func:`switching_loop`; a switching field's structure
 module adds ``perturbed`` and ``perturbed_derivatives`` to the composite's functions:
-:func:`structure_source`), with the automaton of :class:`~gvfield.switching.field.SwitchingField`:
+:func:`switching_module_source`), with the automaton of :class:`~gvfield.switching.field.SwitchingField`:
 
 - σ = 1 → 2 (obstacle i) when the state enters the band E^ε_i = {|φᵢ − l₂cᵢ/(l₁+l₂)| ≤ εᵢ}; a step over
   which φᵢ − l₂cᵢ/(l₁+l₂) changes sign jumped over the band and counts as entering it;
@@ -50,7 +50,6 @@ __all__ = [
     "SWITCHING_OUTPUT_TYPES",
     "SwitchingKernels",
     "perturbed_function",
-    "structure_source",
     "switching_arrays",
     "switching_loop",
     "switching_loop_module",
@@ -316,15 +315,6 @@ def switching_arrays(system: Any) -> tuple[np.ndarray, np.ndarray]:
     return band.reshape(-1, 3), np.array(exits, dtype=float).reshape(-1, system.dim + 2)
 
 
-def structure_source(system: Any) -> tuple[str, np.ndarray, np.ndarray]:
-    """The source of a switching field's structure module in ℝⁿ — the composite's
-    :func:`~gvfield.batch.values.value_functions`, ``perturbed`` and ``perturbed_derivatives`` (which the
-    controller calls too) — its ``q`` and ``sw`` parameters (the text only: nothing is compiled)."""
-    perturbed, sw = perturbed_function(system)
-    source, q = values_module_source(system.composite, (perturbed,), ".switching")
-    return source, q, sw
-
-
 def switching_loop_source(n: int) -> str:
     """The source of the switching loop module in ℝⁿ (every switching field's): :func:`loop_source`, then
     :func:`switching_source` (``_switching_loop`` plain, compiled by :func:`switching_loop`)."""
@@ -371,11 +361,6 @@ class SwitchingKernels(BatchKernels):
                 return getattr(module, name)
         raise AttributeError(name)
 
-    @property
-    def switching_parallel(self) -> Any:
-        """The compiled switching loop."""
-        return self.loop
-
     def event_point(self, *args: Any) -> Any:
         """The loop module's ``event_point(x0, …, t, h, p, q, sw, mode, band, exits, start_values, kind, j,
         c)`` on this structure's ``point_field``, ``obstacle_values`` and ``perturbed``."""
@@ -384,14 +369,18 @@ class SwitchingKernels(BatchKernels):
 
 
 def switching_module_source(system: Any) -> tuple[str, np.ndarray, np.ndarray]:
-    """The source of a switching field's structure module (:func:`structure_source`), its ``q`` and ``sw``."""
-    return structure_source(system)
+    """The source of a switching field's structure module in ℝⁿ — the composite's
+    :func:`~gvfield.batch.values.value_functions`, ``perturbed`` and ``perturbed_derivatives`` (which the
+    controller calls too) — its ``q`` and ``sw`` parameters (the text only: nothing is compiled)."""
+    perturbed, sw = perturbed_function(system)
+    source, q = values_module_source(system.composite, (perturbed,), ".switching")
+    return source, q, sw
 
 
 def switching_module(system: Any) -> tuple[SwitchingKernels, np.ndarray, np.ndarray]:
     """The :class:`SwitchingKernels` of a switching field in ℝⁿ (its structure module compiled on first
     use, the loop once per installation), its ``q`` and ``sw`` parameters."""
-    source, q, sw = structure_source(system)
+    source, q, sw = switching_module_source(system)
     values, n = load_module(source), system.dim
     owners = {"point_field": system.composite.compiled.point_field, **vars(values)}
     functions = bind(n, owners, SWITCHING_FUNCTIONS)
