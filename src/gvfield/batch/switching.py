@@ -30,6 +30,7 @@ from ..kernels.cache import load_module
 from ..kernels.formulas import upper
 from ..kernels.shared import module_source
 from ..kernels.source import joined, numbered, numbered_matrix
+from ..simulation.switching_callbacks import dispatch_lines
 from .functions import FLOAT, INT, INT_VECTOR, MATRIX, VECTOR, compiled_loop
 from .loops import (
     INLINE_JIT,
@@ -253,15 +254,6 @@ def _obstacle_parts(system: Any) -> tuple[list, np.ndarray]:
     return parts[len(surfaces) :], offsets[len(surfaces) : len(parts)]
 
 
-def _dispatch(parts: list, offsets: np.ndarray, suffix: str, outputs: list[str], x: str) -> list[str]:
-    """Lines ``if j == 0: outputs = part0_{suffix}(…) elif …`` (zeros for another j)."""
-    lines = []
-    for j, (part, offset) in enumerate(zip(parts, offsets, strict=True)):
-        lines.append(f"    {'if' if j == 0 else 'elif'} j == {j}:")
-        lines.append(f"        {joined(outputs)} = {part.name}_{suffix}({x}, t, q, {offset})")
-    return [*lines, "    else:", f"        {joined(outputs)} = {joined(['0.0'] * len(outputs))}"]
-
-
 def _constants(n: int) -> str:
     """``, sw[j, 3], …``: the n − 2 bypass vectors of obstacle j (row-major after γ, k_δ, δ)."""
     return "".join(f", sw[j, {3 + a}]" for a in range((n - 2) * n))
@@ -274,7 +266,7 @@ def perturbed_function(system: Any) -> tuple[str, np.ndarray]:
     parts, offsets = _obstacle_parts(system)
     x, g, v = joined(numbered("x", n)), numbered("g", n), numbered("v", n)
     lines = ["@_jit", f"def perturbed(j, {x}, t, q, sw):"]
-    lines += _dispatch(parts, offsets, "g", ["f", *g], x)
+    lines += dispatch_lines(parts, offsets, "g", joined(["f", *g]), x, "q", "")
     lines.append(f"    {joined(v)} = gvf_{n}_1(f - sw[j, 2], {joined(g)}, sw[j, 1], sw[j, 0]{_constants(n)})")
     if system.normalized:
         lines += [f"    nrm = {norm_source(v)}", f"    return {joined([f'{a} / nrm' for a in v])}"]
@@ -297,7 +289,7 @@ def _perturbed_derivatives(parts: list, offsets: np.ndarray, normalized: bool, n
     x, g, h = joined(numbered("x", n)), numbered("g", n), upper(n, "h")
     out = joined(numbered("v", n) + numbered_matrix("j", n))
     lines = ["@_jit", f"def perturbed_derivatives(j, {x}, t, q, sw):"]
-    lines += _dispatch(parts, offsets, "h", ["f", *g, *h], x)
+    lines += dispatch_lines(parts, offsets, "h", joined(["f", *g, *h]), x, "q", "")
     lines.append("    k, gam = sw[j, 1], sw[j, 0]")
     args = f"f - sw[j, 2], {joined(g + h)}, k, gam{_constants(n)}"
     lines.append(f"    {out} = gvf_jac_{n}_1({args})")
