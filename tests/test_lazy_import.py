@@ -139,3 +139,18 @@ for command in ([], ["demo"], ["run"], ["check"], ["show"], ["bench"]):
     assert probe["heavy"] == []
     # gvfield.bench's package holds constants only (the benchmark names the parser offers)
     assert set(probe["gvfield"]) == {"gvfield", "gvfield.bench", "gvfield.cli", "gvfield.errors"}
+
+
+def test_checking_the_paper_scenarios_needs_no_scipy() -> None:
+    """``gvfield check`` of Simulations I and II (level sets, equilibria, insets, C.3's simulations) runs
+    on numpy and the compiled kernels: scipy.optimize and scipy.integrate (0.5 s to import) stay unloaded."""
+    code = """
+import contextlib, io
+from gvfield.cli import main
+codes = []
+for name in ("simulation1", "simulation2"):
+    with contextlib.redirect_stdout(io.StringIO()):
+        codes.append(main(["check", name]))
+result = [codes, [m for m in ("scipy.optimize", "scipy.integrate") if m in sys.modules]]
+"""
+    assert _probe(code)["result"] == [[0, 0], []]

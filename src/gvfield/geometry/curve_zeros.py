@@ -22,17 +22,17 @@ array([[ 1.,  0.],
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-from scipy.optimize import brentq, minimize_scalar
 
 from .. import validation
 from ..errors import ParameterError
 from ..model.implicit import ImplicitFunction
 
-__all__ = ["curve_intersections", "zeros_along"]
+__all__ = ["bracketed_root", "curve_intersections", "golden_minimum", "zeros_along"]
 
 _NEWTON = 12  # steps of Newton's method refining an intersection
 
@@ -69,7 +69,7 @@ def zeros_along(curve: Any, function: Callable[[np.ndarray], np.ndarray]) -> np.
     for j in range(count):
         k = (j + 1) % m
         if (values[j] > 0.0) != (values[k] > 0.0):
-            u = brentq(lambda u, j=j: g(j, u), 0.0, 1.0, xtol=1e-15)
+            u = bracketed_root(lambda u, j=j: g(j, u), 0.0, 1.0)
             found.append((j + u, at(j, u)))
     for j in range(m) if curve.closed else range(1, m - 1):
         found += _hidden_pair(j, values, m, at, g)
@@ -81,17 +81,71 @@ def _hidden_pair(j: int, values: np.ndarray, m: int, at: Callable, g: Callable) 
     sign = 1.0 if here > 0.0 else -1.0
     if sign * before <= 0 or sign * after <= 0 or not (abs(here) < abs(before) and abs(here) <= abs(after)):
         return []
-    best = minimize_scalar(
-        lambda u: sign * g(j, u), bounds=(-1.0, 1.0), method="bounded", options={"xatol": 1e-12}
-    )
-    u0, lowest = float(best.x), float(best.fun)
+    u0, lowest = golden_minimum(lambda u: sign * g(j, u), -1.0, 1.0)
     touch = 1e-10 * max(abs(before), abs(after))
     if lowest > touch:
         return []
     if lowest >= -touch:
         return [(j + u0, at(j, u0))]
-    roots = [brentq(lambda u: g(j, u), a, b, xtol=1e-15) for a, b in ((-1.0, u0), (u0, 1.0))]
+    roots = [bracketed_root(lambda u: g(j, u), a, b) for a, b in ((-1.0, u0), (u0, 1.0))]
     return [(j + u, at(j, u)) for u in roots]
+
+
+def bracketed_root(g: Callable[[float], float], a: float, b: float, xtol: float = 1e-15) -> float:
+    """A zero of ``g`` in [a, b], where g(a) and g(b) differ in sign (or one is 0), by the Illinois method.
+
+    Regula falsi whose retained end's value is halved when the same end is retained twice in a row
+    (superlinear, order ≈ 1.44, and the bracket always holds a sign change); it stops when g vanishes,
+    the bracket is shorter than ``xtol`` + 4ε|x|, or after 200 steps (a secant point that falls outside the
+    open bracket, by rounding, is replaced by the midpoint). Returns the end of the bracket with the
+    smaller |g| (as scaled by the method).
+    """
+    fa, fb = g(a), g(b)
+    if fa == 0.0 or fb == 0.0:
+        return a if fa == 0.0 else b
+    if (fa > 0.0) == (fb > 0.0):
+        raise ParameterError("g", "values of opposite signs at the ends of the bracket", (fa, fb))
+    side = 0
+    for _ in range(200):
+        if abs(b - a) <= xtol + 4e-16 * max(abs(a), abs(b)):
+            break
+        x = (a * fb - b * fa) / (fb - fa)
+        if not (min(a, b) < x < max(a, b)):
+            x = 0.5 * (a + b)
+        fx = g(x)
+        if fx == 0.0:
+            return x
+        if (fx > 0.0) == (fb > 0.0):
+            b, fb = x, fx
+            fa = 0.5 * fa if side == -1 else fa
+            side = -1
+        else:
+            a, fa = x, fx
+            fb = 0.5 * fb if side == 1 else fb
+            side = 1
+    return a if abs(fa) < abs(fb) else b
+
+
+def golden_minimum(f: Callable[[float], float], a: float, b: float, xtol: float = 1e-12) -> tuple:
+    """(u, f(u)): a local minimum of ``f`` on [a, b] by golden-section search, to a bracket of ``xtol``.
+
+    The bracket shrinks by 1/φ ≈ 0.618 each step, keeping the inner point of lower value (one new value
+    of f a step, ~log(xtol/(b − a))/log 0.618 steps: 58 for a bracket of 2 to 10⁻¹²); the lowest value
+    seen is returned, the ends included.
+    """
+    ratio = (math.sqrt(5.0) - 1.0) / 2.0
+    c, d = b - ratio * (b - a), a + ratio * (b - a)
+    fc, fd = f(c), f(d)
+    while b - a > xtol:
+        if fc <= fd:
+            b, d, fd = d, c, fc
+            c = b - ratio * (b - a)
+            fc = f(c)
+        else:
+            a, c, fc = c, d, fd
+            d = a + ratio * (b - a)
+            fd = f(d)
+    return min(((a, f(a)), (b, f(b)), (c, fc), (d, fd)), key=lambda item: item[1])
 
 
 def _ordered(found: list, curve: Any, m: int) -> np.ndarray:

@@ -23,7 +23,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.optimize import minimize
 
 from ..errors import ParameterError
 
@@ -94,17 +93,61 @@ class LevelSurface:
 
 
 def lowest_point(phi: Any, *, t: float = 0.0) -> np.ndarray:
-    """A local minimum of φ(·, t) in ℝⁿ, ``(n,)``: the lowest that BFGS reaches from the origin and the
-    points ±1, ±5 on the axes (an interior point of a bounded sublevel set)."""
+    """A local minimum of φ(·, t) in ℝⁿ, ``(n,)``: the lowest that :func:`newton_descent` reaches from the
+    origin and the points ±1, ±5 on the axes (an interior point of a bounded sublevel set)."""
     n = phi.dim
     seeds = [np.zeros(n), *(s * np.eye(n)[k] for s in (1.0, -1.0, 5.0, -5.0) for k in range(n))]
+    found = [newton_descent(phi, seed, t=t) for seed in seeds]
+    return min((r for r in found if np.isfinite(r[1])), key=lambda r: r[1])[0]
 
-    def value(x: np.ndarray) -> float:
-        return float(phi.value(x, t))
 
+def newton_descent(phi: Any, seed: Any, *, t: float = 0.0, iterations: int = 100) -> tuple[np.ndarray, float]:
+    """A local minimum of φ(·, t) from ``seed`` ``(n,)``: (point ``(n,)``, φ there).
+
+    Newton's method on ∇φ = 0 with φ's exact Hessian, d = −H⁻¹∇φ, where H is positive definite (its
+    Cholesky factor exists) and the steepest descent d = −∇φ elsewhere, each step backtracked (halved up
+    to 50 times) until the Armijo condition φ(x + αd) ≤ φ(x) + 10⁻⁴ α ∇φ·d holds; it stops when
+    ‖∇φ‖ ≤ 10⁻¹⁰ (1 + |φ|), when no step decreases φ, or after ``iterations`` steps. A descent that leaves
+    the finite numbers or passes below −10¹² gives φ = −inf there (unbounded).
+    """
+    x = np.asarray(seed, dtype=float)
     with np.errstate(all="ignore"):
-        found = [minimize(value, s, jac=lambda x: phi.gradient(x, t)) for s in seeds]
-    return min((r for r in found if np.isfinite(r.fun)), key=lambda r: r.fun).x
+        f = float(phi.value(x, t))
+        for _ in range(iterations):
+            if not np.isfinite(f) or f < _UNBOUNDED:
+                return x, -np.inf
+            g = np.asarray(phi.gradient(x, t), dtype=float)
+            if not np.all(np.isfinite(g)) or math.sqrt(float(g @ g)) <= 1e-10 * (1.0 + abs(f)):
+                break
+            d = _newton_direction(np.asarray(phi.hessian(x, t), dtype=float), g)
+            step = _armijo(phi, t, x, f, float(g @ d), d)
+            if step is None:
+                break
+            x, f = step
+    return x, f
+
+
+def _newton_direction(hessian: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """−H⁻¹g when H is positive definite (Cholesky), else −g."""
+    try:
+        lower = np.linalg.cholesky(hessian)
+    except np.linalg.LinAlgError:
+        return -g
+    d = -np.linalg.solve(lower.T, np.linalg.solve(lower, g))
+    return d if np.all(np.isfinite(d)) and float(g @ d) < 0.0 else -g
+
+
+def _armijo(phi: Any, t: float, x: np.ndarray, f: float, slope: float, d: np.ndarray) -> tuple | None:
+    """(x + αd, φ there) for the first α = 1, ½, … (50 halvings) that meets Armijo's condition with a
+    decrease of φ, or None."""
+    alpha = 1.0
+    for _ in range(50):
+        y = x + alpha * d
+        fy = float(phi.value(y, t))
+        if fy <= f + 1e-4 * alpha * slope:
+            return (y, fy) if fy < f else None
+        alpha *= 0.5
+    return None
 
 
 def interior_points(
@@ -144,6 +187,7 @@ class _Diverged(Exception):
 
 def _minimize(value: Callable, gradient: Callable, seed: np.ndarray) -> tuple[np.ndarray, float]:
     """A local minimum of ``value`` from ``seed`` (value +inf if the descent diverges)."""
+    from scipy.optimize import minimize
 
     def objective(x: np.ndarray) -> float:
         low = float(value(x[None, :])[0])

@@ -17,7 +17,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.optimize import minimize
 
 from .. import validation
 from ..errors import ParameterError
@@ -138,13 +137,13 @@ def _dt_error(value: object, reactive: ImplicitFunction) -> ImplicitFunction | N
 def _check_sign_convention(phi: ImplicitFunction, c: float) -> None:
     """Check that {φ < c} is non-empty and {φ < 0} bounded (at t = 0), with messages that say how.
 
-    First the quick way: a descent from the origin stopped at the first point where φ < c, and φ positive
-    far around that point — an obstacle as it should be passes here. Anything else goes the full way:
-    the descents run to their minima (from the seeds of :func:`_seeds`), which find an unbounded descent
-    and the lowest φ that the messages report.
+    First the quick way: a descent from the origin (:func:`_descend_below`) stopped at the first point where
+    φ < c, and φ positive far around that point — an obstacle as it should be passes here. Anything else
+    goes the full way: BFGS descents run to their minima (from the seeds of :func:`_seeds`), which find an
+    unbounded descent and the lowest φ that the messages report.
     """
-    point, value = _minimize(phi, np.zeros(phi.dim), stop_below=c)
-    if _UNBOUNDED <= value < c and _positive_far(phi, point)[0]:
+    quick = _descend_below(phi, np.zeros(phi.dim), c)
+    if quick is not None and _positive_far(phi, quick)[0]:
         return
     lowest = None
     for seed in _seeds(phi.dim):
@@ -185,17 +184,50 @@ def _seeds(dim: int) -> list[np.ndarray]:
 
 
 class _Unbounded(Exception):
-    """The minimization left the finite numbers, went below ``_UNBOUNDED``, or below its ``stop_below``."""
+    """The minimization left the finite numbers or went below ``_UNBOUNDED``."""
 
 
-def _minimize(
-    phi: ImplicitFunction, seed: np.ndarray, stop_below: float = -np.inf
-) -> tuple[np.ndarray, float]:
-    """A local minimum of φ from ``seed``; on an unbounded descent, or at the first point visited where
-    φ < ``stop_below``, the lowest point visited."""
+def _descend_below(
+    phi: ImplicitFunction, seed: np.ndarray, c: float, iterations: int = 60
+) -> np.ndarray | None:
+    """A point where −10¹² ≤ φ < c, reached from ``seed``, or None.
+
+    Damped Newton steps on φ(x) = c − 1 along the gradient, x ← x − α (φ(x) − c + 1) ∇φ/‖∇φ‖², α halved
+    (up to 30 times) until φ decreases; None when no step decreases φ, ∇φ vanishes or is not finite, φ
+    drops below −10¹² (unbounded: the full check says so), or after ``iterations`` steps. A heuristic
+    that only has to find *a* point below c quickly (numpy only, no scipy import); the full check decides
+    the rest.
+    """
+    x = np.asarray(seed, dtype=float)
+    with np.errstate(all="ignore"):
+        f = float(phi.value(x))
+        for _ in range(iterations):
+            if not np.isfinite(f) or f < _UNBOUNDED:
+                return None
+            if f < c:
+                return x
+            g = np.asarray(phi.gradient(x), dtype=float)
+            gg = float(g @ g)
+            if not (np.isfinite(gg) and gg > 0.0):
+                return None
+            step = (f - c + 1.0) / gg * g
+            for _ in range(30):
+                y = x - step
+                fy = float(phi.value(y))
+                if fy < f:
+                    break
+                step = 0.5 * step
+            else:
+                return None
+            x, f = y, fy
+    return None
+
+
+def _minimize(phi: ImplicitFunction, seed: np.ndarray) -> tuple[np.ndarray, float]:
+    """A local minimum of φ from ``seed`` by BFGS; on an unbounded descent, the lowest point visited."""
+    from scipy.optimize import minimize  # imported here: the quick check (_descend_below) needs no scipy
+
     lowest = [np.asarray(seed, dtype=float), float(phi.value(seed))]
-    if lowest[1] < stop_below:
-        return lowest[0], lowest[1]
 
     def objective(x: np.ndarray) -> float:
         if not np.all(np.isfinite(x)):
@@ -203,7 +235,7 @@ def _minimize(
         value = float(phi.value(x))
         if value < lowest[1]:
             lowest[:] = [np.array(x, dtype=float), value]
-        if value < _UNBOUNDED or value < stop_below:
+        if value < _UNBOUNDED:
             raise _Unbounded
         return value
 

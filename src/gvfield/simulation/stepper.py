@@ -18,8 +18,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.integrate import DOP853
-from scipy.optimize import brentq
 
 __all__ = ["Crossing", "EventFunction", "Segment", "integrate_segment"]
 
@@ -82,6 +80,8 @@ def _locate(event: EventFunction, interpolant: Callable, t_old: float, t_new: fl
         return t_old
     if g_new == 0.0 or g_old * g_new > 0.0:
         return t_new
+    from scipy.optimize import brentq
+
     tolerance = 4 * np.finfo(float).eps * max(1.0, abs(t_new))
     return float(brentq(g, t_old, t_new, xtol=tolerance, rtol=4 * np.finfo(float).eps))
 
@@ -124,6 +124,8 @@ def integrate_segment(
     samples so far in it. ``restart``: the segment starts at a located event, so events at zero there
     are not armed yet (at the first segment every event is armed).
     """
+    from scipy.integrate import DOP853
+
     segment.times.append(t0)
     segment.states.append(np.array(y0, dtype=float))
     solver = DOP853(

@@ -34,6 +34,7 @@ from ..model.hybrid import COMPOSITE
 from ..simulation.simulator import simulate
 from ..switching.field import SwitchingField
 from .assumptions import boundaries
+from .insets import INSET_OPTIONS, compiled_inset_reaches
 from .report import Check, advised
 
 __all__ = ["ADVICE", "backward_flow", "check_limitation", "check_theorem1", "check_theorem2", "starts"]
@@ -179,24 +180,36 @@ def _repels(phi: Any, point: np.ndarray, level: float) -> bool:
 
 
 def _inset_meets(obstacle: Any, equilibrium: Any) -> bool:
-    """Whether the stable manifold of a saddle of χ_R (traced backwards from it) reaches φ = c."""
-    side = float(obstacle.reactive.value(equilibrium.point)) - obstacle.c
-    return _inset_reaches(
-        obstacle.field, equilibrium.point, lambda x: (obstacle.reactive.value(x) - obstacle.c) * side <= 0.0
-    )
+    """Whether the stable manifold of a saddle of χ_R (traced backwards from it) reaches φ = c: compiled
+    (:mod:`gvfield.verify.insets`) for a static planar reactive field, else :func:`_inset_reaches`."""
+    point = equilibrium.point
+    field, c = obstacle.field, obstacle.c
+    reached = compiled_inset_reaches(field, point, _stable_direction(field, point), c)
+    if reached is not None:
+        return reached
+    side = float(obstacle.reactive.value(point)) - c
+    return _inset_reaches(field, point, lambda x: (obstacle.reactive.value(x) - c) * side <= 0.0)
 
 
-def _inset_reaches(field: Any, point: np.ndarray, bad: Any, t_final: float = 50.0) -> bool:
+def _stable_direction(field: Any, point: np.ndarray) -> np.ndarray:
+    """The eigenvector ``(n,)`` of the Jacobian of ``field`` at ``point`` with the smallest real part (the
+    stable direction of a saddle), real part taken."""
+    values, vectors = np.linalg.eig(field.jacobian(point))
+    return np.real(vectors[:, int(np.argmin(values.real))])
+
+
+def _inset_reaches(field: Any, point: np.ndarray, bad: Any) -> bool:
     """Whether the stable manifold of the saddle ``point`` of ``field`` (integrated backwards from it along
-    the stable eigenvector, both ways) meets the set where ``bad(points)`` is true."""
+    the stable eigenvector, both ways, by ``solve_ivp`` with :data:`~gvfield.verify.insets.INSET_OPTIONS`)
+    meets the set where ``bad(points)`` is true."""
     from scipy.integrate import solve_ivp
 
-    values, vectors = np.linalg.eig(field.jacobian(point))
-    stable = np.real(vectors[:, int(np.argmin(values.real))])
+    stable = _stable_direction(field, point)
     backwards = backward_flow(field)
+    options = {k: v for k, v in INSET_OPTIONS.items() if k != "t_final"}
     for sign in (1.0, -1.0):
         start = point + sign * 1e-6 * stable
-        run = solve_ivp(backwards, (0.0, t_final), start, rtol=1e-9, atol=1e-12, max_step=0.05)
+        run = solve_ivp(backwards, (0.0, INSET_OPTIONS["t_final"]), start, **options)
         if np.any(bad(run.y.T)):
             return True
     return False
