@@ -30,6 +30,7 @@ from ..kernels.locks import module_lock
 __all__ = [
     "FLOAT",
     "INT",
+    "INT_MATRIX",
     "INT_VECTOR",
     "MASK",
     "MATRIX",
@@ -44,6 +45,7 @@ FLOAT, INT = types.float64, types.int64
 VECTOR = types.Array(types.float64, 1, "C")
 MATRIX = types.Array(types.float64, 2, "C")
 INT_VECTOR = types.Array(types.int64, 1, "C")
+INT_MATRIX = types.Array(types.int64, 2, "C")
 MASK = types.Array(types.boolean, 1, "C")
 
 

@@ -33,9 +33,18 @@ from ..kernels.cache import load_module
 from ..kernels.shared import module_source
 from ..kernels.source import joined, numbered
 from ..model.composite import CompositeField
+from .dop853 import (
+    adaptive_head,
+    adaptive_pieces,
+    advance_source,
+    first_step_source,
+    partial_source,
+    trial_source,
+)
 from .functions import (
     FLOAT,
     INT,
+    INT_MATRIX,
     INT_VECTOR,
     MASK,
     MATRIX,
@@ -55,6 +64,7 @@ __all__ = [
     "batch_loop",
     "batch_module",
     "bind",
+    "counts_type",
     "loop_module",
     "loop_module_source",
     "loop_source",
@@ -62,6 +72,8 @@ __all__ = [
     "rk4_stages",
     "row_load",
     "row_store",
+    "scheme_pieces",
+    "scheme_types",
     "structure_functions",
 ]
 
@@ -77,13 +89,13 @@ _STAGES = (
 _ENTRY = '''
 @numba.njit(cache=True, error_model="numpy")
 def _entry(field, obstacles, {x}, t, h, p, q, j, c):
-    """Bisection on τ in (0, h] for φ_j(RK4 step of length τ) = c_j: the entry time and state."""
+    """Bisection on τ in (0, h] for φ_j({scheme} step of length τ) = c_j: the entry time and state."""
     values = np.empty(c.shape[0])
     low, high = 0.0, h
     {y} = {x}
     for _ in range(60):
         mid = 0.5 * (low + high)
-        {z}, _fl, _sp = _rk4(field, {x}, t, mid, p)
+        {z}, _fl, _sp = {step}(field, {x}, t, mid, p)
         obstacles({z}, t + mid, q, values)
         if values[j] <= c[j]:
             high, {y} = mid, {z}
@@ -184,9 +196,9 @@ def _track_end(t, s, track, i):
 _BATCH = """
 
 def _batch_loop(
-    field, obstacles, after, X0, t0, h, steps, p, q, c, stall_speed, stall_steps, tp,
+    field, obstacles, after, X0, {scheme_args}, p, q, c, stall_speed, {stall}, tp,
     final, stop, status, clearance, reactive, path_error, decreasing, track,
-):
+{counts}):
     m = c.shape[0]
     for i in range(X0.shape[0]):
         {x}, t = {load}, t0
@@ -196,9 +208,7 @@ def _batch_loop(
         error, dist, {u} = after({x}, t, q, tp[2], previous)
         _begin_figures(c, clearance, reactive, i, previous)
         _track_start(dist, {u}, t, tp, _inside(previous), tr)
-        code, still, monotone = 0, 0, True
-        for _ in range(steps):
-            {y}, fl, speed = _rk4(field, {x}, t, h, p)
+{head}
             if fl != 0:
                 code = 1 if fl & 1 else 4  # singular point, or a non-finite state: diverged
                 break
@@ -210,16 +220,16 @@ def _batch_loop(
                 code = 2
                 t, {x} = _entry(field, obstacles, {x}, t, h, p, q, entered, c)
                 break
-            still = still + 1 if speed < stall_speed else 0
+            {still}
             _track_seen({x}, {y}, dist, {u}, t + h, tp, _inside(current), tr)
             {x}, t, error = {y}, t + h, new_error
             previous[:] = current
-            if still >= stall_steps:
+            if {stalled}:
                 code = 3
                 break
         {store}
         stop[i], status[i], path_error[i], decreasing[i] = t, code, error, monotone
-        _track_end(t, tr, track, i)
+        _track_end(t, tr, track, i){finish}
 """
 
 
@@ -266,17 +276,61 @@ def _rk4_source(n: int) -> str:
     return "\n".join(lines) + "\n"
 
 
-def loop_source(n: int) -> str:
-    """The single integrator's batch loop in ℝⁿ: ``_rk4``, ``_entry``, ``_begin_figures``, ``_bookkeep``,
-    ``_inside``, the tracking (:func:`_track_source`) and ``_batch_loop`` (the car and switching loop
-    modules carry all but the last)."""
+def _dop853_source(n: int) -> str:
+    """The single integrator's DOP853 functions (:mod:`gvfield.batch.dop853`): ``_dop_trial``, ``_dop``
+    (the bisection's partial step), ``_dop_first`` and ``_dop_advance``."""
+    x, call = numbered("x", n), "field({state}, {t}, p)"
+    speed = norm_source(numbered("k0_", n))
+    return "\n\n".join([
+        trial_source("_dop_trial", "field", x, "p", call, "f{k}", speed),
+        partial_source("_dop", "_dop_trial", "field", x, "p", 1),
+        first_step_source("_dop_first", "field", x, "p", call, "_f{k}"),
+        advance_source("_dop_advance", "_dop_trial", "field", x, "p", ["speed"]),
+    ])  # fmt: skip
+
+
+_RK4_PIECES = {
+    "scheme_args": "t0, h, steps", "stall": "stall_steps", "counts": "", "scheme": "RK4",
+    "still": "still = still + 1 if speed < stall_speed else 0", "stalled": "still >= stall_steps",
+    "finish": "",
+}  # fmt: skip
+
+
+def scheme_pieces(method: str, step: str = "h") -> dict[str, str]:
+    """The pieces of the loop templates that depend on the scheme (``method``: ``"rk4"``, ``"dop853"``;
+    ``step``: the name of the loop's step), but for its head."""
+    return dict(_RK4_PIECES) if method == "rk4" else adaptive_pieces(step)
+
+
+def _single_head(method: str) -> str:
+    """The head of ``_batch_loop``: the counters, the loop over the steps and the step."""
+    start = "        code, still, monotone = 0, {zero}, True\n"
+    if method == "rk4":
+        return start.format(zero="0") + (
+            "        for _ in range(steps):\n            {y}, fl, speed = _rk4(field, {x}, t, h, p)"
+        )
+    first, advance = (
+        "_dop_first(field, {x}, t, t_end, p, tol)",
+        "_dop_advance(field, {x}, t, h_abs, t_end, p, tol)",
+    )
+    return start.format(zero="0.0") + adaptive_head(first, advance, "{y}, fl, speed", "h")
+
+
+def loop_source(n: int, method: str = "rk4") -> str:
+    """The single integrator's batch loop in ℝⁿ: the scheme's step (``_rk4``, or the DOP853 functions of
+    :func:`_dop853_source`), ``_entry``, ``_begin_figures``, ``_bookkeep``, ``_inside``, the tracking
+    (:func:`_track_source`) and ``_batch_loop`` (the car and switching loop modules carry all but the
+    last)."""
     x = numbered("x", n)
     names = {
         "x": joined(x), "y": joined(numbered("y", n)), "z": joined(numbered("z", n)),
         "load": row_load("X0", n), "store": row_store("final", x), "u": joined(numbered("u", n)),
     }  # fmt: skip
-    entry = _ENTRY.format(**names) + _track_source(n)
-    return "\n\n" + _rk4_source(n) + "\n" + entry + _BATCH.format(**names)
+    pieces = scheme_pieces(method) | {"step": "_rk4" if method == "rk4" else "_dop"}
+    pieces["head"] = _single_head(method).format(**names)
+    entry = _ENTRY.format(**names, **pieces) + _track_source(n)
+    scheme = _rk4_source(n) if method == "rk4" else _dop853_source(n)
+    return "\n\n" + scheme + "\n" + entry + _BATCH.format(**names, **pieces)
 
 
 def _track_source(n: int) -> str:
@@ -293,17 +347,18 @@ def _track_source(n: int) -> str:
     return f"\nTRACKED = {10 + n}\n" + _TRACK.format(**names)
 
 
-def loop_module_source(n: int) -> str:
+def loop_module_source(n: int, method: str = "rk4") -> str:
     """The source of the single integrator's loop module in ℝⁿ: :func:`loop_source` (``_batch_loop`` plain,
-    compiled by :func:`batch_loop` with its explicit signature). It depends on n only."""
-    header = f"# Generated by gvfield.batch.loops: the loops of every structure in R^{n}; do not edit."
-    return module_source([loop_source(n)], (), header)
+    compiled by :func:`batch_loop` with its explicit signature). It depends on n and the method only."""
+    what = "" if method == "rk4" else f" ({method})"
+    header = f"# Generated by gvfield.batch.loops{what}: the loops of every structure in R^{n}; do not edit."
+    return module_source([loop_source(n, method)], (), header)
 
 
 @functools.cache
-def loop_module(n: int) -> ModuleType:
+def loop_module(n: int, method: str = "rk4") -> ModuleType:
     """The module of :func:`loop_module_source` (imported; nothing compiled)."""
-    return load_module(loop_module_source(n))
+    return load_module(loop_module_source(n, method))
 
 
 def structure_functions(n: int, names: tuple[str, ...]) -> tuple:
@@ -316,17 +371,31 @@ def structure_functions(n: int, names: tuple[str, ...]) -> tuple:
 BATCH_FUNCTIONS = ("point_field", "obstacle_values", "step_values")
 #: The types of the arguments after the starts: t0, h, steps, p, q, c, stall_speed, stall_steps, tp.
 _BATCH_ARGS = (FLOAT, FLOAT, INT, VECTOR, VECTOR, VECTOR, FLOAT, INT, VECTOR)
+#: The same with DOP853: t0, t_end, tol = [rtol, atol, max_step], p, q, c, stall_speed, stall_time, tp.
+_ADAPTIVE_ARGS = (FLOAT, FLOAT, VECTOR, VECTOR, VECTOR, VECTOR, FLOAT, FLOAT, VECTOR)
 #: The types of the outputs: final, stop, status, clearance, reactive, path_error, decreasing, track.
 OUTPUT_TYPES = (MATRIX, VECTOR, INT_VECTOR, MATRIX, MATRIX, VECTOR, MASK, MATRIX)
 
 
+def scheme_types(method: str, rk4: tuple, adaptive: tuple) -> tuple:
+    """The argument types of a loop after its starts: ``rk4`` or (DOP853) ``adaptive``."""
+    return rk4 if method == "rk4" else adaptive
+
+
+def counts_type(method: str) -> tuple:
+    """The types of the outputs after ``track``: none with RK4, ``counts`` with DOP853."""
+    return () if method == "rk4" else (INT_MATRIX,)
+
+
 @functools.cache
-def batch_loop(n: int) -> Any:
+def batch_loop(n: int, method: str = "rk4") -> Any:
     """``_batch_loop(field, obstacles, after, X0, t0, h, steps, p, q, c, stall_speed,
     stall_steps, tp, final, stop, status, clearance, reactive, path_error, decreasing, track)`` in ℝⁿ,
-    compiled once (cached on disk) for every structure."""
-    signature = (*structure_functions(n, BATCH_FUNCTIONS), MATRIX, *_BATCH_ARGS, *OUTPUT_TYPES)
-    return compiled_loop(loop_module(n), "_batch_loop", signature)
+    compiled once (cached on disk) for every structure; with ``method="dop853"`` the arguments ``t0,
+    t_end, tol, p, q, c, stall_speed, stall_time, tp`` after the starts and the output ``counts`` last."""
+    args = scheme_types(method, _BATCH_ARGS, _ADAPTIVE_ARGS)
+    signature = (*structure_functions(n, BATCH_FUNCTIONS), MATRIX, *args, *OUTPUT_TYPES, *counts_type(method))
+    return compiled_loop(loop_module(n, method), "_batch_loop", signature)
 
 
 @dataclass(frozen=True)
@@ -362,14 +431,17 @@ def bind(n: int, owners: dict[str, Any], names: tuple[str, ...]) -> tuple:
     return tuple(first_class(owners[name], name, n) for name in names)
 
 
-def batch_module(field: CompositeField, compiled: Any = None) -> tuple[BatchKernels, np.ndarray]:
+def batch_module(
+    field: CompositeField, compiled: Any = None, method: str = "rk4"
+) -> tuple[BatchKernels, np.ndarray]:
     """The single integrator's :class:`BatchKernels` of a velocity field on ``field`` — the composite
     itself, or the kernels ``compiled`` of a baseline wrapping it (their ``point_field``) — and its ``q``.
 
     The loop takes ``(X0, t0, h, steps, p, q, c, stall_speed, stall_steps, tp, final, stop, status,
-    clearance, reactive, path_error, decreasing, track)`` after the functions."""
+    clearance, reactive, path_error, decreasing, track)`` after the functions (DOP853: :func:`batch_loop`)."""
     compiled = field.compiled if compiled is None else compiled
     values, q = values_module(field)
     owners = {"point_field": compiled.point_field, **vars(values)}
     functions = bind(field.dim, owners, BATCH_FUNCTIONS)
-    return BatchKernels(values, loop_module(field.dim), batch_loop(field.dim), functions), q
+    loops, loop = loop_module(field.dim, method), batch_loop(field.dim, method)
+    return BatchKernels(values, loops, loop, functions), q

@@ -62,6 +62,9 @@ class BatchResult:
         obstacles) after its last exit from them; how long that exit took to reach the path (NaN if it
         did not; 0 for a start on the path, the time to converge for one outside the obstacles); the last
         time it was on the path (NaN: never).
+    steps_accepted, steps_rejected
+        ``(N,)``: ``method="dop853"``'s accepted and rejected steps per trajectory (a bisection's partial
+        steps not counted); None for RK4 (its steps are ``t_final / dt``, shortened at events).
     """
 
     initial: np.ndarray
@@ -85,6 +88,8 @@ class BatchResult:
     rejoined: np.ndarray
     rejoin_time: np.ndarray
     last_on_path: np.ndarray
+    steps_accepted: np.ndarray | None = None
+    steps_rejected: np.ndarray | None = None
 
     def counts(self) -> dict[Status, int]:
         """How many trajectories ended with each status."""
@@ -94,9 +99,10 @@ class BatchResult:
 def batch_result(starts: np.ndarray, out: dict) -> BatchResult:
     """The :class:`BatchResult` of the loops' outputs ``out`` (the arrays by name: ``final``, ``stop``,
     ``status`` (indices into :data:`BATCH_STATUSES`), ``clearance``, ``reactive``, ``path_error``,
-    ``decreasing``, ``switches``, ``dwell``, ``mode2`` and ``track`` ``(N, len(TRACK_FIGURES))``) from the
-    starts ``(N, d)``."""
-    track = out["track"]
+    ``decreasing``, ``switches``, ``dwell``, ``mode2``, ``track`` ``(N, len(TRACK_FIGURES))`` and
+    ``counts`` ``(N, 2)``: the accepted and rejected steps, absent where not counted) from the starts
+    ``(N, d)``."""
+    track, counted = out["track"], out.get("counts")
     status = np.array([str(s) for s in BATCH_STATUSES])[out["status"]]
     return BatchResult(
         initial=starts, final_states=out["final"], t_stop=out["stop"], status=status,
@@ -107,4 +113,6 @@ def batch_result(starts: np.ndarray, out: dict) -> BatchResult:
         progress=track[:, 0], max_idle=track[:, 1], passes=track[:, 2].astype(np.int64),
         passing=track[:, 3] > 0.0, last_exit=track[:, 4], rejoined=track[:, 5] > 0.0,
         rejoin_time=track[:, 6], last_on_path=track[:, 7],
+        steps_accepted=None if counted is None else counted[:, 0],
+        steps_rejected=None if counted is None else counted[:, 1],
     )  # fmt: skip

@@ -1,4 +1,5 @@
-"""Many trajectories at once: :func:`simulate_batch`, compiled fixed-step RK4 loops run on threads.
+"""Many trajectories at once: :func:`simulate_batch`, compiled loops (fixed-step RK4 or adaptive DOP853) run
+on threads.
 
 The loops are generated for the field's dimension and the kind of loop only, and compiled once per
 installation: the single integrator's on a composite field or a baseline (:mod:`gvfield.batch.loops`), on a
@@ -9,12 +10,14 @@ chunks of the starts (:mod:`gvfield.batch.rows`). What it returns: :mod:`gvfield
 
 Statuses are those of :func:`~gvfield.simulation.simulator.simulate` — ``completed``,
 ``reached_singular_set``, ``entered_repulsive_area``, ``stalled`` — and ``diverged``: the fixed-step
-integration produced a non-finite state (the step ``dt`` is too long for the field; reduce it).
+integration produced a non-finite state (the step ``dt`` is too long for the field; reduce it), or the
+adaptive step fell below 10 · spacing(t) (the field is not finite, or too steep, there).
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -27,6 +30,7 @@ from ..model.composite import CompositeField
 from ..simulation.robots import Dubins3D, SingleIntegrator, Unicycle
 from ..switching.field import SwitchingField
 from .cars import car_module, switching_car_module
+from .dop853 import METHODS
 from .functions import writable
 from .loops import batch_module
 from .result import BATCH_STATUSES, TRACK_FIGURES, BatchResult, batch_result
@@ -44,6 +48,10 @@ def _velocity_field(system: Any) -> tuple[CompositeField, Any] | None:
     if isinstance(system, Baseline):
         return system.composite, system.compiled
     return None
+
+
+#: The methods of the car loops (DOP853 for the cars: not yet).
+CAR_METHODS = ("rk4",)
 
 
 def _check(field: Any, x0: Any, t_final: Any, dt: Any, robot: Any) -> tuple[np.ndarray, int, float]:
@@ -68,13 +76,26 @@ def _check_robot(robot: Any) -> None:
         raise ParameterError("robot", rule, type(robot).__name__)
 
 
+def _check_method(method: Any, rtol: Any, atol: Any, max_step: Any) -> np.ndarray:
+    """The validated method's ``tol`` = [rtol, atol, max_step] (for RK4 unused)."""
+    validation.choice("method", method, METHODS)
+    tol = [validation.positive_float(name, value) for name, value in (("rtol", rtol), ("atol", atol))]
+    if not (isinstance(max_step, int | float) and not isinstance(max_step, bool) and max_step > 0):
+        raise ParameterError("max_step", "a positive number (math.inf: unbounded)", max_step)
+    return np.array([*tol, float(max_step)])
+
+
 def simulate_batch(
     system: Any,
     x0: Any,
     t_final: float,
     *,
     robot: Any = None,
+    method: str = "rk4",
     dt: float = 1e-3,
+    rtol: float = 1e-9,
+    atol: float = 1e-12,
+    max_step: float = 0.1,
     stall_speed: float = 1e-6,
     stall_time: float = 5.0,
     path_tolerance: float = 1e-2,
@@ -82,7 +103,7 @@ def simulate_batch(
     chunk: int = 4096,
     progress: bool | None = None,
 ) -> BatchResult:
-    """Integrate many trajectories at once (compiled, parallel fixed-step RK4).
+    """Integrate many trajectories at once (compiled, parallel; fixed-step RK4 or adaptive DOP853).
 
     Parameters
     ----------
@@ -95,10 +116,25 @@ def simulate_batch(
     x0
         Initial states: ``(N, n)`` positions (single integrator), ``(N, 3)`` poses (x, y, θ) (unicycle,
         n = 2), ``(N, 4)`` states (x, y, z, θ) (3D Dubins car, n = 3).
-    t_final, dt
-        The horizon and the fixed RK4 step (``dt`` is shrunk so that it divides ``t_final``).
+    t_final
+        The horizon.
+    method
+        ``"rk4"`` (default): the classical Runge–Kutta method at the fixed step ``dt`` (shrunk so that it
+        divides ``t_final``). ``"dop853"``: each trajectory with the adaptive Dormand–Prince 8(5,3) method
+        and scipy's step-size control (:mod:`gvfield.batch.dop853`; the error norm, step factor and
+        initial step of ``solve_ivp(method="DOP853", rtol=rtol, atol=atol, max_step=max_step)``), the
+        accepted and rejected steps counted in ``steps_accepted``, ``steps_rejected``.
+    dt
+        RK4's step (unused by DOP853).
+    rtol, atol, max_step
+        DOP853's tolerances and its longest step (unused by RK4). The loops look at the state only at the
+        end of each accepted step: ``max_step`` is also the longest interval at which the figures (the
+        clearance, the path error's monotonicity, the progress, the rejoin) are sampled and at which an
+        entry into a closed repulsive area or a switching guard is detected (a step that enters and
+        leaves within itself is not seen) — as ``dt`` is RK4's.
     stall_speed, stall_time
-        A trajectory whose speed stays below ``stall_speed`` for ``stall_time`` has stalled (and stops).
+        A trajectory whose speed stays below ``stall_speed`` for ``stall_time`` has stalled (and stops):
+        RK4 counts the steps (``ceil(stall_time / dt)``), DOP853 adds up the accepted steps' lengths.
     path_tolerance, progress_step
         The first-order distance to the path within which a trajectory is on it, and the gain in
         progress ∫τ̂·ẋ dt that ends an idle time (``rejoined``, ``rejoin_time``, ``max_idle``).
@@ -106,11 +142,13 @@ def simulate_batch(
         :class:`~gvfield.simulation.robots.SingleIntegrator` (default),
         :class:`~gvfield.simulation.robots.Unicycle` (planar composite and switching fields) or
         :class:`~gvfield.simulation.robots.Dubins3D` (composite and switching fields in ℝ³); the cars:
-    :mod:`gvfield.batch.cars`. chunk, progress
+        :mod:`gvfield.batch.cars`.
+    chunk, progress
         Trajectories per kernel call, and whether to show a progress bar (default: for > 4 chunks).
     """
     robot = SingleIntegrator() if robot is None else robot
     starts, steps, h = _check(system, x0, t_final, dt, robot)
+    tol = _check_method(method, rtol, atol, max_step)
     composite = getattr(system, "composite", system)
     n, m = len(starts), len(composite.obstacles)
     c = np.array([o.c for o in composite.obstacles], dtype=float)
@@ -121,17 +159,44 @@ def simulate_batch(
     }  # fmt: skip
     out |= {"switches": np.zeros(n, dtype=np.int64), "dwell": np.full(n, np.inf), "mode2": np.zeros(n)}
     out["track"] = np.empty((n, len(TRACK_FIGURES)))
-    stall_steps = max(1, math.ceil(stall_time / h))
     tolerance = validation.positive_float("path_tolerance", path_tolerance)
     tp = np.array([tolerance, validation.positive_float("progress_step", progress_step), 0.0])
     tp[2] = float(composite.path_field.direction)
-    kernel = _kernel(system, robot, h, steps, c, stall_speed, stall_steps, tp)
+    scheme = _scheme(method, (h, steps), float(t_final), tol, stall_time)
+    if method != "rk4":
+        out["counts"] = np.zeros((n, 2), dtype=np.int64)
+    kernel = _kernel(system, robot, scheme, c, stall_speed, tp)
     bounds = range(0, n, chunk)
     show = len(bounds) > 4 if progress is None else progress
     for start in tqdm(bounds, disable=not show, desc="simulate_batch", unit="chunk"):
         s = slice(start, min(start + chunk, n))
         kernel(starts[s], {name: array[s] for name, array in out.items()})
     return batch_result(starts, out)
+
+
+def _scheme(
+    method: str, fixed: tuple[float, int], t_final: float, tol: np.ndarray, stall_time: Any
+) -> Scheme:
+    """The :class:`Scheme` of ``method``: RK4 with its step and number of steps ``fixed``, DOP853 to
+    ``t_final`` with ``tol``; the stall limit in steps (RK4) or seconds."""
+    if method == "rk4":
+        h, steps = fixed
+        return Scheme(method, (0.0, h, steps), max(1, math.ceil(stall_time / h)))
+    return Scheme(method, (0.0, t_final, tol), validation.positive_float("stall_time", stall_time))
+
+
+@dataclass(frozen=True)
+class Scheme:
+    """What the loops of a method take: ``method``, the arguments after the starts (RK4: t0, h, steps;
+    DOP853: t0, t_end, tol = [rtol, atol, max_step]) and the stall limit (RK4: steps; DOP853: seconds)."""
+
+    method: str
+    timing: tuple
+    stall: int | float
+
+    def outputs(self, names: tuple[str, ...]) -> tuple[str, ...]:
+        """The loop's outputs: ``names``, then ``counts`` with DOP853."""
+        return names if self.method == "rk4" else (*names, "counts")
 
 
 #: The outputs of the loops of a composite field or a baseline, in the order they take them; a switching
@@ -141,42 +206,29 @@ _SWITCHING_OUTPUTS = (*_OUTPUTS[:-1], "switches", "dwell", "mode2", "track")
 
 
 def _kernel(
-    system: Any,
-    robot: Any,
-    h: float,
-    steps: int,
-    c: np.ndarray,
-    stall_speed: float,
-    stall_steps: int,
-    tp: np.ndarray,
+    system: Any, robot: Any, scheme: Scheme, c: np.ndarray, stall_speed: float, tp: np.ndarray
 ) -> Any:
     """``run(starts, outputs)`` for a composite field, a baseline or a switching field, and the robot
     (``outputs``: the arrays by name)."""
     single = _velocity_field(system)
-    if isinstance(robot, Unicycle | Dubins3D) and single is None:
-        return _switching_car_kernel(system, robot, h, steps, c, tp)
-    if isinstance(robot, Unicycle | Dubins3D):
+    cars = isinstance(robot, Unicycle | Dubins3D)
+    if cars and scheme.method not in CAR_METHODS:
+        raise ParameterError("method", f"one of {CAR_METHODS} for a car", scheme.method)
+    if cars and single is None:
+        return _switching_car_kernel(system, robot, scheme, c, tp)
+    if cars:
         kernels, q = car_module(*single)
-        args = (0.0, h, steps, writable(single[1].params), writable(q), writable(c), _turn_law(robot), tp)
-        return _runner(kernels, args, _OUTPUTS)
+        args = (*scheme.timing, writable(single[1].params), writable(q), writable(c), _turn_law(robot), tp)
+        return _runner(kernels, args, scheme.outputs(_OUTPUTS))
     if single is not None:
-        kernels, q = batch_module(*single)
-        args = (0.0, h, steps, writable(single[1].params), writable(q), writable(c), float(stall_speed))
-        args += (stall_steps, tp)
-
-        return _runner(kernels, args, _OUTPUTS)
-    kernels, q, sw = switching_module(system)
-    args = (
-        0.0,
-        h,
-        steps,
-        *_switching_numbers(system, q, sw),
-        writable(c),
-        float(stall_speed),
-        stall_steps,
-        tp,
-    )
-    return _runner(kernels, args, _SWITCHING_OUTPUTS)
+        kernels, q = batch_module(*single, method=scheme.method)
+        args = (*scheme.timing, writable(single[1].params), writable(q), writable(c), float(stall_speed))
+        args += (scheme.stall, tp)
+        return _runner(kernels, args, scheme.outputs(_OUTPUTS))
+    kernels, q, sw = switching_module(system, scheme.method)
+    numbers = _switching_numbers(system, q, sw)
+    args = (*scheme.timing, *numbers, writable(c), float(stall_speed), scheme.stall, tp)
+    return _runner(kernels, args, scheme.outputs(_SWITCHING_OUTPUTS))
 
 
 def _runner(kernels: Any, args: tuple, names: tuple[str, ...]) -> Any:
@@ -203,9 +255,9 @@ def _turn_law(robot: Unicycle | Dubins3D) -> np.ndarray:
 
 
 def _switching_car_kernel(
-    system: Any, robot: Unicycle | Dubins3D, h: float, steps: int, c: np.ndarray, tp: np.ndarray
+    system: Any, robot: Unicycle | Dubins3D, scheme: Scheme, c: np.ndarray, tp: np.ndarray
 ) -> Any:
     """``run(starts, outputs)`` for cars on a switching field (the unicycle in ℝ², the 3D car in ℝ³)."""
     kernels, q, sw = switching_car_module(system)
-    args = (0.0, h, steps, *_switching_numbers(system, q, sw), writable(c), _turn_law(robot), tp)
-    return _runner(kernels, args, _SWITCHING_OUTPUTS)
+    args = (*scheme.timing, *_switching_numbers(system, q, sw), writable(c), _turn_law(robot), tp)
+    return _runner(kernels, args, scheme.outputs(_SWITCHING_OUTPUTS))

@@ -31,17 +31,21 @@ from ..kernels.formulas import upper
 from ..kernels.shared import module_source
 from ..kernels.source import joined, numbered, numbered_matrix
 from ..simulation.switching_callbacks import dispatch_lines
+from .dop853 import adaptive_head, advance_source, first_step_source, partial_source, trial_source
 from .functions import FLOAT, INT, INT_VECTOR, MATRIX, VECTOR, compiled_loop
 from .loops import (
     INLINE_JIT,
     OUTPUT_TYPES,
     BatchKernels,
     bind,
+    counts_type,
     loop_source,
     rk4_combine,
     rk4_stages,
     row_load,
     row_store,
+    scheme_pieces,
+    scheme_types,
     structure_functions,
 )
 from .values import norm_source, values_module_source
@@ -116,7 +120,7 @@ def event_point(
     {y} = {x}
     for _ in range(60):
         mid = 0.5 * (low + high)
-        {z}, _bad, _speed = _rk4_mode(field, perturbed, {x}, t, mid, p, q, sw, mode)
+        {z}, _bad, _speed = {mode_step}(field, perturbed, {x}, t, mid, p, q, sw, mode)
         obstacles({z}, t + mid, q, values)
         if kind == 1:
             hit = values[j] <= c[j]
@@ -135,9 +139,9 @@ _SWITCHING_LOOP = """
 
 def _switching_loop(
     field, obstacles, residual, tangent, after, perturbed,
-    X0, t0, h, steps, p, q, sw, band, exits, c, stall_speed, stall_steps, tp,
+    X0, {scheme_args}, p, q, sw, band, exits, c, stall_speed, {stall}, tp,
     final, stop, status, clearance, reactive, path_error, decreasing, switches, dwell, in_mode2, track,
-):
+{counts}):
     m = c.shape[0]
     for i in range(X0.shape[0]):
         {x}, t = {load}, t0
@@ -148,12 +152,7 @@ def _switching_loop(
         _begin_figures(c, clearance, reactive, i, previous)
         mode = in_band(previous, band)
         _track_start(dist, {u}, t, tp, mode >= 0 or _inside(previous), tr)
-        code, still, monotone = 0, 0, True
-        count, last, shortest, two = 0, -1.0, np.inf, 0.0
-        t_end = t0 + steps * h
-        while t < t_end - 1e-12 * max(1.0, t_end):
-            step = min(h, t_end - t)  # the last step ends at t_end (a switch shortens its step)
-            {y}, fl, speed = _rk4_mode(field, perturbed, {x}, t, step, p, q, sw, mode)
+{head}
             if fl != 0:
                 code = 1 if fl & 1 else 4  # singular point, or a non-finite state: diverged
                 break
@@ -165,7 +164,7 @@ def _switching_loop(
                 target = -1 if in_exit({y}, current[mode], mode, exits) else -2
                 frac = _exit_on_chord({x}, {y}, mode, exits) if target == -2 else -1.0
                 if frac > 0.0:  # through a ball within the step: its end in the ball, if it is
-                    {z}, bad, _through = _rk4_mode(field, perturbed, {x}, t, frac * step, p, q, sw, mode)
+                    {z}, bad, _through = {mode_step}(field, perturbed, {x}, t, frac * step, p, q, sw, mode)
                     obstacles({z}, t + frac * step, q, current)
                     if bad == 0 and in_exit({z}, current[mode], mode, exits):
                         target, step, {y} = -1, frac * step, {z}
@@ -204,14 +203,14 @@ def _switching_loop(
                 if last >= 0.0:
                     shortest = min(shortest, t - last)
                 count, last, mode = count + 1, t, target
-            still = still + 1 if speed < stall_speed else 0
-            if still >= stall_steps:
+            {still}
+            if {stalled}:
                 code = 3
                 break
         {store}
         stop[i], status[i], path_error[i], decreasing[i] = t, code, error, monotone
         switches[i], dwell[i], in_mode2[i] = count, shortest, two
-        _track_end(t, tr, track, i)
+        _track_end(t, tr, track, i){finish}
 """
 
 
@@ -229,9 +228,52 @@ def _rk4_mode_source(n: int) -> str:
     return "\n".join(lines) + "\n"
 
 
-def switching_source(n: int) -> str:
-    """The automaton and the single integrator's switching loop in ℝⁿ: ``_rk4_mode``, ``in_band``,
-    ``band_entered``, ``in_exit``, ``event_point`` and ``_switching_loop`` (after :func:`loop_source`)."""
+_RK4_HEAD = """        code, still, monotone = 0, 0, True
+        count, last, shortest, two = 0, -1.0, np.inf, 0.0
+        t_end = t0 + steps * h
+        while t < t_end - 1e-12 * max(1.0, t_end):
+            step = min(h, t_end - t)  # the last step ends at t_end (a switch shortens its step)
+            {y}, fl, speed = _rk4_mode(field, perturbed, {x}, t, step, p, q, sw, mode)"""
+
+
+def _switching_head(method: str) -> str:
+    """The head of ``_switching_loop``: the counters, the loop over the steps and the step in ``mode``."""
+    if method == "rk4":
+        return _RK4_HEAD
+    start = "        code, still, monotone = 0, 0.0, True\n"
+    start += "        count, last, shortest, two = 0, -1.0, np.inf, 0.0\n"
+    first = "_dop_mode_first(field, perturbed, {x}, t, t_end, p, q, sw, mode, tol)"
+    advance = "_dop_mode_advance(field, perturbed, {x}, t, h_abs, t_end, p, q, sw, mode, tol)"
+    return start + adaptive_head(first, advance, "{y}, fl, speed", "step")
+
+
+def _dop853_mode_source(n: int) -> str:
+    """The DOP853 functions in ``mode`` (:mod:`gvfield.batch.dop853`): ``_mode_rhs`` (−1: the composite
+    field; j ≥ 0: χ_Rδ of obstacle j), ``_dop_mode_trial``, ``_dop_mode``, ``_dop_mode_first`` and
+    ``_dop_mode_advance``."""
+    x = numbered("x", n)
+    functions, args = "field, perturbed", "p, q, sw, mode"
+    call = "_mode_rhs(field, perturbed, {state}, {t}, p, q, sw, mode)"
+    rhs = (
+        f"{INLINE_JIT}\ndef _mode_rhs(field, perturbed, {joined(x)}, t, p, q, sw, mode):\n"
+        f"    if mode < 0:\n        return field({joined(x)}, t, p)\n"
+        f"    {joined(numbered('r', n))} = perturbed(mode, {joined(x)}, t, q, sw)\n"
+        f"    return {joined(numbered('r', n))}, 0\n"
+    )
+    speed = norm_source(numbered("k0_", n))
+    return "\n\n".join([
+        rhs,
+        trial_source("_dop_mode_trial", functions, x, args, call, "f{k}", speed),
+        partial_source("_dop_mode", "_dop_mode_trial", functions, x, args, 1),
+        first_step_source("_dop_mode_first", functions, x, args, call, "_f{k}"),
+        advance_source("_dop_mode_advance", "_dop_mode_trial", functions, x, args, ["speed"]),
+    ])  # fmt: skip
+
+
+def switching_source(n: int, method: str = "rk4") -> str:
+    """The automaton and the single integrator's switching loop in ℝⁿ: the scheme's step in a mode
+    (``_rk4_mode``, or :func:`_dop853_mode_source`), ``in_band``, ``band_entered``, ``in_exit``,
+    ``event_point`` and ``_switching_loop`` (after :func:`loop_source`)."""
     x = numbered("x", n)
     names = {
         "x": joined(x), "y": joined(numbered("y", n)), "z": joined(numbered("z", n)),
@@ -242,7 +284,11 @@ def switching_source(n: int) -> str:
         "closest": " + ".join(f"({v} + s * (y{a} - {v}) - exits[k, {a + 1}]) ** 2" for a, v in enumerate(x)),
         "radius": n + 1,
     }  # fmt: skip
-    return "\n\n" + _rk4_mode_source(n) + "\n" + _AUTOMATON.format(**names) + _SWITCHING_LOOP.format(**names)
+    pieces = scheme_pieces(method, "step") | {"mode_step": "_rk4_mode" if method == "rk4" else "_dop_mode"}
+    pieces["head"] = _switching_head(method).format(**names)
+    step = _rk4_mode_source(n) if method == "rk4" else _dop853_mode_source(n)
+    automaton = _AUTOMATON.format(**names, **pieces)
+    return "\n\n" + step + "\n" + automaton + _SWITCHING_LOOP.format(**names, **pieces)
 
 
 def _obstacle_parts(system: Any) -> tuple[list, np.ndarray]:
@@ -307,17 +353,18 @@ def switching_arrays(system: Any) -> tuple[np.ndarray, np.ndarray]:
     return band.reshape(-1, 3), np.array(exits, dtype=float).reshape(-1, system.dim + 2)
 
 
-def switching_loop_source(n: int) -> str:
+def switching_loop_source(n: int, method: str = "rk4") -> str:
     """The source of the switching loop module in ℝⁿ (every switching field's): :func:`loop_source`, then
     :func:`switching_source` (``_switching_loop`` plain, compiled by :func:`switching_loop`)."""
-    header = f"# Generated by gvfield.batch.switching: the switching loops in R^{n}; do not edit."
-    return module_source([loop_source(n), switching_source(n)], (), header)
+    what = "" if method == "rk4" else f" ({method})"
+    header = f"# Generated by gvfield.batch.switching{what}: the switching loops in R^{n}; do not edit."
+    return module_source([loop_source(n, method), switching_source(n, method)], (), header)
 
 
 @functools.cache
-def switching_loop_module(n: int) -> ModuleType:
+def switching_loop_module(n: int, method: str = "rk4") -> ModuleType:
     """The module of :func:`switching_loop_source` (imported; nothing compiled)."""
-    return load_module(switching_loop_source(n))
+    return load_module(switching_loop_source(n, method))
 
 
 #: The structure's functions the switching loops take, in order.
@@ -327,17 +374,23 @@ SWITCHING_FUNCTIONS = (
 #: The types of the arguments after the starts: t0, h, steps, p, q, sw, band, exits, c, stall_speed,
 #: stall_steps, tp.
 _ARGS = (FLOAT, FLOAT, INT, VECTOR, VECTOR, MATRIX, MATRIX, MATRIX, VECTOR, FLOAT, INT, VECTOR)
+#: The same with DOP853: t0, t_end, tol, p, q, sw, band, exits, c, stall_speed, stall_time, tp.
+_ADAPTIVE_ARGS = (FLOAT, FLOAT, VECTOR, VECTOR, VECTOR, MATRIX, MATRIX, MATRIX, VECTOR, FLOAT, FLOAT, VECTOR)
 #: The types of the outputs: those of the composite's loop, then switches, dwell, in_mode2 before track.
 SWITCHING_OUTPUT_TYPES = (*OUTPUT_TYPES[:-1], INT_VECTOR, VECTOR, VECTOR, OUTPUT_TYPES[-1])
 
 
 @functools.cache
-def switching_loop(n: int) -> Any:
+def switching_loop(n: int, method: str = "rk4") -> Any:
     """``_switching_loop(field, obstacles, residual, tangent, after, perturbed, X0, t0, h, steps, p, q, sw,
     band, exits, c, stall_speed, stall_steps, tp, final, stop, status, clearance, reactive, path_error,
-    decreasing, switches, dwell, in_mode2, track)`` in ℝⁿ, compiled once (cached on disk)."""
-    signature = (*structure_functions(n, SWITCHING_FUNCTIONS), MATRIX, *_ARGS, *SWITCHING_OUTPUT_TYPES)
-    return compiled_loop(switching_loop_module(n), "_switching_loop", signature)
+    decreasing, switches, dwell, in_mode2, track)`` in ℝⁿ, compiled once (cached on disk); with
+    ``method="dop853"`` ``t0, t_end, tol`` for ``t0, h, steps``, ``stall_time`` for ``stall_steps`` and the
+    output ``counts`` last (:func:`~gvfield.batch.loops.batch_loop`)."""
+    args = scheme_types(method, _ARGS, _ADAPTIVE_ARGS)
+    functions = structure_functions(n, SWITCHING_FUNCTIONS)
+    signature = (*functions, MATRIX, *args, *SWITCHING_OUTPUT_TYPES, *counts_type(method))
+    return compiled_loop(switching_loop_module(n, method), "_switching_loop", signature)
 
 
 @dataclass(frozen=True)
@@ -369,11 +422,12 @@ def switching_module_source(system: Any) -> tuple[str, np.ndarray, np.ndarray]:
     return source, q, sw
 
 
-def switching_module(system: Any) -> tuple[SwitchingKernels, np.ndarray, np.ndarray]:
+def switching_module(system: Any, method: str = "rk4") -> tuple[SwitchingKernels, np.ndarray, np.ndarray]:
     """The :class:`SwitchingKernels` of a switching field in ℝⁿ (its structure module compiled on first
-    use, the loop once per installation), its ``q`` and ``sw`` parameters."""
+    use, the loop of ``method`` once per installation), its ``q`` and ``sw`` parameters."""
     source, q, sw = switching_module_source(system)
     values, n = load_module(source), system.dim
     owners = {"point_field": system.composite.compiled.point_field, **vars(values)}
     functions = bind(n, owners, SWITCHING_FUNCTIONS)
-    return SwitchingKernels(values, switching_loop_module(n), switching_loop(n), functions), q, sw
+    loops, loop = switching_loop_module(n, method), switching_loop(n, method)
+    return SwitchingKernels(values, loops, loop, functions), q, sw
