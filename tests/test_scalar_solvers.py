@@ -1,5 +1,5 @@
 """The numpy-only solvers that keep scipy.optimize out of the checks: the Illinois root (zeros along a
-curve), the golden-section minimum, Newton's descent (interior points of level sets) and the obstacle's
+curve), Brent's bounded minimum, Newton's descent (interior points of level sets) and the obstacle's
 quick sign check; against exact answers, on steep and unscaled functions too."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from gvfield import Implicit, Obstacle, ParameterError
-from gvfield.geometry.curve_zeros import bracketed_root, golden_minimum
+from gvfield.geometry.curve_zeros import bounded_minimum, bracketed_root
 from gvfield.geometry.level_surfaces import lowest_point, newton_descent
 
 
@@ -44,10 +44,12 @@ def test_a_bracket_without_a_sign_change_is_refused() -> None:
         (lambda u: abs(u + 0.7), -0.7),
     ],
 )
-def test_the_golden_minimum_is_found_to_the_tolerance(f, where: float) -> None:
-    u, value = golden_minimum(f, -1.0, 1.0)
-    assert abs(u - where) <= 1e-9
+def test_brents_minimum_is_found_to_the_tolerance(f, where: float) -> None:
+    calls = []
+    u, value = bounded_minimum(lambda u: calls.append(u) or f(u), -1.0, 1.0)
+    assert abs(u - where) <= 1e-7  # √ε|u| + xatol/3 (a kink or an end: a few of them)
     assert value == f(u)
+    assert len(calls) <= (12 if where == 0.3 else 80)  # parabolic steps on a smooth minimum
 
 
 @pytest.mark.parametrize(

@@ -32,7 +32,7 @@ from .. import validation
 from ..errors import ParameterError
 from ..model.implicit import ImplicitFunction
 
-__all__ = ["bracketed_root", "curve_intersections", "golden_minimum", "zeros_along"]
+__all__ = ["bounded_minimum", "bracketed_root", "curve_intersections", "zeros_along"]
 
 _NEWTON = 12  # steps of Newton's method refining an intersection
 
@@ -81,7 +81,7 @@ def _hidden_pair(j: int, values: np.ndarray, m: int, at: Callable, g: Callable) 
     sign = 1.0 if here > 0.0 else -1.0
     if sign * before <= 0 or sign * after <= 0 or not (abs(here) < abs(before) and abs(here) <= abs(after)):
         return []
-    u0, lowest = golden_minimum(lambda u: sign * g(j, u), -1.0, 1.0)
+    u0, lowest = bounded_minimum(lambda u: sign * g(j, u), -1.0, 1.0)
     touch = 1e-10 * max(abs(before), abs(after))
     if lowest > touch:
         return []
@@ -126,26 +126,59 @@ def bracketed_root(g: Callable[[float], float], a: float, b: float, xtol: float 
     return a if abs(fa) < abs(fb) else b
 
 
-def golden_minimum(f: Callable[[float], float], a: float, b: float, xtol: float = 1e-12) -> tuple:
-    """(u, f(u)): a local minimum of ``f`` on [a, b] by golden-section search, to a bracket of ``xtol``.
+def bounded_minimum(f: Callable[[float], float], a: float, b: float, xatol: float = 1e-12) -> tuple:
+    """(u, f(u)): a local minimum of ``f`` on [a, b] by Brent's method (golden sections and parabolic
+    interpolation, R. P. Brent, *Algorithms for Minimization without Derivatives*, 1973, ch. 5; the
+    tolerance as scipy's ``minimize_scalar(method="bounded")``: √ε |u| + ``xatol``/3).
 
-    The bracket shrinks by 1/φ ≈ 0.618 each step, keeping the inner point of lower value (one new value
-    of f a step, ~log(xtol/(b − a))/log 0.618 steps: 58 for a bracket of 2 to 10⁻¹²); the lowest value
-    seen is returned, the ends included.
+    Converges superlinearly on a smooth minimum and never slower than golden-section search; at most
+    500 values of f.
     """
-    ratio = (math.sqrt(5.0) - 1.0) / 2.0
-    c, d = b - ratio * (b - a), a + ratio * (b - a)
-    fc, fd = f(c), f(d)
-    while b - a > xtol:
-        if fc <= fd:
-            b, d, fd = d, c, fc
-            c = b - ratio * (b - a)
-            fc = f(c)
+    golden = 0.5 * (3.0 - math.sqrt(5.0))
+    sqrt_eps = math.sqrt(2.2e-16)
+    x = w = v = a + golden * (b - a)
+    fx = fw = fv = f(x)
+    d = e = 0.0
+    for _ in range(500):
+        m = 0.5 * (a + b)
+        tol1 = sqrt_eps * abs(x) + xatol / 3.0
+        tol2 = 2.0 * tol1
+        if abs(x - m) <= tol2 - 0.5 * (b - a):
+            break
+        d, e = _brent_step(x, w, v, fx, fw, fv, a, b, m, d, e, tol1, golden)
+        u = x + (d if abs(d) >= tol1 else math.copysign(tol1, d))
+        fu = f(u)
+        if fu <= fx:
+            a, b = (a, x) if u < x else (x, b)
+            v, fv, w, fw, x, fx = w, fw, x, fx, u, fu
         else:
-            a, c, fc = c, d, fd
-            d = a + ratio * (b - a)
-            fd = f(d)
-    return min(((a, f(a)), (b, f(b)), (c, fc), (d, fd)), key=lambda item: item[1])
+            a, b = (u, b) if u < x else (a, u)
+            if fu <= fw or w == x:
+                v, fv, w, fw = w, fw, u, fu
+            elif fu <= fv or v in (x, w):
+                v, fv = u, fu
+    return x, fx
+
+
+def _brent_step(
+    x: float, w: float, v: float, fx: float, fw: float, fv: float, a: float, b: float, m: float,
+    d: float, e: float, tol1: float, golden: float,
+) -> tuple[float, float]:  # fmt: skip
+    """Brent's next step d (and the step before last, e): the parabola through (v, w, x) when it falls
+    inside the bracket and shrinks faster than half the step before last, else a golden section."""
+    if abs(e) > tol1:
+        r = (x - w) * (fx - fv)
+        q = (x - v) * (fx - fw)
+        p = (x - v) * q - (x - w) * r
+        q = 2.0 * (q - r)
+        p, q = (-p, q) if q > 0.0 else (p, -q)
+        if abs(p) < abs(0.5 * q * e) and q * (a - x) < p < q * (b - x):
+            u = x + p / q
+            if u - a < 2.0 * tol1 or b - u < 2.0 * tol1:
+                return (tol1 if x < m else -tol1), d
+            return p / q, d
+    e = (b - x) if x < m else (a - x)
+    return golden * e, e
 
 
 def _ordered(found: list, curve: Any, m: int) -> np.ndarray:
