@@ -12,6 +12,11 @@ or a time that process measured of itself and printed:
 :func:`fresh_caches` gives the environment of a new installation: an empty ``$GVFIELD_CACHE_DIR`` (the
 generated kernels and numba's machine code of them) and an empty ``$NUMBA_CACHE_DIR`` (numba's cache of
 the package's own ``cache=True`` functions), so a "cold" figure is at least as cold as a first run.
+
+Every process runs in this process's environment (or ``fresh_caches``') without
+``PYTHONDONTWRITEBYTECODE``: Python writes and reuses its bytecode caches, as on a user's machine, so a
+warm figure does not include recompiling the package's sources (set in some CI and container images, it
+would add ~0.3 s to every command line here).
 """
 
 from __future__ import annotations
@@ -40,6 +45,7 @@ __all__ = [
     "import_seconds",
     "new_structure_seconds",
     "unseen_formula",
+    "user_environment",
 ]
 
 #: The console script's entry point (pyproject ``[project.scripts]`` ``gvfield = "gvfield.cli:main"``), as
@@ -92,7 +98,7 @@ def _run(argv: Sequence[str], env: Mapping[str, str] | None, cwd: str | Path | N
     try:
         done = subprocess.run(
             [sys.executable, *argv],
-            env=None if env is None else dict(env),
+            env=user_environment(os.environ if env is None else env),
             cwd=cwd,
             capture_output=True,
             text=True,
@@ -197,6 +203,11 @@ field.jacobian(few, backend=backend); t4 = time.perf_counter()
 print(json.dumps({"import": imported - start, "build": built - imported, "field_first": t1 - t0,
     "field": t2 - t0, "jacobian_first": t3 - t2, "jacobian": t4 - t2}))
 """
+
+
+def user_environment(env: Mapping[str, str]) -> dict[str, str]:
+    """``env`` without ``PYTHONDONTWRITEBYTECODE`` (the measured processes cache their bytecode)."""
+    return {name: value for name, value in env.items() if name != "PYTHONDONTWRITEBYTECODE"}
 
 
 def fresh_caches(root: str | Path) -> dict[str, str]:
