@@ -184,6 +184,24 @@ def test_rk4_results_carry_no_step_counts():
     assert batch.steps_accepted is None and batch.steps_rejected is None
 
 
-def test_cars_name_the_method_they_do_not_run():
-    with pytest.raises(ParameterError, match="method"):
-        simulate_batch(sim(), [[1.0, -1.0, 0.0]], 1.0, robot=Unicycle(speed=1.0, k_theta=3.0), **DOP)
+def test_the_unicycle_batch_agrees_with_simulate():
+    car = Unicycle(speed=1.0, k_theta=3.0)
+    starts = [(*start, 0.0) for start in SIMULATION1_STARTS[:4]]
+    batch = simulate_batch(sim(), starts, 20.0, robot=car, rtol=1e-9, atol=1e-12, **DOP)
+    for i, start in enumerate(starts):
+        reference = simulate(sim(), start, 20.0, robot=car, rtol=1e-11, atol=1e-13)
+        assert batch.status[i] == reference.status == "completed"
+        np.testing.assert_allclose(batch.final_states[i], reference.final_state, atol=1e-6)
+    assert np.all(batch.steps_accepted > 0)
+
+
+def test_the_unicycle_batch_on_a_switching_field_agrees_with_simulate():
+    field, car = simulation2_switching(), Unicycle(speed=1.0, k_theta=3.0)
+    start = (2.0, 0.0, np.pi / 2)
+    batch = simulate_batch(field, [start], 50.0, robot=car, rtol=1e-9, atol=1e-12, **DOP)
+    reference = simulate(field, start, 50.0, robot=car, rtol=1e-11, atol=1e-13)
+    assert batch.status[0] == reference.status == "completed"
+    assert batch.switches[0] == reference.metrics.switches >= 2
+    assert batch.min_dwell_time[0] == pytest.approx(reference.metrics.min_dwell_time, abs=1e-6)
+    np.testing.assert_allclose(batch.final_states[0], reference.final_state, atol=1e-5)
+    assert not batch.entered_repulsive[0]

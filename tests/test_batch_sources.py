@@ -6,10 +6,11 @@ The batch loops are string templates in src/gvfield/batch (:mod:`gvfield.batch.l
 integrator, the switching field, the unicycle / 3D Dubins car on a composite and on a switching field — in
 ℝ², ℝ³ and ℝ⁴ (the loops depend on the dimension and the scheme only: RK4, and DOP853 for every kind),
 and the structure modules the loops take their functions from — composite fields in ℝ² and ℝ³, a moving
-obstacle, switching fields in ℝ² and ℝ³ (unnormalized and normalized χ_Rδ). Only the text is rendered: the kernel modules it imports from are
-loaded, numba compiles nothing, so the tests are fast. The last tests check that the loaded modules are
-the linted text and that a baseline's batch binds the composite's loops and structure module to the
-baseline's own point functions (which compiles those, first-class).
+obstacle, switching fields in ℝ² and ℝ³ (unnormalized and normalized χ_Rδ). Only the text is rendered:
+the kernel modules it imports from are loaded, numba compiles nothing, so the tests are fast. The last
+tests check that the loaded modules are the linted text and that a baseline's batch binds the
+composite's loops and structure module to the baseline's own point functions (which compiles those,
+first-class).
 """
 
 from __future__ import annotations
@@ -60,6 +61,8 @@ LOOPS: dict[str, Callable[[], str]] = {
     **{f"car-switching-{n}d": (lambda n=n: car_loop_source(n, True)) for n in (2, 3)},
     **{f"single-dop853-{n}d": (lambda n=n: loop_module_source(n, "dop853")) for n in (2, 3, 4)},
     **{f"switching-dop853-{n}d": (lambda n=n: switching_loop_source(n, "dop853")) for n in (2, 3, 4)},
+    **{f"car-dop853-{n}d": (lambda n=n: car_loop_source(n, False, "dop853")) for n in (2, 3)},
+    **{f"car-switching-dop853-{n}d": (lambda n=n: car_loop_source(n, True, "dop853")) for n in (2, 3)},
 }
 #: The structure modules.
 STRUCTURES: dict[str, Callable[[], str]] = {
@@ -104,6 +107,7 @@ def test_the_linter_sees_what_is_wrong_in_a_generated_source() -> None:
         (lambda: car_loop_module(2, True), lambda: car_loop_source(2, True)),
         (lambda: loop_module(3, "dop853"), lambda: loop_module_source(3, "dop853")),
         (lambda: switching_loop_module(2, "dop853"), lambda: switching_loop_source(2, "dop853")),
+        (lambda: car_loop_module(3, True, "dop853"), lambda: car_loop_source(3, True, "dop853")),
         (lambda: batch_module(sim())[0].values, lambda: values_module_source(sim())[0]),
         (lambda: car_module(sim4())[0].values, lambda: values_module_source(sim4())[0]),
         (lambda: switching_module(switching2())[0].values, lambda: switching_module_source(switching2())[0]),
@@ -115,6 +119,7 @@ def test_the_linter_sees_what_is_wrong_in_a_generated_source() -> None:
         "car-switching-loops",
         "dop853-loops",
         "dop853-switching-loops",
+        "dop853-car-switching-loops",
         "composite",
         "cars",
         "switching",

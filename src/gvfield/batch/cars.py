@@ -30,17 +30,22 @@ from ..kernels.parts import structure_hash
 from ..kernels.shared import module_source
 from ..kernels.source import joined, numbered, numbered_matrix
 from ..simulation import laws
+from ..simulation.dop853_tableau import N_STAGES
+from .dop853 import adaptive_head, advance_source, first_step_source, partial_source, trial_source
 from .functions import FLOAT, INT, MATRIX, VECTOR, compiled_loop
 from .loops import (
     INLINE_JIT,
     OUTPUT_TYPES,
     BatchKernels,
     bind,
+    counts_type,
     loop_source,
     rk4_combine,
     rk4_stages,
     row_load,
     row_store,
+    scheme_pieces,
+    scheme_types,
     structure_functions,
 )
 from .switching import SWITCHING_OUTPUT_TYPES, switching_module_source, switching_source
@@ -60,13 +65,13 @@ _CAR_LOOP = '''
 
 @numba.njit(cache=True, error_model="numpy")
 def _car_entry(derivs, obstacles, {s}, t, h, p, robot, q, j, c):
-    """Bisection on τ in (0, h] for φ_j(RK4 step of length τ) = c_j: the entry time and state."""
+    """Bisection on τ in (0, h] for φ_j({scheme} step of length τ) = c_j: the entry time and state."""
     values = np.empty(c.shape[0])
     low, high = 0.0, h
     {ys} = {s}
     for _ in range(60):
         mid = 0.5 * (low + high)
-        {zs}, _fl, _nm, _turn = _rk4_car(derivs, {s}, t, mid, p, robot)
+        {zs}, _fl, _nm, _turn = {car_step}(derivs, {s}, t, mid, p, robot)
         obstacles({zx}, t + mid, q, values)
         if values[j] <= c[j]:
             high, {ys} = mid, {zs}
@@ -76,9 +81,9 @@ def _car_entry(derivs, obstacles, {s}, t, h, p, robot, q, j, c):
 
 
 def _car_loop(
-    derivs, obstacles, after, X0, t0, h, steps, p, q, c, robot, tp,
+    derivs, obstacles, after, X0, {scheme_args}, p, q, c, robot, tp,
     final, stop, status, clearance, reactive, path_error, decreasing, track,
-):
+{counts}):
     m = c.shape[0]
     for i in range(X0.shape[0]):
         {s}, t = {load}, t0
@@ -88,9 +93,7 @@ def _car_loop(
         error, dist, {u} = after({x}, t, q, tp[2], previous)
         _begin_figures(c, clearance, reactive, i, previous)
         _track_start(dist, {u}, t, tp, _inside(previous), tr)
-        code, monotone = 0, True
-        for _ in range(steps):
-            {ys}, fl, norm, turn = _rk4_car(derivs, {s}, t, h, p, robot)
+{head}
             if fl != 0 or norm <= 1e-6 or turn * h > 0.5:
                 # undefined, or a heading rate no step resolves (the field nearly vanishes), or diverged
                 code = 4 if fl & 6 and not fl & 1 else 1
@@ -108,7 +111,7 @@ def _car_loop(
             previous[:] = current
         {store}
         stop[i], status[i], path_error[i], decreasing[i] = t, code, error, monotone
-        _track_end(t, tr, track, i)
+        _track_end(t, tr, track, i){finish}
 '''
 
 #: Per dimension: the compiled law of :mod:`gvfield.simulation.laws`, what it returns, the rates it gives
@@ -165,9 +168,66 @@ def _car_names(n: int) -> dict[str, str]:
     }  # fmt: skip
 
 
-def _car_source(n: int) -> str:
+_RK4_HEADS = (
+    "        code, monotone = 0, True\n        for _ in range(steps):\n"
+    "            {ys}, fl, norm, turn = _rk4_car(derivs, {s}, t, h, p, robot)",
+    "        code, monotone = 0, True\n        count, last, shortest, two = 0, -1.0, np.inf, 0.0\n"
+    "        t_end = t0 + steps * h\n        while t < t_end - 1e-12 * max(1.0, t_end):\n"
+    "            step = min(h, t_end - t)\n"
+    "            {ys}, fl, norm, turn = _rk4_car_mode("
+    "derivs, mode_derivs, {s}, t, step, p, q, sw, robot, mode)",
+)
+#: The car's DOP853 functions of the composite field and of the switching modes: (prefix, functions,
+#: the arguments after the step, the stage's call).
+_DOP853_KINDS = (
+    ("_dop_car", "derivs", "p, robot", "_rate(derivs, {state}, {t}, p, robot)"),
+    ("_dop_car_mode", "derivs, mode_derivs", "p, q, sw, robot, mode",
+     "_rate_mode(derivs, mode_derivs, {state}, {t}, p, q, sw, robot, mode)"),
+)  # fmt: skip
+
+
+def _dop853_car_source(n: int, switching: bool) -> str:
+    """The car's DOP853 functions (:mod:`gvfield.batch.dop853`): ``{prefix}_trial``, the bisection's
+    ``{prefix}``, ``{prefix}_first`` and ``{prefix}_advance``, on the field (``_dop_car``) or in a mode
+    (``_dop_car_mode``). A stage where ‖(χ_x, χ_y)‖ ≤ 1e-6 is singular; a trial step over which the heading
+    turns by more than 0.5 rad at some stage is rejected (the step shrinks until it resolves the turn)."""
+    prefix, functions, args, call = _DOP853_KINDS[switching]
+    state = [*numbered("x", n), "th"]
+    norms = f"min({joined([f'n{k}' for k in range(N_STAGES)])})"
+    turns = f"max({joined([f'abs(k{k}_{n})' for k in range(N_STAGES)])})"
+    checks = (f"nrm, turn = {norms}, {turns}", "if nrm <= 1e-6:", "    fl = fl | 1", "if turn * h > 0.5:")
+    checks += ("    err = np.inf",)
+    return "\n\n".join([
+        trial_source(f"{prefix}_trial", functions, state, args, call, "f{k}, n{k}", "nrm, turn", checks),
+        partial_source(prefix, f"{prefix}_trial", functions, state, args, 2),
+        first_step_source(f"{prefix}_first", functions, state, args, call, "_f{k}, _n{k}"),
+        advance_source(f"{prefix}_advance", f"{prefix}_trial", functions, state, args, ["norm", "turn"]),
+    ])  # fmt: skip
+
+
+def _car_pieces(n: int, method: str, switching: bool) -> dict[str, str]:
+    """The scheme's pieces of a car loop template (:func:`~gvfield.batch.loops.scheme_pieces`), its head
+    and the names of its partial steps."""
+    names = _car_names(n)
+    pieces = scheme_pieces(method, "step" if switching else "h")
+    if method == "rk4":
+        pieces |= {"car_step": "_rk4_car", "car_mode_step": "_rk4_car_mode"}
+        pieces["head"] = _RK4_HEADS[switching].format(**names)
+        return pieces
+    prefix, functions, args, _call = _DOP853_KINDS[switching]
+    first = f"{prefix}_first({functions}, {names['s']}, t, t_end, {args}, tol)"
+    advance = f"{prefix}_advance({functions}, {names['s']}, t, h_abs, t_end, {args}, tol)"
+    head = "        code, monotone = 0, True\n"
+    if switching:
+        head += "        count, last, shortest, two = 0, -1.0, np.inf, 0.0\n"
+    head += adaptive_head(first, advance, f"{names['ys']}, fl, norm, turn", "step" if switching else "h")
+    return pieces | {"car_step": "_dop_car", "car_mode_step": "_dop_car_mode", "head": head}
+
+
+def _car_source(n: int, method: str = "rk4") -> str:
     """The batch loop of the car on a field in ℝⁿ (state (x0, …, x{n-1}, θ)): ``_car_loop``."""
-    return _rate_source(n) + _rk4_car_source(n) + _CAR_LOOP.format(**_car_names(n))
+    step = _rk4_car_source(n) if method == "rk4" else "\n\n" + _dop853_car_source(n, False)
+    return _rate_source(n) + step + _CAR_LOOP.format(**_car_names(n), **_car_pieces(n, method, False))
 
 
 _SWITCHING_CAR_LOOP = '''
@@ -181,7 +241,7 @@ def _car_event(
     {ys} = {s}
     for _ in range(60):
         mid = 0.5 * (low + high)
-        {zs}, _fl, _nm, _turn = _rk4_car_mode(derivs, mode_derivs, {s}, t, mid, p, q, sw, robot, mode)
+        {zs}, _fl, _nm, _turn = {car_mode_step}(derivs, mode_derivs, {s}, t, mid, p, q, sw, robot, mode)
         obstacles({zx}, t + mid, q, values)
         if kind == 1:
             hit = values[j] <= c[j]
@@ -198,9 +258,9 @@ def _car_event(
 
 def _car_switching_loop(
     derivs, obstacles, residual, tangent, after, mode_derivs,
-    X0, t0, h, steps, p, q, sw, band, exits, c, robot, tp,
+    X0, {scheme_args}, p, q, sw, band, exits, c, robot, tp,
     final, stop, status, clearance, reactive, path_error, decreasing, switches, dwell, in_mode2, track,
-):
+{counts}):
     m = c.shape[0]
     for i in range(X0.shape[0]):
         {s}, t = {load}, t0
@@ -211,12 +271,7 @@ def _car_switching_loop(
         _begin_figures(c, clearance, reactive, i, previous)
         mode = in_band(previous, band)
         _track_start(dist, {u}, t, tp, mode >= 0 or _inside(previous), tr)
-        code, monotone = 0, True
-        count, last, shortest, two = 0, -1.0, np.inf, 0.0
-        t_end = t0 + steps * h
-        while t < t_end - 1e-12 * max(1.0, t_end):
-            step = min(h, t_end - t)
-            {ys}, fl, norm, turn = _rk4_car_mode(derivs, mode_derivs, {s}, t, step, p, q, sw, robot, mode)
+{head}
             if fl != 0 or norm <= 1e-6 or turn * step > 0.5:
                 code = 4 if fl & 6 and not fl & 1 else 1
                 break
@@ -228,7 +283,7 @@ def _car_switching_loop(
                 target = -1 if in_exit({yx}, current[mode], mode, exits) else -2
                 frac = _exit_on_chord({x}, {yx}, mode, exits) if target == -2 else -1.0
                 if frac > 0.0:  # through a ball within the step: its end in the ball, if it is
-                    {zs}, bad, _nz, _tz = _rk4_car_mode(
+                    {zs}, bad, _nz, _tz = {car_mode_step}(
                         derivs, mode_derivs, {s}, t, frac * step, p, q, sw, robot, mode
                     )
                     obstacles({zx}, t + frac * step, q, current)
@@ -273,7 +328,7 @@ def _car_switching_loop(
         {store}
         stop[i], status[i], path_error[i], decreasing[i] = t, code, error, monotone
         switches[i], dwell[i], in_mode2[i] = count, shortest, two
-        _track_end(t, tr, track, i)
+        _track_end(t, tr, track, i){finish}
 '''
 
 
@@ -296,12 +351,16 @@ def _rate_mode_source(n: int) -> str:
     )
 
 
-def _switching_car_source(n: int) -> str:
+def _switching_car_source(n: int, method: str = "rk4") -> str:
     """The batch loop of the car on a switching field in ℝⁿ: ``_car_switching_loop``."""
-    call = "_rate_mode(derivs, mode_derivs, {state}, {t}, p, q, sw, robot, mode)"
-    functions = "derivs, mode_derivs"
-    mode = _rk4_car_source(n, "_rk4_car_mode", call, functions, ", q, sw, robot, mode")
-    return _rate_mode_source(n) + mode + "\n" + _SWITCHING_CAR_LOOP.format(**_car_names(n))
+    if method == "rk4":
+        call = "_rate_mode(derivs, mode_derivs, {state}, {t}, p, q, sw, robot, mode)"
+        functions = "derivs, mode_derivs"
+        step = _rk4_car_source(n, "_rk4_car_mode", call, functions, ", q, sw, robot, mode")
+    else:
+        step = "\n\n" + _dop853_car_source(n, True)
+    loop = _SWITCHING_CAR_LOOP.format(**_car_names(n), **_car_pieces(n, method, True))
+    return _rate_mode_source(n) + step + "\n" + loop
 
 
 def _laws_hash() -> str:
@@ -310,25 +369,27 @@ def _laws_hash() -> str:
     return structure_hash(inspect.getsource(laws))
 
 
-def car_loop_source(n: int, switching: bool = False) -> str:
+def car_loop_source(n: int, switching: bool = False, method: str = "rk4") -> str:
     """The source of the car loop module in ℝⁿ (every structure's; the unicycle in ℝ², the 3D Dubins car in
     ℝ³): :func:`~gvfield.batch.loops.loop_source` and the car's loop ``_car_loop``, or with ``switching``
     the automaton (:func:`~gvfield.batch.switching.switching_source`) and ``_car_switching_loop``, after
-    the imports of the car's law (:mod:`gvfield.simulation.laws`, whose hash the header carries)."""
+    the imports of the car's law (:mod:`gvfield.simulation.laws`, whose hash the header carries), for the
+    scheme ``method``."""
     what = " (switching)" if switching else ""
+    what += "" if method == "rk4" else f" ({method})"
     header = (
         f"# Generated by gvfield.batch.cars{what}: the car loops in R^{n}; do not edit. Laws {_laws_hash()}."
     )
-    pieces = (
-        [loop_source(n), switching_source(n), _switching_car_source(n)] if switching else [loop_source(n)]
-    )
-    return module_source([*pieces, _car_source(n)], [laws], header)
+    pieces = [loop_source(n, method)]
+    if switching:
+        pieces += [switching_source(n, method), _switching_car_source(n, method)]
+    return module_source([*pieces, _car_source(n, method)], [laws], header)
 
 
 @functools.cache
-def car_loop_module(n: int, switching: bool = False) -> ModuleType:
+def car_loop_module(n: int, switching: bool = False, method: str = "rk4") -> ModuleType:
     """The module of :func:`car_loop_source` (imported; nothing compiled)."""
-    return load_module(car_loop_source(n, switching))
+    return load_module(car_loop_source(n, switching, method))
 
 
 #: The structure's functions the car loops take, in order (``_car_switching_loop``: :data:`SWITCHING_CAR`).
@@ -338,40 +399,42 @@ SWITCHING_CAR = (
     "perturbed_derivatives",
 )  # fmt: skip
 #: The types of the arguments after the starts: t0, h, steps, p, q, c, robot, tp (the switching loop:
-#: t0, h, steps, p, q, sw, band, exits, c, robot, tp).
+#: t0, h, steps, p, q, sw, band, exits, c, robot, tp); with DOP853 t0, t_end, tol for t0, h, steps.
 _CAR_ARGS = (FLOAT, FLOAT, INT, VECTOR, VECTOR, VECTOR, VECTOR, VECTOR)
 _SWITCHING_ARGS = (FLOAT, FLOAT, INT, VECTOR, VECTOR, MATRIX, MATRIX, MATRIX, VECTOR, VECTOR, VECTOR)
+_ADAPTIVE = (FLOAT, FLOAT, VECTOR)
 
 
 @functools.cache
-def car_loop(n: int, switching: bool = False) -> Any:
+def car_loop(n: int, switching: bool = False, method: str = "rk4") -> Any:
     """``_car_loop(derivs, obstacles, after, X0, t0, h, steps, p, q, c, robot, tp, final,
     stop, status, clearance, reactive, path_error, decreasing, track)`` in ℝⁿ, or with ``switching``
     ``_car_switching_loop(derivs, obstacles, residual, tangent, after, mode_derivs, X0, t0, h, steps, p,
-    q, sw, band, exits, c, robot, tp, <the outputs of the switching loop>)``: compiled once (cached)."""
+    q, sw, band, exits, c, robot, tp, <the outputs of the switching loop>)``: compiled once (cached); with
+    ``method="dop853"`` ``t0, t_end, tol`` for ``t0, h, steps`` and the output ``counts`` last."""
+    module, counts = car_loop_module(n, switching, method), counts_type(method)
     if switching:
-        signature = (
-            *structure_functions(n, SWITCHING_CAR),
-            MATRIX,
-            *_SWITCHING_ARGS,
-            *SWITCHING_OUTPUT_TYPES,
-        )
-        return compiled_loop(car_loop_module(n, True), "_car_switching_loop", signature)
-    signature = (*structure_functions(n, CAR_FUNCTIONS), MATRIX, *_CAR_ARGS, *OUTPUT_TYPES)
-    return compiled_loop(car_loop_module(n), "_car_loop", signature)
+        args = scheme_types(method, _SWITCHING_ARGS, (*_ADAPTIVE, *_SWITCHING_ARGS[3:]))
+        functions = structure_functions(n, SWITCHING_CAR)
+        signature = (*functions, MATRIX, *args, *SWITCHING_OUTPUT_TYPES, *counts)
+        return compiled_loop(module, "_car_switching_loop", signature)
+    args = scheme_types(method, _CAR_ARGS, (*_ADAPTIVE, *_CAR_ARGS[3:]))
+    signature = (*structure_functions(n, CAR_FUNCTIONS), MATRIX, *args, *OUTPUT_TYPES, *counts)
+    return compiled_loop(module, "_car_loop", signature)
 
 
-def switching_car_module(system: Any) -> tuple[BatchKernels, np.ndarray, np.ndarray]:
+def switching_car_module(system: Any, method: str = "rk4") -> tuple[BatchKernels, np.ndarray, np.ndarray]:
     """The :class:`~gvfield.batch.loops.BatchKernels` of cars on a switching field (the loop
     ``_car_switching_loop``: the unicycle in ℝ², the 3D Dubins car in ℝ³), its ``q`` and ``sw``."""
     source, q, sw = switching_module_source(system)
     values, n = load_module(source), system.dim
     owners = {"point_derivatives": system.composite.compiled.point_derivatives, **vars(values)}
     functions = bind(n, owners, SWITCHING_CAR)
-    return BatchKernels(values, car_loop_module(n, True), car_loop(n, True), functions), q, sw
+    loops, loop = car_loop_module(n, True, method), car_loop(n, True, method)
+    return BatchKernels(values, loops, loop, functions), q, sw
 
 
-def car_module(field: Any, compiled: Any = None) -> tuple[BatchKernels, np.ndarray]:
+def car_module(field: Any, compiled: Any = None, method: str = "rk4") -> tuple[BatchKernels, np.ndarray]:
     """The :class:`~gvfield.batch.loops.BatchKernels` of the car on a composite field — or on the kernels
     ``compiled`` of a baseline wrapping it (their ``point_derivatives``) — and its ``q``: the unicycle on a
     planar field, the 3D Dubins car in ℝ³ (the loop ``_car_loop``)."""
@@ -379,4 +442,5 @@ def car_module(field: Any, compiled: Any = None) -> tuple[BatchKernels, np.ndarr
     values, q = values_module(field)
     owners = {"point_derivatives": compiled.point_derivatives, **vars(values)}
     functions = bind(field.dim, owners, CAR_FUNCTIONS)
-    return BatchKernels(values, car_loop_module(field.dim), car_loop(field.dim), functions), q
+    loops, loop = car_loop_module(field.dim, False, method), car_loop(field.dim, False, method)
+    return BatchKernels(values, loops, loop, functions), q

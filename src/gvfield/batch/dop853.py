@@ -67,18 +67,18 @@ def stage_lines(state: list[str], call: str, outputs: str) -> list[str]:
 
 
 def _error_lines(state: list[str]) -> list[str]:
-    """``err``: scipy's DOP853 error norm of the step x → y (``rtol``, ``atol``, ``h`` in scope)."""
+    """``err``: scipy's DOP853 error norm of the step x → y (``rtol``, ``atol``, ``h`` in scope; the names
+    ``sc{i}``, ``e5_{i}``, ``e3_{i}``, ``err5``, ``err3``, which no stage output may take)."""
     n = len(state)
     lines = []
     for i, v in enumerate(state):
         lines.append(f"    sc{i} = atol + max(abs({v}), abs(y{i})) * rtol")
         lines.append(f"    e5_{i} = ({_weighted(E5, range(N_STAGES + 1), i)}) / sc{i}")
         lines.append(f"    e3_{i} = ({_weighted(E3, range(N_STAGES + 1), i)}) / sc{i}")
-    lines.append(f"    n5 = {' + '.join(f'e5_{i} * e5_{i}' for i in range(n))}")
-    lines.append(f"    n3 = {' + '.join(f'e3_{i} * e3_{i}' for i in range(n))}")
-    lines.append(
-        f"    err = 0.0 if n5 == 0.0 and n3 == 0.0 else abs(h) * n5 / math.sqrt((n5 + 0.01 * n3) * {n})"
-    )
+    lines.append(f"    err5 = {' + '.join(f'e5_{i} * e5_{i}' for i in range(n))}")
+    lines.append(f"    err3 = {' + '.join(f'e3_{i} * e3_{i}' for i in range(n))}")
+    zero = "err5 == 0.0 and err3 == 0.0"
+    lines.append(f"    err = 0.0 if {zero} else abs(h) * err5 / math.sqrt((err5 + 0.01 * err3) * {n})")
     return lines
 
 

@@ -50,10 +50,6 @@ def _velocity_field(system: Any) -> tuple[CompositeField, Any] | None:
     return None
 
 
-#: The methods of the car loops (DOP853 for the cars: not yet).
-CAR_METHODS = ("rk4",)
-
-
 def _check(field: Any, x0: Any, t_final: Any, dt: Any, robot: Any) -> tuple[np.ndarray, int, float]:
     """Validated starts, the number of steps and the step that divides t_final."""
     if not isinstance(field, CompositeField | SwitchingField | Baseline):
@@ -212,12 +208,10 @@ def _kernel(
     (``outputs``: the arrays by name)."""
     single = _velocity_field(system)
     cars = isinstance(robot, Unicycle | Dubins3D)
-    if cars and scheme.method not in CAR_METHODS:
-        raise ParameterError("method", f"one of {CAR_METHODS} for a car", scheme.method)
     if cars and single is None:
         return _switching_car_kernel(system, robot, scheme, c, tp)
     if cars:
-        kernels, q = car_module(*single)
+        kernels, q = car_module(*single, method=scheme.method)
         args = (*scheme.timing, writable(single[1].params), writable(q), writable(c), _turn_law(robot), tp)
         return _runner(kernels, args, scheme.outputs(_OUTPUTS))
     if single is not None:
@@ -258,6 +252,6 @@ def _switching_car_kernel(
     system: Any, robot: Unicycle | Dubins3D, scheme: Scheme, c: np.ndarray, tp: np.ndarray
 ) -> Any:
     """``run(starts, outputs)`` for cars on a switching field (the unicycle in ℝ², the 3D car in ℝ³)."""
-    kernels, q, sw = switching_car_module(system)
+    kernels, q, sw = switching_car_module(system, scheme.method)
     args = (*scheme.timing, *_switching_numbers(system, q, sw), writable(c), _turn_law(robot), tp)
     return _runner(kernels, args, scheme.outputs(_SWITCHING_OUTPUTS))
