@@ -24,9 +24,9 @@ How the compiled statuses map to the stepper's ends:
   ``MAX_STEPS`` → ``"max_steps"``;
 - ``STOPPED`` (the right-hand side met a singular point of the field) → ``"stopped"``, with the (t, y) of
   that evaluation in ``Segment.stop`` (the stepper raises from the right-hand side there);
-- ``STEP_TOO_SMALL`` and ``NONFINITE`` → ``"failed"`` with scipy's message. Where the field is not finite
-  the compiled path rejects the step (scipy's rule for a NaN error estimate) and ends ``"failed"``; the
-  Python path raises the field's :class:`~gvfield.errors.EvaluationError` from ``field.at`` instead.
+- ``STEP_TOO_SMALL`` → ``"failed"`` with scipy's message, ``NONFINITE`` → ``"nonfinite"``: where the field
+  is not finite both paths reject the trial step (scipy's rule for a NaN error estimate) and end
+  ``"nonfinite"`` once the step underflows.
 """
 
 from __future__ import annotations
@@ -58,7 +58,7 @@ _ENDS = {
     SegmentEnd.EVENT: "event",
     SegmentEnd.MAX_STEPS: "max_steps",
     SegmentEnd.STEP_TOO_SMALL: "failed",
-    SegmentEnd.NONFINITE: "failed",
+    SegmentEnd.NONFINITE: "nonfinite",
     SegmentEnd.STOPPED: "stopped",
 }
 
@@ -169,6 +169,8 @@ def integrate_compiled(
         segment.message = f"{result.steps} steps"
     elif segment.end == "failed":
         segment.message = TOO_SMALL_STEP
+    elif segment.end == "nonfinite":
+        segment.message = f"{TOO_SMALL_STEP} (the field is not finite there)"
     elif result.status == SegmentEnd.STOPPED:
         segment.stop = (result.stop_t, np.array(result.stop_y))
     return segment

@@ -221,9 +221,9 @@ def simulate(
         (``Trajectory.engine`` says which).
         ``"python"``: scipy's DOP853 stepped from Python (:mod:`gvfield.simulation.stepper`), the reference.
         Both take the same steps to rounding (scipy sums the stages with BLAS, so long runs drift apart
-        within the tolerances) and locate the same events. Where the field is not finite the compiled core
-        ends with ``max_steps`` ("the solver failed"), the Python stepper raises the field's
-        ``EvaluationError``.
+        within the tolerances) and locate the same events. Neither raises where the field is not finite
+        (outside its domain, or a stage that overflows): the trial step is rejected and retried shorter,
+        and where it cannot be shortened further the run ends ``diverged``, with the trajectory so far.
 
     Returns
     -------
@@ -272,6 +272,8 @@ def _integrate(run: _Run, state: np.ndarray, t_end: float, mode: Mode) -> tuple[
             )
         if segment.end == "failed":
             return _failed(run, segment, mode)
+        if segment.end == "nonfinite":
+            return _diverged(run, segment)
         crossing = segment.crossings[-1]
         t, state = crossing.t, crossing.y
         if isinstance(crossing.event.label, Guard):
@@ -338,6 +340,17 @@ def _failed(run: _Run, segment: Segment, mode: Mode) -> tuple[Status, str]:
     where = np.round(position, 6).tolist()
     message = f"the solver failed at t = {t:.6g} at {where}: {segment.message}; try a larger rtol"
     return Status.MAX_STEPS, message
+
+
+def _diverged(run: _Run, segment: Segment) -> tuple[Status, str]:
+    """The field stopped being finite ahead of the last accepted state: the trial steps were rejected
+    until the step underflowed."""
+    t, state = segment.times[-1], segment.states[-1]
+    where = np.round(run.robot.position(state), 6).tolist()
+    return Status.DIVERGED, (
+        f"the field stopped being finite after t = {t:.6g} at {where}: {segment.message}; the trajectory "
+        "ends there (a field outside its domain, or one so steep that every step leaves the finite numbers)"
+    )
 
 
 def _vanished(run: _Run, t: float, position: np.ndarray, speed: float) -> tuple[Status, str]:

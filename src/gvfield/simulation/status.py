@@ -29,10 +29,13 @@ class Status(StrEnum):
         Completed, but stopped moving: the speed stayed below the stall speed for the stall time (a
         deadlock at a stable equilibrium).
     MAX_STEPS
-        The adaptive integrator ran out of steps or segments (:func:`~gvfield.simulate` only).
+        The adaptive integrator ran out of steps or segments, or its step fell below the spacing of t
+        where the field is finite (a stiff field; :func:`~gvfield.simulate` only).
     DIVERGED
-        The fixed-step integration produced a non-finite state (:func:`~gvfield.simulate_batch` only:
-        the step is too long for the field).
+        The field stopped being finite along the trajectory: in :func:`~gvfield.simulate` every trial step
+        into where the field (or a stage's state) is not finite was rejected until the step fell below the
+        spacing of t; in :func:`~gvfield.simulate_batch` the fixed-step integration produced a non-finite
+        state (the step is too long for the field). The trajectory so far is kept.
     """
 
     COMPLETED = "completed"
@@ -46,7 +49,7 @@ class Status(StrEnum):
 #: The statuses :func:`~gvfield.simulate` can end with, in the order of its docs.
 STATUSES = (
     Status.COMPLETED, Status.REACHED_SINGULAR_SET, Status.ENTERED_REPULSIVE_AREA, Status.STALLED,
-    Status.MAX_STEPS,
+    Status.MAX_STEPS, Status.DIVERGED,
 )  # fmt: skip
 #: The statuses of :func:`~gvfield.simulate_batch`; a kernel writes the index of its status in this tuple.
 BATCH_STATUSES = (

@@ -8,6 +8,15 @@ condition holds ends the segment at its zero; one whose condition fails is only 
 
 An event whose function is (within 1e-12 of) zero at the segment's start — the segment restarts at a
 located event — is armed only once its function has left zero, so it is not found again there.
+
+Nothing is lost to an exception from the field: a trial stage at a non-finite state, or where the
+right-hand side is not finite or raises :class:`~gvfield.errors.EvaluationError` (outside the field's
+domain), gets a NaN derivative, which makes scipy reject the trial step and retry it shorter (the factor
+0.2 of a NaN error estimate), as the compiled core does. When the step then falls below the spacing of t
+the segment ends ``"nonfinite"``, with the steps accepted so far. (scipy accepts a step whose last stage
+f(t + h, y_new) alone is not finite, since that stage has no weight in the error estimate; the next step
+then fails, so the segment ends at y_new.) An event function that raises ``EvaluationError`` at an
+accepted step ends the segment ``"nonfinite"`` too.
 """
 
 from __future__ import annotations
@@ -19,9 +28,13 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import EvaluationError
+
 __all__ = ["Crossing", "EventFunction", "Segment", "integrate_segment"]
 
 
+#: scipy's message when the step falls below its smallest.
+_TOO_SMALL_STEP = "Required step size is less than spacing between numbers."
 #: |g| at or below this at a segment's start counts as "on the event" (a restart at a located zero).
 _AT_ZERO = 1e-12
 
@@ -59,7 +72,7 @@ class Segment:
     times: list = field(default_factory=list)
     states: list = field(default_factory=list)
     crossings: list = field(default_factory=list)
-    end: str = "running"  # "t_end", "event", "max_steps", "failed", "stopped"
+    end: str = "running"  # "t_end", "event", "max_steps", "failed", "nonfinite", "stopped"
     message: str = ""
     steps: int = 0
     stop: tuple | None = None  # "stopped" by the compiled core: (t, y) where the right-hand side stopped
@@ -120,30 +133,41 @@ def integrate_segment(
     """Integrate from ``(t0, y0)`` until ``t_end``, a firing terminal event, or ``options['max_steps']``.
 
     ``options``: ``rtol``, ``atol``, ``max_step``, ``max_steps``, ``output_dt``. Samples and crossings
-    are appended to ``segment`` as they are accepted, so an exception raised by ``fun`` leaves the
-    samples so far in it. ``restart``: the segment starts at a located event, so events at zero there
+    are appended to ``segment`` as they are accepted (an exception other than the field's
+    ``EvaluationError``, such as the simulator's stop at a singular point, leaves the samples so far in
+    it). ``restart``: the segment starts at a located event, so events at zero there
     are not armed yet (at the first segment every event is armed).
     """
     from scipy.integrate import DOP853
 
     segment.times.append(t0)
     segment.states.append(np.array(y0, dtype=float))
+    guarded = _Guarded(fun)
+    if not np.all(np.isfinite(guarded(t0, np.asarray(y0, dtype=float)))):
+        segment.end, segment.message = "nonfinite", f"not finite at the start: {guarded.why}"
+        return segment
     solver = DOP853(
-        fun, t0, y0, t_end, rtol=options["rtol"], atol=options["atol"], max_step=options["max_step"]
+        guarded, t0, y0, t_end, rtol=options["rtol"], atol=options["atol"], max_step=options["max_step"]
     )
-    previous = [e.function(t0, y0) for e in events]
+    previous = _event_values(events, t0, y0, segment)
+    if previous is None:
+        return segment
     armed = [abs(value) > _AT_ZERO or not restart for value in previous]
     while solver.status == "running":
         if segment.steps >= options["max_steps"]:
             segment.end, segment.message = "max_steps", f"{segment.steps} steps"
             return segment
-        message = solver.step()
+        guarded.why = ""
+        message = _step(solver)
         segment.steps += 1
         if solver.status == "failed":
-            segment.end, segment.message = "failed", str(message)
+            segment.end = "nonfinite" if guarded.why else "failed"
+            segment.message = f"{message} ({guarded.why})" if guarded.why else str(message)
             return segment
         interpolant = solver.dense_output()
-        current = [e.function(solver.t, solver.y) for e in events]
+        current = _event_values(events, solver.t, solver.y, segment)
+        if current is None:
+            return segment
         stop = _step_events(segment, events, previous, current, armed, interpolant, solver.t_old, solver.t)
         end_time = stop.t if stop is not None else solver.t
         for t in _samples(solver.t_old, end_time, options["output_dt"]):
@@ -159,6 +183,65 @@ def integrate_segment(
         previous = current
     segment.end = "t_end"
     return segment
+
+
+def _step(solver: Any) -> str | None:
+    """``solver.step()``, with a step whose last stage f(t + h, y_new) is not finite rejected: the solver is
+    put back at the step's start (its ``t``, ``y``, ``f``) with the step shortened by the factor 0.2 of a
+    rejection, and stepped again — so that, as in the compiled core, no accepted step ends where the
+    field is not finite (its dense output would not be either). Relies on the fields ``t``, ``y``, ``f``
+    and ``h_abs`` of scipy's ``RungeKutta`` solvers (scipy 1.17)."""
+    while True:
+        t, y, f = solver.t, solver.y, solver.f
+        message = solver.step()
+        if solver.status == "failed" or np.all(np.isfinite(solver.f)):
+            return message
+        step = abs(solver.t - t)
+        solver.t, solver.y, solver.f, solver.status = t, y, f, "running"
+        if step <= 20.0 * abs(np.spacing(t)):  # scipy's smallest step is 10 spacings: no shorter one to try
+            solver.status = "failed"
+            return _TOO_SMALL_STEP
+        solver.h_abs = 0.2 * step
+
+
+class _Guarded:
+    """The right-hand side ``fun(t, y)``, with NaN where it cannot be evaluated: at a non-finite y, where it
+    raises :class:`~gvfield.errors.EvaluationError`, or where its value is not finite (``why``: the last
+    such case since it was cleared)."""
+
+    def __init__(self, fun: Callable[[float, np.ndarray], np.ndarray]) -> None:
+        self.fun, self.why = fun, ""
+
+    def __call__(self, t: float, y: np.ndarray) -> np.ndarray:
+        if not np.all(np.isfinite(y)):
+            self.why = f"a trial stage left the finite numbers at t = {t:.6g}"
+            return np.full(np.shape(y), np.nan)
+        try:
+            with np.errstate(all="ignore"):
+                value = np.asarray(self.fun(t, y), dtype=float)
+        except EvaluationError as error:
+            self.why = str(error)
+            return np.full(np.shape(y), np.nan)
+        if not np.all(np.isfinite(value)):
+            self.why = f"the field is not finite at t = {t:.6g}, ξ = {np.round(y, 6).tolist()}"
+            return np.full(np.shape(y), np.nan)
+        return value
+
+
+def _event_values(events: list[EventFunction], t: float, y: np.ndarray, segment: Segment) -> list | None:
+    """g_k(t, y) of every event at an accepted state; None (the segment ended ``"nonfinite"``) where one
+    cannot be evaluated."""
+    try:
+        with np.errstate(all="ignore"):
+            values = [float(e.function(t, y)) for e in events]
+    except EvaluationError as error:
+        segment.end, segment.message = "nonfinite", f"an event function failed at t = {t:.6g}: {error}"
+        return None
+    if not all(math.isfinite(v) for v in values):
+        where = np.round(np.asarray(y, dtype=float), 6).tolist()
+        segment.end, segment.message = "nonfinite", f"an event function is not finite at t = {t:.6g}, {where}"
+        return None
+    return values
 
 
 def _step_events(
