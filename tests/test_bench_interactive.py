@@ -160,9 +160,16 @@ def test_the_largest_step_is_the_largest_candidate_within_the_bound_tried_from_t
     assert largest_step(errors.__getitem__, errors, 0.05) is None  # none within the bound
 
 
-def _found(step, step_error, loop_error=4.7e-6) -> dict:
-    """What batch_accuracy returns, made up: the loop 300 ms a trajectory, the batch 10 ms at dt 0.002."""
-    return {
+def _found(step, step_error, loop_error=4.7e-6, rtol=1e-8, dop_error=3e-6) -> dict:
+    """What batch_accuracy returns, made up: the loop 300 ms a trajectory, the batch 10 ms at dt 0.002,
+    RK4 3 ms at its equal-accuracy dt, DOP853 1 ms at its rtol."""
+    dop = {
+        "dop_rtol": rtol, "dop_equal": rtol is not None, "dop_tried": [[1e-6, 2e-4], [1e-8, dop_error]],
+        "dop_s": 1.0, "per_dop_s": 0.001, "dop_ratio": 300.0, "dop_error_max": dop_error,
+        "dop_error_median": 1e-7, "dop_completed": 1000, "dop_steps": 1500.0, "dop_rejected": 300.0,
+        "dop_status_changes": 0,
+    }  # fmt: skip
+    return dop | {
         "starts": 1000, "subset": 20, "per_loop_s": 0.3, "loop_error_max": loop_error,
         "loop_error_median": 1e-7, "batch_s": 10.0, "per_batch_s": 0.01, "ratio": 30.0,
         "batch_error_max": 2e-8, "batch_error_median": 1e-8, "completed": 1000, "step": step,
@@ -173,21 +180,28 @@ def _found(step, step_error, loop_error=4.7e-6) -> dict:
     }  # fmt: skip
 
 
-@pytest.mark.parametrize(("step", "step_error", "holds"), [(0.006, 4.1e-6, True), (None, 5e-6, False)])
-def test_row_8_reports_both_steps_and_equal_accuracy_only_for_a_chosen_step(
-    monkeypatch, step, step_error, holds
+@pytest.mark.parametrize(
+    ("rtol", "dop_error", "holds"), [(1e-8, 4.1e-6, True), (None, 5e-6, False), (1e-8, 5e-6, False)]
+)
+def test_row_8_reports_rk4_at_both_steps_and_dop853_meeting_the_target_only_at_equal_accuracy(
+    monkeypatch, rtol, dop_error, holds
 ) -> None:
-    monkeypatch.setattr(rows_module, "batch_accuracy", lambda *args: _found(step, step_error))
+    found = _found(0.006, 4.1e-6, rtol=rtol, dop_error=dop_error)
+    monkeypatch.setattr(rows_module, "batch_accuracy", lambda *args: found)
     rows = measure([8], Sizes.of(quick=True))
     assert [r.name for r in rows] == [line.name for line in GROUPS[8].lines]
     by_name = {r.name: r for r in rows}
     assert by_name["simulate_batch, per trajectory (dt 0.002)"].new == 10.0  # ms
     assert by_name["solve_ivp loop / batch, per trajectory (dt 0.002)"].met is None  # the old figure's line
-    equal = by_name["solve_ivp loop / batch at equal accuracy"]
-    assert (equal.old, equal.target, equal.new) == (22.0, 100.0, 100.0)
-    assert equal.condition[1] is holds and equal.met is holds  # 100x meets the target only at equal accuracy
-    assert f"equal-accuracy dt {'none' if step is None else '0.006'}" in equal.method
-    assert "0.02: 1.0e-04" in equal.method  # the candidates tried, with their errors
+    rk4 = by_name["solve_ivp loop / batch at equal accuracy"]
+    assert (rk4.old, rk4.target, rk4.new, rk4.met) == (22.0, None, 100.0, None)  # kept, without the target
+    assert by_name["simulate_batch DOP853, per trajectory (equal accuracy)"].new == 1.0  # ms
+    equal = by_name["solve_ivp loop / DOP853 batch at equal accuracy"]
+    assert (equal.old, equal.target, equal.new) == (22.0, 100.0, 300.0)
+    assert equal.condition[1] is holds and equal.met is holds  # 300x meets the target only at equal accuracy
+    assert "equal-accuracy dt 0.006" in equal.method and "0.02: 1.0e-04" in equal.method  # RK4's choice
+    assert f"at rtol {'none' if rtol is None else '1e-08'}" in equal.method
+    assert "1e-06: 2.0e-04" in equal.method  # the tolerances tried, with their errors
 
 
 def test_the_chosen_step_is_within_the_loops_error_and_its_timed_batch_has_that_error() -> None:
@@ -197,3 +211,7 @@ def test_the_chosen_step_is_within_the_loops_error_and_its_timed_batch_has_that_
     assert found["tried"][-1] == [found["step"], found["step_error_max"]]  # the full batch's error: the same
     assert found["step_error_max"] <= found["loop_error_max"] and found["equal"]
     assert found["status_changes"] == 0 and found["step_completed"] == found["completed"] == 6
+    # DOP853 at the loop's own rtol (no candidates given): the loop's error or less, the same statuses
+    assert [r for r, _ in found["dop_tried"]] == [1e-4] and found["dop_rtol"] == 1e-4
+    assert found["dop_error_max"] <= found["loop_error_max"] and found["dop_equal"]
+    assert found["dop_status_changes"] == 0 and found["dop_completed"] == 6 and found["dop_steps"] > 0

@@ -7,8 +7,9 @@
   point and per term of Simulation IV against Simulation I (the timers of :mod:`gvfield.bench.field`);
 - :func:`batch_accuracy` — ``simulate_batch`` on Simulation I against a ``solve_ivp`` loop on the compiled
   ``field.at``, with the final-state errors of both against a ``solve_ivp(rtol=1e-12)`` reference (the
-  starts of :func:`gvfield.bench.simulate.random_starts`), at a fixed step and at the largest step of a
-  list whose error is still the loop's or less (:func:`largest_step`).
+  starts of :func:`gvfield.bench.simulate.random_starts`): RK4 at a fixed step and at the largest step of
+  a list whose error is still the loop's or less (:func:`largest_step`), and the adaptive DOP853 batch
+  (``method="dop853"``) at the loosest rtol of a list whose error is the loop's or less.
 
 Each returns a mapping of plain numbers (seconds, rates, errors); :mod:`gvfield.bench.interactive` turns
 them into rows.
@@ -17,6 +18,7 @@ them into rows.
 from __future__ import annotations
 
 import inspect
+import math
 import statistics
 import time
 from collections.abc import Callable, Sequence
@@ -145,12 +147,15 @@ def _final_errors(finals: np.ndarray, reference: np.ndarray) -> np.ndarray:
     return np.linalg.norm(finals - reference, axis=-1)
 
 
-def _timed_batch(field, x0: np.ndarray, t_final: float, dt: float, reference: np.ndarray) -> dict[str, Any]:
-    """One timed ``simulate_batch`` of all the starts at step ``dt``: seconds, seconds per trajectory, the
-    final-state errors on the first ``len(reference)`` starts (largest, median), the completed
-    trajectories, and (key ``"result"``, not a plain number) the :class:`BatchResult`."""
+def _timed_batch(
+    field, x0: np.ndarray, t_final: float, dt: float, reference: np.ndarray, **options: Any
+) -> dict[str, Any]:
+    """One timed ``simulate_batch`` of all the starts at step ``dt`` (or with ``options``, e.g. DOP853's):
+    seconds, seconds per trajectory, the final-state errors on the first ``len(reference)`` starts
+    (largest, median), the completed trajectories, and (key ``"result"``, not a plain number) the
+    :class:`BatchResult`."""
     began = time.perf_counter()
-    batch = simulate_batch(field, x0, t_final, dt=dt, progress=False)
+    batch = simulate_batch(field, x0, t_final, dt=dt, progress=False, **options)
     seconds = time.perf_counter() - began
     error = _final_errors(batch.final_states[: len(reference)], reference)
     return {
@@ -171,8 +176,53 @@ def _agreement(fixed, chosen) -> dict[str, Any]:
     }
 
 
+def _dop853_options(rtol: float) -> dict[str, Any]:
+    """``simulate_batch``'s keywords of DOP853 at ``rtol`` with the solve_ivp loop's other settings: atol =
+    rtol/100 and no bound on the step (``max_step`` inf; the batch's default 0.1 bounds the sampling of its
+    figures, which row 8 does not use: it compares final states)."""
+    return {"method": "dop853", "rtol": rtol, "atol": rtol / 100, "max_step": math.inf}
+
+
+def _adaptive(
+    field, x0: np.ndarray, t_final: float, reference: np.ndarray, bound: float, tolerances: Sequence[float]
+) -> dict[str, Any]:
+    """The DOP853 batch at equal accuracy: the loosest rtol of ``tolerances`` (atol = rtol/100; tried from
+    the loosest, :func:`largest_step`) whose max final-state error on the first ``len(reference)`` starts is
+    at most ``bound``, then all the starts timed at it (at the tightest if none passes). Keys ``dop_…``: the
+    chosen rtol (None if none passed), the candidates tried ([rtol, error] pairs), the timed batch's figures
+    and its mean accepted and rejected steps per trajectory."""
+    subset = x0[: len(reference)]
+    tried: list[list[float]] = []
+
+    def error(rtol: float) -> float:
+        finals = simulate_batch(field, subset, t_final, progress=False, **_dop853_options(rtol)).final_states
+        tried.append([rtol, float(_final_errors(finals, reference).max())])
+        return tried[-1][1]
+
+    chosen = largest_step(error, tolerances, bound)
+    timed = _timed_batch(
+        field, x0, t_final, 0.1, reference, **_dop853_options(min(tolerances) if chosen is None else chosen)
+    )
+    batch = timed["result"]
+    return {
+        "dop_rtol": chosen, "dop_equal": chosen is not None and timed["error_max"] <= bound,
+        "dop_tried": tried,
+        "dop_s": timed["s"], "per_dop_s": timed["per_s"], "dop_error_max": timed["error_max"],
+        "dop_error_median": timed["error_median"], "dop_completed": timed["completed"],
+        "dop_steps": float(np.mean(batch.steps_accepted)),
+        "dop_rejected": float(np.mean(batch.steps_rejected)),
+        "result": batch,
+    }  # fmt: skip
+
+
 def batch_accuracy(
-    starts: int, t_final: float, dt: float, subset: int, rtol: float, candidates: Sequence[float]
+    starts: int,
+    t_final: float,
+    dt: float,
+    subset: int,
+    rtol: float,
+    candidates: Sequence[float],
+    tolerances: Sequence[float] = (),
 ) -> dict[str, Any]:
     """``simulate_batch`` on Simulation I (``starts`` random starts over ``t_final``) at the fixed step
     ``dt`` and at the equal-accuracy step, against a loop of ``solve_ivp(rtol, atol = rtol/100)`` on
@@ -185,11 +235,15 @@ def batch_accuracy(
     ``per_batch_s``, ``ratio`` = loop / batch per trajectory, ``batch_error_max``, ``…_median``,
     ``completed``) and for the chosen step (``step_…``), the loop's seconds per trajectory and errors, the
     errors of the candidates tried (``tried``: [dt, error] pairs) and the statuses at the chosen step
-    against those at the fixed step (:func:`_agreement`).
+    against those at the fixed step (:func:`_agreement`). With DOP853 (``method="dop853"``, keys ``dop_…``
+    of :func:`_adaptive`, ``dop_ratio`` = loop / batch per trajectory, ``dop_status_changes`` against the
+    fixed step): the loosest of ``tolerances`` (the loop's ``rtol`` if none is given) whose error is the
+    loop's or less.
     """
     field = simulation1()
     x0 = random_starts(field, starts)
-    simulate_batch(field, x0[:4], 0.1, dt=dt)  # compile (or load) the kernel first
+    simulate_batch(field, x0[:4], 0.1, dt=dt)  # compile (or load) the kernels first
+    simulate_batch(field, x0[:4], 0.1, **_dop853_options(rtol))
     chosen = x0[:subset]
     solve_ivp_final(field, chosen[0], 1.0, rtol, rtol / 100)
     began = time.perf_counter()
@@ -207,7 +261,11 @@ def batch_accuracy(
     step = largest_step(error, candidates, float(loop_error.max()))
     fixed = _timed_batch(field, x0, t_final, dt, reference)
     equal = _timed_batch(field, x0, t_final, min(candidates) if step is None else step, reference)
-    return {
+    adaptive = _adaptive(field, x0, t_final, reference, float(loop_error.max()), tuple(tolerances) or (rtol,))
+    adaptive_result = adaptive.pop("result")
+    adaptive["dop_ratio"] = loop_s / adaptive["per_dop_s"]
+    adaptive["dop_status_changes"] = int(np.sum(fixed["result"].status != adaptive_result.status))
+    return adaptive | {
         "starts": len(x0), "subset": len(chosen), "per_loop_s": loop_s,
         "loop_error_max": float(loop_error.max()), "loop_error_median": float(np.median(loop_error)),
         "batch_s": fixed["s"], "per_batch_s": fixed["per_s"], "ratio": loop_s / fixed["per_s"],

@@ -46,6 +46,9 @@ UNSEEN_SEEDS = (14, 15, 16)
 BATCH_DT, LOOP_RTOL = 0.002, 1e-8
 #: Row 8: the candidate steps of the batch at equal accuracy (the largest whose error is the loop's or less).
 BATCH_STEPS = (0.02, 0.015, 0.0125, 0.01, 0.008, 0.007, 0.006, 0.005, 0.004, 0.003, 0.002)
+#: Row 8: the candidate rtols of the DOP853 batch (atol = rtol/100; the loosest whose error is the loop's or
+#: less), around the loop's own.
+BATCH_RTOLS = (1e-6, 3e-7, 1e-7, 3e-8, 1e-8, 7e-9, 5e-9, 3e-9, 2e-9, 1e-9)
 
 
 @dataclass(frozen=True)
@@ -219,23 +222,41 @@ def _batch_method(found: dict, sizes: Sizes) -> str:
         f"error on those starts <= solve_ivp's, tried from the largest: {tried}); completed "
         f"{found['completed']} (dt {BATCH_DT:g}), {found['step_completed']} (dt {step}); statuses at dt "
         f"{step}: {found['step_statuses']}, {found['status_changes']} differ from dt {BATCH_DT:g}'s, stop "
-        f"times within {found['stop_difference']:.1e} s"
+        f"times within {found['stop_difference']:.1e} s; {_dop853_method(found)}"
+    )
+
+
+def _dop853_method(found: dict) -> str:
+    """Row 8's DOP853 part: the tolerance chosen, the candidates' errors, the steps and the statuses."""
+    rtol = "none" if found["dop_rtol"] is None else f"{found['dop_rtol']:g}"
+    tried = ", ".join(f"{r:g}: {error:.1e}" for r, error in found["dop_tried"])
+    return (
+        f"simulate_batch(method='dop853', max_step inf as solve_ivp's) at rtol {rtol} (atol rtol/100; the "
+        f"loosest candidate whose max error <= solve_ivp's, tried from the loosest: {tried}): max error "
+        f"{found['dop_error_max']:.1e}, median {found['dop_error_median']:.1e}, "
+        f"{found['dop_steps']:.0f} accepted and {found['dop_rejected']:.0f} rejected steps a trajectory "
+        f"(12 evaluations each), completed {found['dop_completed']}, {found['dop_status_changes']} statuses "
+        f"differ from dt {BATCH_DT:g}'s"
     )
 
 
 def _batch(sizes: Sizes) -> list[Figure]:
-    found = batch_accuracy(sizes.starts, sizes.batch_horizon, BATCH_DT, sizes.subset, LOOP_RTOL, BATCH_STEPS)
+    found = batch_accuracy(
+        sizes.starts, sizes.batch_horizon, BATCH_DT, sizes.subset, LOOP_RTOL, BATCH_STEPS, BATCH_RTOLS
+    )
     method = _batch_method(found, sizes)
     equal = (
-        "the batch's max final-state error <= solve_ivp(rtol=1e-8)'s",
-        found["equal"] and found["step_error_max"] <= found["loop_error_max"],
+        "the DOP853 batch's max final-state error <= solve_ivp(rtol=1e-8)'s",
+        found["dop_equal"] and found["dop_error_max"] <= found["loop_error_max"],
     )
     return [
         Figure(f"simulate_batch, total (dt {BATCH_DT:g})", found["batch_s"], method, details=found),
         Figure(f"simulate_batch, per trajectory (dt {BATCH_DT:g})", 1e3 * found["per_batch_s"], method),
         Figure(f"solve_ivp loop / batch, per trajectory (dt {BATCH_DT:g})", found["ratio"], method),
         Figure("simulate_batch, per trajectory (equal accuracy)", 1e3 * found["per_step_s"], method),
-        Figure("solve_ivp loop / batch at equal accuracy", found["step_ratio"], method, equal),
+        Figure("solve_ivp loop / batch at equal accuracy", found["step_ratio"], method),
+        Figure("simulate_batch DOP853, per trajectory (equal accuracy)", 1e3 * found["per_dop_s"], method),
+        Figure("solve_ivp loop / DOP853 batch at equal accuracy", found["dop_ratio"], method, equal),
     ]
 
 
@@ -296,15 +317,18 @@ GROUPS: dict[int, Group] = {
         _kernels,
     ),
     # simulate_batch, 1000 × 100 s, dt 0.002 | 14.4 s, 14 ms a trajectory, 22× (unequal accuracy); target
-    # ≥ 100× at equal accuracy (the old 22× is the figure the equal-accuracy line improves on)
+    # ≥ 100× at equal accuracy (the old 22× is the figure the equal-accuracy lines improve on; the target is
+    # the DOP853 batch's, RK4's equal-accuracy dt is kept beside it)
     8: Group(
-        "simulate_batch, Simulation I, 1000 starts x 100 s: dt 0.002 and the equal-accuracy dt",
+        "simulate_batch, Simulation I, 1000 starts x 100 s: RK4 (dt 0.002, equal-accuracy dt), DOP853",
         (
             Line(f"simulate_batch, total (dt {BATCH_DT:g})", "s", 14.4),
             Line(f"simulate_batch, per trajectory (dt {BATCH_DT:g})", "ms", 14.0),
             Line(f"solve_ivp loop / batch, per trajectory (dt {BATCH_DT:g})", "x", 22.0),
             Line("simulate_batch, per trajectory (equal accuracy)", "ms", None),  # the issue gives none
-            Line("solve_ivp loop / batch at equal accuracy", "x", 22.0, 100.0, True),
+            Line("solve_ivp loop / batch at equal accuracy", "x", 22.0),
+            Line("simulate_batch DOP853, per trajectory (equal accuracy)", "ms", None),
+            Line("solve_ivp loop / DOP853 batch at equal accuracy", "x", 22.0, 100.0, True),
         ),
         _batch,
     ),
