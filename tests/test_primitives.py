@@ -681,7 +681,7 @@ def test_nd_primitives_are_obstacles() -> None:
         (lambda: circle((0, 0), -2.5), "radius: must be positive; got -2.5"),
         (lambda: circle((0, 0), math.nan), "radius: must be a finite real number; got nan"),
         (lambda: circle((0, 0), math.inf), "radius: must be a finite real number; got inf"),
-        (lambda: circle((0, 0), True), "radius: must be a finite real number; got True"),
+        (lambda: circle((0, 0), True), "radius: must be a real number; got True"),
         (lambda: circle((0, 0), "r"), "radius: must be a real number; got 'r'"),
         (lambda: ellipse((0, 0, 0), (1, 1)), "center: must be a sequence of 2 numbers; got (0, 0, 0)"),
         (lambda: ellipse((0, 0), (1, 1, 1)), "axes: must be a sequence of 2 numbers; got (1, 1, 1)"),

@@ -21,13 +21,24 @@ class GvfieldError(ValueError):
 
 
 class ParameterError(GvfieldError):
-    """A parameter breaks a rule: ``"<name>: must be <rule>; got <value>"``."""
+    """A parameter breaks a rule: ``"<name>: must be <rule>; got <value>"``, on one line (the value's repr
+    with its line breaks and runs of spaces folded, cut to :data:`SHOWN` characters)."""
 
     def __init__(self, name: str, rule: str, value: object) -> None:
         self.name = name
         self.rule = rule
         self.value = value
-        super().__init__(f"{name}: must be {rule}; got {value!r}")
+        super().__init__(f"{name}: must be {rule}; got {shown(value)}")
+
+
+#: The most characters of a value that an error message shows.
+SHOWN = 200
+
+
+def shown(value: object) -> str:
+    """``repr(value)`` on one line, at most :data:`SHOWN` characters (cut with "…")."""
+    text = " ".join(repr(value).split())
+    return text if len(text) <= SHOWN else text[: SHOWN - 1] + "…"
 
 
 class ScenarioError(ParameterError):

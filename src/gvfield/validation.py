@@ -10,15 +10,59 @@ import numpy as np
 from .errors import ParameterError
 
 
-def finite_float(name: str, value: Any) -> float:
-    """Return ``value`` as a finite float, or raise :class:`ParameterError`."""
+def real_float(name: str, value: Any) -> float:
+    """Return ``value`` (a real number: not a bool, a string or a complex) as a float, possibly infinite
+    or NaN; raise :class:`ParameterError` otherwise (an integer too large for a float is infinite)."""
+    if isinstance(value, bool | str | bytes | complex | np.complexfloating):
+        raise ParameterError(name, "a real number", value)
     try:
-        number = float(value)
+        return float(value)
+    except OverflowError:
+        return math.inf if value > 0 else -math.inf
     except (TypeError, ValueError):
         raise ParameterError(name, "a real number", value) from None
-    if isinstance(value, bool) or not math.isfinite(number):
+
+
+def finite_float(name: str, value: Any) -> float:
+    """Return ``value`` as a finite float, or raise :class:`ParameterError`."""
+    number = real_float(name, value)
+    if not math.isfinite(number):
         raise ParameterError(name, "a finite real number", value)
     return number
+
+
+def count(name: str, value: Any, low: int = 1) -> int:
+    """Return ``value`` as an int ≥ ``low`` (an integer, or a float with an integral value; not a bool)."""
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise ParameterError(name, f"an integer ≥ {low}", value)
+    if isinstance(value, float | np.floating) and not (math.isfinite(value) and float(value).is_integer()):
+        raise ParameterError(name, f"an integer ≥ {low}", value)
+    if int(value) < low:
+        raise ParameterError(name, f"an integer ≥ {low}", value)
+    return int(value)
+
+
+def real_array(value: Any, name: str, rule: str) -> np.ndarray:
+    """``value`` as a float array, or :class:`ParameterError` (``rule``: what it must be, which names
+    real numbers) if it holds anything but real numbers (complex numbers, strings, booleans, objects that
+    are not numbers, ragged lists)."""
+    try:
+        array = np.asarray(value)
+    except (TypeError, ValueError):  # ragged
+        raise ParameterError(name, rule, value) from None
+    if array.dtype.kind not in "iuf" and not (array.dtype.kind == "O" and _numbers(array)):
+        raise ParameterError(name, rule, value if array.size < 20 else f"an array of dtype {array.dtype}")
+    try:
+        return np.asarray(array, dtype=float)
+    except (TypeError, ValueError, OverflowError):
+        raise ParameterError(name, rule, value) from None
+
+
+def _numbers(array: np.ndarray) -> bool:
+    """Whether every entry of an object array is a real number (a Python int too large for int64, say)."""
+    return all(
+        isinstance(v, int | float | np.integer | np.floating) and not isinstance(v, bool) for v in array.flat
+    )
 
 
 def positive_float(name: str, value: Any) -> float:
@@ -38,10 +82,7 @@ def direction(name: str, value: Any) -> int:
 
 def vector(name: str, value: Any, length: int | None = None) -> tuple[float, ...]:
     """Return ``value`` as a tuple of finite floats (of the given length), or raise."""
-    try:
-        array = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ParameterError(name, "a sequence of real numbers", value) from None
+    array = real_array(value, name, "a sequence of real numbers")
     if array.ndim != 1 or (length is not None and array.shape[0] != length):
         rule = "a sequence of real numbers" if length is None else f"a sequence of {length} numbers"
         raise ParameterError(name, rule, value)
@@ -55,10 +96,7 @@ def points(value: Any, dim: int, name: str = "points", finite: bool = True) -> n
 
     ``finite=False`` skips the finiteness check, for callers whose kernels flag non-finite input.
     """
-    try:
-        array = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ParameterError(name, f"an array of shape (..., {dim})", value) from None
+    array = real_array(value, name, f"an array of shape (..., {dim}) of real numbers")
     if array.ndim == 0 or array.shape[-1] != dim:
         raise ParameterError(name, f"an array of shape (..., {dim})", f"shape {array.shape}")
     if finite and not np.all(np.isfinite(array)):

@@ -24,6 +24,7 @@ points of φᵢ in its reactive area are singular whether the field is normalize
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from enum import IntEnum
 from functools import cached_property
@@ -117,6 +118,8 @@ class CompositeField:
         path = _path(self.path)
         object.__setattr__(self, "path", path)
         self._resolve_gains(path)
+        if isinstance(self.obstacles, str | bytes) or not hasattr(self.obstacles, "__iter__"):
+            raise ParameterError("obstacles", "a sequence of Obstacle (empty for none)", self.obstacles)
         obstacles = tuple(self.obstacles)
         for i, obstacle in enumerate(obstacles):
             if not isinstance(obstacle, Obstacle):
@@ -236,12 +239,26 @@ class CompositeField:
 
         Raises :class:`SingularPointError` at a singular point.
         """
-        if len(point) != self.dim:
-            raise ParameterError("point", f"a point of {self.dim} coordinates", point)
-        *out, flag = self.compiled.point_field(*map(float, point), float(t), self.compiled.params)
+        *out, flag = self.compiled.point_field(*self._scalars(point, t), self.compiled.params)
         if flag:
             self._finish(np.array(out), np.array(flag), "raise", np.asarray(point, dtype=float))
         return np.array(out)
+
+    def _scalars(self, point: Any, t: Any) -> tuple[float, ...]:
+        """(ξ₀, …, ξₙ₋₁, t) as floats for the one-point kernels, or :class:`ParameterError`: ``point`` must
+        be n real numbers, finite, and ``t`` a finite real number (checked in a few hundred ns)."""
+        try:
+            if len(point) != self.dim:
+                raise TypeError
+            numbers = tuple(v if type(v) is float else _coordinate(v) for v in point)
+        except (TypeError, ValueError, OverflowError):
+            raise ParameterError("point", f"a point of {self.dim} real coordinates", point) from None
+        time = t if type(t) is float else validation.real_float("t", t)
+        if not all(map(math.isfinite, numbers)):
+            raise ParameterError("point", "finite", point)
+        if not math.isfinite(time):
+            raise ParameterError("t", "a finite real number", t)
+        return (*numbers, time)
 
     def derivatives_at(self, point: Any, t: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """χ_c, ∂χ_c/∂ξ and ∂χ_c/∂t at one point, in one compiled call (for controllers).
@@ -249,10 +266,8 @@ class CompositeField:
         Returns arrays of shapes ``(n,)``, ``(n, n)`` and ``(n,)``; raises
         :class:`SingularPointError` at a singular point.
         """
-        if len(point) != self.dim:
-            raise ParameterError("point", f"a point of {self.dim} coordinates", point)
         n = self.dim
-        *out, flag = self.compiled.point_derivatives(*map(float, point), float(t), self.compiled.params)
+        *out, flag = self.compiled.point_derivatives(*self._scalars(point, t), self.compiled.params)
         if flag:
             self._finish(np.array(out[:n]), np.array(flag), "raise", np.asarray(point, dtype=float))
         return np.array(out[:n]), np.array(out[n : n + n * n]).reshape(n, n), np.array(out[n + n * n :])
@@ -448,3 +463,10 @@ def _finish(
         )
     values[singular] = 0.0 if on_singular == "zero" else np.nan  # values is a fresh array: fill in place
     return values
+
+
+def _coordinate(value: Any) -> float:
+    """A coordinate of a point as a float; TypeError for a bool, a string or a complex number."""
+    if isinstance(value, bool | str | bytes | complex | np.complexfloating):
+        raise TypeError
+    return float(value)

@@ -1,0 +1,115 @@
+"""Bad arguments to the public API get a ParameterError that names the argument, the rule and the value
+(issue 15, items 9 and 10): never a TypeError, AttributeError, OverflowError or numpy's ValueError, and
+never a silently accepted value."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import gvfield as gv
+from gvfield import ParameterError
+from gvfield.errors import SHOWN
+from gvfield.paper.simulations import simulation1
+from gvfield.simulation.simulator import MAX_SAMPLES
+
+
+@pytest.fixture(scope="module")
+def field() -> gv.CompositeField:
+    return simulation1()
+
+
+def _raises(call, name: str, rule: str) -> ParameterError:
+    with pytest.raises(ParameterError) as info:
+        call()
+    error = info.value
+    assert error.name == name and rule in error.rule, str(error)
+    assert "\n" not in str(error) and len(str(error)) < 400
+    return error
+
+
+def test_composite_obstacles_must_be_a_sequence() -> None:
+    _raises(lambda: gv.CompositeField(gv.circle((0, 0), 2), None), "obstacles", "a sequence of Obstacle")
+    _raises(lambda: gv.CompositeField(gv.circle((0, 0), 2), "ab"), "obstacles", "a sequence of Obstacle")
+
+
+@pytest.mark.parametrize(
+    ("point", "t", "name"),
+    [
+        (None, 0.0, "point"),
+        (np.ones((2, 2)), 0.0, "point"),
+        (("1", "2"), 0.0, "point"),
+        ((1 + 1j, 0.0), 0.0, "point"),
+        ((1.0,), 0.0, "point"),
+        ((math.nan, 0.0), 0.0, "point"),
+        ((1.0, -1.0), math.inf, "t"),
+        ((1.0, -1.0), math.nan, "t"),
+        ((1.0, -1.0), "0", "t"),
+    ],
+)
+def test_one_point_calls_check_the_point_and_the_time(field, point, t, name: str) -> None:
+    for call in (field.at, field.derivatives_at):
+        _raises(lambda call=call: call(point, t), name, "")
+
+
+def test_one_point_calls_take_numbers_of_any_real_type(field) -> None:
+    expected = field.at((1.0, -1.0))
+    for point in ((1, -1), np.array([1.0, -1.0]), (np.float32(1.0), np.int64(-1))):
+        np.testing.assert_array_equal(field.at(point, t=np.float64(0.0)), expected)
+
+
+@pytest.mark.parametrize(
+    "points", [[[1 + 1j, 0.0]], [["1", "2"]], [[True, False]], [[1.0, 2.0], [3.0]], "ab"]
+)
+def test_field_points_must_be_real_numbers(field, points) -> None:
+    _raises(lambda: field(points), "points", "of real numbers")
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name", "rule"),
+    [
+        ({"robot": "x"}, "robot", "a robot model"),
+        ({"stall_time": -1}, "stall_time", "positive"),
+        ({"stall_time": math.inf}, "stall_time", "finite"),
+        ({"stall_speed": math.nan}, "stall_speed", "finite"),
+        ({"stall_speed": -1e-6}, "stall_speed", "≥ 0"),
+        ({"max_steps": 0}, "max_steps", "an integer ≥ 1"),
+        ({"max_steps": 1.5}, "max_steps", "an integer ≥ 1"),
+        ({"max_steps": True}, "max_steps", "an integer ≥ 1"),
+        ({"rtol": "1e-6"}, "rtol", "a real number"),
+        ({"output_dt": 0.0}, "output_dt", "positive"),
+    ],
+)
+def test_simulate_checks_its_options(field, kwargs: dict, name: str, rule: str) -> None:
+    _raises(lambda: gv.simulate(field, (1.0, -1.0), 5.0, **kwargs), name, rule)
+
+
+@pytest.mark.parametrize(
+    ("x0", "t_final", "name", "rule"),
+    [
+        ("ab", 5.0, "x0", "real numbers"),
+        ((1.0, "b"), 5.0, "x0", "real numbers"),
+        ((1.0, -1.0, 0.0), 5.0, "x0", "a state of 2"),
+        ((1.0, -1.0), 10**400, "t_final", "finite"),  # an int too large for a float: no OverflowError
+        ((1.0, -1.0), 1e308, "t_final", "output samples"),  # refused up front, not run for minutes
+        ((1.0, -1.0), 1e7, "t_final", "output samples"),
+    ],
+)
+def test_simulate_checks_the_start_and_bounds_the_horizon(field, x0, t_final, name: str, rule: str) -> None:
+    error = _raises(lambda: gv.simulate(field, x0, t_final), name, rule)
+    if rule == "output samples":
+        assert f"{MAX_SAMPLES:.0e}" in error.rule
+
+
+def test_the_horizon_limit_follows_the_output_spacing(field) -> None:
+    run = gv.simulate(field, (1.0, -1.0), 20.0, output_dt=1.0)
+    assert run.status == "completed"
+    _raises(lambda: gv.simulate(field, (1.0, -1.0), 1e7, output_dt=0.5), "t_final", "output samples")
+
+
+def test_a_long_value_is_shown_on_one_short_line() -> None:
+    error = ParameterError("x", "short", np.arange(10_000.0).reshape(100, 100))
+    text = str(error)
+    assert "\n" not in text and text.endswith("…") and len(text) <= len("x: must be short; got ") + SHOWN
