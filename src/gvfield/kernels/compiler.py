@@ -2,17 +2,17 @@
 
 For a composite field the generator writes one Python module: per-point functions for the field, for the
 field with its Jacobian, and for the field with its Jacobian and its time derivative ∂χ_c/∂t, unrolled over
-the obstacles, and loops over points. What they call — the kernel library
-(:mod:`gvfield.kernels.library`), the guiding fields and normalizations of the dimension, the scalar
-functions of each implicit-function structure (:class:`~gvfield.kernels.parts.KernelPart`) — they import
-from shared generated modules (:mod:`gvfield.kernels.shared`), compiled once per kernel cache for every
-structure (the loop of the field, the hot path, has the straight-line ones inlined at the source level:
-:func:`evaluation_functions`). A moving obstacle (φᵢ depends on t) is a different structure from
-a static one: its block adds ϖᵢ = (−∂φᵢ/∂t + ρᵢ − lᵢφᵢ)∇φᵢ/‖∇φᵢ‖² (Remark "Moving obstacles") and flags ∇φᵢ =
-0 as singular; an error term ρᵢ brings its own kernel part. Each obstacle first evaluates φᵢ alone and only
-computes its gradient, Hessian and reactive field where φᵢ < 0, so the cost of a point reflects the obstacles
-whose reactive area contains it (Remark "localobs"). Loops over points run on several threads, by chunks
-(:mod:`gvfield.kernels.chunks`).
+the obstacles, and loops over points. What they call — the kernel library (:mod:`gvfield.kernels.library`),
+the guiding fields and normalizations of the dimension, the scalar functions of each implicit-function
+structure (:class:`~gvfield.kernels.parts.KernelPart`) — they import from shared generated modules
+(:mod:`gvfield.kernels.shared`), compiled once per kernel cache for every structure (the loop of the field,
+the hot path, has the straight-line ones inlined at the source level: :func:`evaluation_functions`; so has
+the path's block of the Jacobian's and the time derivative's point functions: :func:`_point_body`). A moving
+obstacle (φᵢ depends on t) is a different structure from a static one: its block adds ϖᵢ = (−∂φᵢ/∂t + ρᵢ −
+lᵢφᵢ)∇φᵢ/‖∇φᵢ‖² (Remark "Moving obstacles") and flags ∇φᵢ = 0 as singular; an error term ρᵢ brings its own
+kernel part. Each obstacle first evaluates φᵢ alone and only computes its gradient, Hessian and reactive
+field where φᵢ < 0, so the cost of a point reflects the obstacles whose reactive area contains it (Remark
+"localobs"). Loops over points run on several threads, by chunks (:mod:`gvfield.kernels.chunks`).
 
 All numbers (gains, c, l₁, l₂, centres, axes, ...) are read from one parameter vector at run time
 (:mod:`gvfield.kernels.layout`): the module's source depends on the structure only. Its file name is the
@@ -42,7 +42,7 @@ from . import shared
 from .cache import load_module
 from .chunks import run_in_chunks
 from .formulas import guiding_source, normalize_source, upper, varpi_source
-from .inline import inlined_function
+from .inline import inlined_function, inlined_lines
 from .layout import Layout, Slot, obstacle_slots
 from .parts import KernelPart
 from .source import joined, library_source, not_finite_test, numbered, numbered_matrix
@@ -200,9 +200,23 @@ def output_names(mode: str, n: int) -> list[str]:
 
 
 def _point_body(
-    parts: list[KernelPart], slots: list[Slot], layout: Layout, normalized: bool, mode: str, n: int
+    parts: list[KernelPart],
+    slots: list[Slot],
+    layout: Layout,
+    normalized: bool,
+    mode: str,
+    n: int,
+    definitions: str = "",
 ) -> list[str]:
-    """Lines computing the outputs and ``flag`` from ``x0, …, x{n-1}, t, p``."""
+    """Lines computing the outputs and ``flag`` from ``x0, …, x{n-1}, t, p``.
+
+    With ``definitions`` (the sources of the shared modules), the path's block has the calls to their
+    straight-line functions inlined (:func:`~gvfield.kernels.inline.inlined_lines`): it runs wherever
+    ∏Sᵢ > 0, nearly everywhere, while an obstacle's block runs in its reactive area only and keeps its
+    calls to the compiled, cached shared functions (inlined, each obstacle would compile its own copies).
+    LLVM does not inline the shared functions into a point function; for Simulation IV's Jacobian the calls
+    of the path's block cost a third of its time. Inlining renames and never reorders: the same values.
+    """
     outputs = output_names(mode, n)
     head = ["l1 = p[0]", "l2 = p[1]", "ps = 1.0", "flag = 0"]
     head += [f"{v} = 0.0" for v in outputs]
@@ -211,7 +225,8 @@ def _point_body(
     body = list(head)
     for slot in slots:
         body += _obstacle_block(slot, normalized, mode, n)
-    body += _path_block(parts, layout, normalized, mode, n)
+    path = _path_block(parts, layout, normalized, mode, n)
+    body += _inlined_block(tuple(path), definitions) if definitions else path
     body += [f"if {not_finite_test(outputs)}:", f"    flag |= {FLAG_NONFINITE}"]
     guard = f"if {not_finite_test(numbered('x', n))}:"
     bad = [f"    {v} = 0.0" for v in outputs] + [f"    flag = {FLAG_BAD_INPUT}"]
@@ -278,6 +293,12 @@ def _inlined(function: str, definitions: str) -> str:
     return inlined_function(function, definitions) if definitions else function
 
 
+@functools.lru_cache(maxsize=64)
+def _inlined_block(lines: tuple[str, ...], definitions: str) -> list[str]:
+    """:func:`~gvfield.kernels.inline.inlined_lines` (memoized as :func:`_inlined`)."""
+    return inlined_lines(list(lines), definitions)
+
+
 def distinct_parts(surfaces: list[KernelPart], slots: list[Slot]) -> list[KernelPart]:
     """The distinct kernel parts a module needs: the path surfaces', then per obstacle its function's and
     its error term's (each structure once, in order of first use)."""
@@ -319,11 +340,14 @@ def kernel_source(field: Any) -> tuple[str, Layout]:
     surfaces, slots, layout = obstacle_slots(field)
     n = field.dim
 
+    definitions = shared_definitions(n, surfaces, slots)
+
     def body(mode: str) -> list[str]:
-        return _point_body(surfaces, slots, layout, field.normalized, mode, n)
+        inline = definitions if mode != "field" else ""  # the field's loop inlines its whole body
+        return _point_body(surfaces, slots, layout, field.normalized, mode, n, inline)
 
     header = "# Generated by gvfield.kernels.compiler: do not edit. The file name is the hash of this text."
-    functions = evaluation_functions(body, n, shared_definitions(n, surfaces, slots))
+    functions = evaluation_functions(body, n, definitions)
     return shared.module_source(functions, shared_modules(n, surfaces, slots), header), layout
 
 

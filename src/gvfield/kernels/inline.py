@@ -15,7 +15,7 @@ from __future__ import annotations
 import ast
 from collections.abc import Collection
 
-__all__ = ["inline_calls", "inlined_function"]
+__all__ = ["inline_calls", "inlined_function", "inlined_lines"]
 
 
 def _body(function: ast.FunctionDef) -> list[ast.stmt]:
@@ -64,8 +64,9 @@ def _expand(function: ast.FunctionDef, call: ast.Call, target: ast.expr, prefix:
 
 
 class _Inliner:
-    def __init__(self, functions: dict[str, ast.FunctionDef]) -> None:
+    def __init__(self, functions: dict[str, ast.FunctionDef], prefix: str = "_i") -> None:
         self.functions = functions
+        self.prefix = prefix
         self.count = 0
 
     def _call_site(self, statement: ast.stmt) -> tuple[ast.FunctionDef, ast.Call, ast.expr] | None:
@@ -89,8 +90,12 @@ class _Inliner:
                 result.append(statement)
                 continue
             self.count += 1
-            result.extend(_expand(*site, prefix=f"_i{self.count}_"))
+            result.extend(_expand(*site, prefix=f"{self.prefix}{self.count}_"))
         return result
+
+
+def _straight_line_functions(tree: ast.Module) -> dict[str, ast.FunctionDef]:
+    return {f.name: f for f in tree.body if isinstance(f, ast.FunctionDef) and _straight_line(f)}
 
 
 def inline_calls(source: str, into: Collection[str]) -> str:
@@ -109,8 +114,7 @@ def inline_calls(source: str, into: Collection[str]) -> str:
         The rewritten module source (other functions unchanged).
     """
     tree = ast.parse(source)
-    functions = {f.name: f for f in tree.body if isinstance(f, ast.FunctionDef) and _straight_line(f)}
-    inliner = _Inliner(functions)
+    inliner = _Inliner(_straight_line_functions(tree))
     for node in tree.body:
         if isinstance(node, ast.FunctionDef) and node.name in into:
             node.body = inliner.body(node.body)
@@ -124,3 +128,13 @@ def inlined_function(function: str, definitions: str) -> str:
     tree = ast.parse(inline_calls(definitions + "\n\n" + function, {name}))
     rewritten = next(node for node in tree.body if isinstance(node, ast.FunctionDef) and node.name == name)
     return ast.unparse(rewritten) + "\n"
+
+
+def inlined_lines(lines: list[str], definitions: str, prefix: str = "_p") -> list[str]:
+    """A block of statements (lines of source, not indented) with its calls to the straight-line functions
+    that ``definitions`` defines inlined, their locals renamed ``{prefix}{k}_name`` (k counts the call
+    sites); the lines of the rewritten block, to be placed in a function whose other names do not start
+    with ``prefix``."""
+    inliner = _Inliner(_straight_line_functions(ast.parse(definitions)), prefix)
+    block = ast.Module(body=inliner.body(ast.parse("\n".join(lines)).body), type_ignores=[])
+    return ast.unparse(ast.fix_missing_locations(block)).split("\n")
