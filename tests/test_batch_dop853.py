@@ -16,7 +16,7 @@ import pytest
 from helpers import sim
 from scipy.integrate import solve_ivp
 
-from gvfield import CompositeField, ParameterError, Unicycle, simulate
+from gvfield import CompositeField, Obstacle, ParameterError, Unicycle, circle, simulate
 from gvfield.batch.simulator import simulate_batch
 from gvfield.paper import SIMULATION1_STARTS, SIMULATION2_STARTS, simulation2, simulation2_switching
 
@@ -139,6 +139,19 @@ def test_a_trajectory_that_meets_non_finite_stages_but_can_go_on_completes():
     np.testing.assert_allclose(batch.final_states[0], reference.y[:, -1], atol=1e-9)
 
 
+def test_a_step_into_the_repulsive_area_is_located_on_its_boundary_and_tight_tolerances_avoid_it():
+    """test_batch's thin mixed area: at a loose rtol one unbounded step jumps from outside the reactive
+    area into the repulsive one, and the entry is located by bisection on the partial DOP853 step, on
+    φ = c; at rtol 1e-3 the steps resolve the reactive field and the trajectory stays out (Theorem 1)."""
+    field = CompositeField(circle((0, 0), 2), [Obstacle(circle((2, 0), 0.5), c=-0.01)])
+    obstacle = field.obstacles[0]
+    loose = simulate_batch(field, [[2.0, -0.8]], 3.0, rtol=1e-1, atol=1e-1, max_step=np.inf, **DOP)
+    assert loose.status[0] == "entered_repulsive_area" and 0.0 < loose.t_stop[0] < 3.0
+    assert float(obstacle.reactive.value(loose.final_states[0])) == pytest.approx(obstacle.c, abs=1e-9)
+    tight = simulate_batch(field, [[2.0, -0.8]], 3.0, rtol=1e-3, atol=1e-3, max_step=np.inf, **DOP)
+    assert tight.status[0] == "completed" and np.all(tight.min_clearance > 0.0)
+
+
 @pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="one thread only")
 def test_the_results_and_step_counts_do_not_depend_on_the_number_of_threads():
     field = simulation2_switching()
@@ -172,6 +185,7 @@ def test_stalling_is_by_time():
         ({"method": "dop853", "atol": -1.0}, "atol"),
         ({"method": "dop853", "max_step": 0.0}, "max_step"),
         ({"method": "dop853", "stall_time": 0.0}, "stall_time"),
+        ({"stall_time": -1.0}, "stall_time"),  # RK4 too
     ],
 )
 def test_bad_arguments(kwargs, name):
@@ -179,9 +193,9 @@ def test_bad_arguments(kwargs, name):
         simulate_batch(sim(), [[1.0, 1.0]], 1.0, **kwargs)
 
 
-def test_rk4_results_carry_no_step_counts():
+def test_rk4_results_count_no_steps():
     batch = simulate_batch(sim(), [[1.0, -1.0]], 0.1, dt=0.01)
-    assert batch.steps_accepted is None and batch.steps_rejected is None
+    assert batch.steps_accepted.tolist() == batch.steps_rejected.tolist() == [-1]  # not counted
 
 
 def test_the_unicycle_batch_agrees_with_simulate():

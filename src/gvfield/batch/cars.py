@@ -7,7 +7,8 @@ compiled laws of :mod:`gvfield.simulation.laws` (``unicycle_turn_rate``, ``dubin
 :class:`~gvfield.control.controller.Controller`), from one compiled call giving χ_c, its exact Jacobian and
 ∂χ_c/∂t (``point_derivatives``, a first-class function argument); the loops are generated for the
 dimension and compiled once for every structure, as the single integrator's (:mod:`gvfield.batch.loops`).
-Classical RK4 at a fixed step; a step entering a closed repulsive area is located by bisection inside it.
+Classical RK4 at a fixed step, or DOP853 (:mod:`gvfield.batch.dop853`; a trial step over which the heading
+turns by more than 0.5 rad is rejected); a step entering a closed repulsive area is located by bisection.
 A constant-speed car cannot follow the field where its horizontal part (χ_x, χ_y) vanishes (its desired
 heading is undefined there, and θ̇_d grows like 1/‖(χ_x, χ_y)‖): a trajectory where ‖(χ_x, χ_y)‖ falls to
 1e-6, or whose turn rate exceeds 0.5 rad per step, ends with ``reached_singular_set``, as in
@@ -31,21 +32,18 @@ from ..kernels.shared import module_source
 from ..kernels.source import joined, numbered, numbered_matrix
 from ..simulation import laws
 from ..simulation.dop853_tableau import N_STAGES
-from .dop853 import adaptive_head, advance_source, first_step_source, partial_source, trial_source
+from . import dop853
 from .functions import FLOAT, INT, MATRIX, VECTOR, compiled_loop
 from .loops import (
     INLINE_JIT,
     OUTPUT_TYPES,
     BatchKernels,
     bind,
-    counts_type,
     loop_source,
     rk4_combine,
     rk4_stages,
     row_load,
     row_store,
-    scheme_pieces,
-    scheme_types,
     structure_functions,
 )
 from .switching import SWITCHING_OUTPUT_TYPES, switching_module_source, switching_source
@@ -197,11 +195,12 @@ def _dop853_car_source(n: int, switching: bool) -> str:
     turns = f"max({joined([f'abs(k{k}_{n})' for k in range(N_STAGES)])})"
     checks = (f"nrm, turn = {norms}, {turns}", "if nrm <= 1e-6:", "    fl = fl | 1", "if turn * h > 0.5:")
     checks += ("    err = np.inf",)
+    trial = f"{prefix}_trial"
     return "\n\n".join([
-        trial_source(f"{prefix}_trial", functions, state, args, call, "f{k}, n{k}", "nrm, turn", checks),
-        partial_source(prefix, f"{prefix}_trial", functions, state, args, 2),
-        first_step_source(f"{prefix}_first", functions, state, args, call, "_f{k}, _n{k}"),
-        advance_source(f"{prefix}_advance", f"{prefix}_trial", functions, state, args, ["norm", "turn"]),
+        dop853.trial_source(trial, functions, state, args, call, "f{k}, n{k}", "nrm, turn", checks),
+        dop853.partial_source(prefix, trial, functions, state, args, 2),
+        dop853.first_step_source(f"{prefix}_first", functions, state, args, call, "_f{k}, _n{k}"),
+        dop853.advance_source(f"{prefix}_advance", trial, functions, state, args, ["norm", "turn"]),
     ])  # fmt: skip
 
 
@@ -209,7 +208,7 @@ def _car_pieces(n: int, method: str, switching: bool) -> dict[str, str]:
     """The scheme's pieces of a car loop template (:func:`~gvfield.batch.loops.scheme_pieces`), its head
     and the names of its partial steps."""
     names = _car_names(n)
-    pieces = scheme_pieces(method, "step" if switching else "h")
+    pieces = dop853.scheme_pieces(method, "step" if switching else "h")
     if method == "rk4":
         pieces |= {"car_step": "_rk4_car", "car_mode_step": "_rk4_car_mode"}
         pieces["head"] = _RK4_HEADS[switching].format(**names)
@@ -220,7 +219,9 @@ def _car_pieces(n: int, method: str, switching: bool) -> dict[str, str]:
     head = "        code, monotone = 0, True\n"
     if switching:
         head += "        count, last, shortest, two = 0, -1.0, np.inf, 0.0\n"
-    head += adaptive_head(first, advance, f"{names['ys']}, fl, norm, turn", "step" if switching else "h")
+    head += dop853.adaptive_head(
+        first, advance, f"{names['ys']}, fl, norm, turn", "step" if switching else "h"
+    )
     return pieces | {"car_step": "_dop_car", "car_mode_step": "_dop_car_mode", "head": head}
 
 
@@ -412,13 +413,13 @@ def car_loop(n: int, switching: bool = False, method: str = "rk4") -> Any:
     ``_car_switching_loop(derivs, obstacles, residual, tangent, after, mode_derivs, X0, t0, h, steps, p,
     q, sw, band, exits, c, robot, tp, <the outputs of the switching loop>)``: compiled once (cached); with
     ``method="dop853"`` ``t0, t_end, tol`` for ``t0, h, steps`` and the output ``counts`` last."""
-    module, counts = car_loop_module(n, switching, method), counts_type(method)
+    module, counts = car_loop_module(n, switching, method), dop853.counts_type(method)
     if switching:
-        args = scheme_types(method, _SWITCHING_ARGS, (*_ADAPTIVE, *_SWITCHING_ARGS[3:]))
+        args = dop853.scheme_types(method, _SWITCHING_ARGS, (*_ADAPTIVE, *_SWITCHING_ARGS[3:]))
         functions = structure_functions(n, SWITCHING_CAR)
         signature = (*functions, MATRIX, *args, *SWITCHING_OUTPUT_TYPES, *counts)
         return compiled_loop(module, "_car_switching_loop", signature)
-    args = scheme_types(method, _CAR_ARGS, (*_ADAPTIVE, *_CAR_ARGS[3:]))
+    args = dop853.scheme_types(method, _CAR_ARGS, (*_ADAPTIVE, *_CAR_ARGS[3:]))
     signature = (*structure_functions(n, CAR_FUNCTIONS), MATRIX, *args, *OUTPUT_TYPES, *counts)
     return compiled_loop(module, "_car_loop", signature)
 

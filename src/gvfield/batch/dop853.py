@@ -21,13 +21,16 @@ entries, with their float64 values), and the formulas are those of the compiled 
 
 Each source is a format of the call of the right-hand side (``call``: a format string of ``{state}`` and
 ``{t}``, returning the state's rates then ``outputs``), so the single integrator, the switching modes and
-the cars share them.
+the cars share them. The loops' templates take the pieces that depend on the scheme from
+:func:`scheme_pieces` (RK4's or :func:`adaptive_pieces`), their argument types from :func:`scheme_types`
+and :func:`counts_type`.
 """
 
 from __future__ import annotations
 
 from ..kernels.source import joined, numbered
 from ..simulation.dop853_tableau import E3, E5, N_STAGES, A, B, C
+from .functions import INT_MATRIX
 
 __all__ = [
     "DOP853_JIT",
@@ -35,8 +38,11 @@ __all__ = [
     "adaptive_head",
     "adaptive_pieces",
     "advance_source",
+    "counts_type",
     "first_step_source",
     "partial_source",
+    "scheme_pieces",
+    "scheme_types",
     "stage_lines",
     "trial_source",
 ]
@@ -184,6 +190,29 @@ def advance_source(
 
 #: The methods of ``simulate_batch``: the loops' schemes.
 METHODS = ("rk4", "dop853")
+
+
+_RK4_PIECES = {
+    "scheme_args": "t0, h, steps", "stall": "stall_steps", "counts": "", "scheme": "RK4",
+    "still": "still = still + 1 if speed < stall_speed else 0", "stalled": "still >= stall_steps",
+    "finish": "",
+}  # fmt: skip
+
+
+def scheme_pieces(method: str, step: str = "h") -> dict[str, str]:
+    """The pieces of the loop templates that depend on the scheme (``method``: ``"rk4"``, ``"dop853"``;
+    ``step``: the name of the loop's step), but for its head."""
+    return dict(_RK4_PIECES) if method == "rk4" else adaptive_pieces(step)
+
+
+def scheme_types(method: str, rk4: tuple, adaptive: tuple) -> tuple:
+    """The argument types of a loop after its starts: ``rk4`` or (DOP853) ``adaptive``."""
+    return rk4 if method == "rk4" else adaptive
+
+
+def counts_type(method: str) -> tuple:
+    """The types of the outputs after ``track``: none with RK4, ``counts`` with DOP853."""
+    return () if method == "rk4" else (INT_MATRIX,)
 
 
 def adaptive_pieces(step: str) -> dict[str, str]:

@@ -1,20 +1,20 @@
 """The batch loop of the single integrator in ℝⁿ, compiled once for every structure, and the template
 machinery the car and switching loops (:mod:`gvfield.batch.cars`, :mod:`gvfield.batch.switching`) share.
 
-The loop module of dimension n (:func:`loop_module_source`) is generated for n only: the loop over the
-initial conditions, each integrated with the classical 4th-order Runge–Kutta method at a fixed step
-(:func:`rk4_stages`, :func:`rk4_combine`), written for the scalars x0, …, x{n-1} (as the kernels of
+The loop module of dimension n (:func:`loop_module_source`) is generated for n and the scheme only: the loop
+over the initial conditions, each integrated with the classical 4th-order Runge–Kutta method at a fixed step
+(:func:`rk4_stages`, :func:`rk4_combine`) or with the adaptive DOP853 of :mod:`gvfield.batch.dop853`
+(``method="dop853"``: a loop over accepted steps), written for the scalars x0, …, x{n-1} (as the kernels of
 :mod:`gvfield.kernels.compiler`). It takes the structure's functions as first-class function arguments
-(:mod:`gvfield.batch.functions`): the field's ``point_field`` and the structure module's
-``obstacle_values``, ``path_residual`` and ``path_tangent`` (:mod:`gvfield.batch.values`), so it is
-compiled once per installation (:func:`batch_loop`, an explicit signature, cached on disk) and a new
-structure compiles only its small structure module. The number of obstacles is the length of ``c``. After
-every step the obstacles' functions are evaluated; a step over which φᵢ − cᵢ changes sign downward entered
-the closed repulsive area of obstacle i, and the entry time is located by bisection inside the step
-(re-integrating the partial step). Per trajectory the loop keeps the figures of
-:class:`~gvfield.simulation.metrics.Metrics` that do not need the whole path, and the progress and rejoin
-figures of :data:`~gvfield.batch.result.TRACK_FIGURES`. The loops run serially over a chunk of the starts
-(``nogil``), chunks on threads (:mod:`gvfield.batch.rows`).
+(:mod:`gvfield.batch.functions`): the field's ``point_field`` and the structure module's ``obstacle_values``,
+``path_residual`` and ``path_tangent`` (:mod:`gvfield.batch.values`), so it is compiled once per installation
+(:func:`batch_loop`, an explicit signature, cached on disk) and a new structure compiles only its small
+structure module. The number of obstacles is the length of ``c``. After every step the obstacles' functions
+are evaluated; a step over which φᵢ − cᵢ changes sign downward entered the closed repulsive area of obstacle
+i, and the entry time is located by bisection inside the step (re-integrating the partial step with the same
+scheme). Per trajectory the loop keeps the figures of :class:`~gvfield.simulation.metrics.Metrics` that do not
+need the whole path, and the progress and rejoin figures of :data:`~gvfield.batch.result.TRACK_FIGURES`. The
+loops run serially over a chunk of the starts (``nogil``), chunks on threads (:mod:`gvfield.batch.rows`).
 
 The templates are rendered by :func:`loop_module_source` (without compiling anything; tests lint the
 rendered text) and the structure's kernels bound by :func:`batch_module`.
@@ -35,16 +35,17 @@ from ..kernels.source import joined, numbered
 from ..model.composite import CompositeField
 from .dop853 import (
     adaptive_head,
-    adaptive_pieces,
     advance_source,
+    counts_type,
     first_step_source,
     partial_source,
+    scheme_pieces,
+    scheme_types,
     trial_source,
 )
 from .functions import (
     FLOAT,
     INT,
-    INT_MATRIX,
     INT_VECTOR,
     MASK,
     MATRIX,
@@ -64,7 +65,6 @@ __all__ = [
     "batch_loop",
     "batch_module",
     "bind",
-    "counts_type",
     "loop_module",
     "loop_module_source",
     "loop_source",
@@ -72,8 +72,6 @@ __all__ = [
     "rk4_stages",
     "row_load",
     "row_store",
-    "scheme_pieces",
-    "scheme_types",
     "structure_functions",
 ]
 
@@ -289,19 +287,6 @@ def _dop853_source(n: int) -> str:
     ])  # fmt: skip
 
 
-_RK4_PIECES = {
-    "scheme_args": "t0, h, steps", "stall": "stall_steps", "counts": "", "scheme": "RK4",
-    "still": "still = still + 1 if speed < stall_speed else 0", "stalled": "still >= stall_steps",
-    "finish": "",
-}  # fmt: skip
-
-
-def scheme_pieces(method: str, step: str = "h") -> dict[str, str]:
-    """The pieces of the loop templates that depend on the scheme (``method``: ``"rk4"``, ``"dop853"``;
-    ``step``: the name of the loop's step), but for its head."""
-    return dict(_RK4_PIECES) if method == "rk4" else adaptive_pieces(step)
-
-
 def _single_head(method: str) -> str:
     """The head of ``_batch_loop``: the counters, the loop over the steps and the step."""
     start = "        code, still, monotone = 0, {zero}, True\n"
@@ -375,16 +360,6 @@ _BATCH_ARGS = (FLOAT, FLOAT, INT, VECTOR, VECTOR, VECTOR, FLOAT, INT, VECTOR)
 _ADAPTIVE_ARGS = (FLOAT, FLOAT, VECTOR, VECTOR, VECTOR, VECTOR, FLOAT, FLOAT, VECTOR)
 #: The types of the outputs: final, stop, status, clearance, reactive, path_error, decreasing, track.
 OUTPUT_TYPES = (MATRIX, VECTOR, INT_VECTOR, MATRIX, MATRIX, VECTOR, MASK, MATRIX)
-
-
-def scheme_types(method: str, rk4: tuple, adaptive: tuple) -> tuple:
-    """The argument types of a loop after its starts: ``rk4`` or (DOP853) ``adaptive``."""
-    return rk4 if method == "rk4" else adaptive
-
-
-def counts_type(method: str) -> tuple:
-    """The types of the outputs after ``track``: none with RK4, ``counts`` with DOP853."""
-    return () if method == "rk4" else (INT_MATRIX,)
 
 
 @functools.cache

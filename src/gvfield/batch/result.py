@@ -3,8 +3,8 @@ progress and rejoin figures the loops write per trajectory.
 
 Statuses are those of :func:`~gvfield.simulation.simulator.simulate` — ``completed``,
 ``reached_singular_set``, ``entered_repulsive_area``, ``stalled`` — and ``diverged``: the fixed-step
-integration produced a non-finite state (the step ``dt`` is too long for the field; reduce it). The loops
-write a status as its index in :data:`BATCH_STATUSES`.
+integration produced a non-finite state (the step ``dt`` is too long for the field; reduce it), or the
+adaptive step fell below 10 · spacing(t). The loops write a status as its index in :data:`BATCH_STATUSES`.
 """
 
 from __future__ import annotations
@@ -64,7 +64,8 @@ class BatchResult:
         time it was on the path (NaN: never).
     steps_accepted, steps_rejected
         ``(N,)``: ``method="dop853"``'s accepted and rejected steps per trajectory (a bisection's partial
-        steps not counted); None for RK4 (its steps are ``t_final / dt``, shortened at events).
+        steps not counted); −1 for RK4, which does not count them (its steps are ``t_final / dt``, shortened
+        at events).
     """
 
     initial: np.ndarray
@@ -88,8 +89,8 @@ class BatchResult:
     rejoined: np.ndarray
     rejoin_time: np.ndarray
     last_on_path: np.ndarray
-    steps_accepted: np.ndarray | None = None
-    steps_rejected: np.ndarray | None = None
+    steps_accepted: np.ndarray
+    steps_rejected: np.ndarray
 
     def counts(self) -> dict[Status, int]:
         """How many trajectories ended with each status."""
@@ -100,9 +101,9 @@ def batch_result(starts: np.ndarray, out: dict) -> BatchResult:
     """The :class:`BatchResult` of the loops' outputs ``out`` (the arrays by name: ``final``, ``stop``,
     ``status`` (indices into :data:`BATCH_STATUSES`), ``clearance``, ``reactive``, ``path_error``,
     ``decreasing``, ``switches``, ``dwell``, ``mode2``, ``track`` ``(N, len(TRACK_FIGURES))`` and
-    ``counts`` ``(N, 2)``: the accepted and rejected steps, absent where not counted) from the starts
+    ``counts`` ``(N, 2)``: the accepted and rejected steps; absent: not counted, −1) from the starts
     ``(N, d)``."""
-    track, counted = out["track"], out.get("counts")
+    track, counted = out["track"], out.get("counts", np.full((len(starts), 2), -1, dtype=np.int64))
     status = np.array([str(s) for s in BATCH_STATUSES])[out["status"]]
     return BatchResult(
         initial=starts, final_states=out["final"], t_stop=out["stop"], status=status,
@@ -113,6 +114,5 @@ def batch_result(starts: np.ndarray, out: dict) -> BatchResult:
         progress=track[:, 0], max_idle=track[:, 1], passes=track[:, 2].astype(np.int64),
         passing=track[:, 3] > 0.0, last_exit=track[:, 4], rejoined=track[:, 5] > 0.0,
         rejoin_time=track[:, 6], last_on_path=track[:, 7],
-        steps_accepted=None if counted is None else counted[:, 0],
-        steps_rejected=None if counted is None else counted[:, 1],
+        steps_accepted=counted[:, 0], steps_rejected=counted[:, 1],
     )  # fmt: skip

@@ -175,10 +175,11 @@ def _scheme(
 ) -> Scheme:
     """The :class:`Scheme` of ``method``: RK4 with its step and number of steps ``fixed``, DOP853 to
     ``t_final`` with ``tol``; the stall limit in steps (RK4) or seconds."""
+    stall = validation.positive_float("stall_time", stall_time)
     if method == "rk4":
         h, steps = fixed
-        return Scheme(method, (0.0, h, steps), max(1, math.ceil(stall_time / h)))
-    return Scheme(method, (0.0, t_final, tol), validation.positive_float("stall_time", stall_time))
+        return Scheme(method, (0.0, h, steps), max(1, math.ceil(stall / h)))
+    return Scheme(method, (0.0, t_final, tol), stall)
 
 
 @dataclass(frozen=True)

@@ -1,5 +1,5 @@
-"""The batch kernel of a switching field (eq. ``eqswitch``) in ℝⁿ: RK4 per start, switches located in
-the step.
+"""The batch kernel of a switching field (eq. ``eqswitch``) in ℝⁿ: RK4 or DOP853 (:mod:`gvfield.batch.dop853`)
+per start, switches located in the step.
 
 Same scheme as :mod:`gvfield.batch.loops` (the loop generated for the dimension, functions of the scalars
 x0, …, x{n-1}, compiled once for every structure: :func:`switching_loop`; a switching field's structure
@@ -31,21 +31,27 @@ from ..kernels.formulas import upper
 from ..kernels.shared import module_source
 from ..kernels.source import joined, numbered, numbered_matrix
 from ..simulation.switching_callbacks import dispatch_lines
-from .dop853 import adaptive_head, advance_source, first_step_source, partial_source, trial_source
+from .dop853 import (
+    adaptive_head,
+    advance_source,
+    counts_type,
+    first_step_source,
+    partial_source,
+    scheme_pieces,
+    scheme_types,
+    trial_source,
+)
 from .functions import FLOAT, INT, INT_VECTOR, MATRIX, VECTOR, compiled_loop
 from .loops import (
     INLINE_JIT,
     OUTPUT_TYPES,
     BatchKernels,
     bind,
-    counts_type,
     loop_source,
     rk4_combine,
     rk4_stages,
     row_load,
     row_store,
-    scheme_pieces,
-    scheme_types,
     structure_functions,
 )
 from .values import norm_source, values_module_source
