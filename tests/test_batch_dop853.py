@@ -152,6 +152,13 @@ def test_a_step_into_the_repulsive_area_is_located_on_its_boundary_and_tight_tol
     assert tight.status[0] == "completed" and np.all(tight.min_clearance > 0.0)
 
 
+def test_a_singular_start_is_reported():
+    # the centre of a circle: the field's singular point, flagged by the first stage (as RK4's)
+    batch = simulate_batch(CompositeField(circle((0, 0), 2)), [[0.0, 0.0], [1.0, 0.0]], 1.0, **DOP)
+    assert list(batch.status) == ["reached_singular_set", "completed"]
+    assert batch.t_stop[0] == 0.0 and batch.steps_accepted[0] == 0
+
+
 @pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="one thread only")
 def test_the_results_and_step_counts_do_not_depend_on_the_number_of_threads():
     field = simulation2_switching()
