@@ -319,9 +319,10 @@ class RBFImplicit:
     def kernel_part(self) -> KernelPart:
         """The compiled-kernel functions; numbers ``[N, ω₁..ω_N, centres (N·m, row-major)]``.
 
-        Up to :data:`MAX_UNROLLED` centres φ and ∇φ are unrolled over them (straight-line code, which the
-        field's loop inlines: 1.3–1.6× the field's throughput with Simulation IV's six centres), so N is
-        part of the structure; above, they loop over the N read from the parameters (see
+        Up to :data:`MAX_UNROLLED` centres φ, ∇φ and ∇²φ are unrolled over them (straight-line code, which
+        the field's loop and, on the path, the Jacobian's point function inline: 1.3–1.6× the field's
+        throughput and 1.4× the Jacobian's with Simulation IV's six centres), so N is part of the
+        structure; above, they loop over the N read from the parameters (see
         :data:`~gvfield.model.rbf_source.UNROLLED_ORDERS`)."""
         count = len(self._weights) if len(self._weights) <= MAX_UNROLLED else None
         name, source = rbf_kernel_source(self._kernel.f, self._dim, self._coordinates, count)
