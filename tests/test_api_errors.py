@@ -113,3 +113,42 @@ def test_a_long_value_is_shown_on_one_short_line() -> None:
     error = ParameterError("x", "short", np.arange(10_000.0).reshape(100, 100))
     text = str(error)
     assert "\n" not in text and text.endswith("…") and len(text) <= len("x: must be short; got ") + SHOWN
+
+
+# -- the NaN policy of the evaluation layer (item 11) -------------------------------------------------
+@pytest.mark.parametrize(
+    ("formula", "point", "method"),
+    [
+        ("log(x) + y", (-1.0, 0.0), "value"),
+        ("sqrt(x) + y", (-1.0, 0.0), "value"),
+        ("1/x + y", (0.0, 0.0), "value"),
+        ("exp(1000*x) + y", (1.0, 0.0), "value"),
+        ("atan2(y, x)", (0.0, 0.0), "gradient"),
+        ("sqrt(x**2 + y**2)", (0.0, 0.0), "hessian"),
+    ],
+)
+def test_implicit_outside_its_domain_raises_like_the_composite(formula: str, point, method: str) -> None:
+    phi = gv.Implicit(formula)
+    with pytest.raises(gv.EvaluationError, match=r"not finite at 1 point\(s\), first at"):
+        getattr(phi, method)([point, (0.5, 0.5)])
+    with gv.nonfinite_allowed():  # where the caller asks for them: NaN and ±inf, as numpy gives
+        values = getattr(phi, method)([point, (0.5, 0.5)])
+    assert not np.all(np.isfinite(values[0])) and np.all(np.isfinite(values[1]))
+
+
+def test_a_primitive_far_from_the_origin_overflows_with_an_error() -> None:
+    with pytest.raises(gv.EvaluationError, match="not finite"):
+        gv.circle((1e200, 0.0), 1.0).value([[0.0, 0.0]])
+
+
+def test_the_analyses_still_handle_formulas_with_a_domain() -> None:
+    """The package's own algorithms take the non-finite values themselves (they run inside
+    nonfinite_allowed): an obstacle whose φ is undefined on a small disc inside it is built and
+    simulated (and the far-field sample of Assumption yuri, where exp(−x) overflows, is in
+    tests/test_conditions.py)."""
+    obstacle = gv.Obstacle("(x - 2)**2 + y**2 - 0.25 + 0.01*sqrt((x - 2.3)**2 + y**2 - 0.0025)", c=-0.1)
+    field = gv.CompositeField(gv.circle((0.0, 0.0), 2.0), [obstacle])
+    with pytest.raises(gv.EvaluationError):
+        obstacle.reactive.value([2.3, 0.0])  # a user's own call: the error
+    run = gv.simulate(field, (0.0, 2.5), 10.0)
+    assert run.status == "completed" and np.all(np.isfinite(run.states))

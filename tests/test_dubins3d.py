@@ -158,7 +158,7 @@ def test_simulate_rejects_mismatched_robots_and_states():
     with pytest.raises(ParameterError) as error:
         simulate(CompositeField(circle((0, 0), 2)), (2.0, 0.0, 0.0, 0.0), 1.0, robot=Dubins3D())
     assert error.value.name == "robot"
-    with pytest.raises(ParameterError, match=r"^x0: must be a state of 4 numbers for Dubins3D"):
+    with pytest.raises(ParameterError, match=r"^x0: must be a state of 4 real numbers for Dubins3D"):
         simulate(NumpyField(ring()), (2.0, 0.0, 0.0), 1.0, robot=Dubins3D())
 
 

@@ -86,7 +86,7 @@ def test_the_table_is_the_type_checking_imports() -> None:
     names = [(name, module) for module, name in imports if module]
     assert dict(names) == gvfield._EXPORTS and list(gvfield._EXPORTS.items()) == names
     assert sorted(gvfield.__all__) == sorted(gvfield._EXPORTS)
-    assert len(gvfield.__all__) == len(set(gvfield.__all__)) == 72
+    assert len(gvfield.__all__) == len(set(gvfield.__all__)) == 73
     assert [name for module, name in imports if not module] == list(gvfield._SUBMODULES)
 
 

@@ -658,9 +658,9 @@ def test_at_equals_the_array_call_of_the_static_field() -> None:
     for j, point in enumerate(points):
         assert_array_equal(field.at(point), values[j])
     for wrong in (points[0][:2], (1.0, 2.0, 3.0, 4.0)):  # (the check comes before any kernel is called)
-        with pytest.raises(ParameterError, match=r"point: must be a point of 3 coordinates"):
+        with pytest.raises(ParameterError, match=r"point: must be a point of 3 real coordinates"):
             field.at(wrong)
-    with pytest.raises(ParameterError, match=r"point: must be a point of 4 coordinates"):
+    with pytest.raises(ParameterError, match=r"point: must be a point of 4 real coordinates"):
         four_d().field.derivatives_at((1.0, 2.0, 3.0))
 
 

@@ -62,6 +62,7 @@ _EXPORTS: dict[str, str] = {
     "Mode": "model.hybrid",
     "Implicit": "model.implicit",
     "ImplicitFunction": "model.implicit",
+    "nonfinite_allowed": "model.implicit",
     "MovingReactiveField": "model.moving",
     "Obstacle": "model.obstacle",
     "cassini": "model.primitives",
@@ -174,6 +175,7 @@ __all__ = [
     "lift",
     "line",
     "load_scenario",
+    "nonfinite_allowed",
     "parse",
     "plane",
     "poincare_index",
@@ -248,6 +250,7 @@ if TYPE_CHECKING:  # what type checkers and editors see: the real imports, nothi
     from .model.hybrid import Mode as Mode
     from .model.implicit import Implicit as Implicit
     from .model.implicit import ImplicitFunction as ImplicitFunction
+    from .model.implicit import nonfinite_allowed as nonfinite_allowed
     from .model.moving import MovingReactiveField as MovingReactiveField
     from .model.obstacle import Obstacle as Obstacle
     from .model.primitives import cassini as cassini

@@ -116,3 +116,27 @@ def choice(name: str, value: Any, options: tuple[str, ...]) -> str:
         listed = ", ".join(repr(str(o)) if isinstance(o, str) else repr(o) for o in options)  # enums by value
         raise ParameterError(name, f"one of {listed}", value)
     return value
+
+
+def point_scalars(point: Any, t: Any, dim: int) -> tuple[float, ...]:
+    """(ξ₀, …, ξ_{dim−1}, t) as floats for the one-point kernels, or :class:`ParameterError`: ``point``
+    must be ``dim`` finite real numbers and ``t`` a finite real number (checked in a few hundred ns)."""
+    try:
+        if len(point) != dim:
+            raise TypeError
+        numbers = tuple(v if type(v) is float else _coordinate(v) for v in point)
+    except (TypeError, ValueError, OverflowError):
+        raise ParameterError("point", f"a point of {dim} real coordinates", point) from None
+    time = t if type(t) is float else real_float("t", t)
+    if not all(map(math.isfinite, numbers)):
+        raise ParameterError("point", "finite", point)
+    if not math.isfinite(time):
+        raise ParameterError("t", "a finite real number", t)
+    return (*numbers, time)
+
+
+def _coordinate(value: Any) -> float:
+    """A coordinate of a point as a float; TypeError for a bool, a string or a complex number."""
+    if isinstance(value, bool | str | bytes | complex | np.complexfloating):
+        raise TypeError
+    return float(value)

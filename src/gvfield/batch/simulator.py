@@ -27,6 +27,7 @@ from .. import validation
 from ..baselines import Baseline
 from ..errors import ParameterError
 from ..model.composite import CompositeField
+from ..model.implicit import nonfinite_allowed
 from ..simulation.robots import Dubins3D, SingleIntegrator, Unicycle
 from ..switching.field import SwitchingField
 from .cars import car_module, switching_car_module
@@ -81,6 +82,7 @@ def _check_method(method: Any, rtol: Any, atol: Any, max_step: Any) -> np.ndarra
     return np.array([*tol, float(max_step)])
 
 
+@nonfinite_allowed()
 def simulate_batch(
     system: Any,
     x0: Any,

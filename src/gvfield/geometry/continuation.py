@@ -25,7 +25,7 @@ import numpy as np
 from .. import validation
 from ..errors import ParameterError
 from ..model.cross_product import cross
-from ..model.implicit import ImplicitFunction
+from ..model.implicit import ImplicitFunction, nonfinite_allowed
 from .compiled_tracing_distance import segment_distances
 
 __all__ = [
@@ -88,6 +88,7 @@ class CurveEquations:
         return w / norm
 
 
+@nonfinite_allowed()
 def project_onto(curve: CurveEquations, x: np.ndarray) -> np.ndarray | None:
     """Gauss–Newton (minimum-norm steps) from x to the curve; None if it fails to reach ``tol``."""
     y = np.array(x, dtype=float)
@@ -106,6 +107,7 @@ def project_onto(curve: CurveEquations, x: np.ndarray) -> np.ndarray | None:
     return y if np.max(np.abs(curve.residual(y))) <= curve.tol else None
 
 
+@nonfinite_allowed()
 def march(
     curve: CurveEquations, start: np.ndarray, sign: float, critical: Callable[[np.ndarray], None]
 ) -> tuple:

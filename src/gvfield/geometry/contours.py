@@ -22,7 +22,7 @@ from collections.abc import Sequence
 import numpy as np
 from contourpy import contour_generator
 
-from ..model.implicit import ImplicitFunction
+from ..model.implicit import ImplicitFunction, nonfinite_allowed
 from .level_curves import project
 from .points import checked_bounds
 
@@ -40,6 +40,7 @@ def plane_grid(bounds: Bounds, count: int) -> tuple[np.ndarray, np.ndarray]:
     return np.meshgrid(np.linspace(xmin, xmax, count), np.linspace(ymin, ymax, rows))
 
 
+@nonfinite_allowed()
 def level_lines(
     phi: ImplicitFunction, level: float, bounds: Bounds, *, t: float = 0.0, resolution: int = 300
 ) -> np.ndarray:

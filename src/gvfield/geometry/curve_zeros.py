@@ -30,13 +30,14 @@ import numpy as np
 
 from .. import validation
 from ..errors import ParameterError
-from ..model.implicit import ImplicitFunction
+from ..model.implicit import ImplicitFunction, nonfinite_allowed
 
 __all__ = ["bounded_minimum", "bracketed_root", "curve_intersections", "zeros_along"]
 
 _NEWTON = 12  # steps of Newton's method refining an intersection
 
 
+@nonfinite_allowed()
 def zeros_along(curve: Any, function: Callable[[np.ndarray], np.ndarray]) -> np.ndarray:
     """Every point of the curve where ``function`` (points ``(m, n)`` → ``(m,)``) vanishes, ``(k, n)``.
 
@@ -195,6 +196,7 @@ def _ordered(found: list, curve: Any, m: int) -> np.ndarray:
     return np.array(points).reshape(-1, curve.points.shape[-1])
 
 
+@nonfinite_allowed()
 def curve_intersections(curve: Any, other: ImplicitFunction, level: float = 0.0) -> np.ndarray:
     """The points of the curve {f₁ = L₁, …} where ``other`` g = L, ``(k, n)``, in curve order.
 

@@ -31,6 +31,7 @@ import numpy as np
 from .. import validation
 from ..errors import ParameterError
 from ..model.composite import CompositeField, Region
+from ..model.implicit import nonfinite_allowed
 from .curve_zeros import zeros_along
 from .level_curves import closed_levels, sublevel_bounds
 from .level_surfaces import AtTime, lowest_point, sample_level
@@ -147,6 +148,7 @@ class Equilibrium:
 
 
 # -- the search -------------------------------------------------------------------------------
+@nonfinite_allowed()
 def find_equilibria(
     system: Any,
     bounds: Any = None,
@@ -197,6 +199,7 @@ def find_equilibria(
     return found
 
 
+@nonfinite_allowed()
 def mixed_equilibria(system: Any, *, backend: str = "compiled") -> list[Equilibrium]:
     """The equilibria of χ_c in its mixed areas: :func:`find_equilibria` without the singular points of
     χ_P and χ_Rᵢ (Simulation II's two saddles and its stable node, as the demo's figures mark them).
@@ -217,6 +220,7 @@ def mixed_equilibria(system: Any, *, backend: str = "compiled") -> list[Equilibr
     return [e for e in find_equilibria(system, backend=backend) if not e.singular]
 
 
+@nonfinite_allowed()
 def search_bounds(field: CompositeField, bounds: Any, t: float) -> np.ndarray:
     """The search box ``(n, 2)``: ``bounds`` validated (:func:`~gvfield.geometry.points.checked_bounds`),
     or, if None, the box of the obstacles' reactive areas at time t (ray samples of φᵢ(·, t) = 0 from their

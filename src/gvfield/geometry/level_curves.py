@@ -35,7 +35,7 @@ import numpy as np
 
 from .. import validation
 from ..errors import ParameterError
-from ..model.implicit import ImplicitFunction
+from ..model.implicit import ImplicitFunction, nonfinite_allowed
 from .compiled_tracing import CRITICAL, TOO_LONG, CompiledLevel, compiled_level, trace_component
 from .continuation import MAX_POINTS, CurveEquations, Polyline, march
 from .level_surfaces import lowest_point
@@ -128,6 +128,7 @@ class LevelCurve(Polyline):
         return project(self.phi, points, self.level, self.t)
 
 
+@nonfinite_allowed()
 def project(phi: ImplicitFunction, points: Any, level: float, t: float = 0.0) -> np.ndarray:
     """Newton's method ξ ← ξ − (φ(ξ) − L)∇φ/‖∇φ‖² on points ``(..., 2)``; returns ``(..., 2)``."""
     x = np.array(points, dtype=float)
@@ -142,6 +143,7 @@ def project(phi: ImplicitFunction, points: Any, level: float, t: float = 0.0) ->
     return x
 
 
+@nonfinite_allowed()
 def trace_level(
     phi: ImplicitFunction,
     level: float,
@@ -359,6 +361,7 @@ def _critical(spec: _Spec, x: np.ndarray) -> None:
     )
 
 
+@nonfinite_allowed()
 def closed_levels(
     phi: ImplicitFunction,
     level: float,
@@ -387,6 +390,7 @@ def closed_levels(
     )
 
 
+@nonfinite_allowed()
 def sublevel_bounds(
     phi: ImplicitFunction, level: float = 0.0, *, t: float = 0.0, start: Any = None
 ) -> np.ndarray:

@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ParameterError
+from ..model.implicit import nonfinite_allowed
 
 __all__ = [
     "AtTime",
@@ -92,6 +93,7 @@ class LevelSurface:
         return d.min(axis=-1)
 
 
+@nonfinite_allowed()
 def lowest_point(phi: Any, *, t: float = 0.0) -> np.ndarray:
     """A local minimum of φ(·, t) in ℝⁿ, ``(n,)``: the lowest that :func:`newton_descent` reaches from the
     origin and the points ±1, ±5 on the axes (an interior point of a bounded sublevel set)."""
@@ -150,6 +152,7 @@ def _armijo(phi: Any, t: float, x: np.ndarray, f: float, slope: float, d: np.nda
     return None
 
 
+@nonfinite_allowed()
 def interior_points(
     value: Callable[[np.ndarray], np.ndarray],
     gradient: Callable[[np.ndarray], np.ndarray],
@@ -227,6 +230,7 @@ def directions(n: int, count: int) -> np.ndarray:
     return np.vstack([spread, np.eye(n), -np.eye(n)])
 
 
+@nonfinite_allowed()
 def sample_level(phi: Any, level: float, origin: np.ndarray, count: int) -> LevelSurface:
     """The ray sample of {φ = level} about ``origin`` ``(n,)`` (where φ < level), along the ``count + 2n``
     rays of :func:`directions`.
@@ -260,6 +264,7 @@ def ball_sample(radius: float, n: int) -> np.ndarray:
 
 
 # -- every crossing along the rays ------------------------------------------------------------------------
+@nonfinite_allowed()
 def ray_crossings(
     value: Callable[[np.ndarray], np.ndarray], origin: np.ndarray, units: np.ndarray, samples: int = 96
 ) -> np.ndarray:

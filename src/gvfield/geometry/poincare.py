@@ -17,6 +17,7 @@ import numpy as np
 
 from .. import validation
 from ..errors import ParameterError
+from ..model.implicit import nonfinite_allowed
 from .systems import analysed_field, is_field_of_points
 
 __all__ = ["poincare_index"]
@@ -24,6 +25,7 @@ __all__ = ["poincare_index"]
 _MAX_DEPTH = 40
 
 
+@nonfinite_allowed()
 def poincare_index(field: Any, curve: Any, *, t: float = 0.0, max_turn: float = math.pi / 8) -> int:
     """The Poincaré index (winding number) of a planar field along a closed curve.
 

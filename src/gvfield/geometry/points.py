@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ParameterError
+from ..model.implicit import nonfinite_allowed
 
 __all__ = ["checked_bounds", "grid", "newton", "unique", "unique_indices"]
 
@@ -52,6 +53,7 @@ def grid(bounds: np.ndarray, count: int) -> np.ndarray:
     return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(bounds))
 
 
+@nonfinite_allowed()
 def newton(
     function: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]],
     seeds: np.ndarray,

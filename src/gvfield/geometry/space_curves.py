@@ -28,6 +28,7 @@ import numpy as np
 from .. import validation
 from ..errors import ParameterError
 from ..model.curve_path import CurvePath
+from ..model.implicit import nonfinite_allowed
 from .continuation import CurveEquations, Polyline, march, project_onto
 from .points import checked_bounds
 
@@ -90,6 +91,7 @@ def _anywhere(x: np.ndarray) -> bool:
     return True
 
 
+@nonfinite_allowed()
 def path_equations(
     path: CurvePath,
     t: float = 0.0,
@@ -108,6 +110,7 @@ def path_equations(
     return CurveEquations(tuple(path.surfaces), levels, t, max_step, math.cos(max_angle), tol, inside)
 
 
+@nonfinite_allowed()
 def trace_curve(
     path: CurvePath,
     seed: Any,

@@ -40,7 +40,7 @@ import numpy as np
 from .. import validation
 from ..errors import ParameterError
 from ..model.cross_product import cross
-from ..model.implicit import ImplicitFunction
+from ..model.implicit import ImplicitFunction, nonfinite_allowed
 from ..model.obstacle import Obstacle
 from .level_surfaces import fibonacci_sphere, interior_points, ray_crossings
 from .points import unique_indices
@@ -135,6 +135,7 @@ class TangentZeros:
         )
 
 
+@nonfinite_allowed()
 def tangent_zeros(
     obstacle: Obstacle,
     level: float = 0.0,

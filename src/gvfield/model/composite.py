@@ -24,7 +24,6 @@ points of φᵢ in its reactive area are singular whether the field is normalize
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from enum import IntEnum
 from functools import cached_property
@@ -37,9 +36,10 @@ from ..errors import EvaluationError, ParameterError, SingularPointError
 from ..kernels import background
 from ..kernels.compiler import FLAG_BAD_INPUT, FLAG_NONFINITE, FLAG_SINGULAR, CompiledField
 from .blending import equal_level, zero_in, zero_in_derivative, zero_out
+from .composite_arguments import composite_obstacles, composite_path, same_gains
 from .curve_path import CurvePath
 from .guiding import normalize, normalize_time_derivative
-from .implicit import Implicit, ImplicitFunction
+from .implicit import ImplicitFunction, nonfinite_allowed
 from .obstacle import Obstacle
 
 __all__ = ["CompositeField", "Region", "Regions"]
@@ -115,35 +115,25 @@ class CompositeField:
     normalized: bool | None = None
 
     def __post_init__(self) -> None:
-        path = _path(self.path)
+        path = composite_path(self.path)
         object.__setattr__(self, "path", path)
         self._resolve_gains(path)
-        if isinstance(self.obstacles, str | bytes) or not hasattr(self.obstacles, "__iter__"):
-            raise ParameterError("obstacles", "a sequence of Obstacle (empty for none)", self.obstacles)
-        obstacles = tuple(self.obstacles)
-        for i, obstacle in enumerate(obstacles):
-            if not isinstance(obstacle, Obstacle):
-                raise ParameterError(f"obstacles[{i}]", "an Obstacle", obstacle)
-            if obstacle.dim != path.dim:
-                raise ParameterError(f"obstacles[{i}]", f"of the path's dimension {path.dim}", obstacle.dim)
+        obstacles = composite_obstacles(self.obstacles, path.dim)
         object.__setattr__(self, "obstacles", obstacles)
         for name in ("l1", "l2"):
             object.__setattr__(self, name, validation.positive_float(name, getattr(self, name)))
         if self.normalized is None:
             object.__setattr__(self, "normalized", not any(o.moving for o in obstacles))
         elif not isinstance(self.normalized, bool):
-            raise ParameterError(
-                "normalized",
-                "True or False (or None: False when an obstacle moves, True otherwise)",
-                self.normalized,
-            )
+            rule = "True or False (or None: False when an obstacle moves, True otherwise)"
+            raise ParameterError("normalized", rule, self.normalized)
 
     def _resolve_gains(self, path: ImplicitFunction | CurvePath) -> None:
         if isinstance(path, CurvePath):
             own = {"k": path.k, "direction": (float(path.direction),)}
             for name, numbers in own.items():
                 given = getattr(self, name)
-                if given is not None and not _same_gains(given, numbers):
+                if given is not None and not same_gains(given, numbers):
                     rule = f"None (the CurvePath path carries its own {name}: {getattr(path, name)})"
                     raise ParameterError(name, rule, given)
             object.__setattr__(self, "k", path.k)
@@ -239,26 +229,12 @@ class CompositeField:
 
         Raises :class:`SingularPointError` at a singular point.
         """
-        *out, flag = self.compiled.point_field(*self._scalars(point, t), self.compiled.params)
+        *out, flag = self.compiled.point_field(
+            *validation.point_scalars(point, t, self.dim), self.compiled.params
+        )
         if flag:
             self._finish(np.array(out), np.array(flag), "raise", np.asarray(point, dtype=float))
         return np.array(out)
-
-    def _scalars(self, point: Any, t: Any) -> tuple[float, ...]:
-        """(ξ₀, …, ξₙ₋₁, t) as floats for the one-point kernels, or :class:`ParameterError`: ``point`` must
-        be n real numbers, finite, and ``t`` a finite real number (checked in a few hundred ns)."""
-        try:
-            if len(point) != self.dim:
-                raise TypeError
-            numbers = tuple(v if type(v) is float else _coordinate(v) for v in point)
-        except (TypeError, ValueError, OverflowError):
-            raise ParameterError("point", f"a point of {self.dim} real coordinates", point) from None
-        time = t if type(t) is float else validation.real_float("t", t)
-        if not all(map(math.isfinite, numbers)):
-            raise ParameterError("point", "finite", point)
-        if not math.isfinite(time):
-            raise ParameterError("t", "a finite real number", t)
-        return (*numbers, time)
 
     def derivatives_at(self, point: Any, t: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """χ_c, ∂χ_c/∂ξ and ∂χ_c/∂t at one point, in one compiled call (for controllers).
@@ -267,7 +243,9 @@ class CompositeField:
         :class:`SingularPointError` at a singular point.
         """
         n = self.dim
-        *out, flag = self.compiled.point_derivatives(*self._scalars(point, t), self.compiled.params)
+        *out, flag = self.compiled.point_derivatives(
+            *validation.point_scalars(point, t, self.dim), self.compiled.params
+        )
         if flag:
             self._finish(np.array(out[:n]), np.array(flag), "raise", np.asarray(point, dtype=float))
         return np.array(out[:n]), np.array(out[n : n + n * n]).reshape(n, n), np.array(out[n + n * n :])
@@ -301,7 +279,8 @@ class CompositeField:
         p = validation.points(points, self.dim, finite=backend == "numpy")
         time = validation.finite_float("t", t)
         if backend == "numpy":
-            return self._reference(p, time, mode != "field", mode == "derivatives")
+            with nonfinite_allowed():  # the reference applies the policy of _finish, as the kernels' flags
+                return self._reference(p, time, mode != "field", mode == "derivatives")
         flat = np.ascontiguousarray(p.reshape(-1, self.dim))
         shape, n = p.shape[:-1], self.dim
         if mode == "field":
@@ -395,34 +374,6 @@ class CompositeField:
         return _finish(values, flags, on_singular, points, moving=self.moving)
 
 
-def _path(value: Any) -> ImplicitFunction | CurvePath:
-    """Validate the path: a planar φ (or formula), or a CurvePath in any dimension."""
-    if isinstance(value, CurvePath):
-        return value
-    path = Implicit(value) if isinstance(value, str) else value
-    if not isinstance(path, ImplicitFunction):
-        raise ParameterError("path", "an implicit function, a formula or a CurvePath", value)
-    if path.dim != 2:
-        raise ParameterError(
-            "path",
-            "a CurvePath in ℝⁿ for n > 2 (a path is the intersection of n − 1 surfaces: "
-            "CurvePath([φ₁, …, φₙ₋₁], k=...); one function is a path only in ℝ²)",
-            f"a function of dimension {path.dim}",
-        )
-    if path.time_varying:
-        raise ParameterError("path", "a static function (the desired path does not move)", path)
-    return path
-
-
-def _same_gains(given: Any, own: tuple[float, ...]) -> bool:
-    """Whether ``given`` (a number or a sequence, lists and arrays alike) equals the numbers ``own``."""
-    try:
-        gains = np.broadcast_to(np.asarray(given, dtype=float), (len(own),))
-    except (TypeError, ValueError):
-        return False
-    return bool(np.all(gains == np.asarray(own, dtype=float)))
-
-
 def _finish(
     values: np.ndarray, flags: np.ndarray, on_singular: str, points: Any, moving: bool = False
 ) -> np.ndarray:
@@ -463,10 +414,3 @@ def _finish(
         )
     values[singular] = 0.0 if on_singular == "zero" else np.nan  # values is a fresh array: fill in place
     return values
-
-
-def _coordinate(value: Any) -> float:
-    """A coordinate of a point as a float; TypeError for a bool, a string or a complex number."""
-    if isinstance(value, bool | str | bytes | complex | np.complexfloating):
-        raise TypeError
-    return float(value)

@@ -20,22 +20,24 @@ array([0.66666667, 0.        ])
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import inspect
 import re
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 import sympy as sp
 
 from .. import validation
-from ..errors import ExpressionError, ParameterError
+from ..errors import EvaluationError, ExpressionError, ParameterError
 from ..kernels.parts import KernelPart
 from .expr import parse, symbol
 from .rbf import RBFImplicit
 from .templates import TIME, kernel_source, numpy_functions, param_symbols, parametrize, stack_results
 
-__all__ = ["COORDINATES", "Implicit", "ImplicitFunction", "default_coordinates"]
+__all__ = ["COORDINATES", "Implicit", "ImplicitFunction", "default_coordinates", "nonfinite_allowed"]
 
 #: Default coordinate names by position: x, y, z.
 COORDINATES: tuple[str, ...] = ("x", "y", "z")
@@ -231,7 +233,9 @@ class Implicit:
         time = validation.finite_float("t", t)
         coords = tuple(p) if p.ndim == 1 else np.moveaxis(p, -1, 0)  # numpy scalars: IEEE semantics
         with np.errstate(all="ignore"):
-            return functions[which](*coords, time, *self._params)
+            results = functions[which](*coords, time, *self._params)
+        _raise_nonfinite(self, which, p, results)
+        return results
 
     # -- the model ---------------------------------------------------------------------------
     @property
@@ -376,3 +380,50 @@ def _check_sympy(expr: sp.Basic, names: Sequence[str]) -> sp.Expr:
         shown = str(sp.N(bad[0], 4) if bad[0].is_Number else bad[0])[:40]
         raise ExpressionError(f"{shown} is not a finite real number", str(expr)[:80], None)
     return expr.xreplace({s: symbol(s.name) for s in expr.free_symbols})
+
+
+#: What each evaluation of :meth:`Implicit._call` computes, for the messages.
+_QUANTITIES = {
+    "value": "φ",
+    "gradient": "∇φ",
+    "hessian": "∇²φ",
+    "dt": "∂φ/∂t",
+    "dt_gradient": "∂∇φ/∂t",
+    "dt2": "∂²φ/∂t²",
+}
+
+
+def _raise_nonfinite(phi: Implicit, which: str, p: np.ndarray, results: list) -> None:
+    """Raise :class:`EvaluationError` where a result is not finite (outside the formula's domain, a pole,
+    an overflow), unless the caller asked for the non-finite values (:func:`nonfinite_allowed`): the
+    NaN policy of the evaluation layer."""
+    if _ALLOWED.get():
+        return
+    bad = np.zeros(p.shape[:-1], dtype=bool)
+    for r in results:
+        bad |= ~np.isfinite(np.asarray(r, dtype=float))
+    if not bad.any():
+        return
+    first = p[tuple(np.argwhere(bad)[0])] if bad.ndim else p
+    formula = str(phi.expr)
+    formula = formula if len(formula) <= 80 else formula[:79] + "…"
+    raise EvaluationError(
+        f"{_QUANTITIES[which]} of {formula!r} is not finite at {int(bad.sum())} point(s), first at "
+        f"{np.round(first, 6).tolist()}: outside the formula's domain, at a pole, or an overflow"
+    )
+
+
+_ALLOWED: contextvars.ContextVar[bool] = contextvars.ContextVar("nonfinite_allowed", default=False)
+
+
+@contextlib.contextmanager
+def nonfinite_allowed() -> Iterator[None]:
+    """Inside this block :class:`Implicit` returns NaN and ±inf where its formula is not finite, instead
+    of raising :class:`~gvfield.errors.EvaluationError` (for callers that handle them: the NumPy
+    reference of the composite field applies its own policy, a contour plot leaves such points out, a
+    far-field sample skips them). Per thread and per task (a context variable)."""
+    token = _ALLOWED.set(True)
+    try:
+        yield
+    finally:
+        _ALLOWED.reset(token)

@@ -21,7 +21,7 @@ import numpy as np
 from .. import validation
 from ..errors import ParameterError
 from .guiding import GuidingField, bypass_vectors
-from .implicit import Implicit, ImplicitFunction
+from .implicit import Implicit, ImplicitFunction, nonfinite_allowed
 from .moving import MovingReactiveField
 
 __all__ = ["Obstacle"]
@@ -95,7 +95,8 @@ class Obstacle:
         object.__setattr__(self, "l", validation.positive_float("l", self.l))
         object.__setattr__(self, "dt_error", _dt_error(self.dt_error, reactive))
         object.__setattr__(self, "v", bypass_vectors(self.v, reactive.dim))
-        _check_sign_convention(reactive, c)
+        with nonfinite_allowed():  # the descents handle non-finite values themselves
+            _check_sign_convention(reactive, c)
 
     @property
     def dim(self) -> int:

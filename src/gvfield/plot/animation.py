@@ -30,6 +30,7 @@ from ..errors import ParameterError
 from ..geometry.contours import Bounds
 from ..geometry.points import checked_bounds
 from ..model.components import composite_of
+from ..model.implicit import nonfinite_allowed
 from .boundaries import plot_boundaries, update_boundaries
 from .spatial import headings
 from .style import DEFAULT_BOUNDS
@@ -77,6 +78,7 @@ class Animation:
         return FuncAnimation(self.figure, self.update, frames=self.frames, interval=1000 / fps, blit=False)
 
 
+@nonfinite_allowed()
 def animate(
     field: Any,
     trajectories: Any,

@@ -20,6 +20,7 @@ from ..geometry.contours import Bounds, level_lines
 from ..geometry.points import checked_bounds
 from ..model.components import composite_of
 from ..model.composite import CompositeField
+from ..model.implicit import nonfinite_allowed
 from ..switching.field import SwitchingField
 from .style import BOUNDARY_STYLES, DEFAULT_BOUNDS, OBSTACLE_STYLE, frame, new_axes
 
@@ -40,6 +41,7 @@ def _region_path(lines: np.ndarray) -> Path:
     return Path(np.vstack(vertices), codes)
 
 
+@nonfinite_allowed()
 def boundary_levels(
     field: Any,
     *,
@@ -94,6 +96,7 @@ def _delta_levels(field: Any, composite: CompositeField, delta: Any) -> list[flo
     return [float(delta)] * m
 
 
+@nonfinite_allowed()
 def plot_boundaries(
     field: Any,
     bounds: Bounds = DEFAULT_BOUNDS,
@@ -141,6 +144,7 @@ def plot_boundaries(
     return artists
 
 
+@nonfinite_allowed()
 def update_boundaries(
     artists: dict[str, Any], field: Any, bounds: Bounds, t: float, resolution: int = 300, **levels: Any
 ) -> list[Any]:

@@ -8,11 +8,13 @@ from typing import Any
 import numpy as np
 
 from ..errors import ParameterError
+from ..model.implicit import nonfinite_allowed
 from .style import EQUILIBRIUM_MARKERS, new_axes
 
 __all__ = ["plot_equilibria"]
 
 
+@nonfinite_allowed()
 def plot_equilibria(
     equilibria: Sequence[Any], ax: Any = None, *, color: str = "red", ms: float = 8, legend: bool = True
 ) -> dict[str, Any]:

@@ -17,11 +17,13 @@ from ..geometry.contours import Bounds, plane_grid
 from ..geometry.points import checked_bounds
 from ..model.components import composite_of, field_component
 from ..model.composite import CompositeField, Region
+from ..model.implicit import nonfinite_allowed
 from .style import COMPONENT_COLORS, DEFAULT_BOUNDS, REGION_COLORS, frame, new_axes
 
 __all__ = ["plot_field"]
 
 
+@nonfinite_allowed()
 def plot_field(
     field: Any,
     bounds: Bounds = DEFAULT_BOUNDS,

@@ -23,6 +23,7 @@ from ..errors import GvfieldError
 from ..geometry.contours import Bounds
 from ..geometry.level_curves import sublevel_bounds
 from ..model.components import composite_of
+from ..model.implicit import nonfinite_allowed
 from ..switching.field import SwitchingField
 from .animation import animate
 from .boundaries import plot_boundaries
@@ -50,6 +51,7 @@ TRAJECTORY_COLOR = "magenta"
 _MODES = {1: "the composite field χ_c", 2: "the perturbed reactive field χ_Rδ"}
 
 
+@nonfinite_allowed()
 def field_figure(
     field: Any, bounds: Bounds = DEFAULT_BOUNDS, density: int = 31, title: str | None = None
 ) -> Any:
@@ -77,6 +79,7 @@ CONSTRUCTION_PANELS = (
 )
 
 
+@nonfinite_allowed()
 def composite_construction_figure(
     field: Any, bounds: Bounds, *, density: int = 21, obstacle: int = 0, t: float = 0.0
 ) -> Any:
@@ -133,6 +136,7 @@ def save_figure(fig: Any, path: Any, dpi: float = 130) -> Path:
 
 
 # -- a scenario run -------------------------------------------------------------------------------------
+@nonfinite_allowed()
 def scenario_bounds(field: Any, trajectories: Sequence[Any], margin: float = 0.08) -> np.ndarray:
     """A view ``bounds`` ``(n, 2)`` (rows (low, high) of x, y, and z in ℝ³) holding the trajectories'
     positions and every obstacle's reactive area (a moving one's at the first and the last time), each
@@ -166,6 +170,7 @@ def _reactive_extent(phi: Any, n: int, t: float, points: list) -> np.ndarray:
     return np.array([np.nanmin(mesh, axis=0), np.nanmax(mesh, axis=0)])
 
 
+@nonfinite_allowed()
 def scenario_figure(field: Any, trajectories: Sequence[Any], title: str | None = None) -> Any:
     """The boundaries (at t = 0) and the trajectories of a run, in the plane or in ℝ³.
 
@@ -220,6 +225,7 @@ def _scenario_figure3d(composite: Any, trajectories: Sequence[Any], title: str |
     return fig
 
 
+@nonfinite_allowed()
 def save_scenario_figure(
     field: Any, trajectories: Sequence[Any], path: Any, title: str | None = None
 ) -> Path:
@@ -227,6 +233,7 @@ def save_scenario_figure(
     return save_figure(scenario_figure(field, trajectories, title), path)
 
 
+@nonfinite_allowed()
 def save_scenario_animation(field: Any, trajectories: Sequence[Any], path: Any, **options: Any) -> Path:
     """Write a GIF of a planar run (:func:`gvfield.plot.animation.animate`, framed by
     :func:`scenario_bounds`).
@@ -249,6 +256,7 @@ OUTCOME_COLORS = {
 }
 
 
+@nonfinite_allowed()
 def quality_figure(rows: Sequence[dict]) -> Any:
     """The benchmark's outcomes and clearances per family and method (rows of a
     :class:`~gvfield.bench.quality.QualityReport`): (a) stacked bars of the outcome rates, (b) the
@@ -278,6 +286,7 @@ def quality_figure(rows: Sequence[dict]) -> Any:
     return fig
 
 
+@nonfinite_allowed()
 def gallery_figure(panels: Sequence[tuple[Any, Any, str]], columns: int = 3) -> Any:
     """Failure cases side by side: each panel ``(field, trajectory, title)`` shows the field's boundaries
     (filled obstacles; 𝓔 and 𝓡_δ of a switching field) and the trajectory from its start (σ-coloured

@@ -21,6 +21,7 @@ from ..geometry.points import checked_bounds
 from ..geometry.space_curves import SpaceCurve, trace_curve
 from ..model.composite import CompositeField
 from ..model.curve_path import CurvePath
+from ..model.implicit import nonfinite_allowed
 from .style import PATH_COLOR
 
 __all__ = [
@@ -105,6 +106,7 @@ def _bisect(
     return candidates[np.arange(len(directions)), np.argmin(errors, axis=-1)]
 
 
+@nonfinite_allowed()
 def surface_mesh(
     phi: Any,
     level: float = 0.0,
@@ -167,6 +169,7 @@ def surface_mesh(
     return best.reshape(polar, azimuth, 3)
 
 
+@nonfinite_allowed()
 def plot_surface(
     phi: Any,
     level: float = 0.0,
@@ -192,6 +195,7 @@ def plot_surface(
     return ax.plot_surface(*np.moveaxis(mesh, -1, 0), rstride=1, cstride=1, color=color, alpha=alpha, **style)
 
 
+@nonfinite_allowed()
 def plot_path3d(
     path: Any, ax: Any = None, *, seed: Any = None, bounds: Bounds | None = None, **style: Any
 ) -> list[Any]:
@@ -233,6 +237,7 @@ def headings(states: np.ndarray, dim: int = 3) -> np.ndarray:
     return np.arctan2(velocity[:, 1], velocity[:, 0])
 
 
+@nonfinite_allowed()
 def plot_trajectory3d(
     trajectory: Any,
     ax: Any = None,

@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from ..model.implicit import nonfinite_allowed
 from .spatial import headings
 from .style import MODE_COLORS, new_axes
 
@@ -40,6 +41,7 @@ def _pose_indices(times: np.ndarray, poses: int | Sequence[float]) -> np.ndarray
     return np.clip(np.searchsorted(times, np.asarray(poses, dtype=float) + 1e-9, side="right") - 1, 0, None)
 
 
+@nonfinite_allowed()
 def plot_trajectory(
     trajectory: Any,
     ax: Any = None,

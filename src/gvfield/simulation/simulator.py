@@ -27,6 +27,8 @@ from .. import validation
 from ..errors import ParameterError, SingularPointError
 from ..model.composite import CompositeField
 from ..model.hybrid import Guard, HybridField, Mode, SingleMode
+from ..model.implicit import nonfinite_allowed
+from .arguments import MAX_SAMPLES, solver_options, stall_arguments, validated_start
 from .car_callbacks import ZERO_FIELD
 from .compiled_segment import compiled_reason, integrate_compiled
 from .metrics import Metrics, compute_metrics
@@ -164,53 +166,7 @@ def _guard_events(run: _Run, guards: tuple[Guard, ...]) -> list[EventFunction]:
     ]
 
 
-#: The most output samples (t_final / output_dt) one call may produce: the work and memory of a run are
-#: bounded up front (max_steps bounds the solver's steps).
-MAX_SAMPLES = 10_000_000
-
-
-def _validate_arguments(system: HybridField, x0: Any, t_final: Any, robot: Robot) -> tuple[np.ndarray, float]:
-    if not all(callable(getattr(robot, name, None)) for name in ("state_dim", "position", "derivative")):
-        rule = "a robot model (SingleIntegrator, Unicycle or Dubins3D of gvfield.simulation.robots)"
-        raise ParameterError("robot", rule, robot)
-    n_state = robot.state_dim(system.dim)
-    rule = f"a state of {n_state} real numbers for {type(robot).__name__}"
-    state = validation.real_array(x0, "x0", rule)
-    if state.shape != (n_state,):
-        raise ParameterError("x0", rule, x0)
-    if not np.all(np.isfinite(state)):
-        raise ParameterError("x0", "finite", x0)
-    return state, validation.positive_float("t_final", t_final)
-
-
-def _options(t_end: float, numbers: dict[str, Any], max_steps: Any) -> dict[str, Any]:
-    """The solver's options, validated: positive tolerances and steps, an integer max_steps ≥ 1 and at
-    most :data:`MAX_SAMPLES` output samples."""
-    options = {}
-    for name, value in numbers.items():
-        number = validation.real_float(name, value)
-        if not number > 0.0 or (name != "max_step" and not math.isfinite(number)):
-            raise ParameterError(name, "a positive number", value)
-        options[name] = number
-    samples = t_end / options["output_dt"]
-    if samples > MAX_SAMPLES:
-        raise ParameterError(
-            "t_final",
-            f"at most {MAX_SAMPLES:.0e} output samples: t_final / output_dt ≤ {MAX_SAMPLES:.0e} (here "
-            f"{samples:.3g}); shorten the horizon or raise output_dt",
-            t_end,
-        )
-    return {**options, "max_steps": validation.count("max_steps", max_steps)}
-
-
-def _stall_arguments(stall_speed: Any, stall_time: Any) -> tuple[float, float]:
-    """(stall_speed ≥ 0, stall_time > 0), both finite, or :class:`ParameterError`."""
-    speed = validation.finite_float("stall_speed", stall_speed)
-    if speed < 0.0:
-        raise ParameterError("stall_speed", "a finite number ≥ 0", stall_speed)
-    return speed, validation.positive_float("stall_time", stall_time)
-
-
+@nonfinite_allowed()
 def simulate(
     system: Any,
     x0: Any,
@@ -272,10 +228,10 @@ def simulate(
     robot = SingleIntegrator() if robot is None else robot
     validation.choice("engine", engine, ENGINES)
     hybrid, composite = _as_hybrid(system)
-    state, t_end = _validate_arguments(hybrid, x0, t_final, robot)
+    state, t_end = validated_start(hybrid, x0, t_final, robot)
     numbers = {"rtol": rtol, "atol": atol, "max_step": max_step, "output_dt": output_dt}
-    options = _options(t_end, numbers, max_steps)
-    stall_speed, stall_time = _stall_arguments(stall_speed, stall_time)
+    options = solver_options(t_end, numbers, max_steps)
+    stall_speed, stall_time = stall_arguments(stall_speed, stall_time)
     compiled = engine == "compiled" and compiled_reason(system, robot) is None
     run = _Run(hybrid, composite, robot, options, "compiled" if compiled else "python")
     mode = hybrid.initial_mode(robot.position(state), 0.0)

@@ -27,6 +27,7 @@ from ..geometry.equilibria import Equilibrium
 from ..geometry.level_curves import LevelCurve
 from ..geometry.level_surfaces import LevelSurface
 from ..model.composite import CompositeField
+from ..model.implicit import nonfinite_allowed
 from . import planar, spatial
 
 __all__ = [
@@ -122,6 +123,7 @@ def geometry_module(composite: CompositeField) -> ModuleType:
     return planar if composite.dim == 2 else spatial
 
 
+@nonfinite_allowed()
 def build_switching(
     composite: CompositeField, epsilon: tuple, delta: tuple, k_delta: tuple, eps_o: tuple
 ) -> tuple[ObstacleSwitching, ...]:

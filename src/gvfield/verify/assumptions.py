@@ -30,6 +30,7 @@ from ..geometry.level_surfaces import lowest_point
 from ..geometry.points import checked_bounds
 from ..model.components import composite_of
 from ..model.composite import CompositeField
+from ..model.implicit import nonfinite_allowed
 from .report import Check, advised, severity
 
 __all__ = [
@@ -56,6 +57,7 @@ ADVICE = {
 }
 
 
+@nonfinite_allowed()
 def check_assumptions(system: Any, *, t: float = 0.0, bounds: Any = None) -> tuple[Check, ...]:
     """The checks of the boundaries, Assumptions 1–3 and the regular values of a planar system.
 
@@ -86,6 +88,7 @@ def check_assumptions(system: Any, *, t: float = 0.0, bounds: Any = None) -> tup
     return tuple(advised(c, ADVICE) for c in checks)
 
 
+@nonfinite_allowed()
 def boundaries(obstacle: Any, t: float) -> tuple:
     """The reactive and repulsive curves of an obstacle at time t (empty tuples if not traced closed);
     found once per :func:`~gvfield.geometry.level_curves.shared_traces` block (once per check)."""
@@ -149,6 +152,7 @@ def _assumption3(curves: list) -> list[Check]:
     return checks
 
 
+@nonfinite_allowed()
 def path_bounds(composite: CompositeField, curves: list | None = None, t: float = 0.0) -> np.ndarray:
     """The box ``(2, 2)`` around the reactive areas at t (of the reactive ``curves`` of :func:`boundaries`,
     if traced already), enlarged by their size on every side."""
@@ -223,6 +227,7 @@ def _critical_near(phi: Any, t: float, curves: tuple, count: int = 8) -> list[np
 
 
 # -- moving obstacles: the worst time of a grid -------------------------------------------------------
+@nonfinite_allowed()
 def check_assumptions_over(system: Any, times: Sequence[float], *, bounds: Any = None) -> tuple[Check, ...]:
     """:func:`check_assumptions` at every time of ``times``; per check the worst time is kept.
 
@@ -257,6 +262,7 @@ def _margin(check: Check) -> float:
 
 
 # -- Assumption yuri ----------------------------------------------------------------------------------
+@nonfinite_allowed()
 def check_assumption_yuri(
     system: Any, *, bounds: Any = None, singular: Sequence[Any] = ()
 ) -> tuple[Check, ...]:

@@ -22,6 +22,7 @@ from ..geometry.equilibria import find_equilibria
 from ..geometry.level_curves import shared_traces
 from ..geometry.systems import analysed_field
 from ..model.composite import CompositeField
+from ..model.implicit import nonfinite_allowed
 from ..switching.field import SwitchingField
 from .assumptions import check_assumption_yuri, check_assumptions, check_assumptions_over
 from .report import VERDICTS, Check, Report, worst
@@ -45,6 +46,7 @@ __all__ = [
 GRID_TIMES, FROZEN_TIMES = 11, 3
 
 
+@nonfinite_allowed()
 def check(system: Any, *, x0: Any = None, times: Any = None, t_final: float = 50.0) -> Report:
     """The assumptions and theorem conditions of a scenario, and the verdict.
 
@@ -194,6 +196,7 @@ def _frozen(per_time: list[tuple[Check, ...]], times: list[float]) -> tuple[Chec
 
 
 # -- ℝⁿ -----------------------------------------------------------------------------------------------
+@nonfinite_allowed()
 def check_hessian(system: Any, found: list) -> tuple[Check, ...]:
     """The Hessian conditions in any dimension (Lemma lemma_inset, Corollary 3).
 

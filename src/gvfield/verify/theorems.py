@@ -31,6 +31,7 @@ from ..geometry.systems import analysed_field
 from ..model.composite import CompositeField
 from ..model.guiding import GuidingField
 from ..model.hybrid import COMPOSITE
+from ..model.implicit import nonfinite_allowed
 from ..simulation.simulator import simulate
 from ..switching.field import SwitchingField
 from .assumptions import boundaries
@@ -76,6 +77,7 @@ def _planar(system: Any, what: str) -> CompositeField:
     return composite
 
 
+@nonfinite_allowed()
 def check_theorem1(
     system: Any,
     *,
@@ -287,6 +289,7 @@ def _values_along(phi: Any, run: Any) -> np.ndarray:
 
 
 # -- Lemma "A common limitation" ----------------------------------------------------------------------
+@nonfinite_allowed()
 def check_limitation(system: Any, found: list) -> tuple[Check, ...]:
     """Lemma lem_limitation's index bookkeeping per static obstacle (consistency of the search).
 
@@ -350,6 +353,7 @@ def _local_index(composite: CompositeField, point: np.ndarray, found: list) -> i
 
 
 # -- Theorem 2 ----------------------------------------------------------------------------------------
+@nonfinite_allowed()
 def check_theorem2(system: Any, *, x0: Any = None, found: list | None = None) -> tuple[Check, ...]:
     """Theorem 2's conditions for a planar switching field, per obstacle with switching on.
 
