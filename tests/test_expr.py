@@ -9,6 +9,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 import sympy as sp
 from hypothesis import assume, given
@@ -16,7 +17,8 @@ from hypothesis import strategies as st
 
 import gvfield.model.expr
 from gvfield.errors import ExpressionError, GvfieldError
-from gvfield.model.expr import FUNCTIONS, MAX_LENGTH, parse, symbol
+from gvfield.model.expr import FUNCTIONS, MAX_DEPTH, MAX_LENGTH, parse, symbol
+from gvfield.model.implicit import Implicit
 
 X, Y, Z, T = (symbol(n) for n in "xyzt")
 
@@ -536,3 +538,24 @@ def test_arbitrary_text_either_parses_or_raises_expression_error(text: str) -> N
     else:
         assert isinstance(result, sp.Basic)
         assert result.free_symbols <= {X, Y, T}
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "x**" * 200 + "x + y",
+        "x**" * (MAX_DEPTH + 1) + "x",
+        "exp(" * (MAX_DEPTH + 1) + "x" + ")" * (MAX_DEPTH + 1),
+    ],
+)
+def test_nesting_beyond_the_limit_is_refused_before_sympy_differentiates_it(text: str) -> None:
+    """A chain of powers 200 deep parsed before, then RecursionError in the exact derivatives (issue 15,
+    item 3): the parser refuses it at the first level beyond MAX_DEPTH, naming the position."""
+    with pytest.raises(ExpressionError, match=rf"more than {MAX_DEPTH} levels") as info:
+        Implicit(text)
+    assert info.value.position is not None and len(str(info.value)) < 500
+
+
+def test_nesting_at_the_limit_is_accepted_and_differentiated() -> None:
+    phi = Implicit("(" * (MAX_DEPTH - 1) + "x" + ")" * (MAX_DEPTH - 1) + " + y**2")
+    np.testing.assert_allclose(phi.gradient([[1.0, 2.0]]), [[1.0, 4.0]])

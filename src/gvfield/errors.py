@@ -63,7 +63,7 @@ class ExpressionError(GvfieldError):
         self.text = text
         self.position = position
         where = "" if position is None else f" at position {position}"
-        super().__init__(f"{message}{where} in formula {text!r}")
+        super().__init__(f"{message}{where} in formula {shown(text)}")
 
 
 class SingularPointError(GvfieldError):

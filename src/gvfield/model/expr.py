@@ -4,7 +4,8 @@ The grammar accepts exactly: numbers (``2``, ``0.5``, ``1e-3``), the variables `
 variables the caller allows), the constant ``pi``, the operators ``+ - * / **`` with parentheses, and
 the functions ``sin cos tan exp log sqrt abs atan2 sinh cosh tanh``.  Anything else — attribute access,
 ``__import__``, ``lambda``, strings, unknown names, calls to any other function, numbers that overflow a
-float — raises :class:`~gvfield.errors.ExpressionError` naming the offending token and its position.
+float, nesting deeper than :data:`MAX_DEPTH` — raises :class:`~gvfield.errors.ExpressionError` naming
+the offending token and its position.
 So do a division by zero and constants that are not finite reals (``log(0)``, ``sqrt(-1)``).
 User text is never passed to ``eval``, ``sympify`` or ``parse_expr``: the parser builds the sympy
 expression node by node.
@@ -27,7 +28,7 @@ import sympy as sp
 
 from ..errors import ExpressionError
 
-__all__ = ["FUNCTIONS", "MAX_LENGTH", "VARIABLES", "parse", "symbol"]
+__all__ = ["FUNCTIONS", "MAX_DEPTH", "MAX_LENGTH", "VARIABLES", "parse", "symbol"]
 
 #: The variables a formula may use by default (coordinates x, y, z and time t).
 VARIABLES: tuple[str, ...] = ("x", "y", "z", "t")
@@ -49,6 +50,10 @@ FUNCTIONS: dict[str, tuple[object, int]] = {
 
 #: Longest formula accepted, in characters.
 MAX_LENGTH = 10_000
+#: Deepest nesting accepted: parentheses, function calls, powers and signs inside one another. A chain
+#: like ``x**x**…**x`` 60 deep is legal Python but its exact derivatives exceed the recursion limit of
+#: sympy (30 deep takes ~2 s); no path or obstacle needs more than a handful of levels.
+MAX_DEPTH = 32
 
 _LARGEST_EXACT_INT = 2**53
 _MAX_EXACT_BITS = 4096
@@ -109,6 +114,7 @@ class _Parser:
         self.variables = {name: symbol(name) for name in variables}
         self.tokens = _tokens(text)
         self.index = 0
+        self.depth = 0
 
     # -- helpers ---------------------------------------------------------------------------
     def peek(self) -> _Token:
@@ -184,12 +190,23 @@ class _Parser:
         return expr
 
     def unary(self) -> sp.Expr:
+        # every nesting (a sign, a power's exponent, parentheses, a call's arguments) passes here
         token = self.peek()
-        if token.kind == "op" and token.text in "+-":
-            self.advance()
-            operand = self.unary()
-            return -operand if token.text == "-" else operand
-        return self.power()
+        self.depth += 1
+        if self.depth > MAX_DEPTH:
+            raise self.fail(
+                f"formula nested too deeply: more than {MAX_DEPTH} levels of parentheses, function calls, "
+                "powers and signs inside one another",
+                token,
+            )
+        try:
+            if token.kind == "op" and token.text in "+-":
+                self.advance()
+                operand = self.unary()
+                return -operand if token.text == "-" else operand
+            return self.power()
+        finally:
+            self.depth -= 1
 
     def power(self) -> sp.Expr:
         base = self.atom()
