@@ -144,8 +144,10 @@ def test_index_errors() -> None:
 def test_search_arguments_are_validated() -> None:
     with pytest.raises(ParameterError, match=r"^field: must be a CompositeField"):
         find_equilibria("x")
-    with pytest.raises(ParameterError, match=r"^bounds: must be given for a field without obstacles"):
-        find_equilibria(CompositeField(Implicit("x**2 + y**2 - 1")))
+    with pytest.raises(ParameterError, match=r"^bounds: must be given for a field without obstacles whose"):
+        find_equilibria(CompositeField(Implicit("y - 0.5*x")))  # an open path: no bounded area to search
+    closed = find_equilibria(CompositeField(Implicit("x**2 + y**2 - 1")))  # searched around the circle
+    assert len(closed) == 1 and closed[0].singular and np.allclose(closed[0].point, 0.0, atol=1e-9)
     with pytest.raises(
         ParameterError, match=r"^bounds: must be an array of shape \(2, 2\): one row \(low, high\)"
     ):

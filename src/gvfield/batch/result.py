@@ -38,8 +38,9 @@ class BatchResult:
         :data:`BATCH_STATUSES` (``result.status == Status.STALLED`` compares them).
     min_clearance, time_in_reactive
         ``(N, m)``: min over time of φᵢ − cᵢ (at the steps), time with φᵢ < 0.
-    entered_repulsive
-        ``(N,)``: the trajectory crossed into a closed repulsive area from outside it.
+    entered_repulsive, started_in_repulsive
+        ``(N,)``: the trajectory crossed into a closed repulsive area from outside it; it started in one
+        (outside the safety guarantee; as :class:`~gvfield.simulation.metrics.Metrics`).
     final_path_error, path_error_decreasing, stalled
         ``(N,)``: the path error ‖(φ₁, …, φₙ₋₁)‖ at the end (|φ| in ℝ², as
         :meth:`~gvfield.model.composite.CompositeField.path_error`), whether it strictly decreased on every
@@ -75,6 +76,7 @@ class BatchResult:
     min_clearance: np.ndarray
     time_in_reactive: np.ndarray
     entered_repulsive: np.ndarray
+    started_in_repulsive: np.ndarray
     final_path_error: np.ndarray
     path_error_decreasing: np.ndarray
     stalled: np.ndarray
@@ -100,8 +102,9 @@ class BatchResult:
 def batch_result(starts: np.ndarray, out: dict) -> BatchResult:
     """The :class:`BatchResult` of the loops' outputs ``out`` (the arrays by name: ``final``, ``stop``,
     ``status`` (indices into :data:`BATCH_STATUSES`), ``clearance``, ``reactive``, ``path_error``,
-    ``decreasing``, ``switches``, ``dwell``, ``mode2``, ``track`` ``(N, len(TRACK_FIGURES))`` and
-    ``counts`` ``(N, 2)``: the accepted and rejected steps; absent: not counted, −1) from the starts
+    ``decreasing``, ``switches``, ``dwell``, ``mode2``, ``track`` ``(N, len(TRACK_FIGURES))``,
+    ``started`` ``(N,)`` (absent: False) and ``counts`` ``(N, 2)``: the accepted and rejected steps;
+    absent: not counted, −1) from the starts
     ``(N, d)``."""
     track, counted = out["track"], out.get("counts", np.full((len(starts), 2), -1, dtype=np.int64))
     status = np.array([str(s) for s in BATCH_STATUSES])[out["status"]]
@@ -109,6 +112,7 @@ def batch_result(starts: np.ndarray, out: dict) -> BatchResult:
         initial=starts, final_states=out["final"], t_stop=out["stop"], status=status,
         min_clearance=out["clearance"], time_in_reactive=out["reactive"],
         entered_repulsive=status == Status.ENTERED_REPULSIVE_AREA, final_path_error=out["path_error"],
+        started_in_repulsive=out.get("started", np.zeros(len(starts), dtype=bool)),
         path_error_decreasing=out["decreasing"], stalled=status == Status.STALLED,
         switches=out["switches"], min_dwell_time=out["dwell"], time_in_mode2=out["mode2"],
         progress=track[:, 0], max_idle=track[:, 1], passes=track[:, 2].astype(np.int64),

@@ -157,6 +157,7 @@ def simulate_batch(
     }  # fmt: skip
     out |= {"switches": np.zeros(n, dtype=np.int64), "dwell": np.full(n, np.inf), "mode2": np.zeros(n)}
     out["track"] = np.empty((n, len(TRACK_FIGURES)))
+    out["started"] = _started_in(composite, starts[:, : composite.dim], c)
     tolerance = validation.positive_float("path_tolerance", path_tolerance)
     tp = np.array([tolerance, validation.positive_float("progress_step", progress_step), 0.0])
     tp[2] = float(composite.path_field.direction)
@@ -226,6 +227,14 @@ def _kernel(
     numbers = _switching_numbers(system, q, sw)
     args = (*scheme.timing, *numbers, writable(c), float(stall_speed), scheme.stall, tp)
     return _runner(kernels, args, scheme.outputs(_SWITCHING_OUTPUTS))
+
+
+def _started_in(composite: CompositeField, positions: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """``(N,)``: whether each start lies in a closed repulsive area (φᵢ(ξ, 0) ≤ cᵢ for some i)."""
+    inside = np.zeros(len(positions), dtype=bool)
+    for obstacle, level in zip(composite.obstacles, c, strict=True):
+        inside |= np.asarray(obstacle.reactive.value(positions, 0.0)) <= level
+    return inside
 
 
 def _runner(kernels: Any, args: tuple, names: tuple[str, ...]) -> Any:

@@ -31,7 +31,7 @@ import numpy as np
 from .. import validation
 from ..errors import ParameterError
 from ..model.composite import CompositeField, Region
-from ..model.implicit import nonfinite_allowed
+from ..model.implicit import ImplicitFunction, nonfinite_allowed
 from .curve_zeros import zeros_along
 from .level_curves import closed_levels, sublevel_bounds
 from .level_surfaces import AtTime, lowest_point, sample_level
@@ -40,7 +40,7 @@ from .systems import analysed_field
 
 __all__ = [
     "BACKENDS", "KINDS", "Equilibrium", "EquilibriumKind", "classify", "find_equilibria", "mixed_equilibria",
-    "search_bounds",
+    "path_box", "search_bounds",
 ]  # fmt: skip
 
 
@@ -234,6 +234,49 @@ def search_bounds(field: CompositeField, bounds: Any, t: float) -> np.ndarray:
     return _search_box(field, bounds, t, _lowest_points(field))
 
 
+def path_box(field: CompositeField) -> np.ndarray:
+    """The search box ``(2, 2)`` of a planar field without obstacles: around the bounded area inside its
+    closed path ({φ < 0} or {φ > 0}, :func:`~gvfield.geometry.level_curves.sublevel_bounds`), enlarged by
+    its size on every side (the singular points of χ_P lie inside a closed path, and nothing else can hold
+    an equilibrium). Raises :class:`ParameterError` (``bounds``) for a path that is not a closed curve."""
+    path = field.path
+    if field.dim == 2 and isinstance(path, ImplicitFunction):
+        for sign in (1.0, -1.0):
+            inside = path if sign > 0 else _Negated(path)
+            try:
+                box = sublevel_bounds(inside, 0.0)
+            except ParameterError:
+                continue
+            pad = np.max(box[:, 1] - box[:, 0])
+            return np.stack([box[:, 0] - pad, box[:, 1] + pad], axis=-1)
+    raise ParameterError(
+        "bounds",
+        "given for a field without obstacles whose path is not a closed planar curve (no bounded area to "
+        "search for equilibria)",
+        None,
+    )
+
+
+@dataclass(frozen=True)
+class _Negated:
+    """−φ, for the inside of a path on which φ is positive."""
+
+    phi: Any
+
+    @property
+    def dim(self) -> int:
+        return self.phi.dim
+
+    def value(self, points: Any, t: float = 0.0) -> np.ndarray:
+        return -np.asarray(self.phi.value(points, t))
+
+    def gradient(self, points: Any, t: float = 0.0) -> np.ndarray:
+        return -np.asarray(self.phi.gradient(points, t))
+
+    def hessian(self, points: Any, t: float = 0.0) -> np.ndarray:
+        return -np.asarray(self.phi.hessian(points, t))
+
+
 def _lowest_points(field: CompositeField) -> Callable[[int, float], np.ndarray]:
     """(i, t) ↦ :func:`~gvfield.geometry.level_surfaces.lowest_point` of φᵢ(·, t), each found once (the
     search box and the equal levels both start from it)."""
@@ -252,9 +295,7 @@ def _search_box(field: CompositeField, bounds: Any, t: float, lowest: Callable) 
     if bounds is not None:
         return checked_bounds(bounds, n)
     if not field.obstacles:
-        raise ParameterError(
-            "bounds", "given for a field without obstacles (no reactive area to search)", None
-        )
+        return path_box(field)
     boxes = []
     for i, obstacle in enumerate(field.obstacles):
         phi = AtTime(obstacle.reactive, t)

@@ -99,8 +99,10 @@ def lowest_point(phi: Any, *, t: float = 0.0) -> np.ndarray:
     origin and the points ±1, ±5 on the axes (an interior point of a bounded sublevel set)."""
     n = phi.dim
     seeds = [np.zeros(n), *(s * np.eye(n)[k] for s in (1.0, -1.0, 5.0, -5.0) for k in range(n))]
-    found = [newton_descent(phi, seed, t=t) for seed in seeds]
-    return min((r for r in found if np.isfinite(r[1])), key=lambda r: r[1])[0]
+    found = [r for r in (newton_descent(phi, seed, t=t) for seed in seeds) if np.isfinite(r[1])]
+    if not found:
+        raise ParameterError("phi", "bounded below near the origin (every descent diverged)", phi)
+    return min(found, key=lambda r: r[1])[0]
 
 
 def newton_descent(phi: Any, seed: Any, *, t: float = 0.0, iterations: int = 100) -> tuple[np.ndarray, float]:

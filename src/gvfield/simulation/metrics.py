@@ -24,9 +24,15 @@ class Metrics:
     Attributes
     ----------
     min_clearance
-        Per obstacle, min over time of φᵢ − cᵢ (negative: the closed repulsive area was entered).
+        Per obstacle, min over time of φᵢ − cᵢ (negative: the trajectory was in the closed repulsive area,
+        entered or started in).
     entered_repulsive
-        Whether the trajectory entered a closed repulsive area (φᵢ ≤ cᵢ) from outside it.
+        Whether the trajectory entered a closed repulsive area (φᵢ ≤ cᵢ) from outside it: a safety
+        violation (paper, objective obj1).
+    started_in_repulsive
+        Whether it started in a closed repulsive area — outside the safety guarantee, which assumes
+        ξ(0) outside them; the paper's Corollary 2 (Simulation I) has almost every such trajectory leave.
+        A negative ``min_clearance`` means one of the two.
     time_in_reactive
         Per obstacle, the time spent in the open reactive area (φᵢ < 0).
     final_path_error, max_path_error
@@ -49,6 +55,7 @@ class Metrics:
 
     min_clearance: tuple[float, ...]
     entered_repulsive: bool
+    started_in_repulsive: bool
     time_in_reactive: tuple[float, ...]
     final_path_error: float
     max_path_error: float
@@ -124,12 +131,14 @@ def compute_metrics(
     clearance = obstacle_values - c if m else np.zeros((len(times), 0))
     inside_repulsive = clearance <= 0.0
     entered = bool(np.any(inside_repulsive[1:] & ~inside_repulsive[:-1])) if m else False
+    started_in = bool(np.any(inside_repulsive[0])) if m and len(times) else False
     reactive = obstacle_values < 0.0
     outside = ~np.any(obstacle_values <= 0.0, axis=1) if m else np.ones(len(times), dtype=bool)
     path_error = np.abs(path_values)
     return Metrics(
         min_clearance=tuple(float(v) for v in clearance.min(axis=0)) if m else (),
         entered_repulsive=entered,
+        started_in_repulsive=started_in,
         time_in_reactive=tuple(_time_in(reactive[:, i], times) for i in range(m)),
         final_path_error=float(path_error[-1]),
         max_path_error=float(path_error.max()),

@@ -412,6 +412,11 @@ def _finish(
             "field escapes it (SwitchingField)"
         )
     metrics = _metrics(run, times, positions, sigma, stalled)
+    if metrics.started_in_repulsive:
+        message += (
+            "; it started in a closed repulsive area (outside the safety guarantee, which assumes ξ(0) "
+            "outside them)"
+        )
     events = tuple(sorted(run.events, key=lambda e: e.t))
     return Trajectory(times, states, sigma, events, status, message, metrics, run.engine)
 

@@ -25,6 +25,7 @@ import numpy as np
 from .. import validation
 from ..errors import ParameterError
 from ..geometry.continuation import polyline_distance
+from ..geometry.equilibria import path_box
 from ..geometry.level_curves import LevelCurve, closed_levels, shared_result, sublevel_bounds, trace_level
 from ..geometry.level_surfaces import lowest_point
 from ..geometry.points import checked_bounds
@@ -155,9 +156,12 @@ def _assumption3(curves: list) -> list[Check]:
 @nonfinite_allowed()
 def path_bounds(composite: CompositeField, curves: list | None = None, t: float = 0.0) -> np.ndarray:
     """The box ``(2, 2)`` around the reactive areas at t (of the reactive ``curves`` of :func:`boundaries`,
-    if traced already), enlarged by their size on every side."""
+    if traced already), enlarged by their size on every side; without obstacles, around the closed path
+    (:func:`~gvfield.geometry.equilibria.path_box`)."""
     curves = [boundaries(o, t) for o in composite.obstacles] if curves is None else curves
     points = [c.points for reactive, _ in curves for c in reactive]
+    if not composite.obstacles:
+        return path_box(composite)  # around the closed path, or ParameterError (bounds)
     if not points:
         raise ParameterError("bounds", "given for a field without traceable obstacles", None)
     stacked = np.vstack(points)

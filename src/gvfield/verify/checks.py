@@ -18,7 +18,7 @@ import numpy as np
 
 from .. import validation
 from ..errors import ParameterError
-from ..geometry.equilibria import find_equilibria
+from ..geometry.equilibria import find_equilibria, path_box
 from ..geometry.level_curves import shared_traces
 from ..geometry.systems import analysed_field
 from ..model.composite import CompositeField
@@ -26,7 +26,7 @@ from ..model.implicit import nonfinite_allowed
 from ..switching.field import SwitchingField
 from .assumptions import check_assumption_yuri, check_assumptions, check_assumptions_over
 from .report import VERDICTS, Check, Report, worst
-from .theorems import check_limitation, check_theorem1, check_theorem2
+from .theorems import check_limitation, check_theorem1, check_theorem2, starts
 
 __all__ = [
     "VERDICTS",
@@ -91,12 +91,24 @@ def _check(system: Any, x0: Any, times: Any, t_final: float) -> Report:
         return _nd_report(composite)
     if composite.moving:
         return _moving_report(composite, x0, times, t_final)
-    found = find_equilibria(composite)
-    checks = check_assumptions(composite)
-    checks += check_assumption_yuri(composite, singular=_path_singular(found))
+    box = None if composite.obstacles else _obstacle_free_box(composite, x0)
+    found = find_equilibria(composite, box)
+    checks = check_assumptions(composite, bounds=box)
+    checks += check_assumption_yuri(composite, bounds=box, singular=_path_singular(found))
     checks += check_theorem1(composite, x0=x0, found=found, t_final=t_final)
     checks += check_limitation(composite, found)
     return _verdict(checks, found, "every assumption and condition of Theorem 1 holds")
+
+
+def _obstacle_free_box(composite: CompositeField, x0: Any) -> np.ndarray:
+    """The box ``(2, 2)`` checked for a field without obstacles: around a closed path
+    (:func:`~gvfield.geometry.equilibria.path_box`), else around the starts and the origin, 5 units
+    beyond them on every side."""
+    try:
+        return path_box(composite)
+    except ParameterError:
+        points = np.vstack([np.zeros((1, 2)), *(s[:2][None] for s in starts(x0))])
+        return np.stack([points.min(axis=0) - 5.0, points.max(axis=0) + 5.0], axis=-1)
 
 
 def _path_singular(found: list) -> list[np.ndarray]:
