@@ -49,14 +49,16 @@ def lifted_simulation2() -> CompositeField:
 
 @cache
 def lifted_switching() -> SwitchingField:
-    """The switching field of :func:`lifted_simulation2` (ε = 0.1, δ = 0.5, k_δ = 0.4), built once."""
-    return SwitchingField(lifted_simulation2(), epsilon=0.1, delta=0.5, k_delta=0.4)
+    """The switching field of :func:`lifted_simulation2` (ε = 0.1, δ = 0.5, k_δ = 0.4, the published
+    unnormalized χ_Rδ), built once."""
+    return SwitchingField(lifted_simulation2(), epsilon=0.1, delta=0.5, k_delta=0.4, normalized=False)
 
 
 @cache
 def simulation4_switching() -> SwitchingField:
-    """Simulation IV's switching field (the defaults), built once."""
-    return SwitchingField(simulation4())
+    """Simulation IV's switching field (the defaults, with the unnormalized χ_Rδ of the paper's
+    switching), built once."""
+    return SwitchingField(simulation4(), normalized=False)
 
 
 class DelegatingImplicit:

@@ -96,7 +96,7 @@ def test_switching_batch_agrees_with_simulate_on_the_simulation2_starts():
 def test_a_step_that_jumps_over_the_band_counts_as_entering_it():
     # a band much thinner than one step: the level changes sign within the step, and the switch is
     # still taken, at the located point, so the trajectory escapes the deadlock as with small steps
-    thin = SwitchingField(simulation2(), epsilon=0.005, delta=0.5, k_delta=0.4)
+    thin = SwitchingField(simulation2(), epsilon=0.005, delta=0.5, k_delta=0.4, normalized=False)
     coarse = simulate_batch(thin, [[2.0, 0.0]], 50.0, dt=0.05)
     assert coarse.status[0] == "completed"
     assert coarse.switches[0] >= 2 and coarse.min_dwell_time[0] > 0.1
@@ -109,7 +109,7 @@ def test_a_step_that_jumps_over_the_band_counts_as_entering_it():
 def test_a_step_through_an_exit_ball_smaller_than_itself_takes_the_exit(car):
     # ε_o = 0.002, steps 0.01 long: a step's end is rarely in the ball, but its chord passes
     # through it, and the exit is located in the step (before: the robot stayed in mode 2, circling)
-    tiny = SwitchingField(simulation2(), epsilon=0.1, delta=0.5, k_delta=0.4, eps_o=0.002)
+    tiny = SwitchingField(simulation2(), epsilon=0.1, delta=0.5, k_delta=0.4, eps_o=0.002, normalized=False)
     robot = Unicycle(speed=1.0, k_theta=3.0) if car else None
     start = (2.0, 0.0, np.pi / 2) if car else (2.0, 0.0)
     coarse = simulate_batch(tiny, [start], 40.0, dt=0.01, robot=robot)

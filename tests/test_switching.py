@@ -323,6 +323,7 @@ def test_parameters_per_obstacle() -> None:
         delta=(0.5, 0.4, 0.5, 0.5, 0.3),
         k_delta=(0.4, 1.0, 2.0, 0.5, 0.1),
         eps_o=(None, 0.05, None, 0.02, None),
+        normalized=False,  # the formula of χ_Rδ below, unnormalized
     )
     s = field.switching
     assert [x.epsilon for x in s] == list(EPS1) and field.epsilon == EPS1
@@ -355,7 +356,7 @@ def message(text: str) -> str:
         ({"k_delta": [float("inf")]}, "k_delta[0]: must be a finite real number; got inf"),
         ({"eps_o": -1.0}, "eps_o: must be positive; got -1.0"),
         ({"eps_o": 0.5}, "eps_o[0]: must be below the distance"),
-        ({"normalized": 1}, "normalized: must be True or False; got 1"),
+        ({"normalized": 1}, "normalized: must be True, False or None (as the composite field); got 1"),
     ],
 )
 def test_validation_messages(kwargs: dict, text: str) -> None:

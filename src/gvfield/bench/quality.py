@@ -140,20 +140,23 @@ class QualityConfig:
 # -- methods --------------------------------------------------------------------------------------
 def switching_field(composite: CompositeField) -> SwitchingField:
     """The switching field on a composite field: ε = min(0.1, 0.45·(the band's room)), k_δ = 0.4, and
-    per obstacle the first δ of :data:`DELTAS` whose 𝓡_δ crosses the path (switching on)."""
+    per obstacle the first δ of :data:`DELTAS` whose 𝓡_δ crosses the path (switching on); χ_Rδ unnormalized,
+    as the published code and the tables of docs/quality.md."""
     levels = composite.equal_levels
     epsilon = [
         min(0.1, 0.45 * min(abs(e), abs(o.c - e))) for e, o in zip(levels, composite.obstacles, strict=True)
     ]
     deltas = [DELTAS[0]] * len(composite.obstacles)
-    field = SwitchingField(composite, epsilon=epsilon, delta=deltas, k_delta=0.4)
+    field = SwitchingField(composite, epsilon=epsilon, delta=deltas, k_delta=0.4, normalized=False)
     for i in range(len(deltas)):
         for delta in DELTAS[1:]:
             if field.switching[i].enabled:
                 break
             trial = [*deltas[:i], delta, *deltas[i + 1 :]]
             try:
-                candidate = SwitchingField(composite, epsilon=epsilon, delta=trial, k_delta=0.4)
+                candidate = SwitchingField(
+                    composite, epsilon=epsilon, delta=trial, k_delta=0.4, normalized=False
+                )
             except ParameterError:
                 continue
             deltas, field = trial, candidate

@@ -86,7 +86,7 @@ def lifted_switching() -> SwitchingField:
     square = Implicit("2*x**4 + 2*(y+1)**4 - 3*x**2*(y+1)**2 - 2 + z**2")
     obstacle = Obstacle(square, c=-1.5, k=0.4, v=(0, 0, 1), direction=-1)
     composite = CompositeField(CurvePath(["z", "x**2/9 + y**2 - 1"], k=1.0), [obstacle], l1=0.1, l2=0.1)
-    return SwitchingField(composite, epsilon=0.1, delta=0.5, k_delta=0.4)
+    return SwitchingField(composite, epsilon=0.1, delta=0.5, k_delta=0.4, normalized=False)
 
 
 def batch_switching(count: int, dt: float, lifted: SwitchingField) -> dict[str, float]:

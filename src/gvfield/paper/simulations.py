@@ -69,8 +69,9 @@ def simulation2() -> CompositeField:
 
 
 def simulation2_switching() -> SwitchingField:
-    """Simulation II's switching field: ε = 0.1, δ = 0.5, k_δ = 0.4 (published code), unnormalized χ_Rδ."""
-    return SwitchingField(simulation2(), epsilon=0.1, delta=0.5, k_delta=0.4)
+    """Simulation II's switching field: ε = 0.1, δ = 0.5, k_δ = 0.4 and the unnormalized χ_Rδ of the
+    published code (``normalized=False``; the default would follow the normalized composite)."""
+    return SwitchingField(simulation2(), epsilon=0.1, delta=0.5, k_delta=0.4, normalized=False)
 
 
 def simulation1(normalized: bool = True) -> CompositeField:

@@ -63,7 +63,11 @@ class SwitchingField:
         The radius of the balls around J_int^o; None: chosen (the balls are disjoint, do not reach
         E^ε, and χ̂_P·N_o(q) > 0 on a dense sample of each).
     normalized
-        Whether χ_Rδ is normalized (the paper's is not).
+        Whether χ_Rδ is normalized; None (default): as the composite field is (its ``normalized``). The
+        paper's Simulation II code does not normalize it (``normalized=False`` reproduces the published
+        run); with a steep φᵢ the unnormalized χ_Rδ drives the robot at ‖χ_Rδ‖ ≫ 1 in mode 2 (15–40 on
+        the curved squares of issue 15) and makes the system stiff, so the default follows the
+        composite's unit speed (docs/switching.md).
 
     Each of ``epsilon``, ``delta``, ``k_delta``, ``eps_o`` is one value or one per obstacle.
     ``switching`` holds the construction of every obstacle
@@ -75,14 +79,18 @@ class SwitchingField:
     delta: float | Sequence[float] = 0.5
     k_delta: float | Sequence[float] = 0.4
     eps_o: float | Sequence[float | None] | None = None
-    normalized: bool = False
+    normalized: bool | None = None
     switching: tuple[ObstacleSwitching, ...] = field(init=False, repr=False, compare=False)
     _guards: dict = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         composite = check_composite(self.composite)
-        if not isinstance(self.normalized, bool):
-            raise ParameterError("normalized", "True or False", self.normalized)
+        if self.normalized is None:
+            object.__setattr__(self, "normalized", bool(composite.normalized))
+        elif not isinstance(self.normalized, bool):
+            raise ParameterError(
+                "normalized", "True, False or None (as the composite field)", self.normalized
+            )
         m = len(composite.obstacles)
         values = {
             name: per_obstacle(name, getattr(self, name), m, optional=name == "eps_o")
