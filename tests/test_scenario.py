@@ -624,7 +624,12 @@ _ERRORS = [
     ),
     # wrong types
     ("c: -1.5", 'c: "-1.5"', "obstacles[0].c: must be a number; got '-1.5' (a string) (line 6)"),
-    ("k: 0.4", "k: yes", "obstacles[0].k: must be a number; got true (a boolean) (line 7)"),
+    (
+        "k: 0.4",
+        "k: yes",
+        "obstacles[0].k: must not be yes, a boolean in YAML 1.1 (true) but text in YAML 1.2, which scenario "
+        "files follow; write true or false, or quote it for text: 'yes' (at line 7, column 8)",
+    ),
     ("t_final: 50", "t_final: 50s", "t_final: must be a number; got '50s' (a string) (line 13)"),
     ("dimension: 2", "dimension: 2.5", "dimension: must be an integer; got 2.5 (a number) (line 2)"),
     (
@@ -946,7 +951,12 @@ _ERRORS = [
         "line 14, column 1: malformed YAML: expected a single document in the stream but found another "
         "document",
     ),
-    ("t_final: 50\n", "t_final: 50\n1: 2\n", "scenario: keys must be strings; got the key 1 (a number)"),
+    (
+        "t_final: 50\n",
+        "t_final: 50\n1: 2\n",
+        "scenario: keys must be strings; got the key 1 (a number) at line 14, column 1; quote it if you mean "
+        "the text: '1':",
+    ),
 ]
 
 

@@ -6,6 +6,7 @@ Imports :mod:`gvfield.plot`, :mod:`gvfield.verify`, :mod:`gvfield.batch` and bel
 
 from .files import BUILTIN_SCENARIOS as BUILTIN_SCENARIOS
 from .files import MAX_BATCH as MAX_BATCH
+from .files import MAX_STARTS as MAX_STARTS
 from .files import BatchSpec as BatchSpec
 from .files import Scenario as Scenario
 from .files import SimulationOptions as SimulationOptions

@@ -26,9 +26,12 @@ from ..model.implicit import Implicit, ImplicitFunction, default_coordinates
 from ..model.obstacle import Obstacle
 from ..simulation.robots import Dubins3D, SingleIntegrator, Unicycle
 from ..switching.field import SwitchingField
+from .blame import blame
 from .schema import Fail, show
+from .yaml_lines import MAX_ITEMS
+from .zero_set import zero_set_problem
 
-__all__ = ["ROBOTS", "build_initial", "build_robot", "build_system", "library"]
+__all__ = ["MAX_STARTS", "ROBOTS", "build_initial", "build_robot", "build_system", "library"]
 
 #: The primitives of :mod:`gvfield.model.primitives` by their key in a scenario (``lift`` and ``rbf`` apart).
 PRIMITIVES = {
@@ -58,6 +61,8 @@ ROBOTS = {
     "unicycle": (Unicycle, ("model", "speed", "k_theta", "max_turn_rate")),
     "dubins3d": (Dubins3D, ("model", "speed", "k_theta", "max_turn_rate", "max_climb_rate")),
 }
+#: The most initial states a scenario may list (the longest list a scenario file may hold).
+MAX_STARTS = MAX_ITEMS
 _NAME = re.compile(r"[A-Za-z_][A-Za-z_0-9]*")
 _RESERVED = {"t", "pi", *FUNCTIONS}
 
@@ -220,7 +225,8 @@ def build_system(spec: dict) -> CompositeField | SwitchingField:
         "path": ("path",),
         "obstacles": ("obstacles",),
     }
-    with library((), rename):
+    functions = _functions(spec, path, obstacles)
+    with _attributed((), functions, None), library((), rename):
         composite = CompositeField(
             path,
             obstacles,
@@ -229,7 +235,41 @@ def build_system(spec: dict) -> CompositeField | SwitchingField:
             normalized=options.get("normalized"),
             **planar,
         )
-    return composite if "switching" not in spec else _switching(composite, spec["switching"])
+    if "switching" not in spec:
+        return composite
+    with _attributed(("switching",), functions, composite):
+        return _switching(composite, spec["switching"])
+
+
+def _functions(spec: dict, path: Any, obstacles: list) -> list[tuple[tuple, Any]]:
+    """Each function of the scenario with its key path: the path's, then each obstacle's φᵢ and ρᵢ."""
+    if isinstance(path, CurvePath):
+        found = [(("path", "surfaces", i), s) for i, s in enumerate(path.surfaces)]
+    else:
+        (which,) = [k for k in spec["path"] if k not in ("k", "direction")]
+        found = [(("path", which), path)]
+    for i, obstacle in enumerate(obstacles):
+        found.append((("obstacles", i, "reactive"), obstacle.reactive))
+        if obstacle.dt_error is not None:
+            found.append((("obstacles", i, "moving", "dt_error"), obstacle.dt_error))
+    return found
+
+
+@contextmanager
+def _attributed(keys: tuple, functions: list, composite: CompositeField | None) -> Iterator[None]:
+    """A :class:`Fail` at ``keys`` (the system, not one key) moved to the function at fault, if one is
+    not finite where the field is built (:func:`~gvfield.scenario.blame.blame`)."""
+    try:
+        yield
+    except Fail as fail:
+        if fail.keys != keys or (composite is None and not functions):
+            raise
+        try:
+            system = composite or CompositeField(functions[0][1], [], normalized=True)
+        except (GvfieldError, ArithmeticError):
+            raise fail from None
+        found = blame(functions, system, fail.message)
+        raise (found or fail) from None
 
 
 def _space(spec: dict) -> _Space:
@@ -264,14 +304,23 @@ def _path(spec: dict, space: _Space) -> ImplicitFunction | CurvePath:
         )
         raise Fail((*keys, which), rule)
     if which == "phi":
-        return function(spec["phi"], (*keys, "phi"), space, time=False, dim=2)
-    return function({which: spec[which]}, keys, space, time=False, dim=2)
+        return _with_zeros(function(spec["phi"], (*keys, "phi"), space, time=False, dim=2), (*keys, "phi"))
+    return _with_zeros(function({which: spec[which]}, keys, space, time=False, dim=2), (*keys, which))
+
+
+def _with_zeros(phi: ImplicitFunction, keys: tuple) -> ImplicitFunction:
+    """φ, refused (:class:`Fail` at ``keys``) if it has no zero level set (:func:`zero_set_problem`)."""
+    problem = zero_set_problem(phi)
+    if problem is not None:
+        raise Fail(keys, problem)
+    return phi
 
 
 def _curve(spec: dict, space: _Space) -> CurvePath:
     keys = ("path", "surfaces")
     surfaces = [
-        function(s, (*keys, i), space, time=False, dim=space.dim) for i, s in enumerate(spec["surfaces"])
+        _with_zeros(function(s, (*keys, i), space, time=False, dim=space.dim), (*keys, i))
+        for i, s in enumerate(spec["surfaces"])
     ]
     if len(surfaces) != space.dim - 1:
         why = "a path in ℝⁿ is the intersection of n − 1 surfaces"
@@ -370,6 +419,12 @@ def build_initial(spec: dict, robot: Any) -> tuple[np.ndarray, list | None]:
             raise Fail(("initial",), "required key missing (the initial states, unless batch is given)")
         return np.empty((0, size)), None  # Scenario makes its arrays read-only
     states = spec["initial"]
+    if len(states) > MAX_STARTS:
+        raise Fail(
+            ("initial",),
+            f"must hold at most {MAX_STARTS} initial states (for more, give a batch grid, "
+            f"batch: {{grid: …}}, and run it with --batch); got {len(states)}",
+        )
     flat = [isinstance(s, int | float) for s in states]
     if all(flat):
         states = [states]

@@ -49,12 +49,13 @@ from ..simulation.robots import Dubins3D, SingleIntegrator, Unicycle
 from ..simulation.simulator import Trajectory, simulate
 from ..switching.field import SwitchingField
 from . import yaml_lines
-from .build import build_initial, build_robot, build_system
+from .build import MAX_STARTS, build_initial, build_robot, build_system
 from .schema import Fail, check_schema, dotted, plain, schema
 
 __all__ = [
     "BUILTIN_SCENARIOS",
     "MAX_BATCH",
+    "MAX_STARTS",
     "BatchSpec",
     "Scenario",
     "SimulationOptions",

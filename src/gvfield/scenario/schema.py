@@ -115,6 +115,8 @@ def plain(value: Any, keys: tuple = (), inside: frozenset[int] = frozenset()) ->
                 raise Fail(keys, f"keys must be strings; got the key {show(key)} ({kind(key)})")
         return {key: plain(item, (*keys, key), within) for key, item in value.items()}
     if isinstance(value, list | tuple | np.ndarray):
+        if type(value) is list and all(map(_usable_number, value)):
+            return list(value)  # a list of usable numbers (a start): nothing to convert
         return [plain(item, (*keys, i), within) for i, item in enumerate(value)]
     if isinstance(value, bool | np.bool_):
         return bool(value)
@@ -127,6 +129,12 @@ def plain(value: Any, keys: tuple = (), inside: frozenset[int] = frozenset()) ->
             raise Fail(keys, f"must be a finite number; got {show(value)}")
         return float(value)
     return value
+
+
+def _usable_number(value: Any) -> bool:
+    """A float that is finite or an int within the range of floats (not a bool, not a NumPy number)."""
+    kind_ = type(value)
+    return (kind_ is float and math.isfinite(value)) or (kind_ is int and -_LARGEST <= value <= _LARGEST)
 
 
 @functools.cache
@@ -142,12 +150,24 @@ def _validator() -> jsonschema.Draft202012Validator:
 
 def check_schema(data: Any) -> None:
     """Validate plain data against the schema; raise :class:`Fail` for the first problem in document order."""
+    if _plain_starts(data):  # 100 000 starts: one stands for all (the schema checks each the same way)
+        data = {**data, "initial": data["initial"][:1]}
     errors = list(_validator().iter_errors(data))
     if not errors:
         return
     order = _document_order(data)
     first = min(errors, key=lambda e: (order.get(tuple(e.absolute_path), len(order)), -len(e.absolute_path)))
     raise _translate(first)
+
+
+def _plain_starts(data: Any) -> bool:
+    """Whether ``data["initial"]`` is a long list of lists of usable numbers (valid for the schema)."""
+    starts = data.get("initial") if isinstance(data, dict) else None
+    return (
+        type(starts) is list
+        and len(starts) > 1
+        and all(type(s) is list and all(map(_usable_number, s)) for s in starts)
+    )
 
 
 def _document_order(data: Any) -> dict[tuple, int]:

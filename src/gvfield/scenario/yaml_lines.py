@@ -1,11 +1,16 @@
 """YAML for scenario files (internal): a safe loader with line numbers, and the dumper that writes them back.
 
-The loader is PyYAML's ``SafeLoader`` (no Python objects, only mappings, lists, strings, numbers,
-booleans and null) with three changes:
+The loader is PyYAML's safe loader (no Python objects, only mappings, lists, strings, numbers,
+booleans and null; libyaml's C parser when PyYAML has it, several times faster than the pure-Python
+one, whose messages are used for malformed YAML) with these changes:
 
-- numbers in exponent form without a dot (``1e-3``) are floats, as in YAML 1.2 and JSON (PyYAML
-  follows YAML 1.1 and would read a string);
+- plain scalars follow YAML 1.2 (and JSON): ``1e-3`` is a float, booleans are only ``true``/``false``;
+  the YAML 1.1 forms that YAML 1.2 reads otherwise — ``yes``/``no``/``on``/``off``, ``010`` (octal),
+  ``0b1``, ``1:30`` (sexagesimal, 90) — are refused at their key with a hint (quote them for text);
+- a key must be a string: ``on:``, ``~:`` or ``1:`` is refused at its line (quote it);
 - a key that appears twice in one mapping is an error (PyYAML keeps the last silently);
+- lists and mappings may nest at most :data:`MAX_DEPTH` deep and a list may hold at most
+  :data:`MAX_ITEMS` items: both are refused while composing, before any recursion goes deeper;
 - a document whose aliases expand to more than :data:`MAX_VALUES` values is refused (YAML "billion
   laughs").
 
@@ -19,11 +24,19 @@ from __future__ import annotations
 
 import json
 import re
-from typing import Any
+from typing import Any, ClassVar
 
 import yaml
+import yaml.cyaml
 
-__all__ = ["MAX_VALUES", "YamlProblem", "dump", "load"]
+from .yaml_fast import TooLong, events_to_data
+
+__all__ = ["MAX_DEPTH", "MAX_ITEMS", "MAX_VALUES", "YamlProblem", "dump", "load"]
+
+#: The deepest nesting of lists and mappings a document may have (a scenario needs at most 6).
+MAX_DEPTH = 64
+#: The most items a list may hold (``initial``: 100 000 starts; a batch grid gives more).
+MAX_ITEMS = 100_000
 
 #: The largest number of values (scalars, lists and mappings, aliases expanded) a document may hold.
 MAX_VALUES = 1_000_000
@@ -43,21 +56,171 @@ class YamlProblem(Exception):
         self.where, self.message = where, message
 
 
-def _with_float_resolver(cls: type) -> type:
-    """Give ``cls`` its own copy of the implicit resolvers, plus floats in exponent form without a dot."""
+#: The YAML 1.1 plain scalars a YAML 1.2 reader would read otherwise (refused, see :class:`_Resolver`).
+_YAML11 = "tag:gvfield,2026:yaml11"
+_YAML11_BOOL = re.compile(r"^(?:yes|Yes|YES|no|No|NO|on|On|ON|off|Off|OFF)$")
+_YAML11_NUMBER = re.compile(
+    r"^(?:[-+]?0[0-9_]+"  # 010: octal in YAML 1.1 (8), decimal in YAML 1.2 (10)
+    r"|[-+]?0b[01_]+"  # binary (YAML 1.1 only)
+    r"|[-+]?[0-9][0-9_]*(?::[0-5]?[0-9])+(?:\.[0-9_]*)?)$"  # 1:30 sexagesimal (90 in YAML 1.1)
+)
+_BOOL = re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$")
+_INT = re.compile(r"^(?:[-+]?(?:0|[1-9][0-9_]*)|[-+]?0x[0-9a-fA-F_]+)$")
+_FLOAT = re.compile(
+    r"^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?|[-+]?\.[0-9][0-9_]*(?:[eE][-+]?[0-9]+)?"
+    r"|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$"
+)
+#: What a refused YAML 1.1 scalar is there, and what to write instead.
+_YAML11_HINTS = (
+    (_YAML11_BOOL, "a boolean", "write true or false"),
+    (re.compile(r".*:"), "a sexagesimal (base 60) number", "write the number"),
+    (re.compile(r"^[-+]?0b"), "a binary number", "write it in decimal"),
+    (re.compile(r""), "an octal number (a leading zero)", "write it without the leading zero"),
+)
+
+
+class _Resolver(yaml.resolver.Resolver):
+    """YAML 1.2-like plain scalars: booleans are only true/false, numbers are decimal (or 0x hexadecimal),
+    ``1e-3`` is a float, ``=`` is text; the YAML 1.1 forms that 1.2 reads otherwise (yes/no/on/off,
+    010, 0b1, 1:30) resolve to a tag of their own, refused with a hint at their key."""
+
+    yaml_implicit_resolvers: ClassVar[dict] = {
+        first: [
+            (tag, regexp)
+            for tag, regexp in resolvers
+            if tag.rsplit(":", 1)[-1] in ("merge", "null", "timestamp")
+        ]
+        for first, resolvers in yaml.resolver.Resolver.yaml_implicit_resolvers.items()
+    }
+
+
+for _tag, _regexp, _first in (
+    ("tag:yaml.org,2002:bool", _BOOL, "tTfF"),
+    (_YAML11, _YAML11_BOOL, "yYnNoO"),
+    (_YAML11, _YAML11_NUMBER, "-+0123456789"),
+    ("tag:yaml.org,2002:int", _INT, "-+0123456789"),
+    ("tag:yaml.org,2002:float", _FLOAT, "-+0123456789."),
+    ("tag:yaml.org,2002:float", _FLOAT_12, "-+0123456789"),
+):
+    _Resolver.add_implicit_resolver(_tag, _regexp, list(_first))
+
+
+class _Composer(yaml.composer.Composer):
+    """PyYAML's composer, refusing (before it recurses) nesting deeper than :data:`MAX_DEPTH` and lists
+    longer than :data:`MAX_ITEMS`, at the key path where that happens."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._keys: list = []
+
+    def compose_node(self, parent: yaml.Node | None, index: Any) -> yaml.Node:
+        if parent is None:
+            return super().compose_node(parent, index)
+        key = index if isinstance(index, int) else "<key>" if index is None else _key_text(index)
+        if isinstance(index, int) and index >= MAX_ITEMS:
+            raise _too_long(tuple(self._keys), _line(parent))
+        self._keys.append(key)
+        try:
+            if len(self._keys) >= MAX_DEPTH and self.check_event(
+                yaml.SequenceStartEvent, yaml.MappingStartEvent
+            ):
+                event = self.peek_event()
+                raise YamlProblem(
+                    _dotted(tuple(self._keys[:4])) + f"…({len(self._keys)} levels)",
+                    f"nests lists and mappings more than {MAX_DEPTH} deep (a scenario needs at most 6), at "
+                    f"line {event.start_mark.line + 1}, column {event.start_mark.column + 1}",
+                )
+            return super().compose_node(parent, index)
+        finally:
+            self._keys.pop()
+
+    def compose_sequence_node(self, anchor: str | None) -> yaml.Node:
+        """A list, its plain and quoted scalars composed here without recursing (a list of 100 000
+        starts is most of a large file)."""
+        start = self.get_event()
+        tag = start.tag
+        if tag is None or tag == "!":
+            tag = self.resolve(yaml.SequenceNode, None, start.implicit)
+        node = yaml.SequenceNode(tag, [], start.start_mark, None, flow_style=start.flow_style)
+        if anchor is not None:
+            self.anchors[anchor] = node
+        items, resolve, scalar_event = node.value, self.resolve, yaml.ScalarEvent
+        while not self.check_event(yaml.SequenceEndEvent):
+            if len(items) >= MAX_ITEMS:
+                self.compose_node(node, len(items))  # refused there, at its key path
+            if self.check_event(scalar_event) and self.peek_event().anchor is None:
+                event = self.get_event()
+                tag = event.tag
+                if tag is None or tag == "!":
+                    tag = resolve(yaml.ScalarNode, event.value, event.implicit)
+                items.append(
+                    yaml.ScalarNode(tag, event.value, event.start_mark, event.end_mark, style=event.style)
+                )
+            else:
+                items.append(self.compose_node(node, len(items)))
+        node.end_mark = self.get_event().end_mark
+        return node
+
+
+def _too_long(path: tuple, line: int) -> YamlProblem:
+    return YamlProblem(
+        _dotted(path),
+        f"must hold at most {MAX_ITEMS} items (a list of a scenario file; for more initial states, give a "
+        f"batch grid, batch: {{grid: …}}); the list at line {line} holds more",
+    )
+
+
+class _PythonLoader(
+    yaml.reader.Reader,
+    yaml.scanner.Scanner,
+    yaml.parser.Parser,
+    _Composer,
+    yaml.constructor.SafeConstructor,
+    _Resolver,
+):
+    """The pure-Python reader (its error messages), with :class:`_Composer` and :class:`_Resolver`."""
+
+    def __init__(self, stream: str) -> None:
+        yaml.reader.Reader.__init__(self, stream)
+        yaml.scanner.Scanner.__init__(self)
+        yaml.parser.Parser.__init__(self)
+        _Composer.__init__(self)
+        yaml.constructor.SafeConstructor.__init__(self)
+        _Resolver.__init__(self)
+
+
+if getattr(yaml, "__with_libyaml__", False):
+
+    class _FastLoader(_Composer, yaml.cyaml.CParser, yaml.constructor.SafeConstructor, _Resolver):  # type: ignore[misc]
+        """libyaml's parser (C; events only) under :class:`_Composer`, the safe constructor and
+        :class:`_Resolver`: the same documents as :class:`_PythonLoader`, several times faster."""
+
+        def __init__(self, stream: str) -> None:
+            yaml.cyaml.CParser.__init__(self, stream)
+            _Composer.__init__(self)
+            yaml.constructor.SafeConstructor.__init__(self)
+            _Resolver.__init__(self)
+
+else:  # pragma: no cover - PyYAML built without libyaml
+    _FastLoader = _PythonLoader
+
+
+def _quoting(cls: type) -> type:
+    """Give ``cls`` its own copy of the implicit resolvers, plus the plain scalars :class:`_Resolver` reads
+    as numbers or refuses (written quoted, then)."""
     cls.yaml_implicit_resolvers = {k: list(v) for k, v in cls.yaml_implicit_resolvers.items()}
     cls.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_12, list("-+0123456789"))
+    cls.add_implicit_resolver(_YAML11, _YAML11_NUMBER, list("-+0123456789"))
+    cls.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT, list("-+0123456789."))
     return cls
 
 
-@_with_float_resolver
-class _Loader(yaml.SafeLoader):
-    """SafeLoader reading ``1e-3`` as a float."""
+_RESOLVER = _Resolver()
 
 
-@_with_float_resolver
+@_quoting
 class _Dumper(yaml.SafeDumper):
-    """SafeDumper quoting the strings :class:`_Loader` would read as numbers; lists indented under keys."""
+    """SafeDumper quoting the strings the loader would not read as strings; lists indented under keys."""
 
     def increase_indent(self, flow: bool = False, indentless: bool = False) -> None:
         super().increase_indent(flow, False)
@@ -93,6 +256,8 @@ def _index_nodes(root: yaml.Node) -> dict[tuple, int]:
     def visit(node: yaml.Node, path: tuple, seen: set[int]) -> None:
         if id(node) in seen:
             return
+        if node.tag == _YAML11:
+            raise YamlProblem(_dotted(path), _yaml11_problem(node))
         seen = seen | {id(node)}
         if isinstance(node, yaml.SequenceNode):
             for i, child in enumerate(node.value):
@@ -104,6 +269,7 @@ def _index_nodes(root: yaml.Node) -> dict[tuple, int]:
                 key = _key_text(key_node)
                 if key_node.tag == "tag:yaml.org,2002:merge":
                     continue
+                _check_key(key_node, path)
                 if key in first:
                     raise YamlProblem(
                         _dotted((*path, key)),
@@ -120,6 +286,41 @@ def _index_nodes(root: yaml.Node) -> dict[tuple, int]:
     return lines
 
 
+def _check_key(node: yaml.Node, path: tuple) -> None:
+    """:class:`YamlProblem` for a key that is not a string (``on:``, ``~:``, ``1:``, ``[a]:``)."""
+    if node.tag == "tag:yaml.org,2002:str":
+        return
+    if isinstance(node, yaml.ScalarNode):
+        read = {
+            "tag:yaml.org,2002:null": "null",
+            "tag:yaml.org,2002:bool": "a boolean",
+            "tag:yaml.org,2002:int": "a number",
+            "tag:yaml.org,2002:float": "a number",
+        }.get(node.tag, "a date" if node.tag.endswith("timestamp") else "")
+        if node.tag == _YAML11:
+            read = (
+                next(what for pattern, what, _ in _YAML11_HINTS if pattern.match(node.value)) + " in YAML 1.1"
+            )
+        got = f"the key {node.value or '(empty)'}" + (f" ({read})" if read else "")
+        hint = f"; quote it if you mean the text: '{node.value}':"
+    else:
+        got, hint = f"a {'list' if isinstance(node, yaml.SequenceNode) else 'mapping'} as a key", ""
+    raise YamlProblem(_dotted(path), f"keys must be strings; got {got} at {_where(node)}{hint}")
+
+
+def _yaml11_problem(node: yaml.Node) -> str:
+    """Why a plain scalar of YAML 1.1 is refused: what YAML 1.1 reads, what to write, where."""
+    what, advice = next((w, a) for pattern, w, a in _YAML11_HINTS if pattern.match(node.value))
+    try:
+        old = yaml.safe_load(node.value)  # what PyYAML's YAML 1.1 reader makes of it
+    except yaml.YAMLError:  # pragma: no cover - the patterns are YAML 1.1 scalars
+        old = node.value
+    return (
+        f"must not be {node.value}, {what} in YAML 1.1 ({json.dumps(old)}) but text in YAML 1.2, which "
+        f"scenario files follow; {advice}, or quote it for text: '{node.value}' (at {_where(node)})"
+    )
+
+
 def _dotted(path: tuple) -> str:
     text = ""
     for key in path:
@@ -130,15 +331,50 @@ def _dotted(path: tuple) -> str:
 def load(text: str) -> tuple[Any, dict[tuple, int]]:
     """Parse one YAML document: (the data, the line of each key path's value).
 
-    Raises :class:`YamlProblem` for malformed YAML (with its line and column), more than one document,
-    duplicate keys and oversized documents.
+    Raises :class:`YamlProblem` for malformed YAML (with its line and column, in the pure-Python
+    parser's words), more than one document, nesting deeper than :data:`MAX_DEPTH`, lists longer than
+    :data:`MAX_ITEMS`, keys that are not strings, YAML 1.1 scalars, duplicate keys and oversized
+    documents.
     """
     try:
-        loader = _Loader(text)
+        yaml.reader.Reader(text)  # the characters, checked as the pure-Python reader does (a regex)
     except yaml.reader.ReaderError as error:
         raise YamlProblem(
             _position(text, error.position), f"malformed YAML: {_reader_problem(error)}"
         ) from None
+    fast = _events_only(text)
+    if fast is not None:
+        return fast
+    try:
+        return _load(text, _FastLoader)
+    except _Malformed:
+        if _FastLoader is _PythonLoader:
+            raise
+        return _load(text, _PythonLoader)  # its message for the same problem (libyaml words it otherwise)
+
+
+def _events_only(text: str) -> tuple[Any, dict[tuple, int]] | None:
+    """The data and lines straight from libyaml's events (:mod:`~gvfield.scenario.yaml_fast`), or None
+    when the document needs the full loader (or PyYAML has no libyaml)."""
+    if _FastLoader is _PythonLoader:  # pragma: no cover - PyYAML built without libyaml
+        return None
+    parser = yaml.cyaml.CParser(text)
+    try:
+        return events_to_data(parser, _RESOLVER, (MAX_DEPTH, MAX_ITEMS, MAX_VALUES))
+    except TooLong as error:
+        raise _too_long(error.path, error.line) from None
+    except yaml.YAMLError:
+        return None  # malformed: the full loader reports it
+    finally:
+        parser.dispose()
+
+
+class _Malformed(YamlProblem):
+    """Text that is not YAML."""
+
+
+def _load(text: str, cls: type) -> tuple[Any, dict[tuple, int]]:
+    loader = cls(text)
     try:
         root = loader.get_single_node()
         if root is None:
@@ -148,13 +384,13 @@ def load(text: str) -> tuple[Any, dict[tuple, int]]:
     except yaml.MarkedYAMLError as error:
         mark = error.problem_mark or error.context_mark
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "scenario"
-        raise YamlProblem(where, f"malformed YAML: {_problem(error)}") from None
+        raise _Malformed(where, f"malformed YAML: {_problem(error)}") from None
     except yaml.reader.ReaderError as error:  # raised while reading further into the text
-        raise YamlProblem(
+        raise _Malformed(
             _position(text, error.position), f"malformed YAML: {_reader_problem(error)}"
         ) from None
     except yaml.YAMLError as error:
-        raise YamlProblem("scenario", f"malformed YAML: {' '.join(str(error).split())}") from None
+        raise _Malformed("scenario", f"malformed YAML: {' '.join(str(error).split())}") from None
     finally:
         loader.dispose()
 
