@@ -152,3 +152,19 @@ def test_the_analyses_still_handle_formulas_with_a_domain() -> None:
         obstacle.reactive.value([2.3, 0.0])  # a user's own call: the error
     run = gv.simulate(field, (0.0, 2.5), 10.0)
     assert run.status == "completed" and np.all(np.isfinite(run.states))
+
+
+# -- simulate_batch: bounded work, validated arguments -------------------------------------------------
+@pytest.mark.parametrize(
+    ("kwargs", "t_final", "name", "rule"),
+    [
+        ({"dt": 0.01, "chunk": 0}, 1.0, "chunk", "an integer ≥ 1"),
+        ({"dt": 0.01, "chunk": 2.5}, 1.0, "chunk", "an integer ≥ 1"),
+        ({"dt": 0.01}, 1e308, "t_final", "RK4 steps"),  # was an OverflowError
+        ({"dt": 1e-3}, 1e6, "t_final", "RK4 steps"),
+        ({"method": "dop853"}, 1e7, "t_final", "method='dop853'"),
+        ({"method": "rk5"}, 1.0, "method", "one of"),
+    ],
+)
+def test_simulate_batch_bounds_its_work(field, kwargs: dict, t_final: float, name: str, rule: str) -> None:
+    _raises(lambda: gv.simulate_batch(field, [[1.0, -1.0]], t_final, **kwargs), name, rule)

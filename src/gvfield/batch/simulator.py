@@ -37,7 +37,11 @@ from .loops import batch_module
 from .result import BATCH_STATUSES, TRACK_FIGURES, BatchResult, batch_result
 from .switching import switching_arrays, switching_module
 
-__all__ = ["BATCH_STATUSES", "TRACK_FIGURES", "BatchResult", "simulate_batch"]
+__all__ = ["BATCH_STATUSES", "MAX_HORIZON", "MAX_STEPS", "TRACK_FIGURES", "BatchResult", "simulate_batch"]
+
+#: The work of a batch is bounded up front: at most MAX_STEPS RK4 steps a trajectory (t_final / dt), and
+#: with DOP853 (whose steps adapt) a horizon of at most MAX_HORIZON seconds.
+MAX_STEPS, MAX_HORIZON = 100_000_000, 1e6
 
 
 def _velocity_field(system: Any) -> tuple[CompositeField, Any] | None:
@@ -51,8 +55,11 @@ def _velocity_field(system: Any) -> tuple[CompositeField, Any] | None:
     return None
 
 
-def _check(field: Any, x0: Any, t_final: Any, dt: Any, robot: Any) -> tuple[np.ndarray, int, float]:
-    """Validated starts, the number of steps and the step that divides t_final."""
+def _check(
+    field: Any, x0: Any, t_final: Any, dt: Any, robot: Any, method: str
+) -> tuple[np.ndarray, int, float]:
+    """Validated starts, the number of RK4 steps and the step that divides t_final (for RK4 at most
+    :data:`MAX_STEPS`; DOP853 does not use them)."""
     if not isinstance(field, CompositeField | SwitchingField | Baseline):
         rule = "a CompositeField or a SwitchingField (or a baseline of gvfield.baselines)"
         raise ParameterError("system", rule, type(field).__name__)
@@ -62,7 +69,11 @@ def _check(field: Any, x0: Any, t_final: Any, dt: Any, robot: Any) -> tuple[np.n
     if starts.ndim != 2:
         raise ParameterError("x0", f"an array of shape (N, {dim})", f"shape {starts.shape}")
     horizon = validation.positive_float("t_final", t_final)
-    steps = max(1, math.ceil(horizon / validation.positive_float("dt", dt) - 1e-9))
+    ratio = horizon / validation.positive_float("dt", dt)
+    if ratio > MAX_STEPS and method == "rk4":
+        rule = f"at most {MAX_STEPS:.0e} RK4 steps a trajectory: t_final / dt ≤ {MAX_STEPS:.0e}"
+        raise ParameterError("t_final", f"{rule} (here {ratio:.3g})", t_final)
+    steps = max(1, math.ceil(min(ratio, MAX_STEPS) - 1e-9))
     return np.ascontiguousarray(starts), steps, horizon / steps
 
 
@@ -73,9 +84,13 @@ def _check_robot(robot: Any) -> None:
         raise ParameterError("robot", rule, type(robot).__name__)
 
 
-def _check_method(method: Any, rtol: Any, atol: Any, max_step: Any) -> np.ndarray:
-    """The validated method's ``tol`` = [rtol, atol, max_step] (for RK4 unused)."""
+def _check_method(method: Any, rtol: Any, atol: Any, max_step: Any, t_final: float) -> np.ndarray:
+    """The validated method's ``tol`` = [rtol, atol, max_step] (for RK4 unused); DOP853's horizon at most
+    :data:`MAX_HORIZON`."""
     validation.choice("method", method, METHODS)
+    if method == "dop853" and t_final > MAX_HORIZON:
+        rule = f"at most {MAX_HORIZON:.0e} s with method='dop853' (each trajectory's steps are unbounded)"
+        raise ParameterError("t_final", rule, t_final)
     tol = [validation.positive_float(name, value) for name, value in (("rtol", rtol), ("atol", atol))]
     if not (isinstance(max_step, int | float) and not isinstance(max_step, bool) and max_step > 0):
         raise ParameterError("max_step", "a positive number (math.inf: unbounded)", max_step)
@@ -145,8 +160,10 @@ def simulate_batch(
         Trajectories per kernel call, and whether to show a progress bar (default: for > 4 chunks).
     """
     robot = SingleIntegrator() if robot is None else robot
-    starts, steps, h = _check(system, x0, t_final, dt, robot)
-    tol = _check_method(method, rtol, atol, max_step)
+    validation.choice("method", method, METHODS)
+    starts, steps, h = _check(system, x0, t_final, dt, robot, method)
+    tol = _check_method(method, rtol, atol, max_step, float(t_final))
+    chunk = validation.count("chunk", chunk)
     composite = getattr(system, "composite", system)
     n, m = len(starts), len(composite.obstacles)
     c = np.array([o.c for o in composite.obstacles], dtype=float)
