@@ -15,8 +15,10 @@ Commands (``gvfield COMMAND --help`` for each):
 
 SCENARIO is a YAML file or a built-in name (``simulation1`` … ``simulation4``). Exit codes: 0 success,
 1 the run or check found a failure (a trajectory entered a repulsive area or did not complete; a
-condition does not hold), 2 bad input or usage (one line on stderr naming the key, the rule and the value).
-``run --quiet`` turns its progress bars off.
+condition does not hold), 2 bad input or usage (one line on stderr naming the key, the rule and the value),
+3 an internal error (a bug: one line ``gvfield: internal error: <type>: <message> (…)``), 130 interrupted
+(Ctrl-C). No command shows a traceback unless the global ``--debug`` (``gvfield --debug COMMAND …``) asks
+for it, for any error. ``run --quiet`` turns its progress bars off.
 
 Every command imports what it runs when it runs: ``gvfield --help`` and ``gvfield COMMAND --help`` load
 only the standard library and :mod:`gvfield.errors` (no numpy, numba, sympy or scipy), except the
@@ -30,15 +32,18 @@ import importlib
 import json
 import os
 import sys
+import traceback
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from .errors import GvfieldError, ParameterError
 
-__all__ = ["EXIT_FAILURE", "EXIT_OK", "EXIT_USAGE", "main"]
+__all__ = ["EXIT_FAILURE", "EXIT_INTERNAL", "EXIT_INTERRUPTED", "EXIT_OK", "EXIT_USAGE", "main"]
 
-EXIT_OK, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
+EXIT_OK, EXIT_FAILURE, EXIT_USAGE, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+#: The built-in scenarios' names (:data:`gvfield.scenario.BUILTIN_SCENARIOS`, without importing it).
+BUILTIN_NAMES = ("simulation1", "simulation2", "simulation3", "simulation4")
 
 
 def _use_agg() -> None:
@@ -46,16 +51,20 @@ def _use_agg() -> None:
     os.environ.setdefault("MPLBACKEND", "Agg")
 
 
+def known(name: str) -> str:
+    """``name`` if it is a file or a built-in scenario; else :class:`ParameterError`, before any import."""
+    if Path(name).is_file() or name in BUILTIN_NAMES:
+        return name
+    rule = f"a scenario file or a built-in ({', '.join(BUILTIN_NAMES)})"
+    raise ParameterError("SCENARIO", rule, name)
+
+
 def load(name: str) -> Any:
     """A scenario from a file or a built-in name."""
-    from .scenario.files import BUILTIN_SCENARIOS, builtin_scenario, load_scenario
+    known(name)
+    from .scenario.files import builtin_scenario, load_scenario
 
-    if Path(name).is_file():
-        return load_scenario(Path(name))
-    if name in BUILTIN_SCENARIOS:
-        return builtin_scenario(name)
-    rule = f"a scenario file or a built-in ({', '.join(BUILTIN_SCENARIOS)})"
-    raise ParameterError("SCENARIO", rule, name)
+    return load_scenario(Path(name)) if Path(name).is_file() else builtin_scenario(name)
 
 
 # -- commands -------------------------------------------------------------------------------------
@@ -70,6 +79,7 @@ def _demo(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
+    known(args.scenario)
     _use_agg()
     from .scenario.run import failure_lines, run_scenario, write_run
 
@@ -107,6 +117,7 @@ def _run_table(result: Any) -> str:
 
 
 def _check(args: argparse.Namespace) -> int:
+    known(args.scenario)  # an unknown name is said before verify (and its dependencies) is imported
     from .verify.checks import check
     from .verify.report import ReportVerdict
 
@@ -154,7 +165,11 @@ def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="gvfield",
         description="Guiding vector fields for following occluded paths (Yao, Lin, Anderson, Cao, TAC 2022).",
-        epilog="Exit codes: 0 success, 1 a failure found, 2 bad input or usage.",
+        epilog="Exit codes: 0 success, 1 a failure found, 2 bad input or usage, 3 internal error, "
+        "130 interrupted.",
+    )
+    parser.add_argument(
+        "--debug", action="store_true", help="show the traceback of an error (before the one-line message)"
     )
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     demo = commands.add_parser("demo", help="draw the paper's built-in simulations to a folder")
@@ -201,17 +216,51 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line with ``argv`` (default ``sys.argv[1:]``); returns the exit code."""
-    parser = _parser()
+    """Run the command line with ``argv`` (default ``sys.argv[1:]``); returns the exit code.
+
+    Never raises and never shows a traceback (unless ``--debug``): a :class:`~gvfield.errors.GvfieldError`
+    is one line ``gvfield: error: …`` (exit 2), Ctrl-C one line ``gvfield: interrupted`` (exit 130), any
+    other exception one line ``gvfield: internal error: <type>: <message> (…)`` (exit 3).
+    """
+    argv = sys.argv[1:] if argv is None else list(argv)
+    debug = _wants_debug(argv)
     try:
-        args = parser.parse_args(argv)
-    except SystemExit as exit_:
-        return int(exit_.code or 0)
-    try:
+        parser = _parser()
+        try:
+            args = parser.parse_args(argv)
+        except SystemExit as exit_:
+            return int(exit_.code or 0) if not isinstance(exit_.code, str) else EXIT_USAGE
         return args.run(args)
     except GvfieldError as error:
-        print(f"gvfield: error: {error}", file=sys.stderr)
-        return EXIT_USAGE
+        return _report(f"gvfield: error: {_one_line(error)}", EXIT_USAGE, debug)
+    except KeyboardInterrupt:
+        return _report("gvfield: interrupted", EXIT_INTERRUPTED, debug)
+    except Exception as error:  # a bug: one line, the traceback with --debug
+        what = f"{type(error).__name__}: {_one_line(error)}" if str(error).strip() else type(error).__name__
+        hint = "" if debug else "run with --debug for the traceback; "
+        return _report(f"gvfield: internal error: {what} ({hint}please report it)", EXIT_INTERNAL, debug)
+
+
+def _wants_debug(argv: list[str]) -> bool:
+    """Whether the global ``--debug`` comes before the command (read before parsing, which may fail)."""
+    for arg in argv:
+        if arg == "--debug":
+            return True
+        if not arg.startswith("-"):
+            return False
+    return False
+
+
+def _one_line(error: BaseException) -> str:
+    return " ".join(str(error).split())
+
+
+def _report(line: str, code: int, debug: bool) -> int:
+    """The traceback of the exception being handled (with ``--debug``), then ``line``; returns ``code``."""
+    if debug:
+        traceback.print_exc(file=sys.stderr)
+    print(line, file=sys.stderr)
+    return code
 
 
 if __name__ == "__main__":
