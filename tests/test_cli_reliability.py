@@ -64,6 +64,12 @@ def test_keyboard_interrupt_is_one_line_with_exit_130(monkeypatch, capsys) -> No
     assert capsys.readouterr().err == "gvfield: interrupted\n"
 
 
+def test_a_closed_pipe_ends_quietly_with_141(monkeypatch, capsys) -> None:
+    monkeypatch.setattr(cli, "_show", _raising(BrokenPipeError(32, "Broken pipe")))
+    assert main(["show", "simulation1"]) == cli.EXIT_BROKEN_PIPE == 141
+    assert capsys.readouterr().err == ""
+
+
 def test_a_library_error_is_one_line_with_exit_2_and_its_traceback_with_debug(monkeypatch, capsys) -> None:
     monkeypatch.setattr(cli, "_show", _raising(ParameterError("x", "positive", -1)))
     assert main(["show", "simulation1"]) == EXIT_USAGE

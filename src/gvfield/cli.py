@@ -17,8 +17,9 @@ SCENARIO is a YAML file or a built-in name (``simulation1`` … ``simulation4``)
 1 the run or check found a failure (a trajectory entered a repulsive area or did not complete; a
 condition does not hold), 2 bad input or usage (one line on stderr naming the key, the rule and the value),
 3 an internal error (a bug: one line ``gvfield: internal error: <type>: <message> (…)``), 130 interrupted
-(Ctrl-C). No command shows a traceback unless the global ``--debug`` (``gvfield --debug COMMAND …``) asks
-for it, for any error. ``run --quiet`` turns its progress bars off.
+(Ctrl-C), 141 the output pipe was closed (``gvfield show … | head``; nothing printed). No command shows a
+traceback unless the global ``--debug`` (``gvfield --debug COMMAND …``) asks for it, for any error.
+``run --quiet`` turns its progress bars off.
 
 Every command imports what it runs when it runs: ``gvfield --help`` and ``gvfield COMMAND --help`` load
 only the standard library and :mod:`gvfield.errors` (no numpy, numba, sympy or scipy), except the
@@ -39,9 +40,19 @@ from typing import Any
 
 from .errors import GvfieldError, ParameterError
 
-__all__ = ["EXIT_FAILURE", "EXIT_INTERNAL", "EXIT_INTERRUPTED", "EXIT_OK", "EXIT_USAGE", "main"]
+__all__ = [
+    "EXIT_BROKEN_PIPE",
+    "EXIT_FAILURE",
+    "EXIT_INTERNAL",
+    "EXIT_INTERRUPTED",
+    "EXIT_OK",
+    "EXIT_USAGE",
+    "main",
+]
 
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+#: The output pipe was closed by its reader (128 + SIGPIPE, as the shell reports it).
+EXIT_BROKEN_PIPE = 141
 #: The built-in scenarios' names (:data:`gvfield.scenario.BUILTIN_SCENARIOS`, without importing it).
 BUILTIN_NAMES = ("simulation1", "simulation2", "simulation3", "simulation4")
 
@@ -235,10 +246,22 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _report(f"gvfield: error: {_one_line(error)}", EXIT_USAGE, debug)
     except KeyboardInterrupt:
         return _report("gvfield: interrupted", EXIT_INTERRUPTED, debug)
+    except BrokenPipeError:  # the reader went away (gvfield show … | head): nothing more to say
+        _silence_stdout()
+        return EXIT_BROKEN_PIPE
     except Exception as error:  # a bug: one line, the traceback with --debug
         what = f"{type(error).__name__}: {_one_line(error)}" if str(error).strip() else type(error).__name__
         hint = "" if debug else "run with --debug for the traceback; "
         return _report(f"gvfield: internal error: {what} ({hint}please report it)", EXIT_INTERNAL, debug)
+
+
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null, so that flushing it at exit does not fail again."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):  # no real file descriptor (a test's capture)
+        pass
 
 
 def _wants_debug(argv: list[str]) -> bool:
