@@ -599,6 +599,13 @@ def test_docs_error_examples_are_real() -> None:
 
 # -- errors: one line naming the key path, the rule and the value -----------------------------------------
 _ERRORS = [
+    (  # issue 15 item 8: a path without a zero level set
+        '"x**2/9 + y**2 - 1"',
+        '"x**2 + y**2 + 1"',
+        "path.phi: must have a zero level set (the desired path is φ = 0), but φ is positive at every point "
+        "tried: at 101 sample points out to radius 1000, and descents from 9 starts stop at critical points "
+        "of φ (the lowest value found is 1 at (0, 0)) (line 3)",
+    ),
     # bad numbers
     (
         "c: -1.5",
@@ -968,6 +975,14 @@ def test_error_messages(old: str, new: str, message: str) -> None:
 
 
 _SWITCHING_ERRORS = [
+    (  # issue 15 item 4: a numerical failure is reported at the function at fault
+        '"x**2/9 + y**2 - 1"',
+        '"log(x) + y**2"',
+        "path.phi: must be finite, with a finite gradient and Hessian, where the field is built (the box "
+        "[-3.93, 3.93] × [-4.93, 2.93] around the obstacles); its value is nan at (-3.926, -4.926) (building "
+        "the field failed: function must be finite values of shape (m,) at the curve's m vertices; got "
+        "[335]) (line 3)",
+    ),
     (
         "epsilon: 0.1",
         "epsilon: 3",

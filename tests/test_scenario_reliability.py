@@ -68,6 +68,26 @@ def test_deep_nesting_is_refused_at_its_key_and_line(text: str, where: str) -> N
     assert sys.getrecursionlimit() == limit  # refused before recursing, not by raising the limit
 
 
+def test_nesting_stacked_through_aliases_is_refused() -> None:
+    """Each alias adds the depth of what it names: 24 anchors 60 deep each would recurse 1440 deep."""
+    lines = ["a0: &x0 1", *(f"a{i}: &x{i} " + "[" * 60 + f"*x{i - 1}" + "]" * 60 for i in range(1, 25))]
+    assert _error("\n".join(lines) + "\n") == (
+        f"line 3: nests lists and mappings more than {MAX_DEPTH} deep through YAML aliases (a scenario needs "
+        "at most 6), from the value at this line"
+    )
+
+
+def test_a_deeply_nested_mapping_from_python_is_refused() -> None:
+    deep: list = []
+    for _ in range(3000):
+        deep = [deep]
+    spec = {"name": "a", "dimension": 2, "path": {"phi": "x**2 + y**2 - 4"}, "t_final": 5, "initial": deep}
+    with pytest.raises(
+        ScenarioError, match=rf"^initial\[0\]\[0\]\[0\]: nests lists and mappings more than {MAX_DEPTH}"
+    ):
+        scenario_from_dict(spec)
+
+
 @pytest.mark.parametrize("fast", [True, False], ids=["libyaml events", "full loader"])
 def test_the_nesting_limit_is_exact(fast: bool, monkeypatch: pytest.MonkeyPatch) -> None:
     """MAX_DEPTH lists and mappings nest (the root mapping counts); one more is refused — by both paths."""

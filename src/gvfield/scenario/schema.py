@@ -22,6 +22,8 @@ from typing import Any
 import jsonschema
 import numpy as np
 
+from .yaml_lines import MAX_DEPTH
+
 __all__ = ["Fail", "check_schema", "dotted", "kind", "plain", "schema", "show"]
 
 #: The largest integer accepted (the largest finite float).
@@ -102,12 +104,19 @@ def plain(value: Any, keys: tuple = (), inside: frozenset[int] = frozenset()) ->
     """``value`` as plain data: mappings with string keys, lists (from tuples and arrays), finite numbers.
 
     NumPy scalars become Python numbers; anything else is kept for the schema to refuse by its type.
-    Raises :class:`Fail` for a key that is not a string, for NaN, an infinity (YAML ``.nan``, ``.inf``)
-    or an integer beyond the range of a float, which no key of a scenario accepts, and for a value that
-    contains itself (a recursive YAML alias); ``inside`` holds the containers being converted.
+    Raises :class:`Fail` for nesting deeper than ``MAX_DEPTH`` (64, as in a file), for a key that is not a
+    string, for NaN, an infinity (YAML ``.nan``, ``.inf``) or an integer beyond the range of a float, which
+    no key of a scenario accepts, and for a value that contains itself (a recursive YAML alias);
+    ``inside`` holds the containers being converted.
     """
     if isinstance(value, Mapping | list | tuple) and id(value) in inside:
         raise Fail(keys, "must not contain itself (a recursive YAML alias)")
+    if isinstance(value, Mapping | list | tuple) and len(keys) >= MAX_DEPTH:
+        raise Fail(
+            keys[:4],
+            f"nests lists and mappings more than {MAX_DEPTH} deep (a scenario needs at most 6), at "
+            f"{dotted(keys)[:80]}…",
+        )
     within = inside | {id(value)}
     if isinstance(value, Mapping):
         for key in value:

@@ -242,15 +242,24 @@ def _index_nodes(root: yaml.Node) -> dict[tuple, int]:
     """The line of every key path's value; :class:`YamlProblem` for a duplicate key or a huge document."""
     lines: dict[tuple, int] = {(): _line(root)}
     sizes: dict[int, int] = {}
+    depths: dict[int, int] = {}  # of lists and mappings, aliases expanded (they can stack nesting)
 
     def size(node: yaml.Node) -> int:
         key = id(node)
         if key not in sizes:
-            sizes[key] = 0  # a recursive alias counts once
+            sizes[key], depths[key] = 0, 0  # a recursive alias counts once
             children = node.value if isinstance(node, yaml.SequenceNode) else ()
             if isinstance(node, yaml.MappingNode):
                 children = [n for pair in node.value for n in pair]
             sizes[key] = 1 + sum(size(child) for child in children)
+            if not isinstance(node, yaml.ScalarNode):
+                depths[key] = 1 + max((depths[id(child)] for child in children), default=0)
+                if depths[key] > MAX_DEPTH:  # memoized in document order: the recursion stays shallow
+                    raise YamlProblem(
+                        f"line {_line(node)}",
+                        f"nests lists and mappings more than {MAX_DEPTH} deep through YAML aliases (a "
+                        "scenario needs at most 6), from the value at this line",
+                    )
         return sizes[key]
 
     def visit(node: yaml.Node, path: tuple, seen: set[int]) -> None:
