@@ -6,13 +6,17 @@ one, whose messages are used for malformed YAML) with these changes:
 
 - plain scalars follow YAML 1.2 (and JSON): ``1e-3`` is a float, booleans are only ``true``/``false``;
   the YAML 1.1 forms that YAML 1.2 reads otherwise — ``yes``/``no``/``on``/``off``, ``010`` (octal),
-  ``0b1``, ``1:30`` (sexagesimal, 90) — are refused at their key with a hint (quote them for text);
+  ``0b1``, ``1:30`` (sexagesimal, 90) — are refused at their key with a hint (quote them for text;
+  :mod:`~gvfield.scenario.yaml_scalars`);
 - a key must be a string: ``on:``, ``~:`` or ``1:`` is refused at its line (quote it);
 - a key that appears twice in one mapping is an error (PyYAML keeps the last silently);
 - lists and mappings may nest at most :data:`MAX_DEPTH` deep and a list may hold at most
   :data:`MAX_ITEMS` items: both are refused while composing, before any recursion goes deeper;
-- a document whose aliases expand to more than :data:`MAX_VALUES` values is refused (YAML "billion
-  laughs").
+- a document whose aliases expand to more than :data:`MAX_VALUES` values, or nest deeper than
+  :data:`MAX_DEPTH` through them, is refused (YAML "billion laughs").
+
+Most documents (no anchors, aliases or tags) are read straight from libyaml's events to plain data
+(:mod:`~gvfield.scenario.yaml_fast`); the others, and malformed text, by the full loader.
 
 It returns the document and, for every key path (a tuple of keys and list indices), the line where its
 value starts, so that later errors can say where they are. The dumper uses the same resolver (a string
@@ -23,13 +27,13 @@ flow style (``center: [0, -2]``).
 from __future__ import annotations
 
 import json
-import re
-from typing import Any, ClassVar
+from typing import Any
 
 import yaml
 import yaml.cyaml
 
 from .yaml_fast import TooLong, events_to_data
+from .yaml_scalars import YAML11, YAML11_HINTS, Resolver12, quoting, yaml11_problem
 
 __all__ = ["MAX_DEPTH", "MAX_ITEMS", "MAX_VALUES", "YamlProblem", "dump", "load"]
 
@@ -45,7 +49,6 @@ _FLOW_WIDTH = 76
 
 #: Characters YAML reads as line breaks (besides \n) or drops: written escaped.
 _OTHER_BREAKS = "\r\x85\u2028\u2029\ufeff"
-_FLOAT_12 = re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$")
 
 
 class YamlProblem(Exception):
@@ -54,55 +57,6 @@ class YamlProblem(Exception):
     def __init__(self, where: str, message: str) -> None:
         super().__init__(f"{where}: {message}")
         self.where, self.message = where, message
-
-
-#: The YAML 1.1 plain scalars a YAML 1.2 reader would read otherwise (refused, see :class:`_Resolver`).
-_YAML11 = "tag:gvfield,2026:yaml11"
-_YAML11_BOOL = re.compile(r"^(?:yes|Yes|YES|no|No|NO|on|On|ON|off|Off|OFF)$")
-_YAML11_NUMBER = re.compile(
-    r"^(?:[-+]?0[0-9_]+"  # 010: octal in YAML 1.1 (8), decimal in YAML 1.2 (10)
-    r"|[-+]?0b[01_]+"  # binary (YAML 1.1 only)
-    r"|[-+]?[0-9][0-9_]*(?::[0-5]?[0-9])+(?:\.[0-9_]*)?)$"  # 1:30 sexagesimal (90 in YAML 1.1)
-)
-_BOOL = re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$")
-_INT = re.compile(r"^(?:[-+]?(?:0|[1-9][0-9_]*)|[-+]?0x[0-9a-fA-F_]+)$")
-_FLOAT = re.compile(
-    r"^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?|[-+]?\.[0-9][0-9_]*(?:[eE][-+]?[0-9]+)?"
-    r"|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$"
-)
-#: What a refused YAML 1.1 scalar is there, and what to write instead.
-_YAML11_HINTS = (
-    (_YAML11_BOOL, "a boolean", "write true or false"),
-    (re.compile(r".*:"), "a sexagesimal (base 60) number", "write the number"),
-    (re.compile(r"^[-+]?0b"), "a binary number", "write it in decimal"),
-    (re.compile(r""), "an octal number (a leading zero)", "write it without the leading zero"),
-)
-
-
-class _Resolver(yaml.resolver.Resolver):
-    """YAML 1.2-like plain scalars: booleans are only true/false, numbers are decimal (or 0x hexadecimal),
-    ``1e-3`` is a float, ``=`` is text; the YAML 1.1 forms that 1.2 reads otherwise (yes/no/on/off,
-    010, 0b1, 1:30) resolve to a tag of their own, refused with a hint at their key."""
-
-    yaml_implicit_resolvers: ClassVar[dict] = {
-        first: [
-            (tag, regexp)
-            for tag, regexp in resolvers
-            if tag.rsplit(":", 1)[-1] in ("merge", "null", "timestamp")
-        ]
-        for first, resolvers in yaml.resolver.Resolver.yaml_implicit_resolvers.items()
-    }
-
-
-for _tag, _regexp, _first in (
-    ("tag:yaml.org,2002:bool", _BOOL, "tTfF"),
-    (_YAML11, _YAML11_BOOL, "yYnNoO"),
-    (_YAML11, _YAML11_NUMBER, "-+0123456789"),
-    ("tag:yaml.org,2002:int", _INT, "-+0123456789"),
-    ("tag:yaml.org,2002:float", _FLOAT, "-+0123456789."),
-    ("tag:yaml.org,2002:float", _FLOAT_12, "-+0123456789"),
-):
-    _Resolver.add_implicit_resolver(_tag, _regexp, list(_first))
 
 
 class _Composer(yaml.composer.Composer):
@@ -176,9 +130,9 @@ class _PythonLoader(
     yaml.parser.Parser,
     _Composer,
     yaml.constructor.SafeConstructor,
-    _Resolver,
+    Resolver12,
 ):
-    """The pure-Python reader (its error messages), with :class:`_Composer` and :class:`_Resolver`."""
+    """The pure-Python reader (its error messages), with :class:`_Composer` and :class:`Resolver12`."""
 
     def __init__(self, stream: str) -> None:
         yaml.reader.Reader.__init__(self, stream)
@@ -186,39 +140,29 @@ class _PythonLoader(
         yaml.parser.Parser.__init__(self)
         _Composer.__init__(self)
         yaml.constructor.SafeConstructor.__init__(self)
-        _Resolver.__init__(self)
+        Resolver12.__init__(self)
 
 
 if getattr(yaml, "__with_libyaml__", False):
 
-    class _FastLoader(_Composer, yaml.cyaml.CParser, yaml.constructor.SafeConstructor, _Resolver):  # type: ignore[misc]
+    class _FastLoader(_Composer, yaml.cyaml.CParser, yaml.constructor.SafeConstructor, Resolver12):  # type: ignore[misc]
         """libyaml's parser (C; events only) under :class:`_Composer`, the safe constructor and
-        :class:`_Resolver`: the same documents as :class:`_PythonLoader`, several times faster."""
+        :class:`Resolver12`: the same documents as :class:`_PythonLoader`, several times faster."""
 
         def __init__(self, stream: str) -> None:
             yaml.cyaml.CParser.__init__(self, stream)
             _Composer.__init__(self)
             yaml.constructor.SafeConstructor.__init__(self)
-            _Resolver.__init__(self)
+            Resolver12.__init__(self)
 
 else:  # pragma: no cover - PyYAML built without libyaml
     _FastLoader = _PythonLoader
 
 
-def _quoting(cls: type) -> type:
-    """Give ``cls`` its own copy of the implicit resolvers, plus the plain scalars :class:`_Resolver` reads
-    as numbers or refuses (written quoted, then)."""
-    cls.yaml_implicit_resolvers = {k: list(v) for k, v in cls.yaml_implicit_resolvers.items()}
-    cls.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_12, list("-+0123456789"))
-    cls.add_implicit_resolver(_YAML11, _YAML11_NUMBER, list("-+0123456789"))
-    cls.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT, list("-+0123456789."))
-    return cls
+_RESOLVER = Resolver12()
 
 
-_RESOLVER = _Resolver()
-
-
-@_quoting
+@quoting
 class _Dumper(yaml.SafeDumper):
     """SafeDumper quoting the strings the loader would not read as strings; lists indented under keys."""
 
@@ -265,8 +209,8 @@ def _index_nodes(root: yaml.Node) -> dict[tuple, int]:
     def visit(node: yaml.Node, path: tuple, seen: set[int]) -> None:
         if id(node) in seen:
             return
-        if node.tag == _YAML11:
-            raise YamlProblem(_dotted(path), _yaml11_problem(node))
+        if node.tag == YAML11:
+            raise YamlProblem(_dotted(path), yaml11_problem(node.value, _where(node)))
         seen = seen | {id(node)}
         if isinstance(node, yaml.SequenceNode):
             for i, child in enumerate(node.value):
@@ -306,28 +250,15 @@ def _check_key(node: yaml.Node, path: tuple) -> None:
             "tag:yaml.org,2002:int": "a number",
             "tag:yaml.org,2002:float": "a number",
         }.get(node.tag, "a date" if node.tag.endswith("timestamp") else "")
-        if node.tag == _YAML11:
+        if node.tag == YAML11:
             read = (
-                next(what for pattern, what, _ in _YAML11_HINTS if pattern.match(node.value)) + " in YAML 1.1"
+                next(what for pattern, what, _ in YAML11_HINTS if pattern.match(node.value)) + " in YAML 1.1"
             )
         got = f"the key {node.value or '(empty)'}" + (f" ({read})" if read else "")
         hint = f"; quote it if you mean the text: '{node.value}':"
     else:
         got, hint = f"a {'list' if isinstance(node, yaml.SequenceNode) else 'mapping'} as a key", ""
     raise YamlProblem(_dotted(path), f"keys must be strings; got {got} at {_where(node)}{hint}")
-
-
-def _yaml11_problem(node: yaml.Node) -> str:
-    """Why a plain scalar of YAML 1.1 is refused: what YAML 1.1 reads, what to write, where."""
-    what, advice = next((w, a) for pattern, w, a in _YAML11_HINTS if pattern.match(node.value))
-    try:
-        old = yaml.safe_load(node.value)  # what PyYAML's YAML 1.1 reader makes of it
-    except yaml.YAMLError:  # pragma: no cover - the patterns are YAML 1.1 scalars
-        old = node.value
-    return (
-        f"must not be {node.value}, {what} in YAML 1.1 ({json.dumps(old)}) but text in YAML 1.2, which "
-        f"scenario files follow; {advice}, or quote it for text: '{node.value}' (at {_where(node)})"
-    )
 
 
 def _dotted(path: tuple) -> str:
