@@ -75,10 +75,12 @@ def test_field_points_must_be_real_numbers(field, points) -> None:
         ({"stall_time": math.inf}, "stall_time", "finite"),
         ({"stall_speed": math.nan}, "stall_speed", "finite"),
         ({"stall_speed": -1e-6}, "stall_speed", "≥ 0"),
-        ({"max_steps": 0}, "max_steps", "an integer ≥ 1"),
-        ({"max_steps": 1.5}, "max_steps", "an integer ≥ 1"),
-        ({"max_steps": True}, "max_steps", "an integer ≥ 1"),
+        ({"max_steps": 0}, "max_steps", "an integer in [1, "),
+        ({"max_steps": 1.5}, "max_steps", "an integer in [1, "),
+        ({"max_steps": True}, "max_steps", "an integer in [1, "),
+        ({"max_steps": 10**20}, "max_steps", "an integer in [1, 1e+15]"),
         ({"rtol": "1e-6"}, "rtol", "a real number"),
+        ({"engine": np.array(["compiled", "python"])}, "engine", "one of"),
         ({"output_dt": 0.0}, "output_dt", "positive"),
     ],
 )
@@ -158,8 +160,8 @@ def test_the_analyses_still_handle_formulas_with_a_domain() -> None:
 @pytest.mark.parametrize(
     ("kwargs", "t_final", "name", "rule"),
     [
-        ({"dt": 0.01, "chunk": 0}, 1.0, "chunk", "an integer ≥ 1"),
-        ({"dt": 0.01, "chunk": 2.5}, 1.0, "chunk", "an integer ≥ 1"),
+        ({"dt": 0.01, "chunk": 0}, 1.0, "chunk", "an integer in [1, "),
+        ({"dt": 0.01, "chunk": 2.5}, 1.0, "chunk", "an integer in [1, "),
         ({"dt": 0.01}, 1e308, "t_final", "RK4 steps"),  # was an OverflowError
         ({"dt": 1e-3}, 1e6, "t_final", "RK4 steps"),
         ({"method": "dop853"}, 1e7, "t_final", "method='dop853'"),

@@ -31,14 +31,16 @@ def finite_float(name: str, value: Any) -> float:
     return number
 
 
-def count(name: str, value: Any, low: int = 1) -> int:
-    """Return ``value`` as an int ≥ ``low`` (an integer, or a float with an integral value; not a bool)."""
+def count(name: str, value: Any, low: int = 1, high: int = 10**15) -> int:
+    """Return ``value`` as an int in [``low``, ``high``] (an integer, or a float with an integral value;
+    not a bool); the default ``high`` keeps it an int64 with room to spare."""
+    rule = f"an integer in [{low}, {high:.0e}]"
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
-        raise ParameterError(name, f"an integer ≥ {low}", value)
+        raise ParameterError(name, rule, value)
     if isinstance(value, float | np.floating) and not (math.isfinite(value) and float(value).is_integer()):
-        raise ParameterError(name, f"an integer ≥ {low}", value)
-    if int(value) < low:
-        raise ParameterError(name, f"an integer ≥ {low}", value)
+        raise ParameterError(name, rule, value)
+    if not low <= int(value) <= high:
+        raise ParameterError(name, rule, value)
     return int(value)
 
 
@@ -111,8 +113,8 @@ def raise_not_finite(array: np.ndarray, bad: np.ndarray, name: str = "points") -
 
 
 def choice(name: str, value: Any, options: tuple[str, ...]) -> str:
-    """Return ``value`` if it is one of ``options``, or raise naming the valid choices."""
-    if value not in options:
+    """Return ``value`` if it is one of ``options`` (strings), or raise naming the valid choices."""
+    if not isinstance(value, str) or value not in options:
         listed = ", ".join(repr(str(o)) if isinstance(o, str) else repr(o) for o in options)  # enums by value
         raise ParameterError(name, f"one of {listed}", value)
     return value
@@ -140,3 +142,9 @@ def _coordinate(value: Any) -> float:
     if isinstance(value, bool | str | bytes | complex | np.complexfloating):
         raise TypeError
     return float(value)
+
+
+def rounded(values: Any, digits: int = 6) -> list[float]:
+    """The numbers of ``values`` as a flat list rounded to ``digits`` decimals, for messages (Python's
+    ``round``: unlike ``np.round`` it does not overflow on huge numbers)."""
+    return [round(float(v), digits) for v in np.ravel(np.asarray(values, dtype=float))]

@@ -198,7 +198,8 @@ def _scheme(
     stall = validation.positive_float("stall_time", stall_time)
     if method == "rk4":
         h, steps = fixed
-        return Scheme(method, (0.0, h, steps), max(1, math.ceil(stall / h)))
+        count = steps + 1 if stall / h > steps else max(1, math.ceil(stall / h))  # more can never stall
+        return Scheme(method, (0.0, h, steps), count)
     return Scheme(method, (0.0, t_final, tol), stall)
 
 

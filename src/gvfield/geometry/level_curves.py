@@ -356,7 +356,7 @@ def _critical(spec: _Spec, x: np.ndarray) -> None:
     raise ParameterError(
         "level",
         "a regular value of φ (the level curve cannot be followed near "
-        f"{np.round(x, 6).tolist()}: ∇φ vanishes or the curve turns too fast there)",
+        f"{validation.rounded(x)}: ∇φ vanishes or the curve turns too fast there)",
         spec.level,
     )
 

@@ -168,7 +168,7 @@ def trace_curve(
         raise ParameterError(
             "path",
             "a curve along which the surfaces' gradients stay independent (it cannot be followed near "
-            f"{np.round(x, 6).tolist()})",
+            f"{validation.rounded(x)})",
             path,
         )
 

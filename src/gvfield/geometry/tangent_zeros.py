@@ -127,7 +127,7 @@ class TangentZeros:
         if not self.isolated:
             return f"{len(self)} sampled points of a non-isolated zero set of ⊗(∇φ, v…) on {where}; {worst}"
         counts = ", ".join(f"{self.kinds.count(k)} {k}" for k in ("min", "max", "saddle") if k in self.kinds)
-        shown = "; ".join(str(np.round(p, 6).tolist()) for p in self.points[:4])
+        shown = "; ".join(str(validation.rounded(p)) for p in self.points[:4])
         more = ", …" if len(self) > 4 else ""
         return (
             f"{len(self)} isolated tangent zeros on {where} ({counts} of vᵀξ, Morse sum "

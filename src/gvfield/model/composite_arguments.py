@@ -36,9 +36,13 @@ def composite_path(value: Any) -> ImplicitFunction | CurvePath:
 
 def composite_obstacles(value: Any, dim: int) -> tuple[Obstacle, ...]:
     """The obstacles as a tuple of :class:`Obstacle` of dimension ``dim``, or :class:`ParameterError`."""
-    if isinstance(value, str | bytes) or not hasattr(value, "__iter__"):
-        raise ParameterError("obstacles", "a sequence of Obstacle (empty for none)", value)
-    obstacles = tuple(value)
+    rule = "a sequence of Obstacle (empty for none)"
+    if isinstance(value, str | bytes | dict):
+        raise ParameterError("obstacles", rule, value)
+    try:
+        obstacles = tuple(value)
+    except TypeError:  # not iterable (None, a number, a 0-d array)
+        raise ParameterError("obstacles", rule, value) from None
     for i, obstacle in enumerate(obstacles):
         if not isinstance(obstacle, Obstacle):
             raise ParameterError(f"obstacles[{i}]", "an Obstacle", obstacle)

@@ -83,8 +83,9 @@ class CurvePath:
         return np.stack([s.value(p) for s in self.surfaces], axis=-1)
 
     def error(self, points: Any) -> np.ndarray:
-        """The path error ‖(φ₁, …, φₙ₋₁)‖ at points ``(..., n)``; returns ``(...)`` (|φ| in ℝ²)."""
-        return np.linalg.norm(self.values(points), axis=-1)
+        """The path error ‖(φ₁, …, φₙ₋₁)‖ at points ``(..., n)``; returns ``(...)`` (|φ| in ℝ²), without
+        overflowing where the φⱼ are huge (a reduction of ``hypot``)."""
+        return np.hypot.reduce(self.values(points), axis=-1)
 
     def evaluate(self, p: np.ndarray, t: float, jacobian: bool = False, time: bool = False) -> tuple:
         """(χ_P, ∂χ_P/∂ξ or None, ∂χ_P/∂t = 0 or None, mask of undefined points: none) at validated points."""

@@ -409,7 +409,7 @@ def _raise_nonfinite(phi: Implicit, which: str, p: np.ndarray, results: list) ->
     formula = formula if len(formula) <= 80 else formula[:79] + "…"
     raise EvaluationError(
         f"{_QUANTITIES[which]} of {formula!r} is not finite at {int(bad.sum())} point(s), first at "
-        f"{np.round(first, 6).tolist()}: outside the formula's domain, at a pole, or an overflow"
+        f"{validation.rounded(first)}: outside the formula's domain, at a pole, or an overflow"
     )
 
 

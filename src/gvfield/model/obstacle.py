@@ -155,7 +155,7 @@ def _check_sign_convention(phi: ImplicitFunction, c: float) -> None:
                 "negative only on a bounded area (φ < 0 inside the reactive boundary, φ > 0 outside); "
                 "φ decreases without bound away from the obstacle — if your φ is positive inside, "
                 "negate it (use -φ)",
-                f"φ = {value:.3g} at {np.round(point, 3).tolist()}",
+                f"φ = {value:.3g} at {validation.rounded(point, 3)}",
             )
         _check_positive_far(phi, point)
         if lowest is None or value < lowest[1]:
@@ -166,7 +166,7 @@ def _check_sign_convention(phi: ImplicitFunction, c: float) -> None:
     raise ParameterError(
         "c",
         f"above the minimum of φ so that the repulsive area {{φ < c}} is non-empty (the lowest φ "
-        f"found is {value:.4g} at {np.round(point, 4).tolist()}; choose c in ({value:.4g}, 0), "
+        f"found is {value:.4g} at {validation.rounded(point, 4)}; choose c in ({value:.4g}, 0), "
         "and check that φ is negative inside the obstacle)",
         c,
     )
@@ -279,5 +279,5 @@ def _check_positive_far(phi: ImplicitFunction, centre: np.ndarray) -> None:
             "reactive",
             "positive far from the obstacle (the reactive area {φ < 0} must be bounded; if your φ "
             "is positive inside the obstacle, negate it)",
-            f"φ = {values[np.argmax(bad)]:.3g} at {np.round(where, 1).tolist()}",
+            f"φ = {values[np.argmax(bad)]:.3g} at {validation.rounded(where, 1)}",
         )

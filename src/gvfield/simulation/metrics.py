@@ -92,7 +92,9 @@ def _largest_rise(path_error: np.ndarray, outside: np.ndarray) -> float:
     rise = 0.0
     for start, stop in zip(edges[::2], edges[1::2], strict=True):  # each run of samples outside
         run = path_error[start:stop]
-        rise = max(rise, float(np.max(run - np.minimum.accumulate(run))))
+        with np.errstate(invalid="ignore"):  # ∞ − ∞ where |φ| overflows: no rise there
+            rises = run - np.minimum.accumulate(run)
+        rise = max(rise, float(np.max(np.where(np.isnan(rises), 0.0, rises))))
     return rise
 
 

@@ -201,7 +201,7 @@ def simulate(
     rtol, atol, max_step
         DOP853 tolerances and largest step.
     max_steps
-        Accepted solver steps allowed before the status ``max_steps`` (an integer ≥ 1).
+        Accepted solver steps allowed before the status ``max_steps`` (an integer in [1, 10¹⁵]).
     stall_speed, stall_time
         A trajectory whose speed stays below ``stall_speed`` (≥ 0) over the last ``stall_time`` (> 0) has
         stalled.
@@ -273,7 +273,7 @@ def _integrate(run: _Run, state: np.ndarray, t_end: float, mode: Mode) -> tuple[
             return _vanished(run, t, run.robot.position(state), ZERO_FIELD)
         return Status.ENTERED_REPULSIVE_AREA, (
             f"at t = {t:.6g} the trajectory entered the closed repulsive area of obstacle {i} at "
-            f"{np.round(run.robot.position(state), 6).tolist()}; check the paper's conditions for this "
+            f"{validation.rounded(run.robot.position(state))}; check the paper's conditions for this "
             "scenario (Theorem 1), or use a switching field"
         )
     return Status.MAX_STEPS, f"more than {_MAX_SEGMENTS} integration segments: the switching does not settle"
@@ -326,24 +326,20 @@ def _failed(run: _Run, segment: Segment, mode: Mode) -> tuple[Status, str]:
     speed = _heading_norm(run, mode, t, position)
     if speed <= ZERO_FIELD:
         return _vanished(run, t, position, speed)
-    where = np.round(position, 6).tolist()
+    where = validation.rounded(position)
     message = f"the solver failed at t = {t:.6g} at {where}: {segment.message}; try a larger rtol"
     return Status.MAX_STEPS, message
 
 
 def _diverged(run: _Run, segment: Segment) -> tuple[Status, str]:
-    """The field stopped being finite ahead of the last accepted state: the trial steps were rejected
-    until the step underflowed."""
-    t, state = segment.times[-1], segment.states[-1]
-    where = np.round(run.robot.position(state), 6).tolist()
-    return Status.DIVERGED, (
-        f"the field stopped being finite after t = {t:.6g} at {where}: {segment.message}; the trajectory "
-        "ends there (a field outside its domain, or one so steep that every step leaves the finite numbers)"
-    )
+    """The field stopped being finite ahead of the last accepted state (the trial steps were rejected
+    until the step underflowed): a field outside its domain, or so steep that every step overflows."""
+    t, where = segment.times[-1], validation.rounded(run.robot.position(segment.states[-1]))
+    return Status.DIVERGED, f"the field stopped being finite after t = {t:.6g} at {where}: {segment.message}"
 
 
 def _vanished(run: _Run, t: float, position: np.ndarray, speed: float) -> tuple[Status, str]:
-    where = np.round(position, 6).tolist()
+    where = validation.rounded(position)
     if getattr(run.robot, "constant_speed", False) and len(position) > 2:  # the 3D car: (χ_x, χ_y) vanishes
         return Status.REACHED_SINGULAR_SET, (
             f"at t = {t:.6g} the horizontal part of the field vanishes at {where} (‖(χ_x, χ_y)‖ = "
@@ -368,7 +364,7 @@ def _switch(run: _Run, crossing: Crossing) -> Mode:
 def _stopped(run: _Run, stop: _Stop) -> tuple[Status, str]:
     """Log the stop (the samples end at the last accepted step before it)."""
     run.events.append(Event(stop.t, np.array(stop.state), stop.status, None))
-    position = np.round(run.robot.position(np.asarray(stop.state)), 6).tolist()
+    position = validation.rounded(run.robot.position(np.asarray(stop.state)))
     return stop.status, (
         f"at t = {stop.t:.6g} the trajectory reached {position}, where the normalized field is undefined "
         f"({stop.detail}); start elsewhere or use normalized=False"
@@ -408,15 +404,12 @@ def _finish(
         status = Status.STALLED
         message = (
             f"the speed stayed below {stall_speed:g} from t = {t_end - stall_time:g} on, near "
-            f"{np.round(positions[-1], 6).tolist()}: the trajectory is stuck at an equilibrium; a switching "
+            f"{validation.rounded(positions[-1])}: the trajectory is stuck at an equilibrium; a switching "
             "field escapes it (SwitchingField)"
         )
     metrics = _metrics(run, times, positions, sigma, stalled)
     if metrics.started_in_repulsive:
-        message += (
-            "; it started in a closed repulsive area (outside the safety guarantee, which assumes ξ(0) "
-            "outside them)"
-        )
+        message += "; it started in a closed repulsive area (outside the safety guarantee: ξ(0) outside)"
     events = tuple(sorted(run.events, key=lambda e: e.t))
     return Trajectory(times, states, sigma, events, status, message, metrics, run.engine)
 
@@ -440,11 +433,12 @@ def _metrics(
     run: _Run, times: np.ndarray, positions: np.ndarray, sigma: np.ndarray, stalled: bool
 ) -> Metrics:
     composite = run.composite
-    path = composite.path_error(positions)  # |φ| in ℝ², ‖(φ₁, …, φₙ₋₁)‖ in ℝⁿ
-    columns = [_values_over_time(o.reactive, positions, times) for o in composite.obstacles]
-    obstacle_values = np.stack(columns, axis=1) if columns else np.zeros((len(times), 0))
-    levels = [o.c for o in composite.obstacles]
-    return compute_metrics(times, path, obstacle_values, levels, sigma, run.switch_times, stalled)
+    with np.errstate(over="ignore", invalid="ignore"):  # far away |φ| may overflow to ∞: reported as such
+        path = composite.path_error(positions)  # |φ| in ℝ², ‖(φ₁, …, φₙ₋₁)‖ in ℝⁿ
+        columns = [_values_over_time(o.reactive, positions, times) for o in composite.obstacles]
+        obstacle_values = np.stack(columns, axis=1) if columns else np.zeros((len(times), 0))
+        levels = [o.c for o in composite.obstacles]
+        return compute_metrics(times, path, obstacle_values, levels, sigma, run.switch_times, stalled)
 
 
 def _values_over_time(phi: Any, positions: np.ndarray, times: np.ndarray) -> np.ndarray:

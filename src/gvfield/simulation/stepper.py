@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import validation
 from ..errors import EvaluationError
 
 __all__ = ["Crossing", "EventFunction", "Segment", "integrate_segment"]
@@ -223,7 +224,7 @@ class _Guarded:
             self.why = str(error)
             return np.full(np.shape(y), np.nan)
         if not np.all(np.isfinite(value)):
-            self.why = f"the field is not finite at t = {t:.6g}, ξ = {np.round(y, 6).tolist()}"
+            self.why = f"the field is not finite at t = {t:.6g}, ξ = {validation.rounded(y)}"
             return np.full(np.shape(y), np.nan)
         return value
 
@@ -238,7 +239,7 @@ def _event_values(events: list[EventFunction], t: float, y: np.ndarray, segment:
         segment.end, segment.message = "nonfinite", f"an event function failed at t = {t:.6g}: {error}"
         return None
     if not all(math.isfinite(v) for v in values):
-        where = np.round(np.asarray(y, dtype=float), 6).tolist()
+        where = validation.rounded(np.asarray(y, dtype=float))
         segment.end, segment.message = "nonfinite", f"an event function is not finite at t = {t:.6g}, {where}"
         return None
     return values

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import validation
 from ..errors import ParameterError
 from ..geometry.curve_zeros import curve_intersections, zeros_along
 from ..geometry.equilibria import Equilibrium
@@ -164,7 +165,7 @@ def _ball_problem(composite, exits, normals, band, radius: float) -> str:
         reach = min(float(c.distance(q)) for c in band)
         if radius >= reach:
             return (
-                f"below the distance {reach:.6g} from {np.round(q, 6).tolist()} to the band E^ε "
+                f"below the distance {reach:.6g} from {validation.rounded(q)} to the band E^ε "
                 "(or to another obstacle's reactive boundary)"
             )
         sample = q + _disc_sample(radius)
@@ -172,9 +173,9 @@ def _ball_problem(composite, exits, normals, band, radius: float) -> str:
         with np.errstate(invalid="ignore", divide="ignore"):
             cosine = np.nan_to_num((chi @ n) / np.hypot(*chi.T))
         if np.min(cosine) <= 0.0:
-            where = np.round(sample[np.argmin(cosine)], 6).tolist()
+            where = validation.rounded(sample[np.argmin(cosine)])
             return (
-                f"small enough that χ̂_P·N_o > 0 on the ball around {np.round(q, 6).tolist()} (not at {where})"
+                f"small enough that χ̂_P·N_o > 0 on the ball around {validation.rounded(q)} (not at {where})"
             )
     return ""
 

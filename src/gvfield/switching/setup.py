@@ -189,7 +189,7 @@ def obstacle_switching(
     stable = [e for e in found or () if e.stable]
     if found is None or stable:
         why = (
-            f"obstacle {i} has a stable equilibrium at {np.round(stable[0].point, 6).tolist()}"
+            f"obstacle {i} has a stable equilibrium at {validation.rounded(stable[0].point)}"
             if stable
             else "the equilibria of an unnormalized composite field are not analysed"
         )

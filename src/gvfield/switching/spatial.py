@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import validation
 from ..errors import ParameterError
 from ..geometry.continuation import project_onto
 from ..geometry.curve_zeros import curve_intersections
@@ -174,7 +175,7 @@ def _ball_problem(composite: CompositeField, i: int, exits, normals, above: floa
                 return f"below half the distance {gap:.6g} between points of J_int^o (disjoint balls)"
     for q, normal in zip(exits, normals, strict=True):
         sample = q + ball_sample(radius, n)
-        at = np.round(q, 6).tolist()
+        at = validation.rounded(q)
         if np.min(phi.value(sample)) <= above:
             return f"small enough that the ball around {at} stays out of the band E^ε"
         for j, other in enumerate(composite.obstacles):

@@ -132,7 +132,7 @@ def _verdict(
     C.2), then any failed check, else ``suffices`` with the explanation ``success``."""
     stable = [e for e in found if not e.singular and e.stable]
     if stable and switchable:
-        where = ", ".join(f"{np.round(e.point, 4).tolist()} (obstacle {e.obstacle})" for e in stable)
+        where = ", ".join(f"{validation.rounded(e.point, 4)} (obstacle {e.obstacle})" for e in stable)
         why = f"a stable equilibrium in a mixed area at {where}: use a SwitchingField"
         return Report(checks, "switching needed", why, _equilibria(found))
     failed = [c for c in checks if not c.holds]
