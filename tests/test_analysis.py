@@ -154,7 +154,7 @@ def test_search_arguments_are_validated() -> None:
         find_equilibria(simulation2(), bounds=[(1, 0), (0, 1)])
     with pytest.raises(ParameterError, match=r"^bounds: must be an array of shape \(2, 2\)"):
         find_equilibria(simulation2(), bounds=(-4, 4, -4, 4))  # a flat box is refused
-    with pytest.raises(ParameterError, match=r"^resolution: must be an integer ≥ 4"):
+    with pytest.raises(ParameterError, match=r"^resolution: must be an integer in \[4, 3162\]"):
         find_equilibria(simulation2(), resolution=2)
     path_only = find_equilibria(CompositeField(Implicit("x**2 + y**2 - 1")), bounds=[(-2, 2), (-2, 2)])
     assert len(path_only) == 1 and path_only[0].singular and path_only[0].obstacle is None

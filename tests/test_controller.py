@@ -42,7 +42,7 @@ def test_on_the_path_and_aligned_the_unicycle_turns_with_the_path_curvature():
 def test_errors():
     with pytest.raises(SingularPointError):
         Controller(sim())((0.0, 0.0), 0.0)
-    with pytest.raises(ParameterError, match=r"^state: must be a state of 3 numbers"):
+    with pytest.raises(ParameterError, match=r"^state: must be a state of 3 real numbers"):
         Controller(sim(), Unicycle())((1.0, 1.0), 0.0)
     with pytest.raises(ParameterError, match=r"^field: must be a CompositeField or a SwitchingField"):
         Controller("field")

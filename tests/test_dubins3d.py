@@ -420,7 +420,7 @@ def test_controller_on_the_vertical_set_and_errors():
     )
     with pytest.raises(SingularPointError, match="vertical"):
         Controller(field, Dubins3D())((0.0, 0.0, 0.5, 1.0), 0.0)
-    with pytest.raises(ParameterError, match=r"^state: must be a state of 4 numbers"):
+    with pytest.raises(ParameterError, match=r"^state: must be a state of 4 real numbers"):
         Controller(field, Dubins3D())((1.0, 0.0, 0.0), 0.0)
     with pytest.raises(ParameterError) as error:
         Controller(field, Unicycle())

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
@@ -152,3 +152,53 @@ def test_simulate_batch_arguments(field, x0, t_final, dt, chunk) -> None:
     result(_outcome(lambda: gv.simulate_batch(field, [[1.0, -1.0]], t_final, dt=0.05)))
     result(_outcome(lambda: gv.simulate_batch(field, [[1.0, -1.0]], 0.3, dt=dt)))
     result(_outcome(lambda: gv.simulate_batch(field, [[1.0, -1.0]], 0.3, dt=0.05, chunk=chunk)))
+
+
+# -- the analyses, the switching construction and the controller ---------------------------------------
+#: Fewer examples for the slower constructions (each builds or traces something).
+SLOW = settings(max_examples=max(8, settings.default.max_examples // 4))
+
+
+@pytest.fixture(scope="module")
+def alone() -> gv.CompositeField:
+    """A path without obstacles: its check is quick."""
+    return gv.CompositeField(gv.circle((0.0, 0.0), 2.0), [])
+
+
+@SLOW
+@given(x0=JUNK, bounds=JUNK, resolution=JUNK, level=JUNK)
+def test_analyses(field, alone, x0, bounds, resolution, level) -> None:
+    _outcome(lambda: gv.check(alone, x0=x0))
+    _outcome(lambda: gv.find_equilibria(alone, bounds))
+    _outcome(lambda: gv.find_equilibria(alone, [(-3, 3), (-3, 3)], resolution=resolution))
+    _outcome(lambda: gv.trace_level(field.obstacles[1].reactive, level, [(0, 3), (-1.5, 1.5)]))
+    _outcome(lambda: gv.trace_level(field.obstacles[1].reactive, 0.0, bounds))
+
+
+@pytest.fixture(scope="module")
+def deadlock() -> gv.CompositeField:
+    from gvfield.paper.simulations import simulation2
+
+    return simulation2()
+
+
+@SLOW
+@given(name=st.sampled_from(["epsilon", "delta", "k_delta", "eps_o", "normalized"]), value=JUNK)
+def test_switching_construction(deadlock, name: str, value) -> None:
+    switching = _outcome(lambda: gv.SwitchingField(deadlock, **{name: value}))
+    if switching is not None:
+        _finite(
+            _outcome(
+                lambda: switching.vector(
+                    np.array([2.0, 0.0]), 0.0, switching.initial_mode(np.array([2.0, 0.0]), 0.0)
+                )
+            )
+        )
+
+
+@given(state=JUNK, t=JUNK, robot=st.one_of(JUNK, st.just(gv.Unicycle(1.0, 3.0))))
+def test_controller(field, state, t, robot) -> None:
+    controller = _outcome(lambda: gv.Controller(field, robot))
+    if controller is None:
+        controller = gv.Controller(field)
+    _finite(_outcome(lambda: controller(state, t)))

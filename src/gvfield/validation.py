@@ -34,7 +34,7 @@ def finite_float(name: str, value: Any) -> float:
 def count(name: str, value: Any, low: int = 1, high: int = 10**15) -> int:
     """Return ``value`` as an int in [``low``, ``high``] (an integer, or a float with an integral value;
     not a bool); the default ``high`` keeps it an int64 with room to spare."""
-    rule = f"an integer in [{low}, {high:.0e}]"
+    rule = f"an integer in [{low}, {high if high < 10**6 else f'{high:.0e}'}]"
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
         raise ParameterError(name, rule, value)
     if isinstance(value, float | np.floating) and not (math.isfinite(value) and float(value).is_integer()):
@@ -120,18 +120,20 @@ def choice(name: str, value: Any, options: tuple[str, ...]) -> str:
     return value
 
 
-def point_scalars(point: Any, t: Any, dim: int) -> tuple[float, ...]:
+def point_scalars(point: Any, t: Any, dim: int, name: str = "point") -> tuple[float, ...]:
     """(ξ₀, …, ξ_{dim−1}, t) as floats for the one-point kernels, or :class:`ParameterError`: ``point``
-    must be ``dim`` finite real numbers and ``t`` a finite real number (checked in a few hundred ns)."""
+    (the argument ``name``) must be ``dim`` finite real numbers and ``t`` a finite real number (checked
+    in a few hundred ns)."""
     try:
-        if len(point) != dim:
+        if isinstance(point, str | bytes | dict) or len(point) != dim:
             raise TypeError
         numbers = tuple(v if type(v) is float else _coordinate(v) for v in point)
     except (TypeError, ValueError, OverflowError):
-        raise ParameterError("point", f"a point of {dim} real coordinates", point) from None
+        what = "coordinates" if name == "point" else "numbers"
+        raise ParameterError(name, f"a {name} of {dim} real {what}", point) from None
     time = t if type(t) is float else real_float("t", t)
     if not all(map(math.isfinite, numbers)):
-        raise ParameterError("point", "finite", point)
+        raise ParameterError(name, "finite", point)
     if not math.isfinite(time):
         raise ParameterError("t", "a finite real number", t)
     return (*numbers, time)

@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import validation
 from ..baselines import Baseline
 from ..batch.switching import switching_arrays, switching_module
 from ..errors import ParameterError, SingularPointError
@@ -132,9 +133,8 @@ class Controller:
 
     def __call__(self, state: Any, t: float = 0.0) -> Any:
         """The command for ``state`` at time ``t``: velocity ``(n,)``, turn rate, or ``(u_θ, u_z)``."""
-        if len(state) != self._dim:
-            raise ParameterError("state", f"a state of {self._dim} numbers", state)
-        point, t = tuple(map(float, state[: self._n])), float(t)
+        *numbers, t = validation.point_scalars(state, t, self._dim, name="state")
+        state, point = numbers, tuple(numbers[: self._n])
         if self.switching is not None:
             self._update_mode(point, t)
             if self.mode >= 0:

@@ -65,6 +65,10 @@ KINDS = tuple(EquilibriumKind)
 _REGIONS = {Region.OUTSIDE: "outside", Region.MIXED: "mixed", Region.REPULSIVE: "repulsive"}
 
 
+#: The most seeds of the search grid (resolutionⁿ).
+MAX_SEEDS = 10_000_000
+
+
 def classify(eigenvalues: np.ndarray) -> EquilibriumKind:
     """The type of an equilibrium from the eigenvalues of its Jacobian (any dimension).
 
@@ -190,8 +194,9 @@ def find_equilibria(
     size = float(np.max(box[:, 1] - box[:, 0]))
     n = field.dim
     count = resolution if resolution is not None else (64 if n == 2 else 20 if n == 3 else 10)
-    if isinstance(count, bool) or not isinstance(count, int) or count < 4:
+    if isinstance(count, float):  # an integer, not 64.0
         raise ParameterError("resolution", "an integer ≥ 4", resolution)
+    count = validation.count("resolution", count, 4, round(MAX_SEEDS ** (1.0 / n)))  # ≤ 10⁷ seeds
     validation.choice("backend", backend, BACKENDS)
     seeds = grid(box, count)
     found = _mixed_equilibria(field, seeds, time, size, backend, lowest)

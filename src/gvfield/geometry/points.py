@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import validation
 from ..errors import ParameterError
 from ..model.implicit import nonfinite_allowed
 
@@ -37,10 +38,7 @@ def checked_bounds(value: Any, dim: int, name: str = "bounds") -> np.ndarray:
         included (one shape everywhere: ``((x_min, x_max), (y_min, y_max))``).
     """
     rule = f"an array of shape ({dim}, 2): one row (low, high) per coordinate, finite, with low < high"
-    try:
-        box = np.array(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ParameterError(name, rule, value) from None
+    box = validation.real_array(value, name, rule)
     if box.shape != (dim, 2) or not np.all(np.isfinite(box)) or not np.all(box[:, 0] < box[:, 1]):
         raise ParameterError(name, rule, value)
     return box

@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import validation
 from ..errors import ParameterError
 from ..geometry.compiled_tracing import compiled_level
 from ..geometry.equilibria import Equilibrium, find_equilibria, search_bounds
@@ -61,10 +62,11 @@ def starts(x0: Any, dim: int = 2) -> list[np.ndarray]:
     a car's heading (after the ``dim`` coordinates) is dropped."""
     if x0 is None:
         return []
-    array = np.asarray(x0, dtype=float)
+    rule = f"one state or a (k, n_state) array of finite states in ℝ^{dim} (real numbers)"
+    array = validation.real_array(x0, "x0", rule)
     rows = array.reshape(1, -1) if array.ndim == 1 else array
     if rows.ndim != 2 or rows.shape[1] < dim or not np.all(np.isfinite(rows)):
-        raise ParameterError("x0", f"one state or a (k, n_state) array of finite states in ℝ^{dim}", x0)
+        raise ParameterError("x0", rule, x0)
     return list(rows[:, :dim])
 
 
