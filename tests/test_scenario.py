@@ -110,7 +110,7 @@ def test_simulation1_is_the_papers() -> None:
 def test_simulation2_is_the_papers_switching_field() -> None:
     scenario = builtin_scenario("simulation2")
     assert isinstance(scenario.system, gv.SwitchingField)
-    assert scenario.system == paper.simulation2_switching()
+    assert scenario.system == paper.simulation2_switching()  # normalized: false, as the published code
     assert scenario.composite == paper.simulation2()
     _same_field(scenario.composite, paper.simulation2())
     mine, theirs = scenario.system.switching[0], paper.simulation2_switching().switching[0]
@@ -166,7 +166,10 @@ def test_examples_load_from_a_path_and_from_text(name: str) -> None:
 def test_the_issue_example_verbatim() -> None:
     scenario = loads_scenario(ISSUE_EXAMPLE)
     assert scenario.name == "Simulation II — switching to escape deadlock"
-    assert scenario.system == paper.simulation2_switching()
+    # the issue's text leaves switching.normalized out: the default now follows the (normalized) composite;
+    # the published run's unnormalized χ_Rδ needs `normalized: false`, as the packaged simulation2 says
+    assert scenario.system == gv.SwitchingField(paper.simulation2(), epsilon=0.1, delta=0.5, k_delta=0.4)
+    assert scenario.system.normalized and not paper.simulation2_switching().normalized
     assert scenario.initial.shape == (3, 2) and not scenario.initial.flags.writeable
 
 

@@ -216,8 +216,8 @@ def test_paths_with_a_zero_set_far_away_or_thin_are_accepted(phi: str) -> None:
         ("    k: 0.4\n", "    k: 1e308\n", "obstacles[0].k: must be at most 1e6 (a gain"),
         ("k: 1.0, direction", "k: 1e308, direction", "path.k: must be at most 1e6 (a gain"),
         (
-            "{epsilon: 0.1, delta: 0.5, k: 0.4}",
-            "{epsilon: 0.1, delta: 0.5, k: 2e6}",
+            "{epsilon: 0.1, delta: 0.5, k: 0.4,",
+            "{epsilon: 0.1, delta: 0.5, k: 2e6,",
             "switching.k: must be at most",
         ),
         ('"x**2/9 + y**2 - 1"', '"log(x) + y**2"', "path.phi: must be finite"),

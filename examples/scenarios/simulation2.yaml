@@ -14,7 +14,7 @@ obstacles:
     direction: 1
 blending: {l1: 0.1, l2: 0.1}
 field: {normalized: true}
-switching: {epsilon: 0.1, delta: 0.5, k: 0.4}
+switching: {epsilon: 0.1, delta: 0.5, k: 0.4, normalized: false}  # the published code's unnormalized χ_Rδ
 robot: {model: single_integrator}
 initial: [[2, 0], [-1.4, 1], [-2.8, -4]]
 t_final: 50

@@ -386,7 +386,7 @@ def _switching(composite: CompositeField, spec: dict) -> SwitchingField:
             delta=spec.get("delta", 0.5),
             k_delta=spec.get("k", 0.4),
             eps_o=spec.get("eps_o"),
-            normalized=spec.get("normalized", False),
+            normalized=spec.get("normalized"),  # absent: as the composite field
         )
 
 
