@@ -14,7 +14,6 @@ builds every obstacle's; :mod:`gvfield.switching.field` has the maths and the
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from types import ModuleType
 from typing import Any
@@ -106,9 +105,12 @@ def per_obstacle(name: str, value: Any, m: int, optional: bool = False) -> tuple
     """One positive value per obstacle from a number or a sequence of m numbers (or None if optional)."""
     if optional and value is None:
         return (None,) * m
-    if isinstance(value, (str, bytes)) or (np.ndim(value) == 0 and not isinstance(value, Sequence)):
+    if isinstance(value, str | bytes | dict):
+        return (validation.positive_float(name, value),) * m  # refused, naming the rule
+    try:
+        items = list(value)
+    except TypeError:  # a number (or a 0-d array, or anything else that is not a sequence)
         return (validation.positive_float(name, value),) * m
-    items = list(value)
     if len(items) != m:
         raise ParameterError(name, f"a number or a sequence of {m} numbers (one per obstacle)", value)
     return tuple(
