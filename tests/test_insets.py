@@ -10,7 +10,7 @@ from scipy.integrate import solve_ivp
 
 from gvfield import Implicit, Obstacle
 from gvfield.paper.simulations import simulation1
-from gvfield.verify.insets import INSET_OPTIONS, compiled_inset_reaches
+from gvfield.verify.insets import INSET_HORIZON, INSET_OPTIONS, compiled_inset_reaches
 from gvfield.verify.theorems import backward_flow
 
 #: Simulation I's Cassini oval (obstacle 4): φ has a saddle at (0, 2), where φ = −0.2439.
@@ -26,10 +26,9 @@ def _reference(obstacle, point) -> bool:
     """solve_ivp on the backward flow, its samples tested against φ = c (both branches)."""
     field, phi, c = obstacle.field, obstacle.reactive, obstacle.c
     side = float(phi.value(point)) - c
-    options = {k: v for k, v in INSET_OPTIONS.items() if k != "t_final"}
     for sign in (1.0, -1.0):
         start = point + sign * 1e-6 * _stable(field, point)
-        run = solve_ivp(backward_flow(field), (0.0, INSET_OPTIONS["t_final"]), start, **options)
+        run = solve_ivp(backward_flow(field), (0.0, INSET_HORIZON), start, **INSET_OPTIONS)
         if np.any((phi.value(run.y.T) - c) * side <= 0.0):
             return True
     return False

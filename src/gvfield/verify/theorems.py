@@ -36,7 +36,7 @@ from ..model.implicit import nonfinite_allowed
 from ..simulation.simulator import simulate
 from ..switching.field import SwitchingField
 from .assumptions import boundaries
-from .insets import INSET_OPTIONS, compiled_inset_reaches
+from .insets import INSET_HORIZON, INSET_OPTIONS, compiled_inset_reaches
 from .report import Check, advised
 
 __all__ = ["ADVICE", "backward_flow", "check_limitation", "check_theorem1", "check_theorem2", "starts"]
@@ -204,16 +204,13 @@ def _stable_direction(field: Any, point: np.ndarray) -> np.ndarray:
 
 def _inset_reaches(field: Any, point: np.ndarray, bad: Any) -> bool:
     """Whether the stable manifold of the saddle ``point`` of ``field`` (integrated backwards from it along
-    the stable eigenvector, both ways, by ``solve_ivp`` with :data:`~gvfield.verify.insets.INSET_OPTIONS`)
-    meets the set where ``bad(points)`` is true."""
+    the stable eigenvector, both ways, by ``solve_ivp``: :mod:`gvfield.verify.insets`' options) meets the
+    set where ``bad(points)`` is true."""
     from scipy.integrate import solve_ivp
 
-    stable = _stable_direction(field, point)
-    backwards = backward_flow(field)
-    options = {k: v for k, v in INSET_OPTIONS.items() if k != "t_final"}
+    stable, backwards = _stable_direction(field, point), backward_flow(field)
     for sign in (1.0, -1.0):
-        start = point + sign * 1e-6 * stable
-        run = solve_ivp(backwards, (0.0, INSET_OPTIONS["t_final"]), start, **options)
+        run = solve_ivp(backwards, (0.0, INSET_HORIZON), point + sign * 1e-6 * stable, **INSET_OPTIONS)
         if np.any(bad(run.y.T)):
             return True
     return False
