@@ -606,7 +606,7 @@ _ERRORS = [
         '"x**2/9 + y**2 - 1"',
         '"x**2 + y**2 + 1"',
         "path.phi: must have a zero level set (the desired path is φ = 0), but φ is positive at every point "
-        "tried: at 101 sample points out to radius 1000, and descents from 9 starts stop at critical points "
+        "tried: at 161 sample points out to radius 1e+09, and descents from 9 starts stop at critical points "
         "of φ (the lowest value found is 1 at (0, 0)) (line 3)",
     ),
     # bad numbers

@@ -244,3 +244,16 @@ def test_numerical_failures_are_reported_at_the_key_at_fault(old: str, new: str,
     if "must be finite" in message:  # the point and the value where it is not finite, and the box searched
         assert " at (" in message and "where the field is built (the box [" in message
         assert "building the field failed" in message
+
+
+def test_a_huge_closed_path_has_a_zero_set() -> None:
+    """An ellipse of axes 1e5 is negative at every point out to radius 1000 and flat there: found by the
+    round-trip property test, it was refused as having no zero level set."""
+    text = """
+name: far
+dimension: 2
+path: {ellipse: {center: [0, 0], axes: [100000.0, 100000.0]}}
+initial: [[0, 0]]
+t_final: 1
+"""
+    assert loads_scenario(text).composite.obstacles == ()

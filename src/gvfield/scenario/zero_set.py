@@ -2,7 +2,7 @@
 
 A desired path is the zero set φ⁻¹(0); ``"1"`` or ``"x**2 + y**2 + 1"`` have none, and a field built on
 them has no path to converge to. :func:`zero_set_problem` refuses such a φ only on evidence: φ has one
-strict sign at every sample point (the origin and 16 + 2n directions at the radii 0.5, 2, 10, 100, 1000)
+strict sign at every sample point (the origin and 16 + 2n directions at the radii 0.5 … 10⁹)
 *and* Newton descents of ±φ (:func:`~gvfield.geometry.level_surfaces.newton_descent`, towards the other
 sign) from the origin and ±eⱼ, ±5eⱼ all stop at critical points (∇φ = 0, or a local minimum of ±φ
 that a Newton step would not leave) where φ keeps that sign. A descent that reaches the other sign, or
@@ -22,7 +22,16 @@ from ..model.implicit import nonfinite_allowed
 
 __all__ = ["zero_set_problem"]
 
-_RADII = (0.5, 2.0, 10.0, 100.0, 1000.0)
+_RADII = (
+    0.5,
+    2.0,
+    10.0,
+    100.0,
+    1e3,
+    1e4,
+    1e6,
+    1e9,
+)  # far out too: a flat φ (a huge ellipse) changes sign there
 
 
 @dataclass(frozen=True)
@@ -47,7 +56,7 @@ class _Signed:
 
 
 def _samples(n: int) -> np.ndarray:
-    """The origin and ``directions(n, 16)`` at each of :data:`_RADII`: ``(1 + 5(16 + 2n), n)``."""
+    """The origin and ``directions(n, 16)`` at each of :data:`_RADII`: ``(1 + 8(16 + 2n), n)``."""
     rays = directions(n, 16)
     return np.vstack([np.zeros((1, n)), *(r * rays for r in _RADII)])
 
