@@ -38,3 +38,16 @@ def test_the_batch_flags_the_starts_inside(method: str) -> None:
     assert batch.started_in_repulsive.tolist() == [True, False]
     assert batch.entered_repulsive.tolist() == [False, False]
     assert batch.min_clearance[0, 0] == pytest.approx(-0.19) and batch.min_clearance[1, 0] > 0.0
+
+
+def test_a_scenario_run_records_it() -> None:
+    from gvfield.scenario.files import builtin_scenario, dump_scenario, loads_scenario
+    from gvfield.scenario.run import run_scenario
+
+    text = dump_scenario(builtin_scenario("simulation1"))
+    start = text.index("initial:")
+    text = text[:start] + "initial: [[0.3, -2.0], [0.3, -2.6]]\nt_final: 2\n"
+    result = run_scenario(loads_scenario(text))
+    assert [r["started_in_repulsive"] for r in result.records] == [True, False]
+    assert [r["failed"] for r in result.records] == [False, False]
+    assert result.summary()["started_in_repulsive"] == 1

@@ -41,6 +41,7 @@ TRAJECTORY_KEYS = (
     "t_stop",
     "min_clearance",
     "entered_repulsive",
+    "started_in_repulsive",
     "time_in_reactive",
     "final_path_error",
     "path_error_decreasing",
@@ -85,7 +86,8 @@ class RunResult:
         return bool(self.failures)
 
     def summary(self) -> dict:
-        """Counts over the trajectories: statuses, entered, stalled, failed; the smallest clearance."""
+        """Counts over the trajectories: statuses, entered (and started in) a repulsive area, stalled,
+        failed; the smallest clearance."""
         statuses: dict[str, int] = {}
         for r in self.records:
             statuses[r["status"]] = statuses.get(r["status"], 0) + 1
@@ -95,6 +97,7 @@ class RunResult:
             "trajectories": len(self.records),
             "statuses": statuses,
             "entered_repulsive": sum(r["entered_repulsive"] for r in self.records),
+            "started_in_repulsive": sum(r["started_in_repulsive"] for r in self.records),
             "stalled": sum(r["stalled"] for r in self.records),
             "failed": len(self.failures),
             "min_clearance": min(clearances) if clearances else None,
@@ -166,6 +169,7 @@ def _record(k: int, x0: np.ndarray, run: Trajectory) -> dict:
         "t_stop": float(run.t[-1]),
         "min_clearance": list(m.min_clearance),
         "entered_repulsive": bool(m.entered_repulsive),
+        "started_in_repulsive": bool(m.started_in_repulsive),
         "time_in_reactive": list(m.time_in_reactive),
         "final_path_error": float(m.final_path_error),
         "max_path_error": float(m.max_path_error),
@@ -189,6 +193,7 @@ def _batch_records(result: BatchResult) -> Any:
             "t_stop": float(result.t_stop[k]),
             "min_clearance": result.min_clearance[k].tolist(),
             "entered_repulsive": bool(result.entered_repulsive[k]),
+            "started_in_repulsive": bool(result.started_in_repulsive[k]),
             "time_in_reactive": result.time_in_reactive[k].tolist(),
             "final_path_error": float(result.final_path_error[k]),
             "path_error_decreasing": bool(result.path_error_decreasing[k]),
