@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from functools import cache
+from typing import Any
 
 import numpy as np
 
@@ -89,3 +90,24 @@ class DelegatingImplicit:
 
     def kernel_part(self):
         return self.phi.kernel_part()
+
+
+def car_on_switching_field_runs(**options: Any) -> tuple:
+    """(batch, reference) of the unicycle on Simulation II's switching field from (2, 0, π/2) over 50 s:
+    ``simulate_batch`` with ``options`` (its scheme) and the event-exact ``simulate`` at rtol 1e-11."""
+    from gvfield import Unicycle, simulate, simulate_batch
+    from gvfield.paper import simulation2_switching
+
+    field, car = simulation2_switching(), Unicycle(speed=1.0, k_theta=3.0)
+    start = (2.0, 0.0, np.pi / 2)
+    batch = simulate_batch(field, [start], 50.0, robot=car, **options)
+    return batch, simulate(field, start, 50.0, robot=car, rtol=1e-11, atol=1e-13)
+
+
+def assert_car_batch_agrees(batch: Any, reference: Any) -> None:
+    """The batch's one car run has the reference's status, switches, shortest dwell and final state."""
+    assert batch.status[0] == reference.status == "completed"
+    assert batch.switches[0] == reference.metrics.switches >= 2
+    assert abs(batch.min_dwell_time[0] - reference.metrics.min_dwell_time) <= 1e-6
+    np.testing.assert_allclose(batch.final_states[0], reference.final_state, atol=1e-5)
+    assert not batch.entered_repulsive[0]

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 import pytest
-from helpers import sim
+from helpers import assert_car_batch_agrees, car_on_switching_field_runs, sim
 
 from gvfield import CompositeField, Obstacle, ParameterError, SwitchingField, Unicycle, circle, simulate
 from gvfield.batch.simulator import BATCH_STATUSES, simulate_batch
@@ -172,15 +172,7 @@ def test_progress_bar_for_long_batches(capsys):
 
 
 def test_unicycle_batch_on_a_switching_field_agrees_with_simulate():
-    field, car = simulation2_switching(), Unicycle(speed=1.0, k_theta=3.0)
-    start = (2.0, 0.0, np.pi / 2)
-    batch = simulate_batch(field, [start], 50.0, dt=1e-3, robot=car)
-    reference = simulate(field, start, 50.0, robot=car, rtol=1e-11, atol=1e-13)
-    assert batch.status[0] == reference.status == "completed"
-    assert batch.switches[0] == reference.metrics.switches >= 2
-    assert batch.min_dwell_time[0] == pytest.approx(reference.metrics.min_dwell_time, abs=1e-6)
-    np.testing.assert_allclose(batch.final_states[0], reference.final_state, atol=1e-5)
-    assert not batch.entered_repulsive[0]
+    assert_car_batch_agrees(*car_on_switching_field_runs(dt=1e-3))
 
 
 def test_a_step_too_long_for_the_field_is_reported_as_diverged():

@@ -13,7 +13,7 @@ import itertools
 import numba
 import numpy as np
 import pytest
-from helpers import sim
+from helpers import assert_car_batch_agrees, car_on_switching_field_runs, sim
 from scipy.integrate import solve_ivp
 
 from gvfield import CompositeField, Obstacle, ParameterError, Unicycle, circle, simulate
@@ -217,12 +217,4 @@ def test_the_unicycle_batch_agrees_with_simulate():
 
 
 def test_the_unicycle_batch_on_a_switching_field_agrees_with_simulate():
-    field, car = simulation2_switching(), Unicycle(speed=1.0, k_theta=3.0)
-    start = (2.0, 0.0, np.pi / 2)
-    batch = simulate_batch(field, [start], 50.0, robot=car, rtol=1e-9, atol=1e-12, **DOP)
-    reference = simulate(field, start, 50.0, robot=car, rtol=1e-11, atol=1e-13)
-    assert batch.status[0] == reference.status == "completed"
-    assert batch.switches[0] == reference.metrics.switches >= 2
-    assert batch.min_dwell_time[0] == pytest.approx(reference.metrics.min_dwell_time, abs=1e-6)
-    np.testing.assert_allclose(batch.final_states[0], reference.final_state, atol=1e-5)
-    assert not batch.entered_repulsive[0]
+    assert_car_batch_agrees(*car_on_switching_field_runs(rtol=1e-9, atol=1e-12, **DOP))
