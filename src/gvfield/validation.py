@@ -122,12 +122,16 @@ def choice(name: str, value: Any, options: tuple[str, ...]) -> str:
 
 def point_scalars(point: Any, t: Any, dim: int, name: str = "point") -> tuple[float, ...]:
     """(ξ₀, …, ξ_{dim−1}, t) as floats for the one-point kernels, or :class:`ParameterError`: ``point``
-    (the argument ``name``) must be ``dim`` finite real numbers and ``t`` a finite real number (checked
-    in a few hundred ns)."""
+    (the argument ``name``) must be ``dim`` finite real numbers and ``t`` a finite real number (about a
+    microsecond: a float array of the right shape is read in one ``tolist``, other sequences number by
+    number)."""
     try:
-        if isinstance(point, str | bytes | dict) or len(point) != dim:
+        if type(point) is np.ndarray and point.dtype.kind == "f" and point.shape == (dim,):
+            numbers = tuple(point.tolist())
+        elif isinstance(point, str | bytes | dict) or len(point) != dim:
             raise TypeError
-        numbers = tuple(v if type(v) is float else _coordinate(v) for v in point)
+        else:
+            numbers = tuple(v if type(v) is float else _coordinate(v) for v in point)
     except (TypeError, ValueError, OverflowError):
         what = "coordinates" if name == "point" else "numbers"
         raise ParameterError(name, f"a {name} of {dim} real {what}", point) from None
