@@ -34,7 +34,7 @@ from ..model.composite import CompositeField, Region
 from ..model.implicit import ImplicitFunction, nonfinite_allowed
 from .curve_zeros import zeros_along
 from .level_curves import closed_levels, sublevel_bounds
-from .level_surfaces import AtTime, lowest_point, sample_level
+from .level_surfaces import AtTime, Signed, lowest_point, sample_level
 from .points import checked_bounds, grid, newton, unique
 from .systems import analysed_field
 
@@ -247,7 +247,7 @@ def path_box(field: CompositeField) -> np.ndarray:
     path = field.path
     if field.dim == 2 and isinstance(path, ImplicitFunction):
         for sign in (1.0, -1.0):
-            inside = path if sign > 0 else _Negated(path)
+            inside = path if sign > 0 else Signed(path, -1.0)
             try:
                 box = sublevel_bounds(inside, 0.0)
             except ParameterError:
@@ -260,26 +260,6 @@ def path_box(field: CompositeField) -> np.ndarray:
         "search for equilibria)",
         None,
     )
-
-
-@dataclass(frozen=True)
-class _Negated:
-    """−φ, for the inside of a path on which φ is positive."""
-
-    phi: Any
-
-    @property
-    def dim(self) -> int:
-        return self.phi.dim
-
-    def value(self, points: Any, t: float = 0.0) -> np.ndarray:
-        return -np.asarray(self.phi.value(points, t))
-
-    def gradient(self, points: Any, t: float = 0.0) -> np.ndarray:
-        return -np.asarray(self.phi.gradient(points, t))
-
-    def hessian(self, points: Any, t: float = 0.0) -> np.ndarray:
-        return -np.asarray(self.phi.hessian(points, t))
 
 
 def _lowest_points(field: CompositeField) -> Callable[[int, float], np.ndarray]:

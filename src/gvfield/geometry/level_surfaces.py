@@ -30,6 +30,7 @@ from ..model.implicit import nonfinite_allowed
 __all__ = [
     "AtTime",
     "LevelSurface",
+    "Signed",
     "ball_sample",
     "directions",
     "fibonacci_sphere",
@@ -71,6 +72,32 @@ class AtTime:
     def hessian(self, points: Any) -> np.ndarray:
         """∇²φ(points, t)."""
         return self.phi.hessian(points, self.t)
+
+
+@dataclass(frozen=True)
+class Signed:
+    """s·φ for a sign s = ±1 (with its gradient and Hessian), as an implicit function: a descent of
+    ``Signed(φ, -1)`` climbs φ, and the inside of a path on which φ is positive is {Signed(φ, -1) < 0}."""
+
+    phi: Any
+    sign: float
+
+    @property
+    def dim(self) -> int:
+        """The dimension n of φ's space."""
+        return self.phi.dim
+
+    def value(self, points: Any, t: float = 0.0) -> np.ndarray:
+        """s·φ(points, t)."""
+        return self.sign * np.asarray(self.phi.value(points, t), dtype=float)
+
+    def gradient(self, points: Any, t: float = 0.0) -> np.ndarray:
+        """s·∇φ(points, t)."""
+        return self.sign * np.asarray(self.phi.gradient(points, t), dtype=float)
+
+    def hessian(self, points: Any, t: float = 0.0) -> np.ndarray:
+        """s·∇²φ(points, t)."""
+        return self.sign * np.asarray(self.phi.hessian(points, t), dtype=float)
 
 
 @dataclass(frozen=True, eq=False)

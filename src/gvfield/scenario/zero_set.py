@@ -11,13 +11,12 @@ stops elsewhere, leaves φ accepted.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from ..errors import GvfieldError
-from ..geometry.level_surfaces import directions, newton_descent
+from ..geometry.level_surfaces import Signed, directions, newton_descent
 from ..model.implicit import nonfinite_allowed
 
 __all__ = ["zero_set_problem"]
@@ -32,27 +31,6 @@ _RADII = (
     1e6,
     1e9,
 )  # far out too: a flat φ (a huge ellipse) changes sign there
-
-
-@dataclass(frozen=True)
-class _Signed:
-    """s·φ (s = ±1): the descent of −φ climbs φ."""
-
-    phi: Any
-    sign: float
-
-    @property
-    def dim(self) -> int:
-        return self.phi.dim
-
-    def value(self, points: Any, t: float = 0.0) -> np.ndarray:
-        return self.sign * np.asarray(self.phi.value(points, t), dtype=float)
-
-    def gradient(self, points: Any, t: float = 0.0) -> np.ndarray:
-        return self.sign * np.asarray(self.phi.gradient(points, t), dtype=float)
-
-    def hessian(self, points: Any, t: float = 0.0) -> np.ndarray:
-        return self.sign * np.asarray(self.phi.hessian(points, t), dtype=float)
 
 
 def _samples(n: int) -> np.ndarray:
@@ -94,7 +72,7 @@ def _problem(phi: Any) -> str | None:
         if not finite.size or (finite.min() <= 0.0 <= finite.max()):
             return None
         sign = 1.0 if finite.min() > 0.0 else -1.0
-        signed = _Signed(phi, sign)
+        signed = Signed(phi, sign)
         seeds = [np.zeros(n), *(s * np.eye(n)[k] for s in (1.0, -1.0, 5.0, -5.0) for k in range(n))]
         lowest = None
         for seed in seeds:
