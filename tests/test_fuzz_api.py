@@ -34,13 +34,9 @@ SCALARS = st.one_of(
     st.sampled_from(["1", "nan", "inf", "x", "", "[1, 2]", "__import__('os')"]),
 )
 ARRAYS = hnp.arrays(
-    dtype=st.sampled_from(
-        [np.float64, np.float32, np.int64, np.bool_, np.complex128, np.dtype("U3"), object]
-    ),
+    dtype=st.sampled_from([np.float64, np.float32, np.int64, np.bool_, np.complex128, np.dtype("U3")]),
     shape=hnp.array_shapes(min_dims=0, max_dims=3, min_side=0, max_side=4),
-    elements=None,
-    fill=st.nothing(),
-).filter(lambda a: a.dtype != object) | hnp.arrays(np.float64, hnp.array_shapes(max_dims=3, max_side=4))
+)
 JUNK = st.one_of(
     SCALARS,
     ARRAYS,

@@ -85,9 +85,8 @@ def _check_robot(robot: Any) -> None:
 
 
 def _check_method(method: Any, rtol: Any, atol: Any, max_step: Any, t_final: float) -> np.ndarray:
-    """The validated method's ``tol`` = [rtol, atol, max_step] (for RK4 unused); DOP853's horizon at most
-    :data:`MAX_HORIZON`."""
-    validation.choice("method", method, METHODS)
+    """The ``tol`` = [rtol, atol, max_step] of a validated ``method`` (for RK4 unused); DOP853's horizon at
+    most :data:`MAX_HORIZON`."""
     if method == "dop853" and t_final > MAX_HORIZON:
         rule = f"at most {MAX_HORIZON:.0e} s with method='dop853' (each trajectory's steps are unbounded)"
         raise ParameterError("t_final", rule, t_final)

@@ -21,7 +21,6 @@ finite time) ends the segment without reaching the level, as ``solve_ivp`` stops
 
 from __future__ import annotations
 
-import functools
 from typing import Any
 
 import numpy as np
@@ -57,8 +56,8 @@ def level(t, y, q, out):
 """
 
 
-@functools.cache
 def _module(part: Any) -> Any:
+    """The generated module of ``part``'s structure (memoized by its source: kernels.cache.load_module)."""
     body = inset_source(part.name)
     return load_module(shared.module_source([body], [shared.part_module(part)], _HEADER))
 
